@@ -1,0 +1,228 @@
+"""Wind-turbine aerodynamics, MPPT tracking characteristic and pitch actuator.
+
+Cp(lambda, beta) uses the generic Heier form of Saint-Drenan et al. (2020) with coefficients from
+the parameter set (``[turbine.cp]``; the MATLAB Wind Turbine block and Slootweg 2003 sets ship in
+``models/``)::
+
+    Cp = c1 (c2/li - c3 b - c4 li b - c5 b^x - c6) exp(-c7/li) + c8 lam
+    1/li = 1/(lam + c9 b) - c10/(b^3 + 1)                     (b = pitch in degrees)
+
+Speeds are per unit of the generator synchronous speed ``2 pi f / p`` (``omega_pu``); the rotor
+speed is ``omega_pu * omega_m_base / gear_ratio``. Powers returned in W unless the name ends in
+``_pu`` (system base, the DFIG rating). Every function accepts numpy arrays or CasADi SX/MX.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from ..params import CpCoefficients, SystemParams, TurbineParams
+from .base import Component, Signals
+
+__all__ = [
+    "cp", "cp_optimum", "tip_speed_ratio", "aero_power", "aero_torque", "mppt_gain_pu",
+    "mppt_power_pu", "mppt_speed_pu", "cp_table_interpolant", "turbine_model",
+    "pitch_actuator_model",
+]
+
+V_MIN = 0.1  # m/s, guards lambda = omega R / v at standstill air
+
+
+def _is_sym(*args) -> bool:
+    return any(isinstance(a, (ca.SX, ca.MX, ca.DM)) for a in args)
+
+
+def _exp(x):
+    return ca.exp(x) if _is_sym(x) else np.exp(x)
+
+
+def _where(c, a, b):
+    return ca.if_else(c, a, b) if _is_sym(c, a, b) else np.where(c, a, b)
+
+
+def _fmax(a, b):
+    return ca.fmax(a, b) if _is_sym(a, b) else np.maximum(a, b)
+
+
+def cp(lam, beta_deg, c: CpCoefficients):
+    """Power coefficient Cp(lambda, beta) of the generic Heier form.
+
+    Parameters
+    ----------
+    lam : array_like or casadi
+        Tip-speed ratio (-).
+    beta_deg : array_like or casadi
+        Pitch angle (deg), >= 0.
+    c : CpCoefficients
+        Coefficient set.
+
+    Returns
+    -------
+    Cp (-), same type as the inputs (not clipped: negative at extreme lambda).
+    """
+    b = beta_deg
+    inv_li = 1.0 / (lam + c.c9 * b) - c.c10 / (b ** 3 + 1.0)
+    li = 1.0 / inv_li
+    bx = b ** c.x if c.c5 != 0.0 else 0.0
+    return (c.c1 * (c.c2 * inv_li - c.c3 * b - c.c4 * li * b - c.c5 * bx - c.c6)
+            * _exp(-c.c7 * inv_li) + c.c8 * lam)
+
+
+def cp_optimum(c: CpCoefficients, beta_deg: float = 0.0) -> tuple[float, float]:
+    """Optimal tip-speed ratio and Cp_max at a fixed pitch, found by bounded optimisation.
+
+    Returns
+    -------
+    (lambda_opt, cp_max) : tuple of float
+    """
+    res = minimize_scalar(lambda lam: -float(cp(lam, beta_deg, c)), bounds=(2.0, 16.0),
+                          method="bounded", options={"xatol": 1e-10})
+    return float(res.x), float(-res.fun)
+
+
+def _omega_rotor(omega_pu, p: SystemParams):
+    return omega_pu * p.base.omega_m / p.turbine.gear_ratio
+
+
+def tip_speed_ratio(omega_pu, v_mps, p: SystemParams):
+    """Tip-speed ratio ``lambda = omega_rotor R / v`` (-); ``v`` is floored at 0.1 m/s."""
+    return _omega_rotor(omega_pu, p) * p.turbine.R / _fmax(v_mps, V_MIN)
+
+
+def aero_power(omega_pu, v_mps, beta_deg, p: SystemParams, cp_fun=None):
+    """Aerodynamic power ``P_m = 0.5 rho pi R^2 v^3 Cp`` (W).
+
+    ``cp_fun(lam, beta)`` overrides the analytic Cp (e.g. a tabulated interpolant).
+    """
+    t = p.turbine
+    lam = tip_speed_ratio(omega_pu, v_mps, p)
+    c_p = cp(lam, beta_deg, t.cp) if cp_fun is None else cp_fun(lam, beta_deg)
+    return 0.5 * t.rho * math.pi * t.R ** 2 * v_mps ** 3 * c_p
+
+
+def aero_torque(omega_pu, v_mps, beta_deg, p: SystemParams, cp_fun=None):
+    """Aerodynamic torque referred to the generator (high-speed) shaft (N m)."""
+    w = _fmax(omega_pu, 1e-3) * p.base.omega_m
+    return aero_power(omega_pu, v_mps, beta_deg, p, cp_fun) / w
+
+
+def mppt_gain_pu(p: SystemParams) -> float:
+    """Gain K of eq. (1) in per unit: ``P_m^max = K omega_pu^3`` (pu of P_base)."""
+    t = p.turbine
+    lam_opt, cp_max = cp_optimum(t.cp)
+    w_rot_per_pu = p.base.omega_m / t.gear_ratio
+    return 0.5 * cp_max * t.rho * math.pi * t.R ** 2 * (w_rot_per_pu * t.R / lam_opt) ** 3 / p.P_base
+
+
+def mppt_power_pu(omega_pu, p: SystemParams, K: float | None = None):
+    """MPPT tracking characteristic (eq. 1 with speed limits), pu of P_base.
+
+    Zero below ``omega_A``, linear A-B, the eq. (1) cubic ``K omega^3`` between ``omega_B`` and
+    ``omega_C`` (the speed limit), linear C-D up to ``P_track_max`` and flat above ``omega_D``
+    (the MATLAB DFIG tracking-characteristic construction, reference-facts 1.3).
+    """
+    t = p.turbine
+    K = mppt_gain_pu(p) if K is None else K
+    pB, pC = K * t.omega_B ** 3, K * t.omega_C ** 3
+    pmax = max(t.P_track_max, pC)
+    w = omega_pu
+    seg_ab = pB * (w - t.omega_A) / (t.omega_B - t.omega_A)
+    seg_cd = pC + (pmax - pC) * (w - t.omega_C) / (t.omega_D - t.omega_C)
+    out = _where(w < t.omega_A, 0.0 * w,
+                 _where(w < t.omega_B, seg_ab,
+                        _where(w < t.omega_C, K * w ** 3,
+                               _where(w < t.omega_D, seg_cd, pmax + 0.0 * w))))
+    cap = t.P_track_max
+    return _where(out > cap, cap + 0.0 * w, out)
+
+
+def mppt_speed_pu(v_mps, p: SystemParams):
+    """Rotor speed at the optimal tip-speed ratio (pu), clipped to [omega_B, omega_C]."""
+    t = p.turbine
+    lam_opt, _ = cp_optimum(t.cp)
+    w = lam_opt * np.asarray(v_mps, dtype=float) / t.R * t.gear_ratio / p.base.omega_m
+    return np.clip(w, t.omega_B, t.omega_C)
+
+
+def cp_table_interpolant(c: CpCoefficients, lam_grid=None, beta_grid=None,
+                         values=None) -> ca.Function:
+    """Tabulated Cp(lambda, beta) as a CasADi B-spline interpolant.
+
+    Parameters
+    ----------
+    c : CpCoefficients
+        Used to fill the table when ``values`` is None.
+    lam_grid, beta_grid : array_like, optional
+        Grid of tip-speed ratios (-) and pitch angles (deg).
+    values : array_like, optional
+        Cp table of shape (len(lam_grid), len(beta_grid)) (e.g. from a blade-element code).
+
+    Returns
+    -------
+    casadi.Function ``cp(lam, beta) -> Cp``
+    """
+    lam_grid = np.linspace(1.0, 16.0, 61) if lam_grid is None else np.asarray(lam_grid, float)
+    beta_grid = np.linspace(0.0, 30.0, 31) if beta_grid is None else np.asarray(beta_grid, float)
+    if values is None:
+        L, B = np.meshgrid(lam_grid, beta_grid, indexing="ij")
+        values = cp(L, B, c)
+    values = np.asarray(values, float)
+    if values.shape != (lam_grid.size, beta_grid.size):
+        raise ValueError(f"Cp table has shape {values.shape}, expected "
+                         f"({lam_grid.size}, {beta_grid.size})")
+    interp = ca.interpolant("cp_table", "bspline", [lam_grid, beta_grid],
+                            values.ravel(order="F"))
+    lam, beta = ca.SX.sym("lam"), ca.SX.sym("beta")
+    return ca.Function("cp", [lam, beta], [interp(ca.vertcat(lam, beta))], ["lam", "beta"], ["cp"])
+
+
+def turbine_model(p: SystemParams, cp_source: str = "analytic",
+                  cp_table: ca.Function | None = None) -> Component:
+    """Aerodynamic rotor as a component (algebraic: no states).
+
+    Inputs ``v_wind`` (m/s), ``beta`` (deg), ``omega`` (pu). Outputs ``P_m`` (W), ``T_m`` (N m,
+    HSS), ``lam`` (-), ``cp`` (-), ``p_mppt`` (pu, eq. 1 tracking characteristic at ``omega``).
+
+    ``cp_source="table"`` evaluates Cp through :func:`cp_table_interpolant` (a B-spline table
+    sampled from the coefficient set, or ``cp_table`` if given) instead of the formula.
+    """
+    if cp_source not in ("analytic", "table"):
+        raise ValueError(f"cp_source must be 'analytic' or 'table', got {cp_source!r}")
+    sig = Signals()
+    v = sig("v_wind", "m/s", "wind speed at hub")
+    beta = sig("beta", "deg", "pitch angle")
+    w = sig("omega", "pu", "generator speed")
+    lam = tip_speed_ratio(w, v, p)
+    if cp_source == "table":
+        table = cp_table if cp_table is not None else cp_table_interpolant(p.turbine.cp)
+        c_p = table(lam, beta)
+    else:
+        c_p = cp(lam, beta, p.turbine.cp)
+    P_m = 0.5 * p.turbine.rho * math.pi * p.turbine.R ** 2 * v ** 3 * c_p
+    T_m = P_m / (ca.fmax(w, 1e-3) * p.base.omega_m)
+    y = {"P_m": P_m, "T_m": T_m, "lam": lam, "cp": c_p, "p_mppt": mppt_power_pu(w, p)}
+    for name, unit, label in (("P_m", "W", "aerodynamic power"),
+                              ("T_m", "N*m", "aerodynamic torque (HSS)"),
+                              ("lam", "-", "tip-speed ratio"), ("cp", "-", "power coefficient"),
+                              ("p_mppt", "pu", "MPPT reference, eq. (1)")):
+        sig.describe(name, unit, label)
+    return Component.build("turbine", sig, u=("v_wind", "beta", "omega"), y=y)
+
+
+def pitch_actuator_model(t: TurbineParams) -> Component:
+    """Pitch servo: first order with range and rate limits.
+
+    ``dbeta/dt = clip((clip(beta_ref, pitch_min, pitch_max) - beta)/tau, -rate, rate)`` (deg/s).
+    """
+    sig = Signals()
+    beta = sig("beta", "deg", "pitch angle")
+    ref = sig("beta_ref", "deg", "pitch reference")
+    target = ca.fmin(ca.fmax(ref, t.pitch_min), t.pitch_max)
+    rate = ca.fmin(ca.fmax((target - beta) / t.pitch_tau, -t.pitch_rate_max), t.pitch_rate_max)
+    sig.describe("beta_out", "deg", "pitch angle")
+    return Component.build("pitch", sig, x=("beta",), u=("beta_ref",), ode={"beta": rate},
+                           y={"beta_out": beta})

@@ -1,0 +1,581 @@
+"""Typed, frozen parameter sets and the strict TOML loader.
+
+A parameter set is a TOML file in ``models/``. Every numeric value is an inline table
+``{ value = ..., unit = "...", source = "..." }``; choice values (model names) are plain strings
+or integers. Values are SI; per-unit bases are derived from them in :mod:`swse_opt.units`.
+
+A file may start with ``extends = "other-set"``: it is then read as a set of overrides of that
+file (tables are merged key by key, every overriding value again carries its unit and source).
+
+The loader is strict: an unknown key, a missing key, a wrong type or unit, a value out of its
+physical range or an inconsistent set raises :class:`swse_opt.ParameterError` whose message
+names the file and the key (``file.toml: [section] key: ...``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .errors import ParameterError
+
+__all__ = [
+    "GridParams", "CpCoefficients", "TurbineParams", "DrivetrainParams", "DfigParams",
+    "ConverterParams", "RectifierParams", "BuckParams", "ElectrolyzerParams", "UllebergParams",
+    "LossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "SystemParams",
+    "load_params", "list_param_sets", "resolve_model_file",
+]
+
+
+def q(unit: str, lo: float | None = None, hi: float | None = None, doc: str = "",
+      lo_open: bool = False, hi_open: bool = False):
+    """Declare a numeric field with its unit and physical range (field metadata)."""
+    return field(metadata={"unit": unit, "lo": lo, "hi": hi, "doc": doc,
+                           "lo_open": lo_open, "hi_open": hi_open, "kind": "quantity"})
+
+
+def choice(*allowed: str, doc: str = ""):
+    """Declare a string field restricted to ``allowed`` values."""
+    return field(metadata={"allowed": allowed, "doc": doc, "kind": "choice"})
+
+
+def count(lo: int, hi: int, doc: str = ""):
+    """Declare an integer field with an inclusive range."""
+    return field(metadata={"lo": lo, "hi": hi, "doc": doc, "kind": "count"})
+
+
+def _range_text(md: dict) -> str:
+    lo, hi = md.get("lo"), md.get("hi")
+    left = "(" if md.get("lo_open") else "["
+    right = ")" if md.get("hi_open") else "]"
+    return f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+
+
+class _Checked:
+    """Mixin: range/choice checks of every field in ``__post_init__``."""
+
+    _section = ""
+
+    def __post_init__(self):
+        for f in fields(self):
+            md = f.metadata
+            v = getattr(self, f.name)
+            where = f"[{self._section}] {f.name}"
+            kind = md.get("kind")
+            if kind == "quantity":
+                if isinstance(v, bool) or not isinstance(v, (int, float)):
+                    raise ParameterError(f"{where}: expected a number, got {v!r}")
+                if not math.isfinite(v):
+                    raise ParameterError(f"{where}: value {v!r} is not finite")
+                lo, hi = md["lo"], md["hi"]
+                bad_lo = lo is not None and (v <= lo if md["lo_open"] else v < lo)
+                bad_hi = hi is not None and (v >= hi if md["hi_open"] else v > hi)
+                if bad_lo or bad_hi:
+                    raise ParameterError(
+                        f"{where} = {v!r} {md['unit']} is outside its allowed range "
+                        f"{_range_text(md)} {md['unit']}")
+            elif kind == "choice":
+                if v not in md["allowed"]:
+                    raise ParameterError(
+                        f"{where} = {v!r} is not one of {', '.join(map(repr, md['allowed']))}")
+            elif kind == "count":
+                if isinstance(v, bool) or not isinstance(v, int):
+                    raise ParameterError(f"{where}: expected an integer, got {v!r}")
+                if not md["lo"] <= v <= md["hi"]:
+                    raise ParameterError(
+                        f"{where} = {v} is outside its allowed range [{md['lo']}, {md['hi']}]")
+
+
+@dataclass(frozen=True)
+class GridParams(_Checked):
+    """Islanded AC bus limits (line-to-line RMS voltages)."""
+
+    _section = "grid"
+    U_rated: float = q("V", 1.0, 1e6, "rated AC bus voltage, line-to-line RMS", lo_open=True)
+    U_max: float = q("V", 1.0, 1e6, "maximum continuous AC bus voltage (E-mode droop end)")
+    U_min: float = q("V", 0.0, 1e6, "minimum AC bus voltage")
+    f: float = q("Hz", 1.0, 1000.0, "frequency reference of the MSC slip-angle integrator")
+
+
+@dataclass(frozen=True)
+class CpCoefficients(_Checked):
+    """Generic Cp(lambda, beta) coefficients (Saint-Drenan et al. 2020 form).
+
+    ``Cp = c1 (c2/li - c3 b - c4 li b - c5 b^x - c6) exp(-c7/li) + c8 lam``,
+    ``1/li = 1/(lam + c9 b) - c10/(b^3 + 1)``, ``b`` = pitch in degrees.
+    """
+
+    _section = "turbine.cp"
+    name: str = choice("matlab", "slootweg", "heier", "custom", doc="coefficient set label")
+    c1: float = q("-", 0.0, 10.0)
+    c2: float = q("-", 0.0, 1000.0)
+    c3: float = q("-", -10.0, 10.0)
+    c4: float = q("-", -10.0, 10.0)
+    c5: float = q("-", -10.0, 10.0)
+    x: float = q("-", 0.0, 5.0)
+    c6: float = q("-", -100.0, 100.0)
+    c7: float = q("-", 0.0, 100.0)
+    c8: float = q("-", -1.0, 1.0)
+    c9: float = q("-", -1.0, 1.0)
+    c10: float = q("-", -1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class TurbineParams(_Checked):
+    """Rotor aerodynamics, MPPT tracking characteristic and pitch actuator."""
+
+    _section = "turbine"
+    rho: float = q("kg/m^3", 0.5, 2.0, "air density")
+    R: float = q("m", 1.0, 200.0, "blade radius")
+    gear_ratio: float = q("-", 1.0, 300.0, "generator speed / rotor speed")
+    omega_A: float = q("pu", 0.0, 2.0, "tracking curve: zero power below this speed")
+    omega_B: float = q("pu", 0.0, 2.0, "tracking curve: start of the eq. (1) cubic")
+    omega_C: float = q("pu", 0.0, 2.0, "tracking curve: end of the cubic (speed limit)")
+    omega_D: float = q("pu", 0.0, 2.5, "tracking curve: speed at P_track_max")
+    P_track_max: float = q("pu", 0.0, 1.5, "tracking curve power at omega_D (DFIG base)",
+                           lo_open=True)
+    pitch_min: float = q("deg", -10.0, 10.0)
+    pitch_max: float = q("deg", 0.0, 90.0, lo_open=True)
+    pitch_rate_max: float = q("deg/s", 0.0, 50.0, lo_open=True)
+    pitch_tau: float = q("s", 0.0, 5.0, "pitch servo time constant", lo_open=True)
+    cp: CpCoefficients = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class DrivetrainParams(_Checked):
+    """Drive train, all quantities referred to the high-speed (generator) shaft."""
+
+    _section = "drivetrain"
+    model: str = choice("one-mass", "two-mass")
+    J_turbine: float = q("kg*m^2", 0.0, 1e9, "rotor inertia referred to the HSS", lo_open=True)
+    J_gen: float = q("kg*m^2", 0.0, 1e8, "generator rotor inertia", lo_open=True)
+    K_shaft: float = q("N*m/rad", 0.0, 1e12, "shaft stiffness (HSS)", lo_open=True)
+    D_shaft: float = q("N*m*s/rad", 0.0, 1e10, "shaft mutual damping (HSS)")
+    F_friction: float = q("N*m*s/rad", 0.0, 1e6, "viscous friction of the generator")
+
+
+@dataclass(frozen=True)
+class DfigParams(_Checked):
+    """Doubly-fed induction generator, rotor quantities referred to the stator."""
+
+    _section = "dfig"
+    S_n: float = q("VA", 1e3, 1e8, "nominal apparent power (machine impedance base)")
+    P_n: float = q("W", 1e3, 1e8, "rated active power = system power base (1 pu)")
+    U_s: float = q("V", 1.0, 1e5, "rated stator voltage, line-to-line RMS", lo_open=True)
+    f_n: float = q("Hz", 1.0, 1000.0, "rated stator frequency")
+    pole_pairs: int = count(1, 50)
+    R_s: float = q("ohm", 0.0, 10.0, lo_open=True)
+    L_ls: float = q("H", 0.0, 1.0, lo_open=True)
+    R_r: float = q("ohm", 0.0, 10.0, "stator-referred", lo_open=True)
+    L_lr: float = q("H", 0.0, 1.0, "stator-referred", lo_open=True)
+    L_m: float = q("H", 0.0, 10.0, lo_open=True)
+    turns_ratio: float = q("-", 0.01, 100.0, "stator/rotor turns ratio")
+    tau_P: float = q("s", 1e-4, 1.0, "closed MSC power-loop time constant (reduced fidelity)")
+
+
+@dataclass(frozen=True)
+class ConverterParams(_Checked):
+    """Back-to-back (MSC + LSC) converter with its DC link."""
+
+    _section = "converter"
+    U_dc: float = q("V", 1.0, 1e5, "DC-link voltage reference", lo_open=True)
+    C_dc: float = q("F", 0.0, 10.0, "DC-link capacitance", lo_open=True)
+    R_on: float = q("ohm", 0.0, 1.0, "conduction resistance per phase (averaged)")
+    L_g: float = q("H", 0.0, 1.0, "LSC coupling inductance", lo_open=True)
+    R_g: float = q("ohm", 0.0, 1.0, "LSC coupling resistance")
+    S_max: float = q("pu", 0.0, 1.0, "converter rating (fraction of S_n)", lo_open=True)
+
+
+@dataclass(frozen=True)
+class RectifierParams(_Checked):
+    """Current-source-fed multipulse uncontrolled rectifier (24-UR)."""
+
+    _section = "rectifier"
+    pulses: int = count(6, 48, "6 x number of mutually shifted bridges")
+    bridges: int = count(1, 16, "three-phase bridges (one per IPBC group)")
+    parallel_per_bridge: int = count(1, 16, "bridges in parallel in one group")
+    form: str = choice("current-source", "paper-eq7",
+                       doc="AC/DC voltage factor: 1.2247 (consistent CS form) or 2.34 (paper eq. 7)")
+
+
+@dataclass(frozen=True)
+class BuckParams(_Checked):
+    """Interleaved parallel buck converter (16-IPBC = groups x phases)."""
+
+    _section = "buck"
+    groups: int = count(1, 16)
+    phases_per_group: int = count(1, 16)
+    L_phase: float = q("H", 0.0, 1.0, "inductance per phase", lo_open=True)
+    R_L: float = q("ohm", 0.0, 1.0, "winding + switch resistance per phase")
+    C_in: float = q("F", 0.0, 10.0, "total input (u_dc2) capacitance", lo_open=True)
+    f_sw: float = q("Hz", 1.0, 1e6)
+    d_min: float = q("-", 0.0, 1.0)
+    d_max: float = q("-", 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class UllebergParams(_Checked):
+    """Ulleberg (2003) empirical U-I and Faraday-efficiency coefficients (per cell)."""
+
+    _section = "electrolyzer.ulleberg"
+    U_rev: float = q("V", 0.5, 2.0, "reversible cell voltage")
+    r1: float = q("ohm*m^2", -1.0, 1.0)
+    r2: float = q("ohm*m^2/degC", -1.0, 1.0)
+    s: float = q("V", 0.0, 2.0)
+    t1: float = q("m^2/A", -10.0, 10.0, "sign ambiguous in the literature, see reference-facts 5.1")
+    t2: float = q("m^2*degC/A", -1e4, 1e4)
+    t3: float = q("m^2*degC^2/A", -1e6, 1e6)
+    f1: float = q("mA^2/cm^4", 0.0, 1e4, lo_open=True)
+    f2: float = q("-", 0.0, 1.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class ElectrolyzerParams(_Checked):
+    """Alkaline electrolyzer stack and its operating limits."""
+
+    _section = "electrolyzer"
+    model: str = choice("paper", "ulleberg", doc="U-I model used for the stack voltage")
+    P_rated: float = q("W", 1e3, 1e9, "rated DC power", lo_open=True)
+    P_min_frac: float = q("-", 0.0, 1.0, "minimum load as a fraction of P_rated", hi_open=True)
+    ramp_frac_per_s: float = q("1/s", 0.0, 10.0, "max ramp rate, fraction of P_rated per s",
+                               lo_open=True)
+    startup_frac: float = q("-", 0.0, 1.0, "start-up allowance: jump 0 -> this x P_rated")
+    E_rev: float = q("V", 0.0, 1e4, "reverse voltage of the stack (paper model)")
+    R_int: float = q("ohm", 0.0, 10.0, "internal resistance of the stack (paper model)",
+                     lo_open=True)
+    n_cells: int = count(1, 2000)
+    A_cell: float = q("m^2", 0.0, 100.0, lo_open=True)
+    T: float = q("degC", 0.0, 120.0, "stack temperature")
+    ulleberg: UllebergParams = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class LossParams(_Checked):
+    """Chain losses between DFIG terminals and the AEL (transformer, 24-UR, IPBC, BoP).
+
+    ``P_loss = (c0 + c1 p + c2 p^2) P_base`` with ``p = P_dfig / P_base`` while the AEL is on.
+    """
+
+    _section = "losses"
+    c0: float = q("pu", 0.0, 0.5)
+    c1: float = q("-", 0.0, 0.9)
+    c2: float = q("1/pu", 0.0, 0.9)
+
+
+@dataclass(frozen=True)
+class ControlParams(_Checked):
+    """Gains of the reduced-fidelity closed loop (pitch, IPBC) and the E-mode droop design."""
+
+    _section = "control"
+    pitch_kp: float = q("deg/pu", 0.0, 1e5, "pitch PI proportional gain on speed error")
+    pitch_ki: float = q("deg/(pu*s)", 0.0, 1e6, "pitch PI integral gain")
+    v_kp: float = q("1/V", 0.0, 10.0, "IPBC u_dc2 voltage PI, proportional (duty per V)")
+    v_ki: float = q("1/(V*s)", 0.0, 1e4, "IPBC u_dc2 voltage PI, integral")
+    i_kp: float = q("1/A", 0.0, 10.0, "IPBC E-mode current PI, proportional (duty per A)")
+    i_ki: float = q("1/(A*s)", 0.0, 1e4, "IPBC E-mode current PI, integral")
+    x_droop: float = q("-", 0.0, 1.0, "eq. (18) slope parameter x", hi_open=True)
+    droop_reference: str = choice("paper", "load-following",
+                                  doc="eq. (17) as written, or offset so U settles at U_target")
+    U_target_frac: float = q("-", 0.0, 1.0, "E-mode target: U_rated + frac (U_max - U_rated)")
+
+
+@dataclass(frozen=True)
+class ProtectionParams(_Checked):
+    """Protection thresholds."""
+
+    _section = "protection"
+    U_trip: float = q("pu", 1.0, 2.0, "AC overvoltage trip level (on U_rated)", lo_open=True)
+    t_trip: float = q("s", 0.0, 10.0, "overvoltage must last this long to trip")
+    omega_trip: float = q("pu", 1.0, 2.0, "rotor overspeed trip level", lo_open=True)
+
+
+@dataclass(frozen=True)
+class SupervisorParams(_Checked):
+    """Central controller (paper Fig. 8) sampling and anti-chatter settings."""
+
+    _section = "supervisor"
+    sample: float = q("s", 1e-4, 1.0, "supervisory sample period")
+    hysteresis: float = q("pu", 0.0, 0.5, "power hysteresis band for mode changes")
+    dwell: float = q("s", 0.0, 60.0, "minimum time between mode changes")
+    ramp_tolerance: float = q("-", 0.0, 10.0, "eq. (10) ramp test fires above (1+tol) delta")
+
+
+@dataclass(frozen=True)
+class SystemParams:
+    """A complete, checked parameter set.
+
+    Attributes
+    ----------
+    name : str
+        Name of the set (file stem).
+    source : str
+        File it was read from.
+    description : str
+        Free text from the file.
+    """
+
+    name: str
+    source: str
+    description: str
+    grid: GridParams
+    turbine: TurbineParams
+    drivetrain: DrivetrainParams
+    dfig: DfigParams
+    converter: ConverterParams
+    rectifier: RectifierParams
+    buck: BuckParams
+    electrolyzer: ElectrolyzerParams
+    losses: LossParams
+    control: ControlParams
+    protection: ProtectionParams
+    supervisor: SupervisorParams
+
+    def __post_init__(self):
+        _check_consistency(self)
+
+    @property
+    def base(self):
+        """Per-unit bases of this set (:class:`swse_opt.units.BaseValues`)."""
+        from .units import BaseValues
+
+        return BaseValues.from_params(self)
+
+    @property
+    def P_base(self) -> float:
+        """System power base (W): the DFIG rated active power."""
+        return self.dfig.P_n
+
+    def replace(self, **sections) -> SystemParams:
+        """Return a copy with whole sections or ``section__field`` values replaced.
+
+        Examples
+        --------
+        >>> p2 = p.replace(electrolyzer__P_min_frac=0.2)  # doctest: +SKIP
+        """
+        new = {}
+        for key, value in sections.items():
+            if "__" in key:
+                sec, fld = key.split("__", 1)
+                current = new.get(sec, getattr(self, sec))
+                new[sec] = dataclasses.replace(current, **{fld: value})
+            else:
+                new[key] = value
+        try:
+            return dataclasses.replace(self, **new)
+        except ParameterError as exc:
+            raise ParameterError(f"{self.source}: {exc}") from None
+
+
+def _check_consistency(p: SystemParams) -> None:
+    g, t, e = p.grid, p.turbine, p.electrolyzer
+    checks = [
+        (g.U_max > g.U_rated, "[grid] U_max", f"U_max = {g.U_max} V must exceed U_rated = {g.U_rated} V"),
+        (g.U_min < g.U_rated, "[grid] U_min", f"U_min = {g.U_min} V must be below U_rated = {g.U_rated} V"),
+        (t.omega_A < t.omega_B < t.omega_C < t.omega_D, "[turbine] omega_A..omega_D",
+         f"tracking speeds must increase strictly, got {t.omega_A}, {t.omega_B}, {t.omega_C}, {t.omega_D}"),
+        (t.pitch_min < t.pitch_max, "[turbine] pitch_min", "pitch_min must be below pitch_max"),
+        (p.buck.d_min < p.buck.d_max, "[buck] d_min", "d_min must be below d_max"),
+        (e.P_rated <= p.dfig.P_n * (1 + 1e-9), "[electrolyzer] P_rated",
+         f"P_rated = {e.P_rated:g} W is above what the DFIG can deliver (P_n = {p.dfig.P_n:g} W)"),
+        (e.startup_frac >= e.P_min_frac, "[electrolyzer] startup_frac",
+         f"startup_frac = {e.startup_frac} must be at least P_min_frac = {e.P_min_frac}"
+         " or the electrolyzer can never start under the ramp limit"),
+        (p.dfig.P_n <= p.dfig.S_n * (1 + 1e-9), "[dfig] P_n", "P_n must not exceed S_n"),
+        (p.protection.U_trip > g.U_max / g.U_rated, "[protection] U_trip",
+         f"U_trip = {p.protection.U_trip} pu must exceed U_max/U_rated = {g.U_max / g.U_rated:.4g}"),
+        (p.protection.omega_trip > t.omega_C, "[protection] omega_trip",
+         "omega_trip must exceed the speed limit turbine.omega_C"),
+    ]
+    # the stack must be able to take its rated power at a duty below d_max
+    u_dc2 = 1.224744871391589 * g.U_rated
+    if e.model == "paper":
+        i_rated = (-e.E_rev + math.sqrt(e.E_rev ** 2 + 4 * e.R_int * e.P_rated)) / (2 * e.R_int)
+        u_stack = e.E_rev + e.R_int * i_rated
+        checks.append((u_stack <= p.buck.d_max * u_dc2, "[electrolyzer] E_rev/R_int",
+                       f"stack voltage at rated power {u_stack:.1f} V exceeds d_max x U_dc2 = "
+                       f"{p.buck.d_max * u_dc2:.1f} V"))
+    for ok, key, msg in checks:
+        if not ok:
+            raise ParameterError(f"{p.source}: {key}: inconsistent set: {msg}")
+
+
+# ----------------------------------------------------------------------------- loading
+
+_SECTIONS: dict[str, type] = {
+    "grid": GridParams, "turbine": TurbineParams, "drivetrain": DrivetrainParams,
+    "dfig": DfigParams, "converter": ConverterParams, "rectifier": RectifierParams,
+    "buck": BuckParams, "electrolyzer": ElectrolyzerParams, "losses": LossParams,
+    "control": ControlParams, "protection": ProtectionParams, "supervisor": SupervisorParams,
+}
+_SUBSECTIONS: dict[tuple[str, str], type] = {
+    ("turbine", "cp"): CpCoefficients,
+    ("electrolyzer", "ulleberg"): UllebergParams,
+}
+_TOP_KEYS = {"extends", "description", *_SECTIONS}
+
+
+def _models_dir() -> Path:
+    """Directory holding the built-in parameter sets (installed package data or repo)."""
+    try:
+        d = resources.files("swse_opt._models")
+        p = Path(str(d))
+        if p.is_dir():
+            return p
+    except (ModuleNotFoundError, TypeError):
+        pass
+    return Path(__file__).resolve().parent.parent / "models"
+
+
+def list_param_sets() -> list[str]:
+    """Names of the built-in parameter sets."""
+    return sorted(p.stem for p in _models_dir().glob("*.toml"))
+
+
+def resolve_model_file(name_or_path: str | Path, sub: str = "", kind: str = "parameter set",
+                       available=None) -> Path:
+    """Find a built-in data file by name, or accept a path to a TOML file.
+
+    Raises
+    ------
+    ParameterError
+        When neither a file nor a built-in name matches; the message lists the names.
+    """
+    s = str(name_or_path)
+    p = Path(s)
+    if p.suffix == ".toml" or p.exists() or "/" in s:
+        if not p.is_file():
+            raise ParameterError(f"{kind} file {s!r} does not exist")
+        return p
+    d = _models_dir() / sub if sub else _models_dir()
+    f = d / f"{s}.toml"
+    if not f.is_file():
+        names = available() if available else sorted(x.stem for x in d.glob("*.toml"))
+        raise ParameterError(f"unknown {kind} {s!r}; built-in: {', '.join(names)}")
+    return f
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path.name}: not valid TOML: {exc}") from None
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict) and "value" not in v:
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def _raw_with_extends(path: Path, seen: tuple = ()) -> dict:
+    raw = _read_toml(path)
+    parent = raw.pop("extends", None)
+    if parent is None:
+        return raw
+    if not isinstance(parent, str):
+        raise ParameterError(f"{path.name}: extends must be a parameter-set name, got {parent!r}")
+    ppath = resolve_model_file(parent) if not Path(parent).suffix else path.parent / parent
+    if ppath.resolve() in seen:
+        raise ParameterError(f"{path.name}: extends {parent!r} forms a cycle")
+    base = _raw_with_extends(ppath, seen + (path.resolve(),))
+    return _merge(base, raw)
+
+
+def _build_section(cls, raw: Any, where: str, fname: str):
+    if not isinstance(raw, dict):
+        raise ParameterError(f"{fname}: [{where}] must be a table")
+    flds = {f.name: f for f in fields(cls)}
+    subs = {k for (s, k) in _SUBSECTIONS if s == where}
+    unknown = set(raw) - set(flds)
+    if unknown:
+        k = sorted(unknown)[0]
+        allowed = ", ".join(n for n in flds)
+        raise ParameterError(f"{fname}: [{where}] {k}: unknown key; allowed keys: {allowed}")
+    kwargs = {}
+    for name, f in flds.items():
+        if name not in raw:
+            raise ParameterError(f"{fname}: [{where}] {name}: missing key"
+                                 + (f" ({f.metadata['unit']})" if "unit" in f.metadata else ""))
+        v = raw[name]
+        md = f.metadata
+        if name in subs:
+            kwargs[name] = _build_section(_SUBSECTIONS[(where, name)], v, f"{where}.{name}", fname)
+            continue
+        kind = md.get("kind")
+        if kind == "quantity":
+            if not isinstance(v, dict):
+                raise ParameterError(
+                    f"{fname}: [{where}] {name}: expected {{ value = ..., unit = \"{md['unit']}\", "
+                    f"source = \"...\" }}, got {v!r}")
+            extra = set(v) - {"value", "unit", "source"}
+            if extra or "value" not in v or "unit" not in v or "source" not in v:
+                raise ParameterError(
+                    f"{fname}: [{where}] {name}: needs exactly the keys value, unit and source")
+            if v["unit"] != md["unit"]:
+                raise ParameterError(
+                    f"{fname}: [{where}] {name}: unit {v['unit']!r} given, {md['unit']!r} expected")
+            val = v["value"]
+            if isinstance(val, bool) or not isinstance(val, (int, float)):
+                raise ParameterError(f"{fname}: [{where}] {name}: value must be a number, "
+                                     f"got {val!r}")
+            kwargs[name] = float(val)
+        elif kind == "count":
+            if isinstance(v, dict):
+                v = v.get("value")
+            kwargs[name] = v
+        else:
+            kwargs[name] = v
+    try:
+        return cls(**kwargs)
+    except ParameterError as exc:
+        raise ParameterError(f"{fname}: {exc}") from None
+
+
+def load_params(name_or_path: str | Path = "paper-1p5mw") -> SystemParams:
+    """Load and check a parameter set.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A built-in name (see :func:`list_param_sets`, e.g. ``"paper-1p5mw"``) or a path to a
+        TOML file.
+
+    Returns
+    -------
+    SystemParams
+        The frozen, checked parameter set.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and key for an unknown, missing, mistyped, out-of-range or
+        inconsistent value.
+    """
+    path = resolve_model_file(name_or_path, available=list_param_sets)
+    raw = _raw_with_extends(path)
+    fname = path.name
+    unknown = set(raw) - _TOP_KEYS
+    if unknown:
+        k = sorted(unknown)[0]
+        raise ParameterError(f"{fname}: [{k}]: unknown section; allowed: {', '.join(sorted(_SECTIONS))}")
+    sections = {}
+    for sec, cls in _SECTIONS.items():
+        if sec not in raw:
+            raise ParameterError(f"{fname}: [{sec}]: missing section")
+        sections[sec] = _build_section(cls, raw[sec], sec, fname)
+    desc = raw.get("description", "")
+    try:
+        return SystemParams(name=path.stem, source=fname, description=str(desc), **sections)
+    except ParameterError as exc:
+        msg = str(exc)
+        raise ParameterError(msg if msg.startswith(fname) else f"{fname}: {msg}") from None
