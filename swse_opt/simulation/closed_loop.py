@@ -1,0 +1,195 @@
+"""The reduced-fidelity closed-loop SWSE system (electromechanical time scale) as one CasADi ODE.
+
+Composed by signal name (:func:`swse_opt.system.compose`) from the foundation's components:
+
+* ``turbine`` (Cp aerodynamics, eq. 1 tracking curve), ``drivetrain`` (one- or two-mass),
+  ``pitch`` (servo with range and rate limits);
+* ``ipbc`` (16-IPBC, per-group inductor currents, input capacitor = the rectifier DC node
+  ``u_dc2``), ``ael`` (stack U-I, Faraday efficiency, H2 rate);
+* ``control`` (this module): the MSC as a power-controlled current source (first-order closed
+  power loop ``tau_P``) whose reference is the ramp-limited MPPT power (N-mode, eq. 8) or the
+  P-U droop of eqs. (17)-(18) (E-mode); the pitch PI on overspeed with anti-windup; the IPBC
+  N-mode ``u_dc2`` voltage PI (with the AEL-rating duty cap) and E-mode power-current PI with
+  the selector of paper Fig. 7 and bumpless (back-calculation) transfer; the current-source-fed
+  rectifier relations (``i_rect = P_dc/u_dc2``, ``U_ac = u_dc2 / dc_per_ac``); chain losses.
+
+Piecewise-constant inputs set by the supervisor between samples: ``v_wind`` (m/s), ``mode_e``
+(0 N / 1 E), ``ael_on``, ``dfig_on`` (0 after a trip), ``ramp_on`` and ``p_ael_ref`` (pu, the
+E-mode electrolyzer power reference). The frequency is an output equal to the MSC reference
+(slip-angle integration, paper Fig. 4): this fidelity carries no frequency dynamics.
+
+An electrolyzer that is switched off is brought to zero current by the current controller
+(``i_ref = 0``) and then held there: the averaged buck has no freewheeling-diode state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..components.base import Component, Signals
+from ..components.buck import ipbc_model
+from ..components.drivetrain import drivetrain_model
+from ..components.electrolyzer import ael_model, stack_current_for_power
+from ..components.losses import chain_loss_pu
+from ..components.rectifier import dc_per_ac
+from ..components.turbine import pitch_actuator_model, turbine_model
+from ..params import SystemParams
+from ..steady.droop import droop_power_pu
+from ..steady.modes import ramp_limit_pu_s
+from ..system import compose
+
+__all__ = ["ClosedLoopModel", "build_closed_loop", "SUPERVISORY_INPUTS"]
+
+SUPERVISORY_INPUTS = ("v_wind", "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref")
+T_AW = 0.05      # s, anti-windup back-calculation time constant of every PI
+TAU_RAMP = 0.01  # s, time constant of the ramp limiter's tracking (tanh-smoothed rate limit)
+
+
+def _clip(x, lo, hi):
+    return ca.fmin(ca.fmax(x, lo), hi)
+
+
+def control_model(p: SystemParams) -> Component:
+    """Controllers and the rectifier/loss glue of the reduced closed loop (see module doc)."""
+    c, base = p.control, p.base
+    sig = Signals()
+    # states
+    p_dfig = sig("p_dfig", "pu", "DFIG output power")
+    p_rl = sig("p_rl", "pu", "ramp-limited MSC reference")
+    x_p = sig("x_pitch", "deg", "pitch PI integrator")
+    x_v = sig("x_v", "-", "IPBC voltage PI integrator (duty)")
+    x_i = sig("x_i", "-", "IPBC current PI integrator (duty)")
+    h2 = sig("h2", "kg", "hydrogen produced")
+    e_dfig = sig("e_dfig", "pu*s", "DFIG energy")
+    # inputs from other components
+    w = sig("omega", "pu", "generator speed")
+    p_mppt = sig("p_mppt", "pu", "MPPT power at the measured speed")
+    P_m = sig("P_m", "W", "aerodynamic power")
+    u_dc2 = sig("u_dc2", "V", "rectifier DC voltage")
+    i_stack = sig("i_stack", "A", "electrolyzer current")
+    u_stack = sig("u_stack", "V", "electrolyzer voltage")
+    p_ael = sig("p_ael", "W", "electrolyzer power")
+    mdot = sig("mdot_h2", "kg/s", "hydrogen rate")
+    # supervisory inputs
+    mode_e = sig("mode_e", "-", "1 in E-mode")
+    ael_on = sig("ael_on", "-", "1 when the electrolyzer is connected")
+    dfig_on = sig("dfig_on", "-", "0 after a trip")
+    ramp_on = sig("ramp_on", "-", "1 when the eq. (8) ramp limit is enforced")
+    p_ref_ael = sig("p_ael_ref", "pu", "E-mode electrolyzer power reference")
+
+    k_dc = dc_per_ac(p.rectifier.form)
+    U_b = k_dc * p.grid.U_rated               # DC base of the node (V)
+    u_ac = u_dc2 / U_b                        # pu, line RMS over U_rated
+    n_ph = p.buck.groups * p.buck.phases_per_group
+    R_eq = p.buck.R_L / n_ph
+    e = p.electrolyzer
+    I_rated = float(stack_current_for_power(e, e.P_rated))
+    u_rated_stack = e.P_rated / I_rated
+    u_dc_safe = ca.fmax(u_dc2, 1.0)
+
+    # --- MSC: ramp-limited MPPT (N) or droop (E), first-order closed power loop
+    delta = ramp_limit_pu_s(p)
+    target = (1 - mode_e) * p_mppt + mode_e * p_dfig
+    err = target - p_rl
+    dp_rl = ramp_on * delta * ca.tanh(err / (delta * TAU_RAMP)) + (1 - ramp_on) * err / TAU_RAMP
+    p_droop = droop_power_pu(u_ac, p, p_ref_ael * ael_on)
+    p_ref = dfig_on * _clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0, p.turbine.P_track_max)
+    dp_dfig = (p_ref - p_dfig) / p.dfig.tau_P
+    T_e = p_dfig * p.P_base / (ca.fmax(w, 0.05) * base.omega_m)
+    p_dc = dfig_on * ca.fmax(p_dfig - chain_loss_pu(p_dfig, p.losses), 0.0)
+    i_rect = p_dc * p.P_base / u_dc_safe
+
+    # --- pitch PI on overspeed (speed limit omega_C), back-calculation anti-windup
+    t = p.turbine
+    e_w = w - t.omega_C
+    beta_u = c.pitch_kp * e_w + x_p
+    beta_ref = _clip(beta_u, t.pitch_min, t.pitch_max)
+    dx_p = c.pitch_ki * e_w + (beta_ref - beta_u) / T_AW
+
+    # --- IPBC: voltage PI (N), power-current PI (E / off), selector, AEL-rating duty cap
+    e_v = u_dc2 - U_b
+    d_v = c.v_kp * e_v + x_v
+    d_cap = (u_rated_stack + R_eq * I_rated) / u_dc_safe
+    d_vc = ca.fmin(d_v, d_cap)
+    i_ref = ael_on * p_ref_ael * p.P_base / ca.fmax(u_stack, 1.0)
+    e_i = i_ref - i_stack
+    d_i = (u_stack + R_eq * i_stack) / u_dc_safe + c.i_kp * e_i + x_i
+    sel_i = ca.fmax(mode_e, 1 - ael_on)
+    d = _clip(sel_i * d_i + (1 - sel_i) * d_vc, p.buck.d_min, p.buck.d_max)
+    dx_v = c.v_ki * e_v + (d - d_v) / T_AW
+    dx_i = c.i_ki * e_i + (d - d_i) / T_AW
+
+    ode = {"p_dfig": dp_dfig, "p_rl": dp_rl, "x_pitch": dx_p, "x_v": dx_v, "x_i": dx_i,
+           "h2": mdot, "e_dfig": p_dfig}
+    y = {
+        "T_e": T_e, "beta_ref": beta_ref, "d": d, "i_rect": i_rect,
+        "u_ac_pu": dfig_on * u_ac, "f_hz": p.grid.f + 0 * w, "p_dfig_pu": p_dfig,
+        "p_ael_pu": p_ael / p.P_base, "p_mech_pu": P_m / p.P_base, "p_mppt_pu": p_mppt,
+        "p_loss_pu": dfig_on * chain_loss_pu(p_dfig, p.losses), "p_ref_pu": p_ref,
+        "h2_kg": h2, "u_dc2_V": u_dc2,
+    }
+    for name, unit, label in (
+            ("T_e", "N*m", "electromagnetic torque"), ("beta_ref", "deg", "pitch reference"),
+            ("d", "-", "IPBC duty"), ("i_rect", "A", "rectifier DC current"),
+            ("u_ac_pu", "pu", "AC bus voltage (line RMS)"), ("f_hz", "Hz", "bus frequency"),
+            ("p_dfig_pu", "pu", "DFIG power"), ("p_ael_pu", "pu", "electrolyzer power"),
+            ("p_mech_pu", "pu", "aerodynamic power"), ("p_mppt_pu", "pu", "MPPT power"),
+            ("p_loss_pu", "pu", "chain losses"), ("p_ref_pu", "pu", "MSC power reference"),
+            ("h2_kg", "kg", "hydrogen produced"), ("u_dc2_V", "V", "rectifier DC voltage")):
+        sig.describe(name, unit, label)
+    x = ("p_dfig", "p_rl", "x_pitch", "x_v", "x_i", "h2", "e_dfig")
+    u = ("omega", "p_mppt", "P_m", "u_dc2", "i_stack", "u_stack", "p_ael", "mdot_h2",
+         *SUPERVISORY_INPUTS[1:])
+    return Component.build("control", sig, x=x, u=u, ode=ode, y=y)
+
+
+@dataclass(frozen=True)
+class ClosedLoopModel:
+    """The composed closed loop and its numeric functions.
+
+    Attributes
+    ----------
+    component : Component
+        The composed system (states ``x``, inputs = :data:`SUPERVISORY_INPUTS`).
+    f : casadi.Function
+        ``(t, x, u, z) -> (ode, alg, y)``.
+    x_nominal : dict
+        Scale of every state (for tolerances and scaled integration).
+    """
+
+    component: Component
+    f: ca.Function
+    x_nominal: dict
+
+    @property
+    def x(self):
+        return self.component.x
+
+    @property
+    def y(self):
+        return tuple(self.component.y)
+
+
+def build_closed_loop(p: SystemParams) -> ClosedLoopModel:
+    """Compose the reduced-fidelity closed loop for parameter set ``p``."""
+    parts = [turbine_model(p), drivetrain_model(p.drivetrain, p.base),
+             pitch_actuator_model(p.turbine),
+             ipbc_model(p.buck, per_group=True, common_duty=True), ael_model(p.electrolyzer),
+             control_model(p)]
+    connect = {"turbine.omega": "omega_t"} if p.drivetrain.model == "two-mass" else {}
+    comp = compose("swse_reduced", parts, connect)
+    if tuple(comp.u) != SUPERVISORY_INPUTS and set(comp.u) != set(SUPERVISORY_INPUTS):
+        raise RuntimeError(f"closed loop has unexpected external inputs {comp.u}")
+    # order external inputs canonically
+    comp = Component(name=comp.name, x=comp.x, u=SUPERVISORY_INPUTS, z=comp.z, sym=comp.sym,
+                     ode=comp.ode, alg=comp.alg, y=comp.y, units=comp.units, labels=comp.labels)
+    I_g = float(stack_current_for_power(p.electrolyzer, p.electrolyzer.P_rated))
+    I_g /= p.buck.groups
+    U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated
+    nominal = {}
+    for n in comp.x:
+        nominal[n] = (U_b if n == "u_dc2" else I_g if n.startswith("i_L")
+                      else 10.0 if n in ("beta", "x_pitch") else 1.0)
+    return ClosedLoopModel(component=comp, f=comp.function("swse_reduced"), x_nominal=nominal)

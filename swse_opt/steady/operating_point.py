@@ -1,0 +1,234 @@
+"""Steady operating points of the SWSE microgrid: intersection of the DFIG and AEL P-U curves.
+
+For a wind speed the turbine settles where the aerodynamic power (less friction) equals the MPPT
+tracking characteristic (N-mode) or the power the droop delivers (E-mode, the rotor then speeds
+up on the right flank of Cp until the pitch holds it at ``omega_C``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..components import turbine as wt
+from ..components.electrolyzer import (faraday_efficiency, h2_rate_kg_s,
+                                        stack_current_for_power)
+from ..components.losses import ael_power_from_dfig_pu, chain_loss_pu, dfig_power_for_ael_pu
+from ..components.rectifier import dc_per_ac
+from ..params import SystemParams
+from .droop import droop_voltage_pu
+from .modes import ael_limits_pu
+
+__all__ = ["OperatingPoint", "operating_point", "operating_points", "turbine_equilibrium",
+           "stack_state"]
+
+COLUMNS = ["v_wind_mps", "omega_pu", "p_mppt_pu", "p_dfig_pu", "p_ael_pu", "u_ac_pu", "duty",
+           "beta_deg", "mode", "h2_kg_per_h", "exists", "reason"]
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """One steady operating point. Powers in pu of the DFIG rating; NaN where ``not exists``.
+
+    Attributes
+    ----------
+    v_wind_mps : float
+        Wind speed (m/s).
+    omega_pu : float
+        Generator speed (pu of synchronous).
+    p_mppt_pu, p_dfig_pu, p_ael_pu, p_loss_pu : float
+        MPPT power at this wind, DFIG output, electrolyzer power and chain loss (pu).
+    u_ac_pu : float
+        AC bus voltage (pu of U_rated, line RMS).
+    duty : float
+        IPBC duty cycle (-).
+    beta_deg : float
+        Pitch angle (deg).
+    mode : str
+        ``"N"`` or ``"E"``.
+    h2_kg_per_h : float
+        Hydrogen production (kg/h), Faraday efficiency included.
+    i_stack_A, u_stack_V : float
+        Stack current (A) and voltage (V).
+    exists : bool
+        Whether the P-U curves intersect.
+    within_limits : bool
+        Whether the point respects U_min <= U_ac <= U_max and the duty limits.
+    reason : str
+        Why the point does not exist or violates a limit ("" otherwise).
+    """
+
+    v_wind_mps: float
+    omega_pu: float
+    p_mppt_pu: float
+    p_dfig_pu: float
+    p_ael_pu: float
+    p_loss_pu: float
+    u_ac_pu: float
+    duty: float
+    beta_deg: float
+    mode: str
+    h2_kg_per_h: float
+    i_stack_A: float
+    u_stack_V: float
+    exists: bool
+    within_limits: bool
+    reason: str
+
+    def as_dict(self) -> dict:
+        """Field name -> value."""
+        return asdict(self)
+
+
+def _friction_pu(omega_pu, p: SystemParams):
+    return p.drivetrain.F_friction * (p.base.omega_m * omega_pu) ** 2 / p.P_base
+
+
+def _net_aero_pu(omega, v, beta, p):
+    return wt.aero_power(omega, v, beta, p) / p.P_base - _friction_pu(omega, p)
+
+
+def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None = None):
+    """Rotor speed, pitch and electrical power in equilibrium at wind ``v_mps``.
+
+    Parameters
+    ----------
+    p_demand_pu : float, optional
+        Electrical power drawn (E-mode curtailment). None: the MPPT tracking curve.
+
+    Returns
+    -------
+    (omega_pu, beta_deg, p_elec_pu) or None when the wind cannot carry the demand.
+    """
+    t = p.turbine
+    K = wt.mppt_gain_pu(p)
+    lo = t.omega_A + 1e-6
+    if p_demand_pu is None:
+        def g(w):
+            return _net_aero_pu(w, v_mps, 0.0, p) - float(wt.mppt_power_pu(w, p, K))
+        if g(t.omega_C) > 0.0:   # above rated: pitch holds the speed limit
+            w = t.omega_C
+            p_e = float(wt.mppt_power_pu(w, p, K))
+        elif g(lo) < 0.0:
+            return None
+        else:
+            w = brentq(g, lo, t.omega_C, xtol=1e-12)
+            return w, 0.0, float(wt.mppt_power_pu(w, p, K))
+    else:
+        p_e = float(p_demand_pu)
+        w_opt = float(wt.mppt_speed_pu(v_mps, p))
+        if _net_aero_pu(w_opt, v_mps, 0.0, p) < p_e:
+            return None
+        def g(w):
+            return _net_aero_pu(w, v_mps, 0.0, p) - p_e
+        if g(t.omega_C) < 0.0:   # right flank of Cp below omega_C
+            return brentq(g, w_opt, t.omega_C, xtol=1e-12), 0.0, p_e
+        w = t.omega_C
+    # pitch to balance at the speed limit
+    def gb(b):
+        return _net_aero_pu(w, v_mps, b, p) - p_e
+    if gb(t.pitch_max) > 0.0:
+        return w, t.pitch_max, float(_net_aero_pu(w, v_mps, t.pitch_max, p))
+    return w, brentq(gb, 0.0, t.pitch_max, xtol=1e-10), p_e
+
+
+def stack_state(p: SystemParams, p_ael_pu: float):
+    """Stack current (A), voltage (V) and hydrogen rate (kg/h) at electrolyzer power (pu)."""
+    e = p.electrolyzer
+    if p_ael_pu <= 0.0:
+        return 0.0, 0.0, 0.0
+    P = p_ael_pu * p.P_base
+    i = float(stack_current_for_power(e, P))
+    u = P / i
+    eta = float(faraday_efficiency(i / e.A_cell, e.ulleberg))
+    return i, u, float(h2_rate_kg_s(i, e.n_cells, eta)) * 3600.0
+
+
+def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
+                    x_droop: float | None = None) -> OperatingPoint:
+    """Steady operating point at ``wind_speed`` (m/s).
+
+    Parameters
+    ----------
+    p : SystemParams
+    wind_speed : float
+        Hub wind speed (m/s).
+    mode : {"auto", "N", "E"}
+        ``"auto"`` applies eqs. (9)-(10); ``"N"`` forces MPPT with the IPBC voltage control (no
+        intersection once the electrolyzer is full: the paper's case 3); ``"E"`` forces the droop.
+    x_droop : float, optional
+        Override of eq. (18)'s x.
+
+    Returns
+    -------
+    OperatingPoint
+    """
+    if mode not in ("auto", "N", "E"):
+        raise ValueError(f"mode must be 'auto', 'N' or 'E', got {mode!r}")
+    v = float(wind_speed)
+    if not np.isfinite(v) or v < 0.0:
+        raise ValueError(f"wind speed must be a finite number >= 0 m/s, got {wind_speed!r}")
+    nan = float("nan")
+    p_min, p_rated = ael_limits_pu(p)
+    mp = turbine_equilibrium(p, v)
+
+    def missing(m, reason, p_mppt=nan, w=nan):
+        return OperatingPoint(v, w, p_mppt, nan, nan, nan, nan, nan, nan, m, nan, nan, nan,
+                              False, False, reason)
+
+    if mp is None:
+        return missing("E", f"wind {v:g} m/s cannot drive the rotor up to the tracking curve")
+    w_mppt, b_mppt, p_mppt = mp
+    p_avail = float(ael_power_from_dfig_pu(p_mppt, p.losses))
+    if mode == "auto":
+        mode = "N" if p_min <= p_avail <= p_rated else "E"
+    k_dc = dc_per_ac(p.rectifier.form)
+    reasons = []
+    if mode == "N":
+        if p_avail > p_rated + 1e-12:
+            return missing("N", f"MPPT power {p_mppt:.3f} pu leaves {p_avail:.3f} pu for the AEL, "
+                           f"above its rating {p_rated:.3f} pu: the P-U curves are parallel and "
+                           "do not intersect (paper case 3)", p_mppt, w_mppt)
+        if p_avail < p_min:
+            return missing("N", f"MPPT power {p_mppt:.3f} pu leaves {p_avail:.3f} pu, below the "
+                           f"AEL minimum {p_min:.3f} pu", p_mppt, w_mppt)
+        w, beta, p_dfig, p_ael, u_ac = w_mppt, b_mppt, p_mppt, p_avail, 1.0
+    else:
+        p_ael = min(p_avail, p_rated) if p_avail >= p_min else 0.0
+        p_dfig = float(dfig_power_for_ael_pu(p_ael, p.losses)) if p_ael > 0 else 0.0
+        eq = turbine_equilibrium(p, v, p_dfig)
+        if eq is None:
+            return missing("E", f"wind {v:g} m/s cannot supply {p_dfig:.3f} pu", p_mppt, w_mppt)
+        w, beta, _ = eq
+        u_ac = float(droop_voltage_pu(p_dfig, p, p_ael if p_ael > 0 else 0.0, x_droop))
+        if p_ael == 0.0:
+            reasons.append("electrolyzer off: MPPT power below its minimum load")
+    i, u_stack, h2 = stack_state(p, p_ael)
+    duty = u_stack / (k_dc * u_ac * p.grid.U_rated) if p_ael > 0 else 0.0
+    g = p.grid
+    if u_ac > g.U_max / g.U_rated + 1e-12:
+        reasons.append(f"U_ac {u_ac:.4f} pu above U_max {g.U_max / g.U_rated:.4f} pu")
+    if u_ac < g.U_min / g.U_rated - 1e-12:
+        reasons.append(f"U_ac {u_ac:.4f} pu below U_min {g.U_min / g.U_rated:.4f} pu")
+    if p_ael > 0 and u_ac < g.U_rated / g.U_rated - 1e-9 and mode == "E":
+        reasons.append("E-mode point below U_rated (eq. 17 without loss compensation)")
+    if duty > p.buck.d_max:
+        reasons.append(f"duty {duty:.3f} above d_max {p.buck.d_max}")
+    within = not any(r.startswith(("U_ac", "duty")) for r in reasons)
+    return OperatingPoint(v, w, p_mppt, p_dfig, p_ael,
+                          float(chain_loss_pu(p_dfig, p.losses)) if p_ael > 0 else 0.0, u_ac,
+                          duty, beta, mode, h2, i, u_stack, True, within, "; ".join(reasons))
+
+
+def operating_points(p: SystemParams, wind_speeds, mode: str = "auto",
+                     x_droop: float | None = None):
+    """Operating points for several wind speeds as a pandas DataFrame (columns ``COLUMNS`` +
+    ``p_loss_pu, i_stack_A, u_stack_V, within_limits``)."""
+    import pandas as pd
+
+    rows = [operating_point(p, v, mode, x_droop).as_dict() for v in wind_speeds]
+    df = pd.DataFrame(rows)
+    extra = [c for c in df.columns if c not in COLUMNS]
+    return df[COLUMNS + extra]

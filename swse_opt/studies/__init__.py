@@ -1,0 +1,1 @@
+"""Studies built from the library: calibration, droop sweeps, case studies."""
