@@ -121,7 +121,8 @@ def test_per_group_with_equal_duties_matches_lumped():
     lum = bk.ipbc_model(BP, per_group=False)
     L_N = BP.L_phase / (BP.groups * BP.phases_per_group)
     for _ in range(5):
-        d, u_in, u_o, i_rect = rng.uniform(0.1, 0.9), rng.uniform(600, 750), rng.uniform(250, 320), rng.uniform(0, 3000)
+        d, u_in = rng.uniform(0.1, 0.9), rng.uniform(600, 750)
+        u_o, i_rect = rng.uniform(250, 320), rng.uniform(0, 3000)
         split = rng.uniform(500, 1500, BP.groups)  # unequal group currents
         pt = {"u_dc2": u_in, "u_stack": u_o, "i_rect": i_rect, "d": d, "i_L": split.sum()}
         pt |= {f"i_L{g + 1}": split[g] for g in range(4)} | {f"d_{g + 1}": d for g in range(4)}

@@ -237,7 +237,8 @@ def test_csv_extra_columns_and_blank_lines(tmp_path):
 @pytest.mark.parametrize(("text", "pattern"), [
     ("", r"bad\.csv: empty file"),
     ("t_s,v_mps\n", r"bad\.csv: needs at least 2 data rows, found 0"),
-    ("t_s,speed\n0,1\n1,2\n", r"bad\.csv: missing column 'v_mps'; found columns \['t_s', 'speed'\]"),
+    ("t_s,speed\n0,1\n1,2\n",
+     r"bad\.csv: missing column 'v_mps'; found columns \['t_s', 'speed'\]"),
     ("time,v_mps\n0,1\n1,2\n", r"missing column 't_s'"),
     ("t_s,v_mps\n0,1\n1,nan\n", r"bad\.csv: line 3 \(data row 2\): column 'v_mps': 'nan'"),
     ("t_s,v_mps\n0,1\n1,abc\n2,3\n", r"line 3 \(data row 2\): column 'v_mps': 'abc' is not"),

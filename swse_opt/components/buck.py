@@ -151,7 +151,8 @@ def ipbc_model(buck_params, per_group: bool = True, common_duty: bool = False,
         States ``u_dc2`` (V) and the inductor currents (A). Inputs: duties (-), ``i_rect`` (A,
         current into the input node), ``u_stack`` (V, unless ``load`` is given). Outputs:
         ``i_stack`` (A, total output current), ``i_in`` (A, ``sum d_k i_k``), ``p_in`` (W,
-        ``u_dc2 i_in``), ``p_out`` (W, ``u_stack i_stack``), ``d_eff``/``d_eff_<g>`` (-, limited duties, one per duty input).
+        ``u_dc2 i_in``), ``p_out`` (W, ``u_stack i_stack``), ``u_stack`` (V, only with
+        ``load``) and ``d_eff`` or ``d_eff_<g>`` (-, the limited duty of each duty input).
     """
     bp = buck_params
     sig = Signals()

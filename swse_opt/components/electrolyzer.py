@@ -190,21 +190,10 @@ def h2_rate_kg_s(I_A, n_cells, eta_F=1.0):
 
 
 def h2_rate_nm3_h(I_A, n_cells, eta_F=1.0):
-    """Hydrogen volume flow of a stack at normal conditions (0 degC, 1 atm, ideal gas).
+    """Hydrogen volume flow (Nm^3/h; 0 degC, 1 atm, ideal gas; 1 kg = 11.12 Nm^3).
 
-    Parameters
-    ----------
-    I_A : float, ndarray or casadi.SX
-        Stack current (A).
-    n_cells : int
-        Series cells.
-    eta_F : float, ndarray or casadi.SX, optional
-        Faraday efficiency (-).
-
-    Returns
-    -------
-    same type as input
-        H2 production (Nm^3/h); 1 kg = 11.12 Nm^3.
+    Parameters and types as :func:`h2_rate_kg_s`: stack current ``I_A`` (A), ``n_cells`` series
+    cells, Faraday efficiency ``eta_F`` (-).
     """
     return eta_F * n_cells * I_A / (2.0 * F) * V_M_NORMAL * 3600.0
 

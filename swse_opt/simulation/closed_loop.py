@@ -128,7 +128,7 @@ def control_model(p: SystemParams) -> Component:
         "u_ac_pu": dfig_on * u_ac, "f_hz": p.grid.f + 0 * w, "p_dfig_pu": p_dfig,
         "p_ael_pu": p_ael / p.P_base, "p_mech_pu": P_m / p.P_base, "p_mppt_pu": p_mppt,
         "p_loss_pu": dfig_on * chain_loss_pu(p_dfig, p.losses), "p_ref_pu": p_ref,
-        "h2_kg": h2, "u_dc2_V": u_dc2,
+        "h2_kg": h2, "u_dc2_V": u_dc2, "omega_pu": w,
     }
     for name, unit, label in (
             ("T_e", "N*m", "electromagnetic torque"), ("beta_ref", "deg", "pitch reference"),
@@ -137,7 +137,8 @@ def control_model(p: SystemParams) -> Component:
             ("p_dfig_pu", "pu", "DFIG power"), ("p_ael_pu", "pu", "electrolyzer power"),
             ("p_mech_pu", "pu", "aerodynamic power"), ("p_mppt_pu", "pu", "MPPT power"),
             ("p_loss_pu", "pu", "chain losses"), ("p_ref_pu", "pu", "MSC power reference"),
-            ("h2_kg", "kg", "hydrogen produced"), ("u_dc2_V", "V", "rectifier DC voltage")):
+            ("h2_kg", "kg", "hydrogen produced"), ("u_dc2_V", "V", "rectifier DC voltage"),
+            ("omega_pu", "pu", "generator speed")):
         sig.describe(name, unit, label)
     x = ("p_dfig", "p_rl", "x_pitch", "x_v", "x_i", "h2", "e_dfig")
     u = ("omega", "p_mppt", "P_m", "u_dc2", "i_stack", "u_stack", "p_ael", "mdot_h2",

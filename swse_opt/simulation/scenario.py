@@ -1,0 +1,168 @@
+"""Scenarios: wind, duration, switches and initial condition of a closed-loop run (TOML data).
+
+A scenario file (``models/scenarios/case1.toml`` ...) holds::
+
+    description = "..."
+    params = "paper-1p5mw"       # parameter set it runs on
+    t_end = 10.0                 # s
+    ramp_limit = false           # enforce eq. (8) on the MSC reference
+    mode_switching = true        # false blocks the central controller (case 3)
+    [wind]                       # kind = "steps" | "ramps" | "constant" | "stochastic" | "csv"
+    kind = "steps"
+    levels = [9.0, 11.0, 9.0]    # m/s
+    times = [3.0, 7.0]           # s
+    [initial]                    # optional
+    p_dfig_pu = 0.1              # start the DFIG power here (default: the steady state)
+    [paper]                      # optional: the paper's reported numbers, for comparison tables
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import ScenarioError, SwseError
+from ..params import _models_dir, resolve_model_file
+from ..wind import WindSeries, constant_wind, load_wind_csv, ramp_wind, step_wind, stochastic_wind
+
+__all__ = ["Scenario", "load_scenario", "list_scenarios"]
+
+_TOP = {"description", "params", "t_end", "ramp_limit", "mode_switching", "wind", "initial",
+        "paper"}
+_WIND = {
+    "steps": {"kind", "levels", "times", "dt"},
+    "ramps": {"kind", "levels", "times", "ramp_s", "dt"},
+    "constant": {"kind", "v", "dt"},
+    "stochastic": {"kind", "mean", "weibull_k", "weibull_c", "turbulence_class", "hub_height",
+                   "seed", "dt", "duration"},
+    "csv": {"kind", "file"},
+}
+_INITIAL = {"p_dfig_pu", "omega_pu", "v_wind"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A closed-loop run definition.
+
+    Attributes
+    ----------
+    name, description : str
+    params : str
+        Name or path of the parameter set it runs on.
+    t_end : float
+        Default duration (s).
+    ramp_limit, mode_switching : bool
+    wind : WindSeries
+    initial : dict
+        Optional ``p_dfig_pu`` / ``omega_pu`` overrides of the steady initial state.
+    paper : dict
+        The paper's reported values (free-form, for comparison tables).
+    """
+
+    name: str
+    description: str
+    params: str
+    t_end: float
+    ramp_limit: bool
+    mode_switching: bool
+    wind: WindSeries
+    initial: dict = field(default_factory=dict)
+    paper: dict = field(default_factory=dict)
+    source: str = ""
+
+    def with_wind(self, wind: WindSeries) -> Scenario:
+        """Copy with a measured wind series instead of the scenario's own."""
+        from dataclasses import replace
+
+        return replace(self, wind=wind)
+
+
+def list_scenarios() -> list[str]:
+    """Names of the built-in scenarios."""
+    return sorted(p.stem for p in (_models_dir() / "scenarios").glob("*.toml"))
+
+
+def _err(fname, where, msg):
+    return ScenarioError(f"{fname}: {where}: {msg}")
+
+
+def _build_wind(w: dict, fname: str, t_end: float, base_dir: Path) -> WindSeries:
+    kind = w.get("kind")
+    if kind not in _WIND:
+        raise _err(fname, "[wind] kind", f"{kind!r} is not one of {', '.join(_WIND)}")
+    unknown = set(w) - _WIND[kind]
+    if unknown:
+        raise _err(fname, f"[wind] {sorted(unknown)[0]}", f"unknown key for kind {kind!r}; "
+                   f"allowed: {', '.join(sorted(_WIND[kind]))}")
+    dt = float(w.get("dt", 0.01))
+    try:
+        if kind == "steps":
+            return step_wind(w["levels"], w["times"], t_end, dt_s=dt)
+        if kind == "ramps":
+            return ramp_wind(w["levels"], w["times"], w["ramp_s"], t_end, dt_s=dt)
+        if kind == "constant":
+            return constant_wind(w["v"], t_end)
+        if kind == "stochastic":
+            return stochastic_wind(
+                duration_s=float(w.get("duration", t_end)), dt_s=float(w.get("dt", 0.05)),
+                mean_mps=w.get("mean"), weibull_k=float(w.get("weibull_k", 2.0)),
+                weibull_c=w.get("weibull_c"),
+                turbulence_class=str(w.get("turbulence_class", "A")),
+                hub_height_m=float(w.get("hub_height", 80.0)), seed=int(w.get("seed", 0)))
+        path = Path(w["file"])
+        return load_wind_csv(path if path.is_absolute() else base_dir / path)
+    except KeyError as exc:
+        raise _err(fname, f"[wind] {exc.args[0]}", f"missing key for kind {kind!r}") from None
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, SwseError):
+            raise
+        raise _err(fname, "[wind]", str(exc)) from None
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario by built-in name (``"case1"`` ... ``"case5"``) or TOML path.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file and key on unknown/missing/mistyped entries.
+    """
+    try:
+        path = resolve_model_file(name_or_path, sub="scenarios", kind="scenario",
+                                  available=list_scenarios)
+    except SwseError as exc:
+        raise ScenarioError(str(exc)) from None
+    fname = path.name
+    try:
+        with open(path, "rb") as fh:
+            raw = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{fname}: not valid TOML: {exc}") from None
+    unknown = set(raw) - _TOP
+    if unknown:
+        raise _err(fname, sorted(unknown)[0], f"unknown key; allowed: {', '.join(sorted(_TOP))}")
+    for key in ("params", "t_end", "wind"):
+        if key not in raw:
+            raise _err(fname, key, "missing key")
+    t_end = raw["t_end"]
+    if isinstance(t_end, bool) or not isinstance(t_end, (int, float)) or t_end <= 0:
+        raise _err(fname, "t_end", f"must be a positive number of seconds, got {t_end!r}")
+    flags = {}
+    for key, default in (("ramp_limit", False), ("mode_switching", True)):
+        v = raw.get(key, default)
+        if not isinstance(v, bool):
+            raise _err(fname, key, f"must be true or false, got {v!r}")
+        flags[key] = v
+    initial = raw.get("initial", {})
+    bad = set(initial) - _INITIAL
+    if bad:
+        raise _err(fname, f"[initial] {sorted(bad)[0]}",
+                   f"unknown key; allowed: {', '.join(sorted(_INITIAL))}")
+    if not isinstance(raw["wind"], dict):
+        raise _err(fname, "[wind]", "must be a table")
+    wind = _build_wind(raw["wind"], fname, float(t_end), path.parent)
+    return Scenario(name=path.stem, description=str(raw.get("description", "")),
+                    params=str(raw["params"]), t_end=float(t_end), wind=wind,
+                    initial=dict(initial), paper=dict(raw.get("paper", {})), source=str(path),
+                    **flags)
