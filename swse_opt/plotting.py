@@ -1,0 +1,79 @@
+"""Matplotlib figures drawn from result objects only (no computation beyond the curves)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["plot_simulation", "plot_pu_curves"]
+
+
+def plot_simulation(res, fig=None):
+    """Paper-style panel of a :class:`SimulationResult`.
+
+    Rows: wind; P_m, P_MPPT, P_DFIG, P_AEL; omega; beta; U_ac; f; mode. Returns the figure.
+    """
+    s, t = res.signals, res.t_s
+    fig = fig or plt.figure(figsize=(8, 12))
+    axes = fig.subplots(7, 1, sharex=True)
+    axes[0].plot(t, s["v_wind_mps"])
+    axes[0].set_ylabel("v (m/s)")
+    for key, lab in (("p_mech_pu", "P_m"), ("p_mppt_pu", "P_MPPT"), ("p_dfig_pu", "P_DFIG"),
+                     ("p_ael_pu", "P_AEL")):
+        axes[1].plot(t, s[key], label=lab)
+    axes[1].set_ylabel("P (pu)")
+    axes[1].legend(fontsize=7, ncol=4)
+    axes[2].plot(t, s["omega_pu"])
+    axes[2].set_ylabel("omega (pu)")
+    axes[3].plot(t, s["beta"])
+    axes[3].set_ylabel("beta (deg)")
+    axes[4].plot(t, s["u_ac_pu"])
+    axes[4].set_ylabel("U_ac (pu)")
+    axes[5].plot(t, s["f_hz"])
+    axes[5].set_ylabel("f (Hz)")
+    axes[6].step(t, (res.mode == "E").astype(float), where="post")
+    axes[6].set_yticks([0, 1], ["N", "E"])
+    axes[6].set_ylabel("mode")
+    axes[6].set_xlabel("t (s)")
+    for e in res.events_of("trip"):
+        for ax in axes:
+            ax.axvline(e.t_s, color="r", lw=0.8, ls="--")
+    fig.suptitle(f"{res.scenario_name} on {res.params_name}")
+    fig.tight_layout()
+    return fig
+
+
+def plot_pu_curves(curves, fig=None):
+    """The two P-U panels of paper Fig. 5: (a) N-mode, (b) E-mode.
+
+    Parameters
+    ----------
+    curves : dict
+        From :func:`swse_opt.steady.pu_curves`.
+    """
+    fig = fig or plt.figure(figsize=(10, 4))
+    ax_n, ax_e = fig.subplots(1, 2, sharey=True)
+    u = curves["u_pu"]
+    for v, p_mppt, duty in zip(curves["wind"], curves["p_mppt"], curves["duty_n"], strict=True):
+        ax_n.axhline(p_mppt, color="k", ls="--", lw=0.8)
+        ax_n.plot(u, curves["ael_n"][v], label=f"AEL d={duty:.3f} ({v:g} m/s)")
+        ax_n.plot([1.0], [min(p_mppt, curves["ael_cap"])], "o", color="C3")
+    ax_n.set_title("(a) N-mode")
+    ax_n.set_xlabel("U_ac (pu)")
+    ax_n.set_ylabel("P (pu of DFIG rating)")
+    ax_n.legend(fontsize=7)
+    ax_e.plot(u, curves["ael_e"], label="AEL (capped at rating)")
+    for x, line in curves["droop"].items():
+        ax_e.plot(u, line, ls="--", label=f"droop x={x:g}")
+    for v, p_mppt in zip(curves["wind"], curves["p_mppt"], strict=True):
+        ax_e.axhline(p_mppt, color="k", ls=":", lw=0.8)
+    ax_e.axvline(curves["u_max"], color="r", lw=0.8)
+    ax_e.set_title("(b) E-mode")
+    ax_e.set_xlabel("U_ac (pu)")
+    ax_e.legend(fontsize=7)
+    ax_e.set_ylim(0, max(1.05, float(np.max(curves["p_mppt"])) * 1.1))
+    fig.tight_layout()
+    return fig
