@@ -6,8 +6,14 @@ rectifier and a 16-phase interleaved buck (the SWSE microgrid of Yang et al.). P
 the same declaration (``steady``, ``simulation``, ``scheduling``).
 """
 
-from .errors import (ParameterError, ScenarioError, SchedulerError, SimulationError, SwseError,
-                     WindDataError)
+from .errors import (
+                     ParameterError,
+                     ScenarioError,
+                     SchedulerError,
+                     SimulationError,
+                     SwseError,
+                     WindDataError,
+)
 from .params import SystemParams, list_param_sets, load_params
 from .simulation import SimulationResult, list_scenarios, load_scenario, simulate
 from .units import BaseValues

@@ -18,13 +18,12 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import root
 
+from ..components.losses import ael_power_from_dfig_pu
 from ..errors import SimulationError
 from ..params import SystemParams, load_params
-from ..steady.operating_point import operating_point
+from ..steady.operating_point import operating_point, stack_state
 from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, build_closed_loop
 from .result import SimulationResult
-from ..components.losses import ael_power_from_dfig_pu
-from ..steady.operating_point import stack_state
 from .scenario import Scenario, load_scenario
 from .supervisor import Supervisor, SupervisorInputs
 

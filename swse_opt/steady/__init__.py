@@ -2,8 +2,7 @@
 
 from .curves import ael_power_pu, pu_curves
 from .droop import droop_power_pu, droop_slope_pu, droop_slope_si, droop_voltage_pu
-from .modes import (ael_limits_pu, eq16_setpoint, mode_conditions, n_mode_allowed,
-                    ramp_limit_pu_s)
+from .modes import ael_limits_pu, eq16_setpoint, mode_conditions, n_mode_allowed, ramp_limit_pu_s
 from .operating_point import OperatingPoint, operating_point, operating_points, turbine_equilibrium
 
 __all__ = ["ael_power_pu", "pu_curves", "droop_power_pu", "droop_slope_pu", "droop_slope_si",

@@ -13,8 +13,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..components import turbine as wt
-from ..components.electrolyzer import (faraday_efficiency, h2_rate_kg_s,
-                                        stack_current_for_power)
+from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
 from ..components.losses import ael_power_from_dfig_pu, chain_loss_pu, dfig_power_for_ael_pu
 from ..components.rectifier import dc_per_ac
 from ..params import SystemParams

@@ -1,0 +1,180 @@
+"""Benchmark: paper case 5 (30 s) on the reduced closed loop.
+
+Measures
+
+(a) ``simulate(None, "case5")`` with the default fixed-step RK4 CasADi integrator (prebuilt
+    stepper; build time reported separately), median of 5 runs;
+(b) the same with ``method="cvodes"`` at tolerance 1e-10: the reference trajectory;
+(c) ``scipy.integrate.solve_ivp(method="Radau", rtol=1e-6, atol=1e-8)`` on the same equations
+    (states scaled by ``x_nominal``, exact CasADi Jacobian), one call per supervisory sample,
+    with the same Supervisor in the loop (a mirror of ``swse_opt.simulation.run.simulate``).
+
+Prints wall times, the ratio (c)/(a), the maximum pu trajectory difference of (a) and (c)
+against (b) over omega, p_dfig, u_dc2 and beta, and the mode-change events of every run.
+
+Run: ``python benchmarks/bench_simulation.py``.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from swse_opt import load_params
+from swse_opt.simulation import Stepper, build_closed_loop, initial_state, load_scenario, simulate
+from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
+from swse_opt.simulation.supervisor import Supervisor
+from swse_opt.steady.operating_point import operating_point
+
+CASE = "case5"
+N_RUNS = 5
+COMPARED = ("omega", "p_dfig", "u_dc2", "beta")
+TARGET_RK_S = 0.5
+TARGET_RATIO = 30.0
+TARGET_DIFF = 1e-4
+
+
+def _inputs_vector(v_wind, inp) -> np.ndarray:
+    vals = {"v_wind": v_wind, **vars(inp)}
+    return np.array([vals[k] for k in SUPERVISORY_INPUTS], dtype=float)
+
+
+def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8):
+    """Mirror of ``run.simulate`` with one ``solve_ivp(Radau)`` call per supervisory sample.
+
+    Returns (t, X, modes, events, wall_time_s).
+    """
+    comp = model.component
+    scale = np.array([model.x_nominal[n] for n in comp.x])
+    xs = ca.SX.sym("xs", len(comp.x))
+    ode = ca.substitute(comp.ode_vec, comp.xs, xs * scale) / scale
+    f_rhs = ca.Function("rhs", [xs, comp.us], [ode])
+    f_jac = ca.Function("rhs_jac", [xs, comp.us], [ca.jacobian(ode, xs)])
+    f_y = ca.Function("y", [comp.xs, comp.us], [comp.y_vec])
+
+    dt = p.supervisor.sample
+    n = int(round(sc.t_end / dt))
+    t = np.arange(n + 1) * dt
+    v = np.asarray(sc.wind.at(t), dtype=float)
+    sup = Supervisor(p, sc.ramp_limit, sc.mode_switching)
+    op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
+    x, inp0 = initial_state(model, p, float(v[0]), op0.mode, sc.initial)
+    sup.start(op0.mode, inp0.ael_on > 0, inp0.p_ael_ref)
+    X = np.empty((n + 1, len(comp.x)))
+    X[0] = x
+    modes = np.empty(n + 1, dtype="<U1")
+    modes[0] = sup.mode
+    yname = {k: i for i, k in enumerate(comp.y)}
+    i_p = comp.x.index("p_dfig")
+    t0 = time.perf_counter()
+    for k in range(n):
+        uk = _inputs_vector(v[k], sup.inputs)
+        udm = ca.DM(uk)
+
+        def rhs(_t, z, udm=udm):
+            return np.asarray(f_rhs(z, udm)).ravel()
+
+        def jac(_t, z, udm=udm):
+            return np.asarray(f_jac(z, udm))
+
+        sol = solve_ivp(rhs, (t[k], t[k + 1]), x / scale, method="Radau", rtol=rtol, atol=atol,
+                        jac=jac, t_eval=None, dense_output=False)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed at t = {t[k]:.3f} s: {sol.message}")
+        x = sol.y[:, -1] * scale
+        X[k + 1] = x
+        y = np.asarray(f_y(x, udm)).ravel()
+        meas = {"omega": y[yname["omega_pu"]], "p_dfig_pu": x[i_p],
+                "p_mppt_pu": y[yname["p_mppt_pu"]], "p_ael_pu": y[yname["p_ael_pu"]],
+                "u_ac_pu": y[yname["u_ac_pu"]]}
+        sup.update(t[k + 1], meas)
+        modes[k + 1] = sup.mode
+    wall = time.perf_counter() - t0
+    return t, X, modes, list(sup.events), wall
+
+
+def _max_diff_pu(signals, ref_signals, model) -> tuple[float, str]:
+    worst, where = 0.0, ""
+    for name in COMPARED:
+        d = float(np.max(np.abs(np.asarray(signals[name]) - np.asarray(ref_signals[name]))))
+        d /= model.x_nominal[name]
+        if d > worst:
+            worst, where = d, name
+    return worst, where
+
+
+def _mode_events(events):
+    return [(round(e.t_s, 6), e.detail.split(":")[0]) for e in events if e.kind == "mode"]
+
+
+def main() -> int:
+    sc = load_scenario(CASE)
+    p = load_params(sc.params)
+    dt = p.supervisor.sample
+    print(f"{CASE}: {sc.t_end:g} s on {p.name!r}, supervisory sample {dt * 1e3:g} ms, "
+          f"{int(round(sc.t_end / dt))} samples")
+
+    # (a) default fixed-step RK4
+    t0 = time.perf_counter()
+    model = build_closed_loop(p)
+    t_model = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    st_rk = Stepper.build(model, dt, method="rk")
+    t_build_rk = time.perf_counter() - t0
+    runs = [simulate(None, CASE, method="rk", stepper=st_rk) for _ in range(N_RUNS)]
+    wall_rk = statistics.median(r.wall_time_s for r in runs)
+    res_rk = runs[-1]
+
+    # (b) cvodes reference
+    t0 = time.perf_counter()
+    st_cv = Stepper.build(model, dt, method="cvodes", tol=1e-10)
+    t_build_cv = time.perf_counter() - t0
+    res_cv = simulate(None, CASE, method="cvodes", stepper=st_cv)
+    wall_cv = res_cv.wall_time_s
+
+    # (c) scipy Radau, same equations and supervisory loop
+    t_sp, X_sp, modes_sp, ev_sp, wall_sp = simulate_scipy(p, sc, model)
+    sig_sp = {n: X_sp[:, i] for i, n in enumerate(model.component.x)}
+
+    d_rk, w_rk = _max_diff_pu(res_rk.signals, res_cv.signals, model)
+    d_sp, w_sp = _max_diff_pu(sig_sp, res_cv.signals, model)
+    ratio = wall_sp / wall_rk
+
+    print()
+    print(f"model build                        : {t_model:8.3f} s")
+    print(f"stepper build  rk / cvodes         : {t_build_rk:8.3f} s / {t_build_cv:.3f} s")
+    print(f"(a) rk4 (casadi, median of {N_RUNS})      : {wall_rk:8.3f} s   "
+          f"(runs: {', '.join(f'{r.wall_time_s:.3f}' for r in runs)})")
+    print(f"(b) cvodes tol 1e-10 (reference)   : {wall_cv:8.3f} s")
+    print(f"(c) scipy solve_ivp Radau          : {wall_sp:8.3f} s")
+    print(f"ratio (c)/(a)                      : {ratio:8.1f}")
+    print(f"max |(a) - (b)| pu                 : {d_rk:8.2e}  (worst: {w_rk})")
+    print(f"max |(c) - (b)| pu                 : {d_sp:8.2e}  (worst: {w_sp})")
+
+    ev = {"(a) rk": _mode_events(res_rk.events), "(b) cvodes": _mode_events(res_cv.events),
+          "(c) radau": _mode_events(ev_sp)}
+    print()
+    print("mode-change events (t_s, change):")
+    for k, e in ev.items():
+        print(f"  {k:11s}: {e}")
+    agree = ev["(a) rk"] == ev["(b) cvodes"] == ev["(c) radau"]
+    modes_agree = bool(np.all(res_rk.mode == res_cv.mode) and np.all(modes_sp == res_cv.mode))
+    print(f"  events agree: {agree}; per-sample modes agree: {modes_agree}")
+
+    checks = {f"(a) <= {TARGET_RK_S} s": wall_rk <= TARGET_RK_S,
+              f"ratio >= {TARGET_RATIO:g}": ratio >= TARGET_RATIO,
+              f"max diff (a) <= {TARGET_DIFF:g}": d_rk <= TARGET_DIFF,
+              f"max diff (c) <= {TARGET_DIFF:g}": d_sp <= TARGET_DIFF,
+              "mode events agree": agree}
+    print()
+    for k, ok in checks.items():
+        print(f"  [{'PASS' if ok else 'MISS'}] {k}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,158 @@
+"""The paper's five case studies and the simulator's contracts."""
+
+import numpy as np
+import pytest
+
+from swse_opt import ScenarioError, SimulationError, load_scenario, simulate
+from swse_opt.simulation import Stepper, build_closed_loop
+from swse_opt.wind import constant_wind
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {k: simulate(None, f"case{k}") for k in range(1, 6)}
+
+
+def _at(res, t):
+    return int(np.argmin(np.abs(res.t_s - t)))
+
+
+def test_case1(runs):
+    r = runs[1]
+    s = r.signals
+    # P_AEL follows P_DFIG less the chain losses, every sample
+    np.testing.assert_allclose(s["p_ael_pu"], s["p_dfig_pu"] - s["p_loss_pu"], atol=0.01)
+    assert s["p_dfig_pu"][_at(r, 2.9)] == pytest.approx(0.48, abs=0.01)
+    assert s["p_ael_pu"][_at(r, 2.9)] == pytest.approx(0.40, abs=0.01)
+    for t_step in (3.0, 7.0):   # U_ac back within 2 % within 1 s of each step
+        late = (r.t_s >= t_step + 1.0) & (r.t_s < t_step + 3.0)
+        assert np.all(np.abs(s["u_ac_pu"][late] - 1.0) <= 0.02)
+    assert np.all(s["f_hz"] == 50.0)
+    assert not r.events_of("mode") and not r.tripped
+
+
+def test_case2(runs):
+    r = runs[2]
+    s = r.signals
+    # ramp-limited: not settled in the first 3 s
+    assert s["p_dfig_pu"][_at(r, 3.0)] < s["p_mppt_pu"][_at(r, 3.0)] - 0.05
+    assert np.max(np.abs(np.diff(s["p_dfig_pu"]) / np.diff(r.t_s))) <= 0.05 * 1.05
+    lim = [e.t_s for e in r.events if e.detail == "omega_max"]
+    assert lim and 3.0 < lim[0] < 7.0
+    assert np.max(s["omega_pu"]) <= 1.2 + 0.01 and np.max(s["beta"]) > 0.5  # pitch acts
+    assert np.all(np.abs(s["u_ac_pu"] - 1.0) <= 0.02)
+    assert not r.tripped
+
+
+def test_case3_overvoltage_trip(runs):
+    r = runs[3]
+    kinds = [(e.kind, e.detail) for e in r.events]
+    assert ("limit", "p_ael_rated") in kinds and ("trip", "overvoltage") in kinds
+    trip = r.events_of("trip")[0].t_s
+    assert trip > 3.0
+    before = r.t_s < trip
+    assert np.max(r.signals["p_ael_pu"]) <= 0.6 * 1.01
+    assert np.max(r.signals["u_ac_pu"][before]) > 1.1
+    assert not r.events_of("mode")
+
+
+def test_case4_modes(runs):
+    r = runs[4]
+    modes = r.events_of("mode")
+    assert [e.detail.split(":")[0] for e in modes] == ["N->E", "E->N"]
+    t_ne, t_en = modes[0].t_s, modes[1].t_s
+    assert 2.0 < t_ne < 5.0 and t_en > 5.0
+    inside = (r.t_s > t_ne + 0.5) & (r.t_s < t_en)
+    u = r.signals["u_ac_pu"][inside]
+    assert np.all(u >= 1.0) and np.all(u <= 1.1)
+    assert not r.tripped
+
+
+def test_case5_stochastic(runs, params60):
+    r = runs[5]
+    assert len(r.events_of("mode")) >= 3 and not r.tripped
+    u = r.signals["u_ac_pu"]
+    g = params60.grid
+    assert np.all(u <= g.U_max / g.U_rated) and np.all(u >= g.U_min / g.U_rated)
+    assert np.max(r.signals["p_ael_pu"]) <= 0.6 * 1.01
+    assert r.summary()["h2_kg"] > 0.05
+
+
+def test_hydrogen_is_integrated_faraday(runs):
+    """h2 state = time integral of the stack current through Faraday's law (trapezoid check)."""
+    r = runs[1]
+    i = sum(r.signals[f"i_L{k}"] for k in range(1, 5))
+    j = i / 1.2
+    eta = (j / 10) ** 2 / (250 + (j / 10) ** 2) * 0.98
+    rate = eta * 160 * i * 2.01588e-3 / (2 * 96485.33212)
+    h2 = np.concatenate([[0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(r.t_s))])
+    np.testing.assert_allclose(r.signals["h2_kg"], h2, rtol=1e-3, atol=1e-7)
+
+
+def test_flat_run_stays_flat(params):
+    from dataclasses import replace
+
+    sc = replace(load_scenario("case1"), wind=constant_wind(9.0, 5.0))
+    r = simulate(params, sc, t_end=5.0)
+    for key in ("omega_pu", "p_dfig_pu", "u_ac_pu", "p_ael_pu"):
+        assert np.ptp(r.signals[key]) < 1e-7, key
+
+
+@pytest.mark.slow
+def test_rk_matches_cvodes_reference():
+    r1 = simulate(None, "case4")
+    r2 = simulate(None, "case4", method="cvodes")
+    for key in ("omega_pu", "p_dfig_pu", "u_ac_pu", "p_ael_pu"):
+        assert np.max(np.abs(r1.signals[key] - r2.signals[key])) < 1e-4, key
+    assert [e.t_s for e in r1.events] == [e.t_s for e in r2.events]
+
+
+def test_to_pandas_columns(runs):
+    df = runs[4].to_pandas()
+    assert list(df.columns[:12]) == ["t_s", "v_wind_mps", "omega_pu", "beta_deg", "p_mech_pu",
+                                     "p_mppt_pu", "p_dfig_pu", "p_ael_pu", "u_ac_pu", "f_hz",
+                                     "mode", "h2_kg"]
+    assert set(df["mode"]) == {"N", "E"}
+    assert df["h2_kg"].is_monotonic_increasing
+
+
+def test_params_override_and_t_end(params60):
+    r = simulate(params60, "case1", t_end=4.0)
+    assert r.params_name == "paper-1p5mw-ael60" and r.t_s[-1] == pytest.approx(4.0)
+    with pytest.raises(ValueError, match="ends at"):
+        simulate(None, "case1", t_end=20.0)
+
+
+def test_integrator_failure_keeps_partial(params, monkeypatch):
+    st = Stepper.build(build_closed_loop(params), params.supervisor.sample)
+    calls = {"n": 0}
+    real = st.step
+
+    class Broken:
+        def __call__(self, x, u):
+            calls["n"] += 1
+            xn, y = real(x, u)
+            if calls["n"] > 50:
+                xn = np.asarray(xn).ravel()
+                xn[0] = np.nan
+            return xn, y
+
+    from dataclasses import replace
+    st2 = replace(st, step=Broken())
+    with pytest.raises(SimulationError) as exc:
+        simulate(params, "case1", stepper=st2)
+    assert exc.value.t_s == pytest.approx(0.51) and "omega" in exc.value.states
+    assert exc.value.partial is not None and exc.value.partial.t_s[-1] == pytest.approx(0.5)
+
+
+def test_bad_scenario(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('params = "paper-1p5mw"\nt_end = 5.0\nbogus = 1\n[wind]\nkind = "steps"\n'
+                 'levels = [9.0]\ntimes = []\n')
+    with pytest.raises(ScenarioError, match="s.toml: bogus"):
+        load_scenario(f)
+    f.write_text('params = "paper-1p5mw"\nt_end = 5.0\n[wind]\nkind = "gust"\n')
+    with pytest.raises(ScenarioError, match="kind"):
+        load_scenario(f)
+    with pytest.raises(ScenarioError, match="case1"):
+        load_scenario("nope")
