@@ -43,7 +43,7 @@ def _inputs_vector(v_wind, inp) -> np.ndarray:
     return np.array([vals[k] for k in SUPERVISORY_INPUTS], dtype=float)
 
 
-def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8):
+def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
     """Mirror of ``run.simulate`` with one ``solve_ivp(Radau)`` call per supervisory sample.
 
     Returns (t, X, modes, events, wall_time_s).
@@ -82,7 +82,7 @@ def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8):
             return np.asarray(f_jac(z, udm))
 
         sol = solve_ivp(rhs, (t[k], t[k + 1]), x / scale, method="Radau", rtol=rtol, atol=atol,
-                        jac=jac, t_eval=None, dense_output=False)
+                        jac=jac if exact_jacobian else None, t_eval=None, dense_output=False)
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed at t = {t[k]:.3f} s: {sol.message}")
         x = sol.y[:, -1] * scale
@@ -139,9 +139,13 @@ def main() -> int:
     # (c) scipy Radau, same equations and supervisory loop
     t_sp, X_sp, modes_sp, ev_sp, wall_sp = simulate_scipy(p, sc, model)
     sig_sp = {n: X_sp[:, i] for i, n in enumerate(model.component.x)}
+    # for information only: the same without the exact Jacobian (finite differences in scipy)
+    _, X_fd, _, ev_fd, wall_fd = simulate_scipy(p, sc, model, exact_jacobian=False)
+    sig_fd = {n: X_fd[:, i] for i, n in enumerate(model.component.x)}
 
     d_rk, w_rk = _max_diff_pu(res_rk.signals, res_cv.signals, model)
     d_sp, w_sp = _max_diff_pu(sig_sp, res_cv.signals, model)
+    d_fd, _ = _max_diff_pu(sig_fd, res_cv.signals, model)
     ratio = wall_sp / wall_rk
 
     print()
@@ -152,6 +156,9 @@ def main() -> int:
     print(f"(b) cvodes tol 1e-10 (reference)   : {wall_cv:8.3f} s")
     print(f"(c) scipy solve_ivp Radau          : {wall_sp:8.3f} s")
     print(f"ratio (c)/(a)                      : {ratio:8.1f}")
+    print(f"  info: Radau with finite-difference Jacobian: {wall_fd:.3f} s "
+          f"(ratio {wall_fd / wall_rk:.1f}, max diff {d_fd:.2e}, "
+          f"mode events agree: {_mode_events(ev_fd) == _mode_events(res_cv.events)})")
     print(f"max |(a) - (b)| pu                 : {d_rk:8.2e}  (worst: {w_rk})")
     print(f"max |(c) - (b)| pu                 : {d_sp:8.2e}  (worst: {w_sp})")
 

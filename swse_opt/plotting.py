@@ -68,7 +68,7 @@ def plot_pu_curves(curves, fig=None):
     ax_e.plot(u, curves["ael_e"], label="AEL (capped at rating)")
     for x, line in curves["droop"].items():
         ax_e.plot(u, line, ls="--", label=f"droop x={x:g}")
-    for v, p_mppt in zip(curves["wind"], curves["p_mppt"], strict=True):
+    for p_mppt in curves["p_mppt"]:
         ax_e.axhline(p_mppt, color="k", ls=":", lw=0.8)
     ax_e.axvline(curves["u_max"], color="r", lw=0.8)
     ax_e.set_title("(b) E-mode")

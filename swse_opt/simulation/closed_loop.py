@@ -8,7 +8,7 @@ Composed by signal name (:func:`swse_opt.system.compose`) from the foundation's 
   ``u_dc2``), ``ael`` (stack U-I, Faraday efficiency, H2 rate);
 * ``control`` (this module): the MSC as a power-controlled current source (first-order closed
   power loop ``tau_P``) whose reference is the ramp-limited MPPT power (N-mode, eq. 8) or the
-  P-U droop of eqs. (17)-(18) (E-mode); the pitch PI on overspeed with anti-windup; the IPBC
+  P-U droop of eqs. (17)-(18) (E-mode); the pitch PI on overspeed with back-calculation anti-windup; the IPBC
   N-mode ``u_dc2`` voltage PI (with the AEL-rating duty cap) and E-mode power-current PI with
   the selector of paper Fig. 7 and bumpless (back-calculation) transfer; the current-source-fed
   rectifier relations (``i_rect = P_dc/u_dc2``, ``U_ac = u_dc2 / dc_per_ac``); chain losses.
@@ -62,7 +62,7 @@ def control_model(p: SystemParams) -> Component:
     x_v = sig("x_v", "-", "IPBC voltage PI integrator (duty)")
     x_i = sig("x_i", "-", "IPBC current PI integrator (duty)")
     h2 = sig("h2", "kg", "hydrogen produced")
-    e_dfig = sig("e_dfig", "pu*s", "DFIG energy")
+    sig("e_dfig", "pu*s", "DFIG energy")
     # inputs from other components
     w = sig("omega", "pu", "generator speed")
     p_mppt = sig("p_mppt", "pu", "MPPT power at the measured speed")
@@ -106,6 +106,9 @@ def control_model(p: SystemParams) -> Component:
     e_w = w - t.omega_C
     beta_u = c.pitch_kp * e_w + x_p
     beta_ref = _clip(beta_u, t.pitch_min, t.pitch_max)
+    # back-calculation keeps beta_u just below fine pitch while omega < omega_C, so the pitch
+    # starts moving as the rotor approaches the limit: with the 10 deg/s rate limit this is what
+    # keeps a fast-accelerating (light) rotor from overshooting omega_C
     dx_p = c.pitch_ki * e_w + (beta_ref - beta_u) / T_AW
 
     # --- IPBC: voltage PI (N), power-current PI (E / off), selector, AEL-rating duty cap

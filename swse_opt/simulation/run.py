@@ -207,14 +207,20 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     sup = Supervisor(p, sc.ramp_limit, sc.mode_switching)
     op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
     x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
-    sup.start(op0.mode, inp0.ael_on > 0, inp0.p_ael_ref)
     X = np.empty((n + 1, len(comp.x)))
     Y = np.empty((n + 1, len(comp.y)))
     modes = np.empty(n + 1, dtype="<U1")
     X[0] = x
-    Y[0] = np.asarray(st.outputs(x, _inputs_vector(v[0], sup.inputs))).ravel()
-    modes[0] = sup.mode
+    Y[0] = np.asarray(st.outputs(x, _inputs_vector(v[0], inp0))).ravel()
     yname = {k: i for i, k in enumerate(comp.y)}
+
+    def measure(k):
+        return {"omega": Y[k, yname["omega_pu"]], "p_dfig_pu": Y[k, yname["p_dfig_pu"]],
+                "p_mppt_pu": Y[k, yname["p_mppt_pu"]], "p_ael_pu": Y[k, yname["p_ael_pu"]],
+                "u_ac_pu": Y[k, yname["u_ac_pu"]]}
+
+    sup.start(op0.mode, inp0.ael_on > 0, inp0.p_ael_ref, measure(0))
+    modes[0] = sup.mode
     bar = None
     if progress:
         from tqdm import tqdm
@@ -235,10 +241,7 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
         x = xn
         X[k + 1] = x
         Y[k + 1] = np.asarray(yn).ravel()
-        meas = {"omega": Y[k + 1, yname["omega_pu"]], "p_dfig_pu": x[comp.x.index("p_dfig")],
-                "p_mppt_pu": Y[k + 1, yname["p_mppt_pu"]],
-                "p_ael_pu": Y[k + 1, yname["p_ael_pu"]], "u_ac_pu": Y[k + 1, yname["u_ac_pu"]]}
-        sup.update(t[k + 1], meas)
+        sup.update(t[k + 1], measure(k + 1))
         modes[k + 1] = sup.mode
         if bar is not None and k % 100 == 0:
             bar.update(min(100, n - k))

@@ -50,8 +50,14 @@ class Supervisor:
     _prev_p_dfig: float | None = None
     _flags: dict = field(default_factory=dict)
 
-    def start(self, mode: str, ael_on: bool, p_ael_pu: float) -> None:
-        """Set the initial mode and references (no events)."""
+    def start(self, mode: str, ael_on: bool, p_ael_pu: float, meas: dict | None = None) -> None:
+        """Set the initial mode and references; limits already active in the initial
+        measurement ``meas`` are armed silently (no events at t = 0)."""
+        if meas is not None:
+            w_c, p_rated = self.p.turbine.omega_C, ael_limits_pu(self.p)[1]
+            self._flags = {"omega": meas["omega"] >= w_c * (1 - 2e-3),
+                           "ael_rated": meas["p_ael_pu"] >= p_rated * (1 - 1e-3),
+                           "u_max": meas["u_ac_pu"] > self.p.grid.U_max / self.p.grid.U_rated}
         self.mode = mode
         self.inputs.mode_e = 1.0 if mode == "E" else 0.0
         self.inputs.ael_on = 1.0 if ael_on else 0.0
@@ -61,11 +67,14 @@ class Supervisor:
     def _event(self, t, kind, detail):
         self.events.append(Event(round(float(t), 9), kind, detail))
 
-    def _edge(self, t, key, active, detail):
-        """Log a ``limit`` event on the rising edge of ``active``."""
+    def _edge(self, t, key, active, clear, detail):
+        """Log a ``limit`` event when ``active`` becomes true; re-arm only once ``clear`` holds
+        (a hysteresis band, so a signal hovering at its limit logs one event)."""
         if active and not self._flags.get(key, False):
             self._event(t, "limit", detail)
-        self._flags[key] = active
+            self._flags[key] = True
+        elif clear:
+            self._flags[key] = False
 
     def update(self, t: float, meas: dict) -> SupervisorInputs:
         """Evaluate protection and mode logic at sample time ``t`` (s).
@@ -90,9 +99,13 @@ class Supervisor:
         if meas["omega"] > pr.omega_trip:
             return self._trip(t, "overspeed")
         p_min, p_rated = ael_limits_pu(p)
-        self._edge(t, "omega", meas["omega"] >= p.turbine.omega_C - 1e-3, "omega_max")
-        self._edge(t, "ael_rated", meas["p_ael_pu"] >= p_rated * (1 - 1e-3), "p_ael_rated")
-        self._edge(t, "u_max", meas["u_ac_pu"] > p.grid.U_max / p.grid.U_rated, "u_ac_max")
+        w_c, u_max = p.turbine.omega_C, p.grid.U_max / p.grid.U_rated
+        self._edge(t, "omega", meas["omega"] >= w_c * (1 - 2e-3), meas["omega"] < 0.98 * w_c,
+                   "omega_max")
+        self._edge(t, "ael_rated", meas["p_ael_pu"] >= p_rated * (1 - 1e-3),
+                   meas["p_ael_pu"] < 0.98 * p_rated, "p_ael_rated")
+        self._edge(t, "u_max", meas["u_ac_pu"] > u_max, meas["u_ac_pu"] < u_max - 0.01,
+                   "u_ac_max")
         # ---- mode logic (Fig. 8)
         dp = 0.0 if self._prev_p_dfig is None else (meas["p_dfig_pu"] - self._prev_p_dfig) / dt
         self._prev_p_dfig = meas["p_dfig_pu"]
