@@ -27,7 +27,13 @@ from scipy.integrate import solve_ivp
 from swse_opt import load_params
 from swse_opt.simulation import Stepper, build_closed_loop, initial_state, load_scenario, simulate
 from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
-from swse_opt.simulation.supervisor import Supervisor
+from swse_opt.simulation.supervisor import (
+    MEASURED,
+    SUP_STATES,
+    decode_events,
+    initial_supervisor_state,
+    supervisor_function,
+)
 from swse_opt.steady.operating_point import operating_point
 
 CASE = "case5"
@@ -60,20 +66,24 @@ def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
     n = int(round(sc.t_end / dt))
     t = np.arange(n + 1) * dt
     v = np.asarray(sc.wind.at(t), dtype=float)
-    sup = Supervisor(p, sc.ramp_limit, sc.mode_switching)
+    sup = supervisor_function(p)       # the same central controller the library runs
+    flags = ca.DM([1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0])
     op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
     x, inp0 = initial_state(model, p, float(v[0]), op0.mode, sc.initial)
-    sup.start(op0.mode, inp0.ael_on > 0, inp0.p_ael_ref)
-    X = np.empty((n + 1, len(comp.x)))
-    X[0] = x
-    modes = np.empty(n + 1, dtype="<U1")
-    modes[0] = sup.mode
     yname = {k: i for i, k in enumerate(comp.y)}
-    i_p = comp.x.index("p_dfig")
+    y0 = np.asarray(f_y(x, _inputs_vector(v[0], inp0))).ravel()
+    s_sup = initial_supervisor_state(p, op0.mode, inp0.ael_on > 0, inp0.p_ael_ref,
+                                     {k: y0[yname[k]] for k in MEASURED})
+    si = {k: i for i, k in enumerate(SUP_STATES)}
+    X = np.empty((n + 1, len(comp.x)))
+    S = np.empty((n + 1, len(SUP_STATES)))
+    X[0], S[0] = x, s_sup
     t0 = time.perf_counter()
     for k in range(n):
-        uk = _inputs_vector(v[k], sup.inputs)
-        udm = ca.DM(uk)
+        vals = {"v_wind": v[k], "mode_e": s_sup[si["mode_e"]], "ael_on": s_sup[si["ael_on"]],
+                "dfig_on": s_sup[si["dfig_on"]], "ramp_on": float(flags[0]),
+                "p_ael_ref": s_sup[si["p_ael_ref"]]}
+        udm = ca.DM([vals[n_] for n_ in SUPERVISORY_INPUTS])
 
         def rhs(_t, z, udm=udm):
             return np.asarray(f_rhs(z, udm)).ravel()
@@ -88,13 +98,11 @@ def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
         x = sol.y[:, -1] * scale
         X[k + 1] = x
         y = np.asarray(f_y(x, udm)).ravel()
-        meas = {"omega": y[yname["omega_pu"]], "p_dfig_pu": x[i_p],
-                "p_mppt_pu": y[yname["p_mppt_pu"]], "p_ael_pu": y[yname["p_ael_pu"]],
-                "u_ac_pu": y[yname["u_ac_pu"]]}
-        sup.update(t[k + 1], meas)
-        modes[k + 1] = sup.mode
+        s_sup = np.asarray(sup(s_sup, [y[yname[m]] for m in MEASURED], t[k + 1], flags)).ravel()
+        S[k + 1] = s_sup
     wall = time.perf_counter() - t0
-    return t, X, modes, list(sup.events), wall
+    modes = np.where(S[:, si["mode_e"]] > 0.5, "E", "N")
+    return t, X, modes, decode_events(t, S), wall
 
 
 def _max_diff_pu(signals, ref_signals, model) -> tuple[float, str]:

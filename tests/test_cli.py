@@ -26,7 +26,7 @@ def test_curves_case3_reason(capsys):
     (["curves", "--wind", "9,x"], "malformed wind list"),
     (["simulate", "--case", "7"], "--case must be 1..5"),
     (["simulate", "--scenario", "nope"], "unknown scenario"),
-    (["simulate", "--case", "1", "--t-end", "50"], "ends at"),
+    (["simulate", "--case", "1", "--t-end", "-1"], "--t-end must be positive"),
     (["simulate", "--case", "1", "--wind", "/no/such.csv"], "such.csv"),
 ])
 def test_errors_are_one_line(argv, text, capsys):

@@ -119,30 +119,41 @@ def test_to_pandas_columns(runs):
 def test_params_override_and_t_end(params60):
     r = simulate(params60, "case1", t_end=4.0)
     assert r.params_name == "paper-1p5mw-ael60" and r.t_s[-1] == pytest.approx(4.0)
-    with pytest.raises(ValueError, match="ends at"):
-        simulate(None, "case1", t_end=20.0)
+    long = simulate(None, "case1", t_end=12.0)   # step wind: holds its last level
+    assert long.t_s[-1] == pytest.approx(12.0) and long.signals["v_wind_mps"][-1] == 9.0
+    short5 = load_scenario("case5").wind
+    longer = load_scenario("case5").wind_for(60.0)
+    assert longer.covers(60.0)
+    np.testing.assert_allclose(longer.at(short5.t_s), short5.v_mps, atol=1e-12)
 
 
-def test_integrator_failure_keeps_partial(params, monkeypatch):
-    st = Stepper.build(build_closed_loop(params), params.supervisor.sample)
-    calls = {"n": 0}
-    real = st.step
+def test_measured_wind_must_cover(tmp_path):
+    from swse_opt.wind import load_wind_csv
 
-    class Broken:
-        def __call__(self, x, u):
-            calls["n"] += 1
-            xn, y = real(x, u)
-            if calls["n"] > 50:
-                xn = np.asarray(xn).ravel()
-                xn[0] = np.nan
-            return xn, y
+    f = tmp_path / "w.csv"
+    f.write_text("t_s,v_mps\n0,9\n5,10\n")
+    sc = load_scenario("case1").with_wind(load_wind_csv(f))
+    with pytest.raises(ValueError, match="ends at 5 s"):
+        simulate(None, sc, t_end=8.0)
 
+
+def test_integrator_failure_keeps_partial(params):
+    """A state turning non-finite at 0.51 s (injected into the sample map) raises
+    SimulationError naming time and state, with the result up to 0.50 s kept."""
     from dataclasses import replace
-    st2 = replace(st, step=Broken())
+
+    import casadi as ca
+
+    st = Stepper.build(build_closed_loop(params), params.supervisor.sample)
+    z, t, v, fl = st.loop.mx_in()
+    zn, y = st.loop(z, t, v, fl)
+    bad = ca.Function("bad", [z, t, v, fl],
+                      [ca.vertcat(ca.if_else(t > 0.505, np.nan, zn[0]), zn[1:]), y])
     with pytest.raises(SimulationError) as exc:
-        simulate(params, "case1", stepper=st2)
+        simulate(params, "case1", stepper=replace(st, loop=bad))
     assert exc.value.t_s == pytest.approx(0.51) and "omega" in exc.value.states
     assert exc.value.partial is not None and exc.value.partial.t_s[-1] == pytest.approx(0.5)
+    assert not exc.value.partial.success
 
 
 def test_bad_scenario(tmp_path):

@@ -417,9 +417,103 @@ class Scheduler:
         -------
         ScheduleResult
         """
-        from .runner import run_schedule
+        return _run(self, wind, forecast, t_end, omega0, progress, bound, ael_on0)
 
-        return run_schedule(self, wind, forecast, t_end, omega0, progress, bound, ael_on0)
+
+def _wind_samples(wind, dt: float, t_end, n_extra: int):
+    """True wind at t_k = t0 + k dt (k < T + n_extra, end value held) and the step count T."""
+    if hasattr(wind, "t_s") and hasattr(wind, "at"):
+        t0 = float(wind.t_s[0])
+        span = (float(wind.t_s[-1]) if t_end is None else float(t_end)) - t0
+        n = int(math.floor(span / dt + 1e-9))
+        v = np.asarray(wind.at(t0 + dt * np.arange(n + n_extra)), dtype=float)
+    else:
+        arr = np.asarray(wind, dtype=float)
+        if arr.ndim != 1 or arr.size < 1:
+            raise SchedulerError(f"wind must be a WindSeries or a 1-D array, got shape {arr.shape}")
+        if (bad := np.flatnonzero(~np.isfinite(arr) | (arr < 0))).size:
+            raise SchedulerError(f"wind entry {int(bad[0])} is {arr[bad[0]]!r}: speeds must be "
+                                 "finite and >= 0 m/s")
+        t0 = 0.0
+        n = arr.size if t_end is None else int(math.floor(float(t_end) / dt + 1e-9))
+        v = perfect_forecast(arr, 0, n + n_extra)
+    if n < 1:
+        raise SchedulerError(f"the wind series is shorter than one step of {dt} s")
+    return t0, n, v
+
+
+def _forecaster(forecast, v_true, n_steps: int, n_h: int):
+    if isinstance(forecast, str):
+        if forecast == "perfect":
+            return lambda k: v_true[k:k + n_h]
+        if forecast == "persistence":
+            return lambda k: persistence_forecast(v_true, k, n_h)
+        raise SchedulerError(f"forecast = {forecast!r} is not 'perfect', 'persistence' or an array")
+    arr = np.asarray(forecast, dtype=float)
+    if arr.ndim == 2:
+        if arr.shape[0] < n_steps:
+            raise SchedulerError(f"forecast array has {arr.shape[0]} rows, fewer than the "
+                                 f"{n_steps} steps")
+        return lambda k: arr[k]
+    if arr.ndim == 1:
+        if arr.size < n_steps:
+            raise SchedulerError(f"forecast series has {arr.size} entries, fewer than the "
+                                 f"{n_steps} steps")
+        return lambda k: perfect_forecast(arr, k, n_h)
+    raise SchedulerError(f"forecast array must be 1-D or 2-D, got shape {arr.shape}")
+
+
+def _run(sched: Scheduler, wind, forecast, t_end, omega0, progress, bound, ael_on0):
+    from tqdm.auto import tqdm
+
+    from ..steady.operating_point import turbine_equilibrium
+    from .plant import ScheduleResult, SchedulingPlant
+    from .problem import h2_rate_kg_s_of_pu
+
+    p, dt, n_h = sched.params, sched.dt_s, sched.n_horizon
+    t0, n, v = _wind_samples(wind, dt, t_end, n_h + 1)
+    fc_of = _forecaster(forecast, v, n, n_h)
+    if omega0 is None:
+        eq = turbine_equilibrium(p, float(v[0])) if v[0] > 0 else None
+        omega0 = eq[0] if eq is not None else p.turbine.omega_B
+    omega0 = float(omega0)
+    p_prev = 0.0
+    if ael_on0:
+        p_prev = float(min(max(available_at_speed_pu(p, omega0), sched.limits.p_min_pu),
+                           sched.limits.p_max_pu))
+    on_prev = bool(ael_on0)
+    p0, on0 = p_prev, on_prev
+    plant = SchedulingPlant(p, dt, omega0)
+    sched.reset()
+    cols = {k: [] for k in ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu",
+                            "omega_end_pu", "beta_deg", "ael_on", "curtailed_pu_s",
+                            "pitch_rate_ok", "status", "message", "solve_time_s", "mode")}
+    for k in tqdm(range(n), disable=not progress, desc=sched.name, leave=False):
+        t = t0 + k * dt
+        state = PlantState(t, plant.omega_pu, p_prev, on_prev, float(v[k]))
+        sp = sched.step(state, fc_of(k))
+        w_start = plant.omega_pu
+        smp = plant.step(sp.p_ael_ref_pu, sp.ael_on, float(v[k]), sp.beta_ref_deg)
+        for key, val in (("t_s", t), ("v_wind_mps", v[k]), ("p_ael_pu", sp.p_ael_ref_pu),
+                         ("p_dfig_pu", smp.p_dfig_pu), ("omega_pu", w_start),
+                         ("omega_end_pu", smp.omega_pu), ("beta_deg", smp.beta_deg),
+                         ("ael_on", sp.ael_on), ("curtailed_pu_s", smp.curtailed_pu_s),
+                         ("pitch_rate_ok", smp.pitch_rate_ok), ("status", sp.status),
+                         ("message", sp.message), ("solve_time_s", sp.solve_time_s),
+                         ("mode", sp.mode)):
+            cols[key].append(val)
+        p_prev, on_prev = sp.p_ael_ref_pu, sp.ael_on
+    pa = np.asarray(cols["p_ael_pu"], dtype=float)
+    on = np.asarray(cols["ael_on"], dtype=bool)
+    rate = np.where(on, h2_rate_kg_s_of_pu(p, np.where(on, pa, 0.0)), 0.0)
+    cols["h2_kg"] = np.cumsum(rate * dt)
+    res_bound = None
+    if bound:
+        from .bound import clairvoyant_bound
+
+        res_bound = clairvoyant_bound(p, v[:n], dt, omega0_pu=omega0, p0_pu=p0, on0=on0,
+                                      limits=sched.limits)
+    return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound)
 
 
 def _positive(name: str, value) -> float:

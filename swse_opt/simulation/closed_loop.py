@@ -24,7 +24,7 @@ An electrolyzer that is switched off is brought to zero current by the current c
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 
@@ -40,7 +40,7 @@ from ..steady.droop import droop_power_pu
 from ..steady.modes import ramp_limit_pu_s
 from ..system import compose
 
-__all__ = ["ClosedLoopModel", "build_closed_loop", "SUPERVISORY_INPUTS"]
+__all__ = ["ClosedLoopModel", "build_closed_loop", "SUPERVISORY_INPUTS", "PlantInputs"]
 
 SUPERVISORY_INPUTS = ("v_wind", "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref")
 T_AW = 0.05      # s, anti-windup back-calculation time constant of every PI
@@ -149,6 +149,17 @@ def control_model(p: SystemParams) -> Component:
     return Component.build("control", sig, x=x, u=u, ode=ode, y=y)
 
 
+@dataclass
+class PlantInputs:
+    """Values of the piecewise-constant supervisory inputs (other than the wind)."""
+
+    mode_e: float = 0.0
+    ael_on: float = 1.0
+    dfig_on: float = 1.0
+    ramp_on: float = 0.0
+    p_ael_ref: float = 0.0
+
+
 @dataclass(frozen=True)
 class ClosedLoopModel:
     """The composed closed loop and its numeric functions.
@@ -161,11 +172,14 @@ class ClosedLoopModel:
         ``(t, x, u, z) -> (ode, alg, y)``.
     x_nominal : dict
         Scale of every state (for tolerances and scaled integration).
+    params : SystemParams
+        The parameter set it was built from.
     """
 
     component: Component
     f: ca.Function
     x_nominal: dict
+    params: SystemParams = field(repr=False, default=None)
 
     @property
     def x(self):
@@ -196,4 +210,5 @@ def build_closed_loop(p: SystemParams) -> ClosedLoopModel:
     for n in comp.x:
         nominal[n] = (U_b if n == "u_dc2" else I_g if n.startswith("i_L")
                       else 10.0 if n in ("beta", "x_pitch") else 1.0)
-    return ClosedLoopModel(component=comp, f=comp.function("swse_reduced"), x_nominal=nominal)
+    return ClosedLoopModel(component=comp, f=comp.function("swse_reduced"), x_nominal=nominal,
+                           params=p)

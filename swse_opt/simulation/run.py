@@ -1,12 +1,14 @@
 """Closed-loop simulation: CasADi integration between supervisory samples.
 
 Structure (chosen by measurement, ``benchmarks/bench_simulation.py``): the reduced closed loop is
-one SX ODE; one supervisory sample (default 10 ms) is one call of a CasADi ``integrator`` built
-once — by default the fixed-step ``"rk"`` plugin (RK4, 1 ms substeps) expanded to SX, which
-agrees with a tight-tolerance ``"cvodes"`` reference to ~1e-6 pu and is several times faster than
-calling cvodes per sample; ``method="cvodes"`` is available for verification. The mode logic,
-protection and events run in Python at the sample boundaries, so every discontinuity falls on a
-sample boundary.
+one SX ODE; one supervisory sample (default 10 ms) is a CasADi ``integrator`` built once — by
+default the fixed-step ``"rk"`` plugin (RK4, 1 ms substeps) expanded to SX, which agrees with a
+tight-tolerance ``"cvodes"`` reference to ~1e-5 pu; ``method="cvodes"`` is available for
+verification. The central controller and protection are a discrete-time CasADi function
+(:mod:`swse_opt.simulation.supervisor`) evaluated at the end of every sample, so plant and
+supervisor form one sample map that runs ``chunk`` samples per ``mapaccum`` call: the Python loop
+is per chunk, not per sample (a per-sample Python loop measured 3x slower). Every mode change,
+limiter switch and trip falls on a sample boundary.
 """
 
 from __future__ import annotations
@@ -22,10 +24,16 @@ from ..components.losses import ael_power_from_dfig_pu
 from ..errors import SimulationError
 from ..params import SystemParams, load_params
 from ..steady.operating_point import operating_point, stack_state
-from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, build_closed_loop
+from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, PlantInputs, build_closed_loop
 from .result import SimulationResult
 from .scenario import Scenario, load_scenario
-from .supervisor import Supervisor, SupervisorInputs
+from .supervisor import (
+    MEASURED,
+    SUP_STATES,
+    decode_events,
+    initial_supervisor_state,
+    supervisor_function,
+)
 
 __all__ = ["simulate", "Stepper", "initial_state"]
 
@@ -43,6 +51,10 @@ class Stepper:
         ``(x, u) -> (x_next, y_next)`` over ``dt`` seconds.
     outputs : casadi.Function
         ``(x, u) -> y``.
+    loop : casadi.Function
+        ``(z, t, v, flags) -> (z_next, y)``: one sample of plant + supervisor, ``z = [x; s]``
+        (:data:`swse_opt.simulation.supervisor.SUP_STATES`), ``t`` the time at the end of the
+        sample (s), ``v`` the wind over it (m/s), ``flags = [ramp_on, switching]``.
     dt : float
         Sample period (s).
     """
@@ -50,6 +62,7 @@ class Stepper:
     model: ClosedLoopModel
     step: ca.Function
     outputs: ca.Function
+    loop: ca.Function
     dt: float
 
     @classmethod
@@ -86,16 +99,52 @@ class Stepper:
         step = ca.Function("step", [xk, uk], [xf, yfun(xf, uk)], ["x", "u"], ["x_next", "y"])
         if method == "rk":
             step = step.expand()
-        return cls(model=model, step=step, outputs=yfun, dt=dt)
+        return cls(model=model, step=step, outputs=yfun, loop=_loop_function(model, step),
+                   dt=dt)
+
+    def run(self, z0: np.ndarray, t_next: np.ndarray, v: np.ndarray, flags) -> tuple:
+        """Advance ``len(t_next)`` samples in one ``mapaccum`` call.
+
+        Returns
+        -------
+        (Z, Y) : arrays (samples x nz), (samples x ny) at the sample ends.
+        """
+        n = len(t_next)
+        F = self.loop.mapaccum(n)
+        fl = np.repeat(np.asarray(flags, float).reshape(2, 1), n, axis=1)
+        Z, Y = F(z0, np.asarray(t_next, float).reshape(1, n), np.asarray(v, float).reshape(1, n),
+                 fl)
+        return np.asarray(Z).T, np.asarray(Y).T
 
 
-def _inputs_vector(v_wind: float, inp: SupervisorInputs) -> np.ndarray:
+def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
+    comp = model.component
+    p = model.params
+    sup = supervisor_function(p)
+    nx, ns = len(comp.x), len(SUP_STATES)
+    is_sx = step.is_a("SXFunction")
+    sym = ca.SX.sym if is_sx else ca.MX.sym
+    z, t, v, fl = sym("z", nx + ns), sym("t"), sym("v"), sym("flags", 2)
+    x, s = z[:nx], z[nx:]
+    si = {k: s[i] for i, k in enumerate(SUP_STATES)}
+    vals = {"v_wind": v, "mode_e": si["mode_e"], "ael_on": si["ael_on"],
+            "dfig_on": si["dfig_on"], "ramp_on": fl[0], "p_ael_ref": si["p_ael_ref"]}
+    u = ca.vertcat(*[vals[k] for k in SUPERVISORY_INPUTS])
+    x_next, y = step(x, u)
+    yi = {k: i for i, k in enumerate(comp.y)}
+    meas = ca.vertcat(*[y[yi[k]] for k in MEASURED])
+    s_next = sup(s, meas, t, fl)
+    return ca.Function("loop", [z, t, v, fl], [ca.vertcat(x_next, s_next), y],
+                       ["z", "t", "v", "flags"], ["z_next", "y"])
+
+
+def _inputs_vector(v_wind: float, inp: PlantInputs) -> np.ndarray:
     vals = {"v_wind": v_wind, **vars(inp)}
     return np.array([vals[k] for k in SUPERVISORY_INPUTS], dtype=float)
 
 
 def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: str,
-                  overrides: dict | None = None) -> tuple[np.ndarray, SupervisorInputs]:
+                  overrides: dict | None = None) -> tuple[np.ndarray, PlantInputs]:
     """Steady initial state at ``v_wind`` (m/s) in ``mode``.
 
     The guess comes from :func:`swse_opt.steady.operating_point`; the states not held by
@@ -127,7 +176,7 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     if overrides:
         held |= {"omega", "omega_t", "omega_g", "theta_tw", "p_dfig", "p_rl", "beta", "x_pitch"}
     free = np.array([i for i, n in enumerate(comp.x) if n not in held])
-    inp = SupervisorInputs(mode_e=1.0 if mode == "E" else 0.0,
+    inp = PlantInputs(mode_e=1.0 if mode == "E" else 0.0,
                            ael_on=1.0 if op.p_ael_pu > 0 else 0.0, p_ael_ref=p_ael)
     u = _inputs_vector(v_wind, inp)
     ode = ca.substitute(comp.ode_vec, comp.us, ca.DM(u))
@@ -159,8 +208,8 @@ def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:
 
 
 def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = None,
-             method: str = "rk", progress: bool = False, stepper: Stepper | None = None
-             ) -> SimulationResult:
+             method: str = "rk", progress: bool = False, stepper: Stepper | None = None,
+             chunk: int = 500) -> SimulationResult:
     """Run a closed-loop simulation.
 
     Parameters
@@ -179,6 +228,8 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
         Show a tqdm progress bar.
     stepper : Stepper, optional
         A prebuilt stepper for this parameter set (reuse across runs to skip the build).
+    chunk : int
+        Samples per ``mapaccum`` call (progress and failure checks happen between chunks).
 
     Returns
     -------
@@ -195,67 +246,67 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     t_end = sc.t_end if t_end is None else float(t_end)
     if t_end <= 0:
         raise ValueError(f"t_end must be positive, got {t_end}")
-    if not sc.wind.covers(t_end):
-        raise ValueError(f"the wind of scenario {sc.name!r} ends at {sc.wind.t_s[-1]:g} s, "
+    wind = sc.wind_for(t_end)
+    if not wind.covers(t_end):
+        raise ValueError(f"the wind of scenario {sc.name!r} ends at {wind.t_s[-1]:g} s, "
                          f"before t_end = {t_end:g} s")
     dt = p.supervisor.sample
     st = stepper or Stepper.build(build_closed_loop(p), dt, method)
     comp = st.model.component
     n = int(round(t_end / dt))
     t = np.arange(n + 1) * dt
-    v = np.asarray(sc.wind.at(t), dtype=float)
-    sup = Supervisor(p, sc.ramp_limit, sc.mode_switching)
+    v = np.asarray(wind.at(t), dtype=float)
     op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
     x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
-    X = np.empty((n + 1, len(comp.x)))
+    nx = len(comp.x)
+    X = np.empty((n + 1, nx))
+    S = np.empty((n + 1, len(SUP_STATES)))
     Y = np.empty((n + 1, len(comp.y)))
-    modes = np.empty(n + 1, dtype="<U1")
     X[0] = x
     Y[0] = np.asarray(st.outputs(x, _inputs_vector(v[0], inp0))).ravel()
-    yname = {k: i for i, k in enumerate(comp.y)}
-
-    def measure(k):
-        return {"omega": Y[k, yname["omega_pu"]], "p_dfig_pu": Y[k, yname["p_dfig_pu"]],
-                "p_mppt_pu": Y[k, yname["p_mppt_pu"]], "p_ael_pu": Y[k, yname["p_ael_pu"]],
-                "u_ac_pu": Y[k, yname["u_ac_pu"]]}
-
-    sup.start(op0.mode, inp0.ael_on > 0, inp0.p_ael_ref, measure(0))
-    modes[0] = sup.mode
+    yi = {k: i for i, k in enumerate(comp.y)}
+    S[0] = initial_supervisor_state(p, op0.mode, inp0.ael_on > 0, inp0.p_ael_ref,
+                                    {k: Y[0, yi[k]] for k in MEASURED})
+    flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0)
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=n, unit="sample", desc=f"simulate {sc.name}", leave=False)
     t0 = time.perf_counter()
-    last = n
-    error = None
-    for k in range(n):
-        uk = _inputs_vector(v[k], sup.inputs)
-        xn, yn = st.step(x, uk)
-        xn = np.asarray(xn).ravel()
-        if not np.all(np.isfinite(xn)):
-            bad = {comp.x[i]: float(xn[i]) for i in np.flatnonzero(~np.isfinite(xn))}
-            error = (t[k + 1], bad)
-            last = k
+    last, error, k = n, None, 0
+    while k < n:
+        m_chunk = min(chunk, n - k)
+        Zc, Yc = st.run(np.concatenate([X[k], S[k]]), t[k + 1:k + 1 + m_chunk],
+                        v[k:k + m_chunk], flags)
+        bad_rows = np.flatnonzero(~np.all(np.isfinite(Zc[:, :nx]), axis=1))
+        good = m_chunk if bad_rows.size == 0 else int(bad_rows[0])
+        X[k + 1:k + 1 + good] = Zc[:good, :nx]
+        S[k + 1:k + 1 + good] = Zc[:good, nx:]
+        Y[k + 1:k + 1 + good] = Yc[:good]
+        if good < m_chunk:
+            row = Zc[good, :nx]
+            error = (t[k + 1 + good], {comp.x[i]: float(row[i])
+                                       for i in np.flatnonzero(~np.isfinite(row))})
+            last = k + good
             break
-        x = xn
-        X[k + 1] = x
-        Y[k + 1] = np.asarray(yn).ravel()
-        sup.update(t[k + 1], measure(k + 1))
-        modes[k + 1] = sup.mode
-        if bar is not None and k % 100 == 0:
-            bar.update(min(100, n - k))
+        k += m_chunk
+        if bar is not None:
+            bar.update(m_chunk)
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
     m = last + 1
     signals = {name: X[:m, i] for i, name in enumerate(comp.x)}
     signals.update({name: Y[:m, i] for i, name in enumerate(comp.y)})
+    signals.update({f"sup_{name}": S[:m, i] for i, name in enumerate(SUP_STATES)})
     signals["v_wind_mps"] = v[:m]
     units = dict(comp.units)
     units.update({"v_wind_mps": "m/s", "_P_base_W": p.P_base})
-    res = SimulationResult(t_s=t[:m], signals=signals, units=units, mode=modes[:m],
-                           events=list(sup.events), params_name=p.name, scenario_name=sc.name,
+    mode_e = S[:m, SUP_STATES.index("mode_e")] > 0.5
+    res = SimulationResult(t_s=t[:m], signals=signals, units=units,
+                           mode=np.where(mode_e, "E", "N"), events=decode_events(t[:m], S[:m]),
+                           params_name=p.name, scenario_name=sc.name,
                            success=error is None, wall_time_s=wall,
                            message="" if error is None else f"integrator failed at "
                            f"t = {error[0]:.4f} s")

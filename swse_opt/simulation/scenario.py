@@ -70,12 +70,27 @@ class Scenario:
     initial: dict = field(default_factory=dict)
     paper: dict = field(default_factory=dict)
     source: str = ""
+    wind_spec: dict = field(default_factory=dict)
+
+    def wind_for(self, t_end: float) -> WindSeries:
+        """The scenario's wind over ``[0, t_end]`` (s).
+
+        Synthetic winds (steps, ramps, constant, stochastic) are regenerated for a longer run
+        (a stochastic record with the same seed starts with the same samples); a measured
+        series must cover ``t_end``.
+        """
+        if self.wind.covers(t_end) or not self.wind_spec or self.wind_spec.get("kind") == "csv":
+            return self.wind
+        spec = dict(self.wind_spec)
+        if spec.get("kind") == "stochastic":
+            spec["duration"] = t_end
+        return _build_wind(spec, Path(self.source).name, t_end, Path(self.source).parent)
 
     def with_wind(self, wind: WindSeries) -> Scenario:
         """Copy with a measured wind series instead of the scenario's own."""
         from dataclasses import replace
 
-        return replace(self, wind=wind)
+        return replace(self, wind=wind, wind_spec={})
 
 
 def list_scenarios() -> list[str]:
@@ -165,4 +180,4 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     return Scenario(name=path.stem, description=str(raw.get("description", "")),
                     params=str(raw["params"]), t_end=float(t_end), wind=wind,
                     initial=dict(initial), paper=dict(raw.get("paper", {})), source=str(path),
-                    **flags)
+                    wind_spec=dict(raw["wind"]), **flags)

@@ -1,153 +1,163 @@
-"""The central controller of paper Fig. 8 and the protection, evaluated at each supervisory sample.
+"""The central controller of paper Fig. 8 and the protection, as a discrete-time CasADi function.
+
+Evaluated once per supervisory sample on the measured outputs, it updates its own state and the
+piecewise-constant inputs of the plant. Being symbolic, it runs inside the same compiled
+``mapaccum`` call as the plant integration, so a whole run costs a few CasADi calls; events are
+decoded afterwards from the recorded supervisor states (:func:`decode_events`).
 
 Mode logic (eqs. 8-10): N -> E as soon as any E-mode condition holds (electrolyzer full, MPPT
 power below its minimum, ramp violated); E -> N only when none holds with the hysteresis margin
-and the minimum dwell time has passed since the last change. A blocked central controller
-(``mode_switching = false``, paper case 3) never changes mode.
+``[supervisor] hysteresis``; both only after the minimum dwell time since the last change. With
+``switching = 0`` (paper case 3) the mode never changes.
 
-E-mode electrolyzer reference: ``min(P_rated, P_avail)`` ramp-limited by eq. (14) when the ramp
+E-mode electrolyzer reference: ``min(P_rated, P_avail)``, ramp-limited by eq. (14) when the ramp
 limit is on; 0 (disconnected) when the MPPT power is below the minimum load.
 
-Protection: AC overvoltage above ``U_trip`` for ``t_trip`` and rotor overspeed above
-``omega_trip`` trip both the DFIG and the electrolyzer (blackout, latched).
+Protection (latched): AC overvoltage above ``U_trip`` for ``t_trip`` and rotor overspeed above
+``omega_trip`` trip both the DFIG and the electrolyzer (blackout).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import casadi as ca
+import numpy as np
 
 from ..components.losses import ael_power_from_dfig_pu
 from ..params import SystemParams
-from ..steady.modes import ael_limits_pu, mode_conditions, ramp_limit_pu_s
+from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, ramp_limit_pu_s
 from .result import Event
 
-__all__ = ["Supervisor", "SupervisorInputs"]
+__all__ = ["SUP_STATES", "MEASURED", "supervisor_function", "initial_supervisor_state",
+           "decode_events"]
+
+SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "t_last", "ov_t", "p_prev",
+              "f_omega", "f_ael", "f_umax", "trip_code", "cond_code")
+MEASURED = ("omega_pu", "p_dfig_pu", "p_mppt_pu", "p_ael_pu", "u_ac_pu")
+_TRIPS = {1: "overvoltage", 2: "overspeed"}
+_LIMITS = (("f_omega", "omega_max"), ("f_ael", "p_ael_rated"), ("f_umax", "u_ac_max"))
 
 
-@dataclass
-class SupervisorInputs:
-    """Piecewise-constant inputs handed to the plant for the next sample."""
+def _limit_bounds(p: SystemParams):
+    """(set, clear) tests of the three limit flags as functions of a measurement dict."""
+    w_c, u_max = p.turbine.omega_C, p.grid.U_max / p.grid.U_rated
+    rated = ael_limits_pu(p)[1]
+    return {
+        "f_omega": (lambda m: m["omega_pu"] >= w_c * (1 - 2e-3),
+                    lambda m: m["omega_pu"] < 0.98 * w_c),
+        "f_ael": (lambda m: m["p_ael_pu"] >= rated * (1 - 1e-3),
+                  lambda m: m["p_ael_pu"] < 0.98 * rated),
+        "f_umax": (lambda m: m["u_ac_pu"] > u_max, lambda m: m["u_ac_pu"] < u_max - 0.01),
+    }
 
-    mode_e: float = 0.0
-    ael_on: float = 1.0
-    dfig_on: float = 1.0
-    ramp_on: float = 0.0
-    p_ael_ref: float = 0.0
+
+def supervisor_function(p: SystemParams) -> ca.Function:
+    """``sup(s, meas, t, flags) -> s_next`` for one supervisory sample.
+
+    Parameters of the returned function: ``s`` supervisor state (:data:`SUP_STATES`), ``meas``
+    measured outputs at time ``t`` (:data:`MEASURED`), ``t`` (s), ``flags = [ramp_on,
+    switching]``.
+    """
+    s_sym = ca.SX.sym("s", len(SUP_STATES))
+    m_sym = ca.SX.sym("m", len(MEASURED))
+    t = ca.SX.sym("t")
+    fl = ca.SX.sym("flags", 2)
+    ramp_on, switching = fl[0], fl[1]
+    s = dict(zip(SUP_STATES, ca.vertsplit(s_sym), strict=True))
+    m = dict(zip(MEASURED, ca.vertsplit(m_sym), strict=True))
+    sup, pr = p.supervisor, p.protection
+    dt = sup.sample
+    p_min, p_rated = ael_limits_pu(p)
+    live = s["dfig_on"] > 0.5
+
+    # protection
+    over = m["u_ac_pu"] > pr.U_trip
+    ov_t = ca.if_else(over, ca.if_else(s["ov_t"] < 0, 0.0, s["ov_t"] + dt), -1.0)
+    trip_ov = ov_t >= pr.t_trip - 1e-9
+    trip_os = m["omega_pu"] > pr.omega_trip
+    trip = ca.logic_and(live, ca.logic_or(trip_ov, trip_os))
+    run = ca.logic_and(live, ca.logic_not(trip))
+
+    # limit flags with hysteresis
+    flags = {}
+    for key, (on, off) in _limit_bounds(p).items():
+        flags[key] = ca.if_else(on(m), 1.0, ca.if_else(off(m), 0.0, s[key]))
+
+    # mode logic, Fig. 8
+    dp = (m["p_dfig_pu"] - s["p_prev"]) / dt
+    c = mode_flags(m["p_mppt_pu"], p, dp, ramp_on)
+    cm = mode_flags(m["p_mppt_pu"], p, dp, ramp_on, sup.hysteresis)
+    any_c = ca.logic_or(ca.logic_or(c[0], c[1]), c[2])
+    any_cm = ca.logic_or(ca.logic_or(cm[0], cm[1]), cm[2])
+    dwell_ok = t - s["t_last"] >= sup.dwell - 1e-9
+    is_e = s["mode_e"] > 0.5
+    to_e = switching * ca.logic_and(ca.logic_and(ca.logic_not(is_e), any_c), dwell_ok)
+    to_n = switching * ca.logic_and(ca.logic_and(is_e, dwell_ok), ca.logic_not(any_cm))
+    mode_e = ca.if_else(to_e, 1.0, ca.if_else(to_n, 0.0, s["mode_e"]))
+    changed = ca.logic_or(to_e, to_n)
+
+    # electrolyzer reference and connection
+    ref0 = ca.if_else(to_e, m["p_ael_pu"], s["p_ael_ref"])
+    p_avail = ael_power_from_dfig_pu(m["p_mppt_pu"], p.losses)
+    in_e = mode_e > 0.5
+    want_on = ca.if_else(in_e, p_avail >= p_min, 1.0)
+    target = ca.if_else(want_on, ca.fmin(p_rated, p_avail), 0.0)
+    step = ramp_limit_pu_s(p) * dt
+    limited = ca.fmin(ca.fmax(target, ref0 - step), ref0 + step)
+    target = ca.if_else(ramp_on > 0.5, limited, target)
+    p_ref = ca.if_else(in_e, target, m["p_ael_pu"])
+
+    code = c[0] * 1 + c[1] * 2 + c[2] * 4
+    new = {
+        "mode_e": mode_e, "ael_on": want_on, "dfig_on": 1.0, "p_ael_ref": p_ref,
+        "t_last": ca.if_else(changed, t, s["t_last"]), "ov_t": ov_t, "p_prev": m["p_dfig_pu"],
+        **flags, "trip_code": 0.0, "cond_code": ca.if_else(to_e, code, 0.0),
+    }
+    tripped = dict(s, dfig_on=0.0, ael_on=0.0, ov_t=ov_t,
+                   trip_code=ca.if_else(trip_ov, 1.0, 2.0))
+    out = []
+    for k in SUP_STATES:
+        out.append(ca.if_else(run, new[k], ca.if_else(trip, tripped[k], s[k])))
+    return ca.Function("supervisor", [s_sym, m_sym, t, fl], [ca.vertcat(*out)],
+                       ["s", "meas", "t", "flags"], ["s_next"])
 
 
-@dataclass
-class Supervisor:
-    """Sampled central controller and protection with its event log."""
+def initial_supervisor_state(p: SystemParams, mode: str, ael_on: bool, p_ael_ref: float,
+                             meas: dict) -> np.ndarray:
+    """Supervisor state at t = 0: limits already active are armed silently (no events)."""
+    s = dict.fromkeys(SUP_STATES, 0.0)
+    s.update(mode_e=1.0 if mode == "E" else 0.0, ael_on=1.0 if ael_on else 0.0, dfig_on=1.0,
+             p_ael_ref=p_ael_ref, t_last=-1e9, ov_t=-1.0, p_prev=meas["p_dfig_pu"])
+    for key, (on, _) in _limit_bounds(p).items():
+        s[key] = 1.0 if on(meas) else 0.0
+    return np.array([s[k] for k in SUP_STATES], dtype=float)
 
-    p: SystemParams
-    ramp_limit: bool
-    mode_switching: bool
-    inputs: SupervisorInputs = field(default_factory=SupervisorInputs)
-    events: list = field(default_factory=list)
-    mode: str = "N"
-    _t_last_change: float = -1e9
-    _ov_since: float | None = None
-    _prev_p_dfig: float | None = None
-    _flags: dict = field(default_factory=dict)
 
-    def start(self, mode: str, ael_on: bool, p_ael_pu: float, meas: dict | None = None) -> None:
-        """Set the initial mode and references; limits already active in the initial
-        measurement ``meas`` are armed silently (no events at t = 0)."""
-        if meas is not None:
-            w_c, p_rated = self.p.turbine.omega_C, ael_limits_pu(self.p)[1]
-            self._flags = {"omega": meas["omega"] >= w_c * (1 - 2e-3),
-                           "ael_rated": meas["p_ael_pu"] >= p_rated * (1 - 1e-3),
-                           "u_max": meas["u_ac_pu"] > self.p.grid.U_max / self.p.grid.U_rated}
-        self.mode = mode
-        self.inputs.mode_e = 1.0 if mode == "E" else 0.0
-        self.inputs.ael_on = 1.0 if ael_on else 0.0
-        self.inputs.ramp_on = 1.0 if self.ramp_limit else 0.0
-        self.inputs.p_ael_ref = p_ael_pu
-
-    def _event(self, t, kind, detail):
-        self.events.append(Event(round(float(t), 9), kind, detail))
-
-    def _edge(self, t, key, active, clear, detail):
-        """Log a ``limit`` event when ``active`` becomes true; re-arm only once ``clear`` holds
-        (a hysteresis band, so a signal hovering at its limit logs one event)."""
-        if active and not self._flags.get(key, False):
-            self._event(t, "limit", detail)
-            self._flags[key] = True
-        elif clear:
-            self._flags[key] = False
-
-    def update(self, t: float, meas: dict) -> SupervisorInputs:
-        """Evaluate protection and mode logic at sample time ``t`` (s).
-
-        Parameters
-        ----------
-        meas : dict
-            Measured ``omega``, ``p_dfig_pu``, ``p_mppt_pu``, ``p_ael_pu``, ``u_ac_pu``.
-        """
-        p, s, inp = self.p, self.p.supervisor, self.inputs
-        dt = s.sample
-        if inp.dfig_on == 0.0:
-            return inp
-        # ---- protection
-        pr = p.protection
-        if meas["u_ac_pu"] > pr.U_trip:
-            self._ov_since = t if self._ov_since is None else self._ov_since
-            if t - self._ov_since >= pr.t_trip - 1e-12:
-                return self._trip(t, "overvoltage")
-        else:
-            self._ov_since = None
-        if meas["omega"] > pr.omega_trip:
-            return self._trip(t, "overspeed")
-        p_min, p_rated = ael_limits_pu(p)
-        w_c, u_max = p.turbine.omega_C, p.grid.U_max / p.grid.U_rated
-        self._edge(t, "omega", meas["omega"] >= w_c * (1 - 2e-3), meas["omega"] < 0.98 * w_c,
-                   "omega_max")
-        self._edge(t, "ael_rated", meas["p_ael_pu"] >= p_rated * (1 - 1e-3),
-                   meas["p_ael_pu"] < 0.98 * p_rated, "p_ael_rated")
-        self._edge(t, "u_max", meas["u_ac_pu"] > u_max, meas["u_ac_pu"] < u_max - 0.01,
-                   "u_ac_max")
-        # ---- mode logic (Fig. 8)
-        dp = 0.0 if self._prev_p_dfig is None else (meas["p_dfig_pu"] - self._prev_p_dfig) / dt
-        self._prev_p_dfig = meas["p_dfig_pu"]
-        if self.mode_switching:
-            cond = mode_conditions(meas["p_mppt_pu"], p, dp, self.ramp_limit)
-            dwell_ok = t - self._t_last_change >= s.dwell - 1e-12
-            if self.mode == "N" and cond and dwell_ok:
-                self._set_mode(t, "E", ",".join(cond), meas)
-            elif self.mode == "E" and dwell_ok and not mode_conditions(
-                    meas["p_mppt_pu"], p, dp, self.ramp_limit, margin_pu=s.hysteresis):
-                self._set_mode(t, "N", "eqs. 8-9 hold", meas)
-        # ---- electrolyzer reference and connection
-        p_avail = float(ael_power_from_dfig_pu(meas["p_mppt_pu"], p.losses))
-        want_on = p_avail >= p_min if self.mode == "E" else True
-        if self.mode == "E":
-            target = min(p_rated, p_avail) if want_on else 0.0
-            if self.ramp_limit:
-                step = ramp_limit_pu_s(p) * dt
-                target = min(max(target, inp.p_ael_ref - step), inp.p_ael_ref + step)
-            inp.p_ael_ref = target
-        else:
-            inp.p_ael_ref = meas["p_ael_pu"]
-        if want_on and inp.ael_on == 0.0:
-            inp.ael_on = 1.0
-            self._event(t, "ael_on", "P_MPPT above minimum load")
-        elif not want_on and inp.ael_on == 1.0:
-            inp.ael_on = 0.0
-            self._event(t, "ael_off", "P_MPPT below minimum load")
-        return inp
-
-    def _set_mode(self, t, new, reason, meas):
-        self._event(t, "mode", f"{self.mode}->{new}: {reason}")
-        self.mode = new
-        self._t_last_change = t
-        self.inputs.mode_e = 1.0 if new == "E" else 0.0
-        if new == "E":
-            self.inputs.p_ael_ref = meas["p_ael_pu"]
-
-    def _trip(self, t, why):
-        self._event(t, "trip", why)
-        self.inputs.dfig_on = 0.0
-        if self.inputs.ael_on:
-            self.inputs.ael_on = 0.0
-            self._event(t, "ael_off", f"trip: {why}")
-        return self.inputs
+def decode_events(t_s: np.ndarray, S: np.ndarray) -> list[Event]:
+    """Events from recorded supervisor states ``S`` (samples x :data:`SUP_STATES`)."""
+    idx = {k: i for i, k in enumerate(SUP_STATES)}
+    events: list[Event] = []
+    prev = S[0]
+    for k in range(1, len(t_s)):
+        cur, t = S[k], round(float(t_s[k]), 9)
+        if prev[idx["dfig_on"]] > 0.5 and cur[idx["dfig_on"]] < 0.5:
+            why = _TRIPS.get(int(round(cur[idx["trip_code"]])), "protection")
+            events.append(Event(t, "trip", why))
+            if prev[idx["ael_on"]] > 0.5:
+                events.append(Event(t, "ael_off", f"trip: {why}"))
+            prev = cur
+            continue
+        for key, name in _LIMITS:
+            if prev[idx[key]] < 0.5 and cur[idx[key]] > 0.5:
+                events.append(Event(t, "limit", name))
+        if prev[idx["mode_e"]] < 0.5 < cur[idx["mode_e"]]:
+            code = int(round(cur[idx["cond_code"]]))
+            reason = ",".join(n for b, n in zip((1, 2, 4), CONDITIONS, strict=True) if code & b)
+            events.append(Event(t, "mode", f"N->E: {reason}"))
+        elif prev[idx["mode_e"]] > 0.5 > cur[idx["mode_e"]]:
+            events.append(Event(t, "mode", "E->N: eqs. 8-9 hold"))
+        if prev[idx["ael_on"]] < 0.5 < cur[idx["ael_on"]]:
+            events.append(Event(t, "ael_on", "P_MPPT above minimum load"))
+        elif prev[idx["ael_on"]] > 0.5 > cur[idx["ael_on"]]:
+            events.append(Event(t, "ael_off", "P_MPPT below minimum load"))
+        prev = cur
+    return events

@@ -8,13 +8,16 @@ All powers in pu of the system base, rates in pu/s.
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from ..components.losses import ael_power_from_dfig_pu
 from ..params import SystemParams
 
-__all__ = ["ramp_limit_pu_s", "ael_limits_pu", "mode_conditions", "n_mode_allowed",
-           "eq16_setpoint"]
+__all__ = ["ramp_limit_pu_s", "ael_limits_pu", "mode_flags", "mode_conditions",
+           "n_mode_allowed", "eq16_setpoint", "CONDITIONS"]
+
+CONDITIONS = ("below_min", "above_rated", "ramp")
 
 
 def ramp_limit_pu_s(p: SystemParams, delta_wind_pu_s: float = float("inf")) -> float:
@@ -27,6 +30,24 @@ def ael_limits_pu(p: SystemParams) -> tuple[float, float]:
     """``(P_AEL^min, P_AEL^rated)`` in pu of the system base."""
     rated = p.electrolyzer.P_rated / p.P_base
     return p.electrolyzer.P_min_frac * rated, rated
+
+
+def _fabs(x):
+    return ca.fabs(x) if isinstance(x, (ca.SX, ca.MX)) else abs(x)
+
+
+def mode_flags(p_mppt_pu, p: SystemParams, dp_dt_pu_s=0.0, ramp_on=1.0, margin_pu=0.0):
+    """The three eq. (10) tests as truth values (bools for numbers, 0/1 expressions for CasADi).
+
+    Returns
+    -------
+    (below_min, above_rated, ramp)
+    """
+    p_min, p_rated = ael_limits_pu(p)
+    p_avail = ael_power_from_dfig_pu(p_mppt_pu, p.losses)
+    tol = 1.0 + p.supervisor.ramp_tolerance
+    ramp = _fabs(dp_dt_pu_s) > tol * ramp_limit_pu_s(p)
+    return p_avail < p_min + margin_pu, p_avail > p_rated - margin_pu, ramp_on * ramp
 
 
 def mode_conditions(p_mppt_pu: float, p: SystemParams, dp_dt_pu_s: float = 0.0,
@@ -49,17 +70,9 @@ def mode_conditions(p_mppt_pu: float, p: SystemParams, dp_dt_pu_s: float = 0.0,
     tuple of str
         Any of ``"below_min"``, ``"above_rated"``, ``"ramp"``.
     """
-    p_min, p_rated = ael_limits_pu(p)
-    p_avail = float(ael_power_from_dfig_pu(p_mppt_pu, p.losses))
-    out = []
-    if p_avail < p_min + margin_pu:
-        out.append("below_min")
-    if p_avail > p_rated - margin_pu:
-        out.append("above_rated")
-    tol = 1.0 + p.supervisor.ramp_tolerance
-    if ramp_limited and abs(dp_dt_pu_s) > tol * ramp_limit_pu_s(p):
-        out.append("ramp")
-    return tuple(out)
+    flags = mode_flags(float(p_mppt_pu), p, float(dp_dt_pu_s), 1.0 if ramp_limited else 0.0,
+                       margin_pu)
+    return tuple(n for n, f in zip(CONDITIONS, flags, strict=True) if bool(f))
 
 
 def n_mode_allowed(p_mppt_pu: float, p: SystemParams, dp_dt_pu_s: float = 0.0,

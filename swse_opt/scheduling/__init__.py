@@ -1,0 +1,50 @@
+"""Hydrogen schedulers for the SWSE microgrid (seed paper eqs. 11-16) and their benchmarks.
+
+Public API
+----------
+Interface (:mod:`.base`): :class:`Setpoint`, :class:`PlantState`, :class:`Scheduler`,
+:func:`project_setpoint`, :func:`perfect_forecast`, :func:`persistence_forecast`,
+:func:`check_forecast`.
+Plant (:mod:`.plant`): :class:`SchedulingPlant`, :func:`rotor_dynamics`, :func:`rotor_step`,
+:func:`curtail_pitch`, :func:`kinetic_energy_J`, :class:`ScheduleResult`,
+:class:`ScheduleTotals`.
+Problem (:mod:`.problem`): :class:`SchedulingProblem`, :class:`Transcription`,
+:class:`Limits`, :func:`hydrogen_map`, :func:`availability_table`.
+Schedulers: :class:`GreedyScheduler` (eq. 16), :class:`ConvexScheduler` (rolling LP/QP,
+OSQP / cvxpy / HiGHS), :class:`MILPScheduler` (on/off with binaries, HiGHS);
+``swse_opt.scheduling.nmpc.NMPCScheduler`` is imported lazily.
+Bound (:mod:`.bound`): :func:`clairvoyant_bound`, :func:`envelope_schedule`.
+"""
+
+from .base import (PlantState, Projection, Scheduler, Setpoint, check_forecast,
+                   perfect_forecast, persistence_forecast, project_setpoint)
+from .greedy import GreedyScheduler
+from .plant import (PlantSample, ScheduleResult, SchedulingPlant, ScheduleTotals,
+                    curtail_pitch, kinetic_energy_J, kinetic_energy_pu_s, rotor_dynamics,
+                    rotor_step)
+from .problem import (Limits, SchedulingProblem, Transcription, availability_table,
+                      hydrogen_map, limits_from_params)
+
+__all__ = ["PlantState", "Projection", "Scheduler", "Setpoint", "check_forecast",
+           "perfect_forecast", "persistence_forecast", "project_setpoint", "GreedyScheduler",
+           "PlantSample", "ScheduleResult", "SchedulingPlant", "ScheduleTotals", "curtail_pitch",
+           "kinetic_energy_J", "kinetic_energy_pu_s", "rotor_dynamics", "rotor_step", "Limits",
+           "SchedulingProblem", "Transcription", "availability_table", "hydrogen_map",
+           "limits_from_params", "ConvexScheduler", "MILPScheduler", "clairvoyant_bound",
+           "envelope_schedule", "BoundResult"]
+
+
+def __getattr__(name):
+    if name == "ConvexScheduler":
+        from .convex import ConvexScheduler
+        return ConvexScheduler
+    if name == "MILPScheduler":
+        from .milp import MILPScheduler
+        return MILPScheduler
+    if name in ("clairvoyant_bound", "envelope_schedule", "BoundResult"):
+        from . import bound
+        return getattr(bound, name)
+    if name == "NMPCScheduler":
+        from .nmpc import NMPCScheduler
+        return NMPCScheduler
+    raise AttributeError(f"module 'swse_opt.scheduling' has no attribute {name!r}")

@@ -1,0 +1,592 @@
+"""The hydrogen scheduling problem, declared once, apart from its transcription and solvers.
+
+Time scale: seconds to minutes, step ``dt``. Per step ``k`` (wind ``v_k`` held over the step):
+
+* state: rotor kinetic energy ``K = 1/2 M omega^2`` (pu s, :mod:`.plant`), electrolyzer power
+  ``p`` (pu, eqs. 12-13: the DFIG power less the chain losses) and on/off ``u``;
+* inputs: the change of ``p`` (eq. 14, ramp ``r = min{delta_AEL, delta_wind} dt``) and the pitch
+  (curtailment: any aerodynamic power below the maximum may be shed, "free disposal");
+* constraints: ``omega_B <= omega <= omega_C`` (as ``K_min <= K <= K_max``); ``P_min <= p <= P_max``
+  when on, ``p = 0`` when off (eq. 15), ``P_max = min(P_rated, power the DFIG rating delivers)``;
+  start-up allowance (a jump 0 -> SU) and shut-down allowance (a stop from at most SD);
+  rotor energy ``K_k <= K_{k-1} + dt (A_k - d(p_k))`` with ``A_k`` the largest net aerodynamic
+  power at ``v_k`` over the speed range and ``d(p) = g1 p + g0 u`` the DFIG power (affine for
+  quadratic-free losses, exact with ``losses.c2 = 0``; otherwise the tangent at P_max, a slight
+  underestimate);
+* objective: hydrogen mass ``sum dt h(p_k)``, ``h`` from the electrolyzer model (Faraday
+  efficiency included) as a piecewise-linear concave upper approximation (:class:`HydrogenMap`),
+  minus optional start costs (kg) and, for the rolling horizon, a small quadratic penalty on the
+  speed's distance from the MPPT speed standing in for the aerodynamic efficiency lost off MPPT.
+
+:class:`SchedulingProblem` holds the declaration; :class:`Transcription` turns it into a sparse
+standard form over a horizon (``l <= A x <= u``, bounds, integrality), built once and updated in
+place per solve (bounds and linear costs only); solvers live in :mod:`.convex` (OSQP direct, the
+cvxpy peer) and :mod:`.milp` (HiGHS).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import scipy.sparse as sp
+
+import numpy as np
+
+from ..components import turbine as wt
+from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
+from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
+from ..errors import SchedulerError
+from ..params import SystemParams
+from ..steady.modes import ael_limits_pu, ramp_limit_pu_s
+from ..steady.operating_point import turbine_equilibrium
+from .plant import cached, kinetic_energy_pu_s, net_aero_pu, rotor_constants
+
+__all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
+           "HydrogenMap", "hydrogen_map", "AvailabilityTable", "availability_table",
+           "SchedulingProblem", "ke_curvature_weight", "Transcription", "Plan"]
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Electrolyzer limits on the scheduler step (pu of P_base, pu/s, s).
+
+    Attributes
+    ----------
+    dt_s : float
+    ramp_pu_s : float
+        ``min{delta_AEL, delta_wind}`` of eqs. (8)/(14), applied to the electrolyzer power.
+    p_min_pu, p_rated_pu : float
+        ``P_AEL^min``, ``P_AEL^rated``.
+    p_max_pu : float
+        ``min(P_rated, ael_power_from_dfig_pu(1 pu))``: the DFIG rating caps it too.
+    startup_pu, shutdown_pu : float
+        Start-up allowance SU (jump 0 -> at most SU) and shut-down allowance SD (stop from at
+        most SD); both >= P_min.
+    """
+
+    dt_s: float
+    ramp_pu_s: float
+    p_min_pu: float
+    p_rated_pu: float
+    p_max_pu: float
+    startup_pu: float
+    shutdown_pu: float
+
+    @property
+    def ramp_step_pu(self) -> float:
+        """Largest change per step (pu)."""
+        return self.ramp_pu_s * self.dt_s
+
+
+def limits_from_params(params: SystemParams, dt_s: float, startup_frac: float | None = None,
+                       shutdown_frac: float | None = None,
+                       delta_wind_pu_s: float = float("inf")) -> Limits:
+    """:class:`Limits` of a parameter set at step ``dt_s`` (s).
+
+    ``startup_frac`` / ``shutdown_frac`` (fractions of P_rated) default to
+    ``electrolyzer.startup_frac``; values below ``P_min_frac`` are refused (the electrolyzer could
+    never start or stop under the ramp limit).
+    """
+    e = params.electrolyzer
+    p_min, p_rated = ael_limits_pu(params)
+    p_max = min(p_rated, float(ael_power_from_dfig_pu(1.0, params.losses)))
+    out = []
+    for name, frac in (("startup_frac", startup_frac), ("shutdown_frac", shutdown_frac)):
+        f = e.startup_frac if frac is None else float(frac)
+        if not (e.P_min_frac - 1e-12 <= f <= 1.0):
+            raise SchedulerError(f"{name} = {frac!r} must lie in [P_min_frac = {e.P_min_frac}, 1]")
+        out.append(min(f * p_rated, p_max))
+    return Limits(float(dt_s), ramp_limit_pu_s(params, delta_wind_pu_s), p_min, p_rated, p_max,
+                  max(out[0], p_min), max(out[1], p_min))
+
+
+def available_at_speed_pu(params: SystemParams, omega_pu):
+    """Electrolyzer power (pu) the MPPT tracking curve delivers at the measured speed.
+
+    ``ael_power_from_dfig_pu(mppt_power_pu(omega))``: the "P_W^MPPT less losses" of eq. (16).
+    """
+    K = cached(params, "mppt_gain", wt.mppt_gain_pu)
+    return ael_power_from_dfig_pu(wt.mppt_power_pu(omega_pu, params, K), params.losses)
+
+
+def h2_rate_kg_s_of_pu(params: SystemParams, p_ael_pu):
+    """Hydrogen production (kg/s) at electrolyzer power ``p_ael_pu`` (pu), Faraday included.
+
+    Electrolyzer model of :mod:`swse_opt.components.electrolyzer`: stack current for the power,
+    Ulleberg Faraday efficiency at its current density, ``eta_F n_cells I M / (2 F)``; 0 at p <= 0.
+    """
+    e = params.electrolyzer
+    p = np.maximum(np.asarray(p_ael_pu, dtype=float), 0.0)
+    i = np.asarray(stack_current_for_power(e, p * params.P_base), dtype=float)
+    eta = faraday_efficiency(i / e.A_cell, e.ulleberg)
+    out = np.where(p > 0.0, h2_rate_kg_s(i, e.n_cells, eta), 0.0)
+    return float(out) if out.ndim == 0 else out
+
+
+@dataclass(frozen=True)
+class HydrogenMap:
+    """Piecewise-linear concave upper approximation of the hydrogen rate ``h(p)``.
+
+    ``h(p) <= min_j (slope_j p + icpt_j)`` for ``P_min <= p <= P_max`` (on), with the lines
+    shifted up by their largest error on a fine grid so that the map never underestimates the
+    model (valid for upper bounds). ``origin_*``: the lines of the concave envelope of the on/off
+    set ``{0} U [P_min, P_max]`` as a function of ``p`` alone (for relaxations without an on/off
+    variable). Units: rates normalised by ``h_ref_kg_s`` = rate at ``P_max``.
+
+    Attributes
+    ----------
+    h_ref_kg_s : float
+    slope, icpt : numpy.ndarray
+        Lines (1/pu, -) for the perspective form ``eta <= slope p + icpt u``.
+    origin_slope, origin_icpt : numpy.ndarray
+        Lines of the envelope through the origin.
+    max_rel_error : float
+        Largest over-estimate of the lines relative to ``h(p)`` on [P_min, P_max].
+    """
+
+    h_ref_kg_s: float
+    slope: np.ndarray
+    icpt: np.ndarray
+    origin_slope: np.ndarray
+    origin_icpt: np.ndarray
+    max_rel_error: float
+
+    def rate(self, p_pu, on=True):
+        """Normalised rate of the piecewise-linear map (times ``h_ref_kg_s`` for kg/s)."""
+        p = np.asarray(p_pu, dtype=float)[..., None]
+        return np.where(np.asarray(on)[..., None] if np.ndim(on) else on,
+                        self.slope * p + self.icpt, 0.0).min(axis=-1)
+
+
+def hydrogen_map(params: SystemParams, segments: int = 8, limits: Limits | None = None
+                 ) -> HydrogenMap:
+    """Build :class:`HydrogenMap` from the electrolyzer model (cached for the default call).
+
+    Breakpoints are spaced geometrically between P_min and P_max (the curvature is largest at
+    low load); ``segments`` lines.
+    """
+    if limits is None:
+        return cached(params, f"h2map{segments}",
+                      lambda q: hydrogen_map(q, segments, limits_from_params(q, 1.0)))
+    lo, hi = limits.p_min_pu, limits.p_max_pu
+    h_ref = h2_rate_kg_s_of_pu(params, hi)
+    xs = np.geomspace(lo, hi, segments + 1)
+    hs = h2_rate_kg_s_of_pu(params, xs) / h_ref
+    slope = np.diff(hs) / np.diff(xs)
+    icpt = hs[:-1] - slope * xs[:-1]
+    fine = np.linspace(lo, hi, 8001)
+    hf = h2_rate_kg_s_of_pu(params, fine) / h_ref
+    seg = np.clip(np.searchsorted(xs, fine, side="right") - 1, 0, segments - 1)
+    # each secant lies below h on its own segment (concave h): lift it by its largest shortfall
+    # there; outside its segment an extended secant of a concave function lies above h
+    short = hf - (slope[seg] * fine + icpt[seg])
+    icpt = icpt + np.array([max(short[seg == j].max(initial=0.0), 0.0) for j in range(segments)])
+    icpt = icpt + 1e-12
+    lines = np.min(slope * fine[:, None] + icpt, axis=1)
+    if np.any(lines < hf):
+        icpt = icpt + float(np.max(hf - lines))   # h not concave somewhere: lift all
+    rel = float(np.max((np.min(slope * fine[:, None] + icpt, axis=1) - hf) / hf))
+    # envelope through the origin: the line from 0 touching the map, then the rest
+    ratio = (slope * xs[1:] + icpt) / xs[1:]
+    j = int(np.argmax(np.r_[(slope[0] * xs[0] + icpt[0]) / xs[0], ratio]))
+    x_t = xs[j]
+    h_t = float(np.min(slope * x_t + icpt))
+    o_slope = np.r_[h_t / x_t, slope[j:]]
+    o_icpt = np.r_[0.0, icpt[j:]]
+    return HydrogenMap(float(h_ref), slope, icpt, o_slope, o_icpt, rel)
+
+
+@dataclass(frozen=True)
+class AvailabilityTable:
+    """Wind -> available power, precomputed on a uniform grid and interpolated.
+
+    Attributes
+    ----------
+    v_mps : numpy.ndarray
+        Grid (m/s).
+    p_dfig_mppt_pu : numpy.ndarray
+        Steady MPPT DFIG power (:func:`turbine_equilibrium`), capped at the tracking maximum.
+    p_avail_pu : numpy.ndarray
+        Electrolyzer side of it (less the chain losses): eq. (15)'s ``P_W^MPPT``.
+    a_max_pu : numpy.ndarray
+        Largest net aerodynamic power (aero less friction, fine pitch) over
+        ``omega_B <= omega <= omega_C`` (pu), plus 1e-9: the upper bound the energy balance uses.
+    omega_mppt_pu : numpy.ndarray
+        Equilibrium speed on the tracking curve (pu), clipped to the speed limits.
+    """
+
+    v_mps: np.ndarray
+    p_dfig_mppt_pu: np.ndarray
+    p_avail_pu: np.ndarray
+    a_max_pu: np.ndarray
+    omega_mppt_pu: np.ndarray
+
+    def _interp(self, v, y):
+        return np.interp(np.asarray(v, dtype=float), self.v_mps, y)
+
+    def p_avail(self, v_mps):
+        """Electrolyzer-side MPPT power (pu) at wind ``v_mps`` (m/s)."""
+        return self._interp(v_mps, self.p_avail_pu)
+
+    def a_max(self, v_mps):
+        """Upper bound of the net aerodynamic power (pu) at wind ``v_mps`` (m/s)."""
+        return self._interp(v_mps, self.a_max_pu)
+
+    def omega_mppt(self, v_mps):
+        """MPPT equilibrium speed (pu) at wind ``v_mps`` (m/s)."""
+        return self._interp(v_mps, self.omega_mppt_pu)
+
+
+def availability_table(params: SystemParams, v_max_mps: float = 40.0, dv_mps: float = 0.05
+                       ) -> AvailabilityTable:
+    """Build (once per parameter set, cached) the :class:`AvailabilityTable`."""
+    return cached(params, f"avail{v_max_mps}/{dv_mps}",
+                  lambda q: _availability_table(q, v_max_mps, dv_mps))
+
+
+def _availability_table(params, v_max, dv):
+    c = rotor_constants(params)
+    v = np.arange(0.0, v_max + 0.5 * dv, dv)
+    pd, w = np.zeros_like(v), np.full_like(v, c.omega_min)
+    for i, vi in enumerate(v):
+        eq = turbine_equilibrium(params, float(vi)) if vi > 0 else None
+        if eq is not None:
+            w[i], pd[i] = eq[0], min(eq[2], params.turbine.P_track_max)
+    wg = np.linspace(c.omega_min, c.omega_max, 1001)
+    amax = np.max(net_aero_pu(params, wg[None, :], v[:, None]), axis=1)
+    # grid refinement: a smooth maximum is missed by at most curvature * (step / 2)^2 / 2
+    amax = np.maximum(amax, 0.0) * (1.0 + 1e-6) + 1e-9
+    return AvailabilityTable(v, pd, np.asarray(ael_power_from_dfig_pu(pd, params.losses)), amax,
+                             np.clip(w, c.omega_min, c.omega_max))
+
+
+@dataclass(frozen=True)
+class SchedulingProblem:
+    """Declaration of the scheduling problem (data only; see the module docstring).
+
+    Build with :meth:`from_params`. Transcribe with :class:`Transcription` (over a horizon),
+    solve with a backend of :mod:`.convex` or :mod:`.milp`.
+
+    Attributes
+    ----------
+    params : SystemParams
+    limits : Limits
+    h2 : HydrogenMap
+    table : AvailabilityTable
+    storage : bool
+        Rotor kinetic energy as a state (False: ``p_k <= P_avail(v_k)`` instead, the facts'
+        storage-free LP).
+    on_off : {"none", "relaxed", "binary"}
+        ``"none"``: p in [0, P_max] with the origin envelope of the hydrogen map (the convex
+        relaxation without an on/off variable); ``"relaxed"``: explicit u, start v, stop w in
+        [0, 1]; ``"binary"``: the same as binaries (MILP).
+    M_s, K_min, K_max : float
+        Inertia constant (s) and kinetic-energy range (pu s) from ``omega_B``, ``omega_C``.
+    g1, g0 : float
+        DFIG power ``d = g1 p + g0`` while on (pu/pu, pu).
+    start_cost_kg : float
+        Cost of one start, in kg of hydrogen.
+    min_up_steps, min_down_steps : int
+        Minimum up/down times (steps), on/off modes only.
+    ke_weight : float
+        Weight of ``1/2 w (K - K*)^2`` per step (normalised hydrogen per (pu s)^2).
+    slack_penalty : float
+        Penalty per pu (s) of soft-constraint violation, in normalised hydrogen units.
+    """
+
+    params: SystemParams = field(repr=False)
+    limits: Limits
+    h2: HydrogenMap = field(repr=False)
+    table: AvailabilityTable = field(repr=False)
+    storage: bool
+    on_off: str
+    M_s: float
+    K_min: float
+    K_max: float
+    g1: float
+    g0: float
+    start_cost_kg: float = 0.0
+    min_up_steps: int = 0
+    min_down_steps: int = 0
+    ke_weight: float = 0.0
+    slack_penalty: float = 1e3
+
+    @classmethod
+    def from_params(cls, params: SystemParams, dt_s: float = 1.0, *, storage: bool = True,
+                    on_off: str = "none", start_cost_kg: float = 0.0, min_up_s: float = 0.0,
+                    min_down_s: float = 0.0, ke_weight: float | None = None,
+                    h2_segments: int = 8, slack_penalty: float = 1e3,
+                    limits: Limits | None = None) -> SchedulingProblem:
+        """Declare the problem for a parameter set at step ``dt_s`` (s).
+
+        ``ke_weight=None`` derives the weight from the curvature of the aerodynamic power around
+        the MPPT speed at the wind where that speed is 1 pu (see :func:`ke_curvature_weight`).
+        """
+        if on_off not in ("none", "relaxed", "binary"):
+            raise SchedulerError(f"on_off = {on_off!r} is not one of 'none', 'relaxed', 'binary'")
+        lim = limits if limits is not None else limits_from_params(params, dt_s)
+        c = rotor_constants(params)
+        h2 = hydrogen_map(params, h2_segments, lim)
+        loss = params.losses
+        p_ref = lim.p_max_pu
+        d_ref = float(dfig_power_for_ael_pu(p_ref, loss))
+        g1 = 1.0 / (1.0 - loss.c1 - 2.0 * loss.c2 * d_ref)   # dd/dp at P_max
+        g0 = d_ref - g1 * p_ref
+        w = ke_curvature_weight(params, h2) if ke_weight is None else float(ke_weight)
+        steps = (lambda s: int(math.ceil(max(float(s), 0.0) / dt_s - 1e-9)))
+        return cls(params, lim, h2, availability_table(params), bool(storage), on_off, c.M_s,
+                   float(kinetic_energy_pu_s(params, c.omega_min)),
+                   float(kinetic_energy_pu_s(params, c.omega_max)), g1, g0, float(start_cost_kg),
+                   steps(min_up_s), steps(min_down_s), w, float(slack_penalty))
+
+    @property
+    def start_cost(self) -> float:
+        """Start cost in normalised hydrogen units (``kg / h_ref``)."""
+        return self.start_cost_kg / self.h2.h_ref_kg_s
+
+
+def ke_curvature_weight(params: SystemParams, h2: HydrogenMap) -> float:
+    """Weight of the off-MPPT penalty ``1/2 w (K - K*)^2`` (normalised hydrogen per (pu s)^2/s).
+
+    Second-order loss of aerodynamic power away from the MPPT speed,
+    ``dA ~ 1/2 |d2A/dK2| dK^2``, evaluated by finite differences at the wind whose MPPT speed is
+    1 pu, times the mean marginal hydrogen rate ``slope`` of the map.
+    """
+    c = rotor_constants(params)
+    lam_opt, _ = wt.cp_optimum(params.turbine.cp)
+    v1 = c.lam_per_omega_v * 1.0 / lam_opt
+    K1 = 0.5 * c.M_s
+    dK = 0.02 * K1
+
+    def A(K):
+        return net_aero_pu(params, math.sqrt(2.0 * K / c.M_s), v1)
+
+    curv = abs(A(K1 + dK) - 2.0 * A(K1) + A(K1 - dK)) / dK ** 2
+    return float(curv * np.mean(h2.slope))
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Solution of a transcribed problem, by block (arrays over the horizon steps 1..n).
+
+    Attributes
+    ----------
+    p : numpy.ndarray
+        Electrolyzer power (pu).
+    eta : numpy.ndarray
+        Normalised hydrogen rate (times ``h2.h_ref_kg_s`` for kg/s).
+    K : numpy.ndarray or None
+        Kinetic energy (pu s), storage models only.
+    u, v, w : numpy.ndarray or None
+        On, start, stop (on/off models only).
+    s : numpy.ndarray
+        Soft-constraint slack (pu s with storage, pu without).
+    objective : float
+        Objective value (normalised hydrogen units, minimised).
+    """
+
+    p: np.ndarray
+    eta: np.ndarray
+    K: np.ndarray | None
+    u: np.ndarray | None
+    v: np.ndarray | None
+    w: np.ndarray | None
+    s: np.ndarray
+    objective: float
+
+
+class Transcription:
+    """Sparse standard form of a :class:`SchedulingProblem` over ``n`` steps.
+
+    ``minimise 1/2 x' P x + q' x  s.t.  row_lo <= A x <= row_hi,  col_lo <= x <= col_hi``, with
+    ``integrality`` (1 for the on/start/stop binaries of ``on_off="binary"``). The matrices are
+    fixed; :meth:`update` rewrites only ``q``, ``row_lo/row_hi`` and ``col_lo/col_hi`` from the
+    measured state and the forecast.
+
+    Variables (blocks of length n, in this order): ``p``, ``eta`` (normalised hydrogen rate),
+    ``K`` (storage), ``u, v, w`` (on/off modes), ``s`` (slack).
+    """
+
+    def __init__(self, problem: SchedulingProblem, n: int):
+        if n < 1:
+            raise SchedulerError(f"horizon must have at least 1 step, got {n}")
+        self.problem, self.n = problem, int(n)
+        pr, lim = problem, problem.limits
+        onoff = pr.on_off != "none"
+        names = ["p", "eta"] + (["K"] if pr.storage else []) + (["u", "v", "w"] if onoff else [])
+        names.append("s")
+        self.blocks = {nm: np.arange(i * n, (i + 1) * n) for i, nm in enumerate(names)}
+        self.n_var = len(names) * n
+        B = self.blocks
+        rows, cols, vals, lo, hi = [], [], [], [], []
+        self._rows = {}
+
+        def add(kind, entries, l, h):
+            r0 = len(lo)
+            for k_row, (cc, vv) in enumerate(entries):
+                rows.extend([r0 + k_row] * len(cc))
+                cols.extend(cc)
+                vals.extend(vv)
+            lo.extend(np.broadcast_to(l, len(entries)).tolist())
+            hi.extend(np.broadcast_to(h, len(entries)).tolist())
+            self._rows[kind] = np.arange(r0, len(lo))
+
+        r, dt, k_ = lim.ramp_step_pu, lim.dt_s, np.arange(n)
+        p, eta = B["p"], B["eta"]
+        inf = np.inf
+        if not onoff:
+            add("ramp0", [([p[0]], [1.0])], 0.0, 0.0)
+            add("ramp", [([p[k], p[k - 1]], [1.0, -1.0]) for k in range(1, n)], -r, r)
+        else:
+            u, v, w = B["u"], B["v"], B["w"]
+            up = [([p[0], v[0]], [1.0, -lim.startup_pu])]
+            up += [([p[k], p[k - 1], u[k - 1], v[k]], [1.0, -1.0, -r, -lim.startup_pu])
+                   for k in range(1, n)]
+            add("up", up, -inf, 0.0)
+            dn = [([p[0], u[0], w[0]], [-1.0, -r, -lim.shutdown_pu])]
+            dn += [([p[k - 1], p[k], u[k], w[k]], [1.0, -1.0, -r, -lim.shutdown_pu])
+                   for k in range(1, n)]
+            add("down", dn, -inf, 0.0)
+            add("pmax", [([p[k], u[k]], [1.0, -lim.p_max_pu]) for k in k_], -inf, 0.0)
+            add("pmin", [([p[k], u[k]], [1.0, -lim.p_min_pu]) for k in k_], 0.0, inf)
+            logic = [([u[0], v[0], w[0]], [1.0, -1.0, 1.0])]
+            logic += [([u[k], u[k - 1], v[k], w[k]], [1.0, -1.0, -1.0, 1.0]) for k in range(1, n)]
+            add("logic", logic, 0.0, 0.0)
+            add("vw", [([v[k], w[k]], [1.0, 1.0]) for k in k_], -inf, 1.0)
+            if pr.min_up_steps > 1:
+                add("minup", [(list(v[max(0, k - pr.min_up_steps + 1):k + 1]) + [u[k]],
+                               [1.0] * (k + 1 - max(0, k - pr.min_up_steps + 1)) + [-1.0])
+                              for k in k_], -inf, 0.0)
+            if pr.min_down_steps > 1:
+                add("mindown", [(list(w[max(0, k - pr.min_down_steps + 1):k + 1]) + [u[k]],
+                                 [1.0] * (k + 1 - max(0, k - pr.min_down_steps + 1)) + [1.0])
+                                for k in k_], -inf, 1.0)
+        h2 = pr.h2
+        if onoff:
+            ent = [([eta[k], p[k], B["u"][k]], [1.0, -a, -b]) for k in k_
+                   for a, b in zip(h2.slope, h2.icpt, strict=True)]
+            add("h2", ent, -inf, 0.0)
+        else:
+            ent = [([eta[k], p[k]], [1.0, -a]) for k in k_ for a in h2.origin_slope]
+            add("h2", ent, -inf, np.tile(h2.origin_icpt, n))
+        s = B["s"]
+        if pr.storage:
+            K = B["K"]
+            dyn = []
+            for k in k_:
+                cc, vv = [K[k], p[k]], [1.0, dt * pr.g1]
+                if k > 0:
+                    cc.append(K[k - 1])
+                    vv.append(-1.0)
+                if onoff:
+                    cc.append(B["u"][k])
+                    vv.append(dt * pr.g0)
+                dyn.append((cc, vv))
+            add("dyn", dyn, -inf, 0.0)
+            add("soft", [([K[k], s[k]], [1.0, 1.0]) for k in k_], pr.K_min, inf)
+        else:
+            add("soft", [([p[k], s[k]], [1.0, -1.0]) for k in k_], -inf, 0.0)
+        self.A = sp.csc_matrix((vals, (rows, cols)), shape=(len(lo), self.n_var))
+        self.row_lo, self.row_hi = np.array(lo, float), np.array(hi, float)
+        self.col_lo, self.col_hi = np.zeros(self.n_var), np.full(self.n_var, inf)
+        self.col_hi[p] = lim.p_max_pu
+        if pr.storage:
+            self.col_hi[B["K"]] = pr.K_max
+        self.integrality = np.zeros(self.n_var, dtype=int)
+        if onoff:
+            for nm in ("u", "v", "w"):
+                self.col_hi[B[nm]] = 1.0
+                if pr.on_off == "binary":
+                    self.integrality[B[nm]] = 1
+        self.q = np.zeros(self.n_var)
+        self.q[eta] = -dt
+        if onoff:
+            self.q[B["v"]] = pr.start_cost
+        self.q[s] = pr.slack_penalty * (1.0 if pr.storage else dt)
+        diag = np.zeros(self.n_var)
+        if pr.storage and pr.ke_weight > 0:
+            diag[B["K"]] = pr.ke_weight * dt
+        self.P = sp.diags(diag, format="csc")
+        self.const = 0.0
+        self._col_lo0, self._col_hi0 = self.col_lo.copy(), self.col_hi.copy()
+
+    @property
+    def is_qp(self) -> bool:
+        """Whether the objective has a quadratic term."""
+        return self.P.nnz > 0 and float(abs(self.P).max()) > 0.0
+
+    def update(self, p0: float, on0: bool, omega0: float, v_mps, steps_on0: int = 10 ** 9,
+               steps_off0: int = 10 ** 9) -> None:
+        """Write the measured state and the forecast into bounds and costs (in place).
+
+        Parameters
+        ----------
+        p0 : float
+            Electrolyzer power in the last step (pu).
+        on0 : bool
+            On in the last step.
+        omega0 : float
+            Measured speed (pu).
+        v_mps : array_like
+            Forecast wind (m/s) for the n steps, held over each.
+        steps_on0, steps_off0 : int
+            Steps the electrolyzer has been on / off (minimum up/down times).
+        """
+        pr, lim, n, B = self.problem, self.problem.limits, self.n, self.blocks
+        v = np.asarray(v_mps, dtype=float)[:n]
+        r, dt = lim.ramp_step_pu, lim.dt_s
+        on0 = bool(on0) and p0 > 0.0
+        p0 = float(p0) if on0 else 0.0
+        avail = np.minimum(pr.table.p_avail(v), lim.p_max_pu)
+        R = self._rows
+        self.col_lo[:], self.col_hi[:] = self._col_lo0, self._col_hi0
+        if pr.on_off == "none":
+            i = R["ramp0"][0]
+            if on0:
+                self.row_lo[i] = 0.0 if p0 <= lim.shutdown_pu + 1e-9 else max(p0 - r, 0.0)
+                self.row_hi[i] = min(p0 + r, lim.p_max_pu)
+            else:
+                self.row_lo[i], self.row_hi[i] = 0.0, lim.startup_pu
+        else:
+            self.row_hi[R["up"][0]] = p0 + r * on0
+            self.row_hi[R["down"][0]] = -p0
+            self.row_lo[R["logic"][0]] = self.row_hi[R["logic"][0]] = float(on0)
+            u = B["u"]
+            if on0 and steps_on0 < pr.min_up_steps:
+                self.col_lo[u[:pr.min_up_steps - steps_on0]] = 1.0
+            if not on0 and steps_off0 < pr.min_down_steps:
+                self.col_hi[u[:pr.min_down_steps - steps_off0]] = 0.0
+        if pr.storage:
+            K0 = float(kinetic_energy_pu_s(pr.params, omega0))
+            rhs = dt * pr.table.a_max(v)
+            if pr.on_off == "none":
+                u_bar = (avail >= lim.p_min_pu).astype(float)
+                u_bar[0] = max(u_bar[0], float(on0))
+                rhs = rhs - dt * pr.g0 * u_bar
+            rhs[0] += K0
+            self.row_hi[R["dyn"]] = rhs
+            if pr.ke_weight > 0:
+                k_star = kinetic_energy_pu_s(pr.params, pr.table.omega_mppt(v))
+                self.q[B["K"]] = -pr.ke_weight * dt * k_star
+                self.const = 0.5 * pr.ke_weight * dt * float(np.sum(k_star ** 2))
+        else:
+            self.row_hi[R["soft"]] = avail
+
+    def unpack(self, x, objective: float = float("nan")) -> Plan:
+        """Split a solution vector into a :class:`Plan`."""
+        x = np.asarray(x, dtype=float)
+        g = (lambda nm: x[self.blocks[nm]].copy() if nm in self.blocks else None)
+        return Plan(g("p"), g("eta"), g("K"), g("u"), g("v"), g("w"), g("s"), float(objective))
+
+    def objective(self, x) -> float:
+        """Objective value ``1/2 x'Px + q'x + const`` of a solution vector."""
+        x = np.asarray(x, dtype=float)
+        return float(0.5 * x @ (self.P @ x) + self.q @ x + self.const)
+
+    def shifted(self, x) -> np.ndarray:
+        """Warm start for the next step: every block moved one step earlier, last held."""
+        x = np.asarray(x, dtype=float).copy()
+        for idx in self.blocks.values():
+            x[idx[:-1]] = x[idx[1:]]
+        return x
