@@ -117,7 +117,7 @@ class NMPCModel:
 
 
 def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weight: float = 1e-3,
-               rate_weight: float = 1e-4) -> NMPCModel:
+               rate_weight: float = 1e-4, pitch_model: str = "shed") -> NMPCModel:
     """Build :class:`NMPCModel` for a parameter set on ``limits.dt_s`` (see the module notes).
 
     Parameters
@@ -136,11 +136,15 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
     h_ref = float(h2(limits.p_max_pu))
     x, u, v = ca.SX.sym("x", 2), ca.SX.sym("u", 2), ca.SX.sym("v")
     p_k = x[1] + dt * delta * u[0]
-    beta, d = BETA_SCALE_DEG * u[1], dfig_power_for_ael_pu(p_k, loss)
+    d = dfig_power_for_ael_pu(p_k, loss)
+    if pitch_model == "beta":
+        beta, load = BETA_SCALE_DEG * u[1], d
+    else:
+        beta, load = 0.0, d + u[1]
 
     def dK(K):
         w = ca.sqrt(2.0 * K / c.M_s)
-        return c.M_s * w * rotor(w, v, beta, d)
+        return c.M_s * w * rotor(w, v, beta, load)
 
     K, h = x[0], dt / n_sub
     for _ in range(n_sub):
@@ -163,8 +167,8 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
     return NMPCModel(step, stage, terminal, h2, h_ref, delta, dt,
                      float(kinetic_energy_pu_s(params, c.omega_min)),
                      float(kinetic_energy_pu_s(params, c.omega_max)),
-                     np.array([-1.0, max(t.pitch_min, 0.0) / BETA_SCALE_DEG]),
-                     np.array([1.0, t.pitch_max / BETA_SCALE_DEG]))
+                     np.array([-1.0, max(t.pitch_min, 0.0) / BETA_SCALE_DEG if pitch_model == "beta" else 0.0]),
+                     np.array([1.0, t.pitch_max / BETA_SCALE_DEG if pitch_model == "beta" else 2.0]))
 
 
 def solver_options(solver: str, tol: float, max_iter: int, warm: bool = True) -> dict:
@@ -240,7 +244,7 @@ class NMPCScheduler(Scheduler):
     name = "nmpc"
     _options = {"solver": "sqpmethod", "soft": True, "slack_penalty": 100.0,
                 "pitch_weight": 1e-3, "rate_weight": 1e-4, "n_sub": 1, "tol": 1e-8,
-                "max_iter": 100, "solver_options": None}
+                "max_iter": 100, "solver_options": None, "pitch_model": "shed"}
 
     def _default_horizon_steps(self, params: SystemParams, dt_s: float) -> int:
         return max(1, round(10.0 / dt_s))
@@ -250,7 +254,7 @@ class NMPCScheduler(Scheduler):
         if o["solver"] not in ("sqpmethod", "ipopt"):
             raise SchedulerError(f"solver = {o['solver']!r} is not one of 'sqpmethod', 'ipopt'")
         m = self.model = nmpc_model(self.params, lim, int(o["n_sub"]), float(o["pitch_weight"]),
-                                    float(o["rate_weight"]))
+                                    float(o["rate_weight"]), o["pitch_model"])
         soft, W = bool(o["soft"]), float(o["slack_penalty"])
         self._nb, self._ng = (5, 3) if soft else (4, 2)   # variables / constraints per stage
         P = ca.SX.sym("P", 2 + N)                          # K_0, p_prev, v_0 .. v_{N-1}

@@ -44,7 +44,7 @@ from .plant import cached, kinetic_energy_pu_s, net_aero_pu, rotor_constants
 
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
            "HydrogenMap", "hydrogen_map", "AvailabilityTable", "availability_table",
-           "SchedulingProblem", "ke_curvature_weight", "Transcription", "Plan"]
+           "SchedulingProblem", "ke_curvature_weight", "Transcription", "Plan", "StageData"]
 
 
 @dataclass(frozen=True)
@@ -345,6 +345,84 @@ class SchedulingProblem:
         """Start cost in normalised hydrogen units (``kg / h_ref``)."""
         return self.start_cost_kg / self.h2.h_ref_kg_s
 
+    def stage_data(self, p0: float, on0: bool, omega0: float, v_mps, steps_on0: int = 10 ** 9,
+                   steps_off0: int = 10 ** 9) -> StageData:
+        """Data of one solve from the measured state and the forecast (every transcription).
+
+        Parameters
+        ----------
+        p0 : float
+            Electrolyzer power in the last step (pu).
+        on0 : bool
+            On in the last step.
+        omega0 : float
+            Measured speed (pu).
+        v_mps : array_like
+            Forecast wind (m/s), one entry per horizon step, held over each.
+        steps_on0, steps_off0 : int
+            Steps the electrolyzer has been on / off (minimum up/down times).
+        """
+        lim = self.limits
+        v = np.asarray(v_mps, dtype=float)
+        r, dt = lim.ramp_step_pu, lim.dt_s
+        on0 = bool(on0) and p0 > 0.0
+        p0 = float(p0) if on0 else 0.0
+        avail = np.minimum(self.table.p_avail(v), lim.p_max_pu)
+        if on0:
+            lo = 0.0 if p0 <= lim.shutdown_pu + 1e-9 else max(p0 - r, 0.0)
+            hi = min(p0 + r, lim.p_max_pu)
+        else:
+            lo, hi = 0.0, lim.startup_pu
+        n_on = max(self.min_up_steps - steps_on0, 0) if on0 else 0
+        n_off = max(self.min_down_steps - steps_off0, 0) if not on0 else 0
+        dyn = k_star = None
+        if self.storage:
+            dyn = dt * self.table.a_max(v)
+            if self.on_off == "none":
+                u_bar = (avail >= lim.p_min_pu).astype(float)
+                u_bar[0] = max(u_bar[0], float(on0))
+                dyn = dyn - dt * self.g0 * u_bar
+            dyn[0] += float(kinetic_energy_pu_s(self.params, omega0))
+            k_star = kinetic_energy_pu_s(self.params, self.table.omega_mppt(v))
+        return StageData(on0, p0, lo, hi, p0 + r * on0, -p0, int(n_on), int(n_off), avail, dyn,
+                         k_star)
+
+
+@dataclass(frozen=True)
+class StageData:
+    """Per-solve data of :meth:`SchedulingProblem.stage_data` (pu, pu s).
+
+    Attributes
+    ----------
+    on0, p0 : bool, float
+        State before the first step.
+    first_lo, first_hi : float
+        Range of the first step's power (ramp, start-up and shut-down allowances; no on/off
+        variable).
+    up0_rhs, down0_rhs : float
+        Right-hand sides of the first ramp-up / ramp-down rows (on/off form).
+    n_force_on, n_force_off : int
+        Leading steps forced on / off by the minimum up / down times.
+    avail : numpy.ndarray
+        Electrolyzer-side MPPT power per step, capped at P_max.
+    dyn_rhs : numpy.ndarray or None
+        Right-hand side of the kinetic-energy rows (``K0`` folded into the first).
+    k_star : numpy.ndarray or None
+        Kinetic energy at the MPPT speed per step.
+    """
+
+    on0: bool
+    p0: float
+    first_lo: float
+    first_hi: float
+    up0_rhs: float
+    down0_rhs: float
+    n_force_on: int
+    n_force_off: int
+    avail: np.ndarray
+    dyn_rhs: np.ndarray | None
+    k_star: np.ndarray | None
+
 
 def ke_curvature_weight(params: SystemParams, h2: HydrogenMap) -> float:
     """Weight of the off-MPPT penalty ``1/2 w (K - K*)^2`` (normalised hydrogen per (pu s)^2/s).
@@ -517,61 +595,32 @@ class Transcription:
         return self.P.nnz > 0 and float(abs(self.P).max()) > 0.0
 
     def update(self, p0: float, on0: bool, omega0: float, v_mps, steps_on0: int = 10 ** 9,
-               steps_off0: int = 10 ** 9) -> None:
+               steps_off0: int = 10 ** 9) -> StageData:
         """Write the measured state and the forecast into bounds and costs (in place).
 
-        Parameters
-        ----------
-        p0 : float
-            Electrolyzer power in the last step (pu).
-        on0 : bool
-            On in the last step.
-        omega0 : float
-            Measured speed (pu).
-        v_mps : array_like
-            Forecast wind (m/s) for the n steps, held over each.
-        steps_on0, steps_off0 : int
-            Steps the electrolyzer has been on / off (minimum up/down times).
+        Arguments as :meth:`SchedulingProblem.stage_data`, which computes the data; returns it.
         """
-        pr, lim, n, B = self.problem, self.problem.limits, self.n, self.blocks
-        v = np.asarray(v_mps, dtype=float)[:n]
-        r, dt = lim.ramp_step_pu, lim.dt_s
-        on0 = bool(on0) and p0 > 0.0
-        p0 = float(p0) if on0 else 0.0
-        avail = np.minimum(pr.table.p_avail(v), lim.p_max_pu)
-        R = self._rows
+        pr, B, R = self.problem, self.blocks, self._rows
+        d = pr.stage_data(p0, on0, omega0, np.asarray(v_mps, dtype=float)[:self.n],
+                          steps_on0, steps_off0)
         self.col_lo[:], self.col_hi[:] = self._col_lo0, self._col_hi0
         if pr.on_off == "none":
             i = R["ramp0"][0]
-            if on0:
-                self.row_lo[i] = 0.0 if p0 <= lim.shutdown_pu + 1e-9 else max(p0 - r, 0.0)
-                self.row_hi[i] = min(p0 + r, lim.p_max_pu)
-            else:
-                self.row_lo[i], self.row_hi[i] = 0.0, lim.startup_pu
+            self.row_lo[i], self.row_hi[i] = d.first_lo, d.first_hi
         else:
-            self.row_hi[R["up"][0]] = p0 + r * on0
-            self.row_hi[R["down"][0]] = -p0
-            self.row_lo[R["logic"][0]] = self.row_hi[R["logic"][0]] = float(on0)
-            u = B["u"]
-            if on0 and steps_on0 < pr.min_up_steps:
-                self.col_lo[u[:pr.min_up_steps - steps_on0]] = 1.0
-            if not on0 and steps_off0 < pr.min_down_steps:
-                self.col_hi[u[:pr.min_down_steps - steps_off0]] = 0.0
+            self.row_hi[R["up"][0]] = d.up0_rhs
+            self.row_hi[R["down"][0]] = d.down0_rhs
+            self.row_lo[R["logic"][0]] = self.row_hi[R["logic"][0]] = float(d.on0)
+            self.col_lo[B["u"][:d.n_force_on]] = 1.0
+            self.col_hi[B["u"][:d.n_force_off]] = 0.0
         if pr.storage:
-            K0 = float(kinetic_energy_pu_s(pr.params, omega0))
-            rhs = dt * pr.table.a_max(v)
-            if pr.on_off == "none":
-                u_bar = (avail >= lim.p_min_pu).astype(float)
-                u_bar[0] = max(u_bar[0], float(on0))
-                rhs = rhs - dt * pr.g0 * u_bar
-            rhs[0] += K0
-            self.row_hi[R["dyn"]] = rhs
+            self.row_hi[R["dyn"]] = d.dyn_rhs
             if pr.ke_weight > 0:
-                k_star = kinetic_energy_pu_s(pr.params, pr.table.omega_mppt(v))
-                self.q[B["K"]] = -pr.ke_weight * dt * k_star
-                self.const = 0.5 * pr.ke_weight * dt * float(np.sum(k_star ** 2))
+                self.q[B["K"]] = -pr.ke_weight * pr.limits.dt_s * d.k_star
+                self.const = 0.5 * pr.ke_weight * pr.limits.dt_s * float(np.sum(d.k_star ** 2))
         else:
-            self.row_hi[R["soft"]] = avail
+            self.row_hi[R["soft"]] = d.avail
+        return d
 
     def unpack(self, x, objective: float = float("nan")) -> Plan:
         """Split a solution vector into a :class:`Plan`."""
