@@ -28,10 +28,12 @@ from swse_opt import load_params
 from swse_opt.simulation import Stepper, build_closed_loop, initial_state, load_scenario, simulate
 from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
 from swse_opt.simulation.supervisor import (
+    EXTERNAL,
     MEASURED,
     SUP_STATES,
     decode_events,
     initial_supervisor_state,
+    plant_inputs,
     supervisor_function,
 )
 from swse_opt.steady.operating_point import operating_point
@@ -39,6 +41,7 @@ from swse_opt.steady.operating_point import operating_point
 CASE = "case5"
 N_RUNS = 5
 COMPARED = ("omega", "p_dfig", "u_dc2", "beta")
+NO_EXT = ca.DM.zeros(len(EXTERNAL))
 TARGET_RK_S = 0.5
 TARGET_RATIO = 30.0
 TARGET_DIFF = 1e-4
@@ -80,10 +83,7 @@ def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
     X[0], S[0] = x, s_sup
     t0 = time.perf_counter()
     for k in range(n):
-        vals = {"v_wind": v[k], "mode_e": s_sup[si["mode_e"]], "ael_on": s_sup[si["ael_on"]],
-                "dfig_on": s_sup[si["dfig_on"]], "ramp_on": float(flags[0]),
-                "p_ael_ref": s_sup[si["p_ael_ref"]]}
-        udm = ca.DM([vals[n_] for n_ in SUPERVISORY_INPUTS])
+        udm = ca.DM(plant_inputs(v[k], s_sup, float(flags[0])))
 
         def rhs(_t, z, udm=udm):
             return np.asarray(f_rhs(z, udm)).ravel()
@@ -98,7 +98,8 @@ def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
         x = sol.y[:, -1] * scale
         X[k + 1] = x
         y = np.asarray(f_y(x, udm)).ravel()
-        s_sup = np.asarray(sup(s_sup, [y[yname[m]] for m in MEASURED], t[k + 1], flags)).ravel()
+        s_sup = np.asarray(sup(s_sup, [y[yname[m]] for m in MEASURED], t[k + 1], flags,
+                               NO_EXT)).ravel()
         S[k + 1] = s_sup
     wall = time.perf_counter() - t0
     modes = np.where(S[:, si["mode_e"]] > 0.5, "E", "N")
@@ -137,6 +138,15 @@ def main() -> int:
     wall_rk = statistics.median(r.wall_time_s for r in runs)
     res_rk = runs[-1]
 
+    # (a') the same sample map compiled to C (compilation reported separately)
+    t0 = time.perf_counter()
+    st_jit = Stepper.build(model, dt, method="rk", jit=True)
+    t_build_jit = time.perf_counter() - t0
+    runs_jit = [simulate(None, CASE, stepper=st_jit) for _ in range(N_RUNS)]
+    wall_jit = statistics.median(r.wall_time_s for r in runs_jit)
+    d_jit = max(float(np.max(np.abs(runs_jit[-1].signals[k] - res_rk.signals[k])))
+                for k in COMPARED)
+
     # (b) cvodes reference
     t0 = time.perf_counter()
     st_cv = Stepper.build(model, dt, method="cvodes", tol=1e-10)
@@ -161,6 +171,8 @@ def main() -> int:
     print(f"stepper build  rk / cvodes         : {t_build_rk:8.3f} s / {t_build_cv:.3f} s")
     print(f"(a) rk4 (casadi, median of {N_RUNS})      : {wall_rk:8.3f} s   "
           f"(runs: {', '.join(f'{r.wall_time_s:.3f}' for r in runs)})")
+    print(f"(a') rk4, sample map JIT-compiled  : {wall_jit:8.3f} s   (compile {t_build_jit:.1f} s,"
+          f" ratio to Radau {wall_sp / wall_jit:.0f}, max |a' - a| {d_jit:.1e})")
     print(f"(b) cvodes tol 1e-10 (reference)   : {wall_cv:8.3f} s")
     print(f"(c) scipy solve_ivp Radau          : {wall_sp:8.3f} s")
     print(f"ratio (c)/(a)                      : {ratio:8.1f}")

@@ -145,9 +145,9 @@ def test_integrator_failure_keeps_partial(params):
     import casadi as ca
 
     st = Stepper.build(build_closed_loop(params), params.supervisor.sample)
-    z, t, v, fl = st.loop.mx_in()
-    zn, y = st.loop(z, t, v, fl)
-    bad = ca.Function("bad", [z, t, v, fl],
+    z, t, v, fl, ext = st.loop.mx_in()
+    zn, y = st.loop(z, t, v, fl, ext)
+    bad = ca.Function("bad", [z, t, v, fl, ext],
                       [ca.vertcat(ca.if_else(t > 0.505, np.nan, zn[0]), zn[1:]), y])
     with pytest.raises(SimulationError) as exc:
         simulate(params, "case1", stepper=replace(st, loop=bad))

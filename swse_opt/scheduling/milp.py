@@ -88,6 +88,9 @@ class HighsBackend:
         h.changeRowsBounds(m, self._idx_r, tr.row_lo, tr.row_hi)
         h.run()
         ms = h.getModelStatus()
+        info = h.getInfo()
+        self.dual_bound = float(info.mip_dual_bound) if self.mip else float("nan")
+        self.mip_gap = float(info.mip_gap) if self.mip else 0.0
         x = np.asarray(h.getSolution().col_value, dtype=float)
         if ms != self._kOptimal or x.size != n:
             return x, h.modelStatusToString(ms), float("nan")

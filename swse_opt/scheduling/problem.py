@@ -532,6 +532,14 @@ class Transcription:
             logic += [([u[k], u[k - 1], v[k], w[k]], [1.0, -1.0, -1.0, 1.0]) for k in range(1, n)]
             add("logic", logic, 0.0, 0.0)
             add("vw", [([v[k], w[k]], [1.0, 1.0]) for k in k_], -inf, 1.0)
+            # valid for binaries, tightening the relaxation: start only from off, stop only
+            # from on (no simultaneous half start / half stop buying ramp allowance)
+            add("v_on", [([v[k], u[k]], [1.0, -1.0]) for k in k_], -inf, 0.0)
+            add("w_off", [([w[k], u[k]], [1.0, 1.0]) for k in k_], -inf, 1.0)
+            add("v_prev", [([v[0]], [1.0])] + [([v[k], u[k - 1]], [1.0, 1.0])
+                                                for k in range(1, n)], -inf, 1.0)
+            add("w_prev", [([w[0]], [1.0])] + [([w[k], u[k - 1]], [1.0, -1.0])
+                                                for k in range(1, n)], -inf, 0.0)
             if pr.min_up_steps > 1:
                 add("minup", [(list(v[max(0, k - pr.min_up_steps + 1):k + 1]) + [u[k]],
                                [1.0] * (k + 1 - max(0, k - pr.min_up_steps + 1)) + [-1.0])
@@ -611,6 +619,8 @@ class Transcription:
             self.row_hi[R["up"][0]] = d.up0_rhs
             self.row_hi[R["down"][0]] = d.down0_rhs
             self.row_lo[R["logic"][0]] = self.row_hi[R["logic"][0]] = float(d.on0)
+            self.row_hi[R["v_prev"][0]] = 1.0 - float(d.on0)
+            self.row_hi[R["w_prev"][0]] = float(d.on0)
             self.col_lo[B["u"][:d.n_force_on]] = 1.0
             self.col_hi[B["u"][:d.n_force_off]] = 0.0
         if pr.storage:

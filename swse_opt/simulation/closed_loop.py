@@ -14,8 +14,9 @@ Composed by signal name (:func:`swse_opt.system.compose`) from the foundation's 
   rectifier relations (``i_rect = P_dc/u_dc2``, ``U_ac = u_dc2 / dc_per_ac``); chain losses.
 
 Piecewise-constant inputs set by the supervisor between samples: ``v_wind`` (m/s), ``mode_e``
-(0 N / 1 E), ``ael_on``, ``dfig_on`` (0 after a trip), ``ramp_on`` and ``p_ael_ref`` (pu, the
-E-mode electrolyzer power reference). The frequency is an output equal to the MSC reference
+(0 N / 1 E), ``ael_on``, ``dfig_on`` (0 after a trip), ``ramp_on``, ``p_ael_ref`` (pu, the
+E-mode electrolyzer power reference) and ``beta_ext`` (deg, a minimum pitch a scheduler may
+request; the overspeed PI acts on top of it). The frequency is an output equal to the MSC reference
 (slip-angle integration, paper Fig. 4): this fidelity carries no frequency dynamics.
 
 An electrolyzer that is switched off is brought to zero current by the current controller
@@ -42,7 +43,8 @@ from ..system import compose
 
 __all__ = ["ClosedLoopModel", "build_closed_loop", "SUPERVISORY_INPUTS", "PlantInputs"]
 
-SUPERVISORY_INPUTS = ("v_wind", "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref")
+SUPERVISORY_INPUTS = ("v_wind", "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref",
+                      "beta_ext")
 T_AW = 0.05      # s, anti-windup back-calculation time constant of every PI
 TAU_RAMP = 0.01  # s, time constant of the ramp limiter's tracking (tanh-smoothed rate limit)
 
@@ -78,6 +80,7 @@ def control_model(p: SystemParams) -> Component:
     dfig_on = sig("dfig_on", "-", "0 after a trip")
     ramp_on = sig("ramp_on", "-", "1 when the eq. (8) ramp limit is enforced")
     p_ref_ael = sig("p_ael_ref", "pu", "E-mode electrolyzer power reference")
+    beta_ext = sig("beta_ext", "deg", "minimum pitch requested by a scheduler")
 
     k_dc = dc_per_ac(p.rectifier.form)
     U_b = k_dc * p.grid.U_rated               # DC base of the node (V)
@@ -105,11 +108,12 @@ def control_model(p: SystemParams) -> Component:
     t = p.turbine
     e_w = w - t.omega_C
     beta_u = c.pitch_kp * e_w + x_p
-    beta_ref = _clip(beta_u, t.pitch_min, t.pitch_max)
+    beta_pi = _clip(beta_u, t.pitch_min, t.pitch_max)
+    beta_ref = ca.fmin(ca.fmax(beta_pi, beta_ext), t.pitch_max)
     # back-calculation keeps beta_u just below fine pitch while omega < omega_C, so the pitch
     # starts moving as the rotor approaches the limit: with the 10 deg/s rate limit this is what
     # keeps a fast-accelerating (light) rotor from overshooting omega_C
-    dx_p = c.pitch_ki * e_w + (beta_ref - beta_u) / T_AW
+    dx_p = c.pitch_ki * e_w + (beta_pi - beta_u) / T_AW
 
     # --- IPBC: voltage PI (N), power-current PI (E / off), selector, AEL-rating duty cap
     e_v = u_dc2 - U_b
@@ -158,6 +162,7 @@ class PlantInputs:
     dfig_on: float = 1.0
     ramp_on: float = 0.0
     p_ael_ref: float = 0.0
+    beta_ext: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ limiter switch and trip falls on a sample boundary.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -28,10 +28,12 @@ from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, PlantInputs, build
 from .result import SimulationResult
 from .scenario import Scenario, load_scenario
 from .supervisor import (
+    EXTERNAL,
     MEASURED,
     SUP_STATES,
     decode_events,
     initial_supervisor_state,
+    plant_inputs,
     supervisor_function,
 )
 
@@ -52,9 +54,10 @@ class Stepper:
     outputs : casadi.Function
         ``(x, u) -> y``.
     loop : casadi.Function
-        ``(z, t, v, flags) -> (z_next, y)``: one sample of plant + supervisor, ``z = [x; s]``
-        (:data:`swse_opt.simulation.supervisor.SUP_STATES`), ``t`` the time at the end of the
-        sample (s), ``v`` the wind over it (m/s), ``flags = [ramp_on, switching]``.
+        ``(z, t, v, flags, ext) -> (z_next, y)``: one sample of plant + supervisor,
+        ``z = [x; s]`` (:data:`swse_opt.simulation.supervisor.SUP_STATES`), ``t`` the time at the
+        end of the sample (s), ``v`` the wind over it (m/s), ``flags = [ramp_on, switching]``,
+        ``ext`` external references (:data:`swse_opt.simulation.supervisor.EXTERNAL`).
     dt : float
         Sample period (s).
     """
@@ -64,10 +67,11 @@ class Stepper:
     outputs: ca.Function
     loop: ca.Function
     dt: float
+    _maps: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def build(cls, model: ClosedLoopModel, dt: float, method: str = "rk", substep: float = 1e-3,
-              tol: float = 1e-10) -> Stepper:
+              tol: float = 1e-10, jit: bool = False) -> Stepper:
         """Build the per-sample integrator.
 
         Parameters
@@ -75,6 +79,9 @@ class Stepper:
         method : {"rk", "cvodes", "idas"}
             Fixed-step RK4 (``substep`` s) or variable-step BDF with ``tol`` relative and
             absolute tolerance on states scaled by their nominal values.
+        jit : bool
+            Compile the sample map to C with the system C compiler (``"rk"`` only): measured
+            about 4x faster per sample, for 1.5-3.5 s of compilation per stepper.
         """
         comp = model.component
         scale = np.array([model.x_nominal[n] for n in comp.x])
@@ -99,21 +106,41 @@ class Stepper:
         step = ca.Function("step", [xk, uk], [xf, yfun(xf, uk)], ["x", "u"], ["x_next", "y"])
         if method == "rk":
             step = step.expand()
-        return cls(model=model, step=step, outputs=yfun, loop=_loop_function(model, step),
-                   dt=dt)
+        loop = _loop_function(model, step)
+        if jit:
+            if method != "rk":
+                raise ValueError("jit=True needs method='rk'")
+            loop = ca.Function("loop_jit", loop.sx_in(), loop.call(loop.sx_in()),
+                               loop.name_in(), loop.name_out(),
+                               {"jit": True, "compiler": "shell",
+                                "jit_options": {"flags": ["-O2"], "verbose": False}})
+        return cls(model=model, step=step, outputs=yfun, loop=loop, dt=dt)
 
-    def run(self, z0: np.ndarray, t_next: np.ndarray, v: np.ndarray, flags) -> tuple:
+    def run(self, z0: np.ndarray, t_next: np.ndarray, v: np.ndarray, flags,
+            ext=(0.0, 0.0, 0.0, 0.0)) -> tuple:
         """Advance ``len(t_next)`` samples in one ``mapaccum`` call.
+
+        Parameters
+        ----------
+        z0 : array
+            Plant and supervisor state ``[x; s]``.
+        t_next, v : array
+            End time (s) and wind (m/s) of each sample.
+        flags : (ramp_on, switching)
+        ext : sequence
+            External references held over the call (:data:`EXTERNAL`).
 
         Returns
         -------
         (Z, Y) : arrays (samples x nz), (samples x ny) at the sample ends.
         """
         n = len(t_next)
-        F = self.loop.mapaccum(n)
-        fl = np.repeat(np.asarray(flags, float).reshape(2, 1), n, axis=1)
+        F = self._maps.get(n)
+        if F is None:               # flags and ext (one column) are repeated over the samples
+            F = self._maps[n] = self.loop.mapaccum(n)
         Z, Y = F(z0, np.asarray(t_next, float).reshape(1, n), np.asarray(v, float).reshape(1, n),
-                 fl)
+                 np.asarray(flags, float).reshape(2, 1),
+                 np.asarray(ext, float).reshape(len(EXTERNAL), 1))
         return np.asarray(Z).T, np.asarray(Y).T
 
 
@@ -125,17 +152,15 @@ def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
     is_sx = step.is_a("SXFunction")
     sym = ca.SX.sym if is_sx else ca.MX.sym
     z, t, v, fl = sym("z", nx + ns), sym("t"), sym("v"), sym("flags", 2)
+    ext = sym("ext", len(EXTERNAL))
     x, s = z[:nx], z[nx:]
-    si = {k: s[i] for i, k in enumerate(SUP_STATES)}
-    vals = {"v_wind": v, "mode_e": si["mode_e"], "ael_on": si["ael_on"],
-            "dfig_on": si["dfig_on"], "ramp_on": fl[0], "p_ael_ref": si["p_ael_ref"]}
-    u = ca.vertcat(*[vals[k] for k in SUPERVISORY_INPUTS])
+    u = ca.vertcat(*plant_inputs(v, ca.vertsplit(s), fl[0]))
     x_next, y = step(x, u)
     yi = {k: i for i, k in enumerate(comp.y)}
     meas = ca.vertcat(*[y[yi[k]] for k in MEASURED])
-    s_next = sup(s, meas, t, fl)
-    return ca.Function("loop", [z, t, v, fl], [ca.vertcat(x_next, s_next), y],
-                       ["z", "t", "v", "flags"], ["z_next", "y"])
+    s_next = sup(s, meas, t, fl, ext)
+    return ca.Function("loop", [z, t, v, fl, ext], [ca.vertcat(x_next, s_next), y],
+                       ["z", "t", "v", "flags", "ext"], ["z_next", "y"])
 
 
 def _inputs_vector(v_wind: float, inp: PlantInputs) -> np.ndarray:

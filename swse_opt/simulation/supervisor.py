@@ -25,21 +25,27 @@ import numpy as np
 from ..components.losses import ael_power_from_dfig_pu
 from ..params import SystemParams
 from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, ramp_limit_pu_s
+from .closed_loop import SUPERVISORY_INPUTS
 from .result import Event
 
-__all__ = ["SUP_STATES", "MEASURED", "supervisor_function", "initial_supervisor_state",
-           "decode_events"]
+__all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "supervisor_function", "plant_inputs",
+           "initial_supervisor_state", "decode_events"]
 
-SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "t_last", "ov_t", "p_prev",
-              "f_omega", "f_ael", "f_umax", "trip_code", "cond_code")
+SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext", "t_last", "ov_t",
+              "p_prev", "f_omega", "f_wmin", "f_ael", "f_umax", "trip_code", "cond_code")
+EXTERNAL = ("use_ext", "p_ael_ext", "ael_on_ext", "beta_ext")
+"""External references (a scheduler in the loop): with ``use_ext = 1`` the electrolyzer
+follows ``p_ael_ext`` in power-current control, the DFIG holds the bus on the droop (the E-mode
+structure), no mode logic runs; protection stays active."""
 MEASURED = ("omega_pu", "p_dfig_pu", "p_mppt_pu", "p_ael_pu", "u_ac_pu")
 _TRIPS = {1: "overvoltage", 2: "overspeed"}
-_LIMITS = (("f_omega", "omega_max"), ("f_ael", "p_ael_rated"), ("f_umax", "u_ac_max"))
+_LIMITS = (("f_omega", "omega_max"), ("f_wmin", "omega_min"), ("f_ael", "p_ael_rated"),
+           ("f_umax", "u_ac_max"))
 
 
 def _limit_bounds(p: SystemParams):
     """(set, clear) tests of the three limit flags as functions of a measurement dict."""
-    w_c, u_max = p.turbine.omega_C, p.grid.U_max / p.grid.U_rated
+    w_c, w_b, u_max = p.turbine.omega_C, p.turbine.omega_B, p.grid.U_max / p.grid.U_rated
     rated = ael_limits_pu(p)[1]
     return {
         "f_omega": (lambda m: m["omega_pu"] >= w_c * (1 - 2e-3),
@@ -47,20 +53,25 @@ def _limit_bounds(p: SystemParams):
         "f_ael": (lambda m: m["p_ael_pu"] >= rated * (1 - 1e-3),
                   lambda m: m["p_ael_pu"] < 0.98 * rated),
         "f_umax": (lambda m: m["u_ac_pu"] > u_max, lambda m: m["u_ac_pu"] < u_max - 0.01),
+        "f_wmin": (lambda m: m["omega_pu"] <= w_b * (1 + 2e-3),
+                   lambda m: m["omega_pu"] > 1.02 * w_b),
     }
 
 
 def supervisor_function(p: SystemParams) -> ca.Function:
-    """``sup(s, meas, t, flags) -> s_next`` for one supervisory sample.
+    """``sup(s, meas, t, flags, ext) -> s_next`` for one supervisory sample.
 
     Parameters of the returned function: ``s`` supervisor state (:data:`SUP_STATES`), ``meas``
     measured outputs at time ``t`` (:data:`MEASURED`), ``t`` (s), ``flags = [ramp_on,
-    switching]``.
+    switching]``, ``ext`` external references (:data:`EXTERNAL`).
     """
     s_sym = ca.SX.sym("s", len(SUP_STATES))
     m_sym = ca.SX.sym("m", len(MEASURED))
     t = ca.SX.sym("t")
     fl = ca.SX.sym("flags", 2)
+    ext_sym = ca.SX.sym("ext", len(EXTERNAL))
+    ext = dict(zip(EXTERNAL, ca.vertsplit(ext_sym), strict=True))
+    use_ext = ext["use_ext"] > 0.5
     ramp_on, switching = fl[0], fl[1]
     s = dict(zip(SUP_STATES, ca.vertsplit(s_sym), strict=True))
     m = dict(zip(MEASURED, ca.vertsplit(m_sym), strict=True))
@@ -90,6 +101,7 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     any_cm = ca.logic_or(ca.logic_or(cm[0], cm[1]), cm[2])
     dwell_ok = t - s["t_last"] >= sup.dwell - 1e-9
     is_e = s["mode_e"] > 0.5
+    switching = switching * ca.logic_not(use_ext)
     to_e = switching * ca.logic_and(ca.logic_and(ca.logic_not(is_e), any_c), dwell_ok)
     to_n = switching * ca.logic_and(ca.logic_and(is_e, dwell_ok), ca.logic_not(any_cm))
     mode_e = ca.if_else(to_e, 1.0, ca.if_else(to_n, 0.0, s["mode_e"]))
@@ -105,20 +117,34 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     limited = ca.fmin(ca.fmax(target, ref0 - step), ref0 + step)
     target = ca.if_else(ramp_on > 0.5, limited, target)
     p_ref = ca.if_else(in_e, target, m["p_ael_pu"])
+    ext_on = ext["ael_on_ext"] > 0.5
+    mode_e = ca.if_else(use_ext, 1.0, mode_e)
+    want_on = ca.if_else(use_ext, ext_on, want_on)
+    p_ref = ca.if_else(use_ext, ext["p_ael_ext"] * ext_on, p_ref)
 
     code = c[0] * 1 + c[1] * 2 + c[2] * 4
     new = {
         "mode_e": mode_e, "ael_on": want_on, "dfig_on": 1.0, "p_ael_ref": p_ref,
+        "beta_ext": ca.if_else(use_ext, ext["beta_ext"], 0.0),
         "t_last": ca.if_else(changed, t, s["t_last"]), "ov_t": ov_t, "p_prev": m["p_dfig_pu"],
         **flags, "trip_code": 0.0, "cond_code": ca.if_else(to_e, code, 0.0),
     }
-    tripped = dict(s, dfig_on=0.0, ael_on=0.0, ov_t=ov_t,
+    tripped = dict(s, dfig_on=0.0, ael_on=0.0, ov_t=ov_t, beta_ext=0.0,
                    trip_code=ca.if_else(trip_ov, 1.0, 2.0))
     out = []
     for k in SUP_STATES:
         out.append(ca.if_else(run, new[k], ca.if_else(trip, tripped[k], s[k])))
-    return ca.Function("supervisor", [s_sym, m_sym, t, fl], [ca.vertcat(*out)],
-                       ["s", "meas", "t", "flags"], ["s_next"])
+    return ca.Function("supervisor", [s_sym, m_sym, t, fl, ext_sym], [ca.vertcat(*out)],
+                       ["s", "meas", "t", "flags", "ext"], ["s_next"])
+
+
+def plant_inputs(v_wind, s, ramp_on) -> list:
+    """Plant inputs (:data:`SUPERVISORY_INPUTS` order) from the wind (m/s), the supervisor
+    state ``s`` (sequence in :data:`SUP_STATES` order; numbers or CasADi) and ``ramp_on``."""
+    si = dict(zip(SUP_STATES, s, strict=True))
+    vals = {"v_wind": v_wind, "ramp_on": ramp_on,
+            **{k: si[k] for k in ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext")}}
+    return [vals[k] for k in SUPERVISORY_INPUTS]
 
 
 def initial_supervisor_state(p: SystemParams, mode: str, ael_on: bool, p_ael_ref: float,

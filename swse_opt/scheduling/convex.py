@@ -1,0 +1,265 @@
+"""Rolling-horizon convex scheduler: the LP/QP of :mod:`.problem` over a receding horizon.
+
+Available power comes from the forecast wind through the turbine model (the steady MPPT power
+of :func:`turbine_equilibrium`, less the chain losses, tabulated once per parameter set, and the
+largest net aerodynamic power for the rotor-energy balance). The problem is built once and
+updated in place: linear costs and bounds only.
+
+Backends
+--------
+``"osqp"`` (default)
+    OSQP directly on the scipy.sparse standard form (:class:`OsqpBackend`), warm-started,
+    ``eps_abs = eps_rel = 1e-7`` and polishing; its default 1e-3 tolerance violates ramps by
+    several % (performance-notes), and every setpoint is projected anyway.
+``"cvxpy"``
+    The same problem written independently in cvxpy with ``cp.Parameter`` (DPP: no
+    recompilation), :class:`CvxpyModel`; its variables (``p``, ``eta``, ``K``, ``s``) and
+    problem are inspectable, and ``extra_constraints(model) -> list`` is the hook for more.
+``"highs"``
+    highspy (LP, or QP when the kinetic-energy penalty is on), for the solver-agreement test.
+
+Feasibility
+-----------
+With storage off (``storage=False``: ``p_k <= P_avail(v_k)``, the facts' LP) and a perfect
+in-horizon forecast, a horizon of at least ``N >= P_max / (delta dt)`` steps keeps every solve
+feasible: a level constraint ``s`` steps ahead binds the current move only through
+``P_avail(s) + r s``, which cannot bind for ``r s >= P_max`` (control-scheduling-facts §5.3).
+Below that, or with imperfect forecasts, a later solve can find the wind fallen faster than the
+ramp-down limit allows: the soft constraints (slack, penalty ``slack_penalty``) keep every solve
+solvable, a slack at the first step is reported as an infeasible instant (status
+``"infeasible"``, then the fallback and the projection; the step's result status becomes
+``"fallback"`` or ``"infeasible-safe"``), a slack later in the horizon as status ``"soft"``.
+With storage on, the rotor's kinetic energy adds a small buffer (about 1.8 s of rated power for
+the default set).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import cvxpy as cp
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import SchedulerError
+from .base import PlantState, Scheduler, Setpoint
+from .milp import HighsBackend, _slack_status
+from .problem import SchedulingProblem, StageData, Transcription, limits_from_params
+
+__all__ = ["ConvexScheduler", "OsqpBackend", "CvxpyModel"]
+
+
+class OsqpBackend:
+    """OSQP on a :class:`Transcription`; variable bounds become identity rows.
+
+    Parameters
+    ----------
+    tr : Transcription
+    eps : float
+        ``eps_abs = eps_rel``.
+    polish : bool
+    max_iter : int
+    warm_start : bool
+        Start from the previous solution shifted by one step.
+    """
+
+    def __init__(self, tr: Transcription, eps: float = 1e-7, polish: bool = True,
+                 max_iter: int = 40000, warm_start: bool = True):
+        import osqp
+
+        self.tr = tr
+        n = tr.n_var
+        self._A = sp.vstack([tr.A, sp.identity(n, format="csc")], format="csc")
+        P = sp.triu(tr.P, format="csc")
+        self.s = osqp.OSQP()
+        self.s.setup(P, tr.q, self._A, self._l(), self._u(), eps_abs=eps, eps_rel=eps,
+                     polishing=polish, warm_starting=warm_start, max_iter=max_iter,
+                     verbose=False)
+        self.warm = warm_start
+        self._x = None
+        self.info = None
+
+    def _l(self):
+        return np.r_[self.tr.row_lo, self.tr.col_lo]
+
+    def _u(self):
+        return np.r_[self.tr.row_hi, self.tr.col_hi]
+
+    def reset(self) -> None:
+        """Drop the warm start."""
+        self._x = None
+
+    def solve(self):
+        """Solve with the transcription's current data; returns ``(x, status, objective)``."""
+        tr = self.tr
+        self.s.update(q=tr.q, l=self._l(), u=self._u())
+        if self.warm and self._x is not None:
+            self.s.warm_start(x=tr.shifted(self._x))
+        res = self.s.solve()
+        self.info = res.info
+        if res.info.status_val != 1:
+            return res.x, f"OSQP: {res.info.status}", float("nan")
+        self._x = np.asarray(res.x, dtype=float)
+        return self._x, "optimal", tr.objective(self._x)
+
+
+class CvxpyModel:
+    """The scheduling problem written in cvxpy, parameterised for a rolling horizon.
+
+    Attributes
+    ----------
+    p, eta, s : cvxpy.Variable
+        Electrolyzer power (pu), normalised hydrogen rate, soft-constraint slack.
+    K : cvxpy.Variable or None
+        Kinetic energy (pu s), storage models only.
+    params : dict of cvxpy.Parameter
+        ``first_lo``, ``first_hi``, and ``dyn_rhs``/``k_star`` (storage) or ``avail``.
+    problem : cvxpy.Problem
+    """
+
+    def __init__(self, problem: SchedulingProblem, n: int, solver: str = "OSQP",
+                 eps: float = 1e-7, extra_constraints=None):
+        if problem.on_off != "none":
+            raise SchedulerError("the cvxpy peer implements on_off='none' only")
+        pr, lim = problem, problem.limits
+        dt, r = lim.dt_s, lim.ramp_step_pu
+        self.problem_decl, self.n, self.solver, self.eps = problem, n, solver, eps
+        self.p = cp.Variable(n, name="p_ael_pu")
+        self.eta = cp.Variable(n, name="eta_h2")
+        self.s = cp.Variable(n, nonneg=True, name="slack")
+        P = {"first_lo": cp.Parameter(name="first_lo"), "first_hi": cp.Parameter(name="first_hi")}
+        p, eta, s = self.p, self.eta, self.s
+        cons = [p >= 0, p <= lim.p_max_pu, eta >= 0, p[0] >= P["first_lo"],
+                p[0] <= P["first_hi"]]
+        if n > 1:
+            cons += [cp.diff(p) <= r, cp.diff(p) >= -r]
+        cons += [eta <= a * p + b for a, b in zip(pr.h2.origin_slope, pr.h2.origin_icpt,
+                                                   strict=True)]
+        obj = -dt * cp.sum(eta)
+        self.K = None
+        if pr.storage:
+            self.K = K = cp.Variable(n, name="K_pu_s")
+            P["dyn_rhs"] = cp.Parameter(n, name="dyn_rhs")
+            dK = cp.hstack([K[0:1], K[1:] - K[:-1]]) if n > 1 else K
+            cons += [dK + dt * pr.g1 * p <= P["dyn_rhs"], K >= 0, K <= pr.K_max,
+                     K + s >= pr.K_min]
+            obj = obj + pr.slack_penalty * cp.sum(s)
+            if pr.ke_weight > 0:
+                P["k_star"] = cp.Parameter(n, name="k_star")
+                obj = obj + 0.5 * pr.ke_weight * dt * cp.sum_squares(K - P["k_star"])
+        else:
+            P["avail"] = cp.Parameter(n, name="avail")
+            cons += [p - s <= P["avail"]]
+            obj = obj + pr.slack_penalty * dt * cp.sum(s)
+        if extra_constraints is not None:
+            cons += list(extra_constraints(self))
+        self.params = P
+        self.problem = cp.Problem(cp.Minimize(obj), cons)
+
+    def set_data(self, d: StageData) -> None:
+        """Copy one solve's :class:`StageData` into the parameters."""
+        P = self.params
+        P["first_lo"].value, P["first_hi"].value = d.first_lo, d.first_hi
+        if "dyn_rhs" in P:
+            P["dyn_rhs"].value = d.dyn_rhs
+        if "k_star" in P:
+            P["k_star"].value = d.k_star
+        if "avail" in P:
+            P["avail"].value = d.avail
+
+    def solve(self):
+        """Solve; returns ``(x, status, objective)`` with x in the :class:`Transcription` order."""
+        opts = {}
+        if self.solver == "OSQP":
+            opts = {"eps_abs": self.eps, "eps_rel": self.eps, "max_iter": 40000,
+                    "polishing": True}
+        with warnings.catch_warnings():
+            # cvxpy reports an inaccurate solve as a UserWarning and as the status: use the status
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate",
+                                    category=UserWarning)
+            self.problem.solve(solver=self.solver, warm_start=True, **opts)
+        st = self.problem.status
+        if st != cp.OPTIMAL or self.p.value is None:
+            return None, f"cvxpy/{self.solver}: {st}", float("nan")
+        parts = [self.p.value, self.eta.value] + ([self.K.value] if self.K is not None else [])
+        return np.concatenate(parts + [self.s.value]), "optimal", float(self.problem.value)
+
+
+class ConvexScheduler(Scheduler):
+    """Rolling-horizon LP/QP on the forecast wind (see the module docstring).
+
+    Parameters
+    ----------
+    params : SystemParams
+    dt_s : float
+        Step (s).
+    horizon_s : float, optional
+        Default ``2 ceil(P_max / (delta dt))`` steps.
+    backend : {"osqp", "cvxpy", "highs"}
+    storage : bool
+        Rotor kinetic energy as a state (default True).
+    on_off : {"none", "relaxed"}
+        Relaxation of the on/off decision (osqp/highs backends for "relaxed").
+    eps : float
+        OSQP tolerance.
+    ke_weight : float, optional
+        Off-MPPT speed penalty weight (None: from the Cp curvature; 0: pure LP).
+    h2_segments : int
+    slack_penalty : float
+    cvxpy_solver : str
+        Solver of the cvxpy backend ("OSQP", "CLARABEL", "HIGHS").
+    extra_constraints : callable, optional
+        cvxpy hook ``f(model: CvxpyModel) -> list of constraints``.
+    """
+
+    name = "convex"
+    _options = {"backend": "osqp", "storage": True, "on_off": "none", "eps": 1e-7,
+                "ke_weight": None, "h2_segments": 8, "slack_penalty": 1e3,
+                "cvxpy_solver": "OSQP", "extra_constraints": None, "warm_start": True}
+
+    def _default_horizon_steps(self, params, dt_s):
+        lim = limits_from_params(params, dt_s)
+        return max(2, 2 * int(np.ceil(lim.p_max_pu / lim.ramp_step_pu - 1e-9)))
+
+    def _setup(self) -> None:
+        o = self.options
+        if o["backend"] not in ("osqp", "cvxpy", "highs"):
+            raise SchedulerError(f"backend = {o['backend']!r} is not 'osqp', 'cvxpy' or 'highs'")
+        if o["on_off"] not in ("none", "relaxed"):
+            raise SchedulerError(f"on_off = {o['on_off']!r}: the convex scheduler takes 'none' "
+                                 "or 'relaxed' (binaries: MILPScheduler)")
+        kw = 0.0 if not o["storage"] else o["ke_weight"]
+        self.problem = SchedulingProblem.from_params(
+            self.params, self.dt_s, storage=o["storage"], on_off=o["on_off"], ke_weight=kw,
+            h2_segments=o["h2_segments"], slack_penalty=o["slack_penalty"], limits=self.limits)
+        self.transcription = Transcription(self.problem, self.n_horizon)
+        if o["backend"] == "osqp":
+            self.backend = OsqpBackend(self.transcription, o["eps"], warm_start=o["warm_start"])
+        elif o["backend"] == "highs":
+            self.backend = HighsBackend(self.transcription)
+        else:
+            self.backend = CvxpyModel(self.problem, self.n_horizon, o["cvxpy_solver"], o["eps"],
+                                      o["extra_constraints"])
+        self.name = f"convex-{o['backend']}"
+        self.last_plan = None
+
+    def reset(self) -> None:
+        self.last_plan = None
+        if hasattr(self.backend, "reset"):
+            self.backend.reset()
+
+    def _solve(self, state: PlantState, forecast: np.ndarray) -> Setpoint:
+        tr = self.transcription
+        d = tr.update(state.p_ael_pu, state.ael_on, state.omega_pu, forecast)
+        if isinstance(self.backend, CvxpyModel):
+            self.backend.set_data(d)
+        x, status, obj = self.backend.solve()
+        if status != "optimal":
+            return Setpoint(0.0, 0.0, 0.0, False, "E", "solver-error", status, 0.0)
+        plan = tr.unpack(x, obj)
+        self.last_plan = plan
+        st, msg = _slack_status(plan.s)
+        p1 = float(plan.p[0])
+        on = bool(plan.u[0] > 0.5) if plan.u is not None else (
+            p1 > 0.0 and p1 >= 0.5 * self.limits.p_min_pu)
+        return Setpoint(p1, 0.0, 0.0, on, "N", st, msg, 0.0)
