@@ -11,7 +11,8 @@ Composed by signal name (:func:`swse_opt.system.compose`) from the foundation's 
   P-U droop of eqs. (17)-(18) (E-mode); the pitch PI on overspeed with back-calculation anti-windup; the IPBC
   N-mode ``u_dc2`` voltage PI (with the AEL-rating duty cap) and E-mode power-current PI with
   the selector of paper Fig. 7 and bumpless (back-calculation) transfer; the current-source-fed
-  rectifier relations (``i_rect = P_dc/u_dc2``, ``U_ac = u_dc2 / dc_per_ac``); chain losses.
+  rectifier relations (``i_rect = P_dc/u_dc2``, ``U_ac = u_dc2 / dc_per_ac``); chain losses
+  (load-dependent part off the DFIG power, no-load part ``c0`` as a DC-node conductance).
 
 Piecewise-constant inputs set by the supervisor between samples: ``v_wind`` (m/s), ``mode_e``
 (0 N / 1 E), ``ael_on``, ``dfig_on`` (0 after a trip), ``ramp_on``, ``p_ael_ref`` (pu, the
@@ -64,6 +65,7 @@ def control_model(p: SystemParams) -> Component:
     x_v = sig("x_v", "-", "IPBC voltage PI integrator (duty)")
     x_i = sig("x_i", "-", "IPBC current PI integrator (duty)")
     h2 = sig("h2", "kg", "hydrogen produced")
+    p_cmd = sig("p_cmd", "pu", "electrolyzer power command (filtered E-mode reference)")
     sig("e_dfig", "pu*s", "DFIG energy")
     # inputs from other components
     w = sig("omega", "pu", "generator speed")
@@ -101,8 +103,13 @@ def control_model(p: SystemParams) -> Component:
     p_ref = dfig_on * _clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0, p.turbine.P_track_max)
     dp_dfig = (p_ref - p_dfig) / p.dfig.tau_P
     T_e = p_dfig * p.P_base / (ca.fmax(w, 0.05) * base.omega_m)
-    p_dc = dfig_on * ca.fmax(p_dfig - chain_loss_pu(p_dfig, p.losses), 0.0)
-    i_rect = p_dc * p.P_base / u_dc_safe
+    # load-dependent chain losses come off the DFIG power; the no-load part c0 is a conductance
+    # at the rectifier DC node (c0 P_base at rated voltage), so an unloaded bus (electrolyzer
+    # off, or after a trip) still has a discharge path
+    lo = p.losses
+    p_dc = dfig_on * ca.fmax(p_dfig - (lo.c1 * p_dfig + lo.c2 * p_dfig ** 2), 0.0)
+    p_noload = lo.c0 * u_ac ** 2
+    i_rect = (p_dc - p_noload) * p.P_base / u_dc_safe
 
     # --- pitch PI on overspeed (speed limit omega_C), back-calculation anti-windup
     t = p.turbine
@@ -120,7 +127,11 @@ def control_model(p: SystemParams) -> Component:
     d_v = c.v_kp * e_v + x_v
     d_cap = (u_rated_stack + R_eq * I_rated) / u_dc_safe
     d_vc = ca.fmin(d_v, d_cap)
-    i_ref = ael_on * p_ref_ael * p.P_base / ca.fmax(u_stack, 1.0)
+    # the E-mode power command follows its reference with the MSC power-loop lag, so that a
+    # step of the reference (a start, a stop) moves electrolyzer and DFIG power together and the
+    # small DC-node storage does not absorb the mismatch
+    dp_cmd = (ael_on * p_ref_ael - p_cmd) / p.dfig.tau_P
+    i_ref = p_cmd * p.P_base / ca.fmax(u_stack, 1.0)
     e_i = i_ref - i_stack
     d_i = (u_stack + R_eq * i_stack) / u_dc_safe + c.i_kp * e_i + x_i
     sel_i = ca.fmax(mode_e, 1 - ael_on)
@@ -129,17 +140,17 @@ def control_model(p: SystemParams) -> Component:
     dx_i = c.i_ki * e_i + (d - d_i) / T_AW
 
     ode = {"p_dfig": dp_dfig, "p_rl": dp_rl, "x_pitch": dx_p, "x_v": dx_v, "x_i": dx_i,
-           "h2": mdot, "e_dfig": p_dfig}
+           "p_cmd": dp_cmd, "h2": mdot, "e_dfig": p_dfig}
     y = {
         "T_e": T_e, "beta_ref": beta_ref, "d": d, "i_rect": i_rect,
         "u_ac_pu": dfig_on * u_ac, "f_hz": p.grid.f + 0 * w, "p_dfig_pu": p_dfig,
         "p_ael_pu": p_ael / p.P_base, "p_mech_pu": P_m / p.P_base, "p_mppt_pu": p_mppt,
-        "p_loss_pu": dfig_on * chain_loss_pu(p_dfig, p.losses), "p_ref_pu": p_ref,
+        "p_loss_pu": dfig_on * (chain_loss_pu(p_dfig, lo) - lo.c0) + p_noload, "p_ref_pu": p_ref,
         "h2_kg": h2, "u_dc2_V": u_dc2, "omega_pu": w,
     }
     for name, unit, label in (
             ("T_e", "N*m", "electromagnetic torque"), ("beta_ref", "deg", "pitch reference"),
-            ("d", "-", "IPBC duty"), ("i_rect", "A", "rectifier DC current"),
+            ("d", "-", "IPBC duty"), ("i_rect", "A", "net current into the DC node"),
             ("u_ac_pu", "pu", "AC bus voltage (line RMS)"), ("f_hz", "Hz", "bus frequency"),
             ("p_dfig_pu", "pu", "DFIG power"), ("p_ael_pu", "pu", "electrolyzer power"),
             ("p_mech_pu", "pu", "aerodynamic power"), ("p_mppt_pu", "pu", "MPPT power"),
@@ -147,7 +158,7 @@ def control_model(p: SystemParams) -> Component:
             ("h2_kg", "kg", "hydrogen produced"), ("u_dc2_V", "V", "rectifier DC voltage"),
             ("omega_pu", "pu", "generator speed")):
         sig.describe(name, unit, label)
-    x = ("p_dfig", "p_rl", "x_pitch", "x_v", "x_i", "h2", "e_dfig")
+    x = ("p_dfig", "p_rl", "x_pitch", "x_v", "x_i", "p_cmd", "h2", "e_dfig")
     u = ("omega", "p_mppt", "P_m", "u_dc2", "i_stack", "u_stack", "p_ael", "mdot_h2",
          *SUPERVISORY_INPUTS[1:])
     return Component.build("control", sig, x=x, u=u, ode=ode, y=y)

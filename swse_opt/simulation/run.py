@@ -37,7 +37,7 @@ from .supervisor import (
     supervisor_function,
 )
 
-__all__ = ["simulate", "Stepper", "initial_state"]
+__all__ = ["simulate", "Stepper", "Trajectory", "initial_state"]
 
 _INTEGRATED = ("h2", "e_dfig")   # running integrals: not part of the steady state
 
@@ -193,7 +193,7 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     i_stack, _, _ = stack_state(p, p_ael)
     guess = {"omega": w0, "omega_t": w0, "omega_g": w0, "theta_tw": 0.0, "beta": op.beta_deg,
              "u_dc2": model.x_nominal["u_dc2"] * op.u_ac_pu, "p_dfig": p_dfig, "p_rl": p_dfig,
-             "x_pitch": op.beta_deg, "x_v": op.duty, "x_i": 0.0}
+             "x_pitch": op.beta_deg, "x_v": op.duty, "x_i": 0.0, "p_cmd": p_ael}
     for k in range(p.buck.groups):
         guess[f"i_L{k + 1}"] = i_stack / p.buck.groups
     x0 = np.array([guess.get(n, 0.0) for n in comp.x], dtype=float)
@@ -277,21 +277,12 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
                          f"before t_end = {t_end:g} s")
     dt = p.supervisor.sample
     st = stepper or Stepper.build(build_closed_loop(p), dt, method)
-    comp = st.model.component
     n = int(round(t_end / dt))
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
     op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
     x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
-    nx = len(comp.x)
-    X = np.empty((n + 1, nx))
-    S = np.empty((n + 1, len(SUP_STATES)))
-    Y = np.empty((n + 1, len(comp.y)))
-    X[0] = x
-    Y[0] = np.asarray(st.outputs(x, _inputs_vector(v[0], inp0))).ravel()
-    yi = {k: i for i, k in enumerate(comp.y)}
-    S[0] = initial_supervisor_state(p, op0.mode, inp0.ael_on > 0, inp0.p_ael_ref,
-                                    {k: Y[0, yi[k]] for k in MEASURED})
+    tr = Trajectory.start(st, t, v, x, inp0, op0.mode)
     flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0)
     bar = None
     if progress:
@@ -299,44 +290,102 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
 
         bar = tqdm(total=n, unit="sample", desc=f"simulate {sc.name}", leave=False)
     t0 = time.perf_counter()
-    last, error, k = n, None, 0
-    while k < n:
-        m_chunk = min(chunk, n - k)
-        Zc, Yc = st.run(np.concatenate([X[k], S[k]]), t[k + 1:k + 1 + m_chunk],
-                        v[k:k + m_chunk], flags)
-        bad_rows = np.flatnonzero(~np.all(np.isfinite(Zc[:, :nx]), axis=1))
-        good = m_chunk if bad_rows.size == 0 else int(bad_rows[0])
-        X[k + 1:k + 1 + good] = Zc[:good, :nx]
-        S[k + 1:k + 1 + good] = Zc[:good, nx:]
-        Y[k + 1:k + 1 + good] = Yc[:good]
-        if good < m_chunk:
-            row = Zc[good, :nx]
-            error = (t[k + 1 + good], {comp.x[i]: float(row[i])
-                                       for i in np.flatnonzero(~np.isfinite(row))})
-            last = k + good
+    while tr.k < n:
+        m_chunk = min(chunk, n - tr.k)
+        if not tr.advance(m_chunk, flags):
             break
-        k += m_chunk
         if bar is not None:
             bar.update(m_chunk)
-    wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
-    m = last + 1
-    signals = {name: X[:m, i] for i, name in enumerate(comp.x)}
-    signals.update({name: Y[:m, i] for i, name in enumerate(comp.y)})
-    signals.update({f"sup_{name}": S[:m, i] for i, name in enumerate(SUP_STATES)})
-    signals["v_wind_mps"] = v[:m]
-    units = dict(comp.units)
-    units.update({"v_wind_mps": "m/s", "_P_base_W": p.P_base})
-    mode_e = S[:m, SUP_STATES.index("mode_e")] > 0.5
-    res = SimulationResult(t_s=t[:m], signals=signals, units=units,
-                           mode=np.where(mode_e, "E", "N"), events=decode_events(t[:m], S[:m]),
-                           params_name=p.name, scenario_name=sc.name,
-                           success=error is None, wall_time_s=wall,
-                           message="" if error is None else f"integrator failed at "
-                           f"t = {error[0]:.4f} s")
-    if error is not None:
-        names = ", ".join(f"{k} = {val}" for k, val in error[1].items())
-        raise SimulationError(f"integration failed at t = {error[0]:.4f} s: non-finite states "
-                              f"{names}", error[0], error[1], partial=res)
-    return res
+    return tr.result(sc.name, time.perf_counter() - t0)
+
+
+@dataclass
+class Trajectory:
+    """Sample-by-sample record of a closed-loop run (plant states, supervisor states, outputs).
+
+    Used by :func:`simulate` and by the scheduler-in-the-loop runner; :meth:`advance` runs
+    chunks through :meth:`Stepper.run` and stops at the first non-finite state.
+    """
+
+    st: Stepper
+    t: np.ndarray
+    v: np.ndarray
+    X: np.ndarray
+    S: np.ndarray
+    Y: np.ndarray
+    k: int = 0
+    error: tuple | None = None
+
+    @classmethod
+    def start(cls, st: Stepper, t, v, x0, inp0: PlantInputs, mode: str) -> Trajectory:
+        """Allocate for the grid ``t`` (s) with wind ``v`` (m/s) and record the initial state."""
+        comp, p = st.model.component, st.model.params
+        n1 = len(t)
+        tr = cls(st, np.asarray(t, float), np.asarray(v, float), np.empty((n1, len(comp.x))),
+                 np.empty((n1, len(SUP_STATES))), np.empty((n1, len(comp.y))))
+        tr.X[0] = x0
+        tr.Y[0] = np.asarray(st.outputs(x0, _inputs_vector(tr.v[0], inp0))).ravel()
+        tr.S[0] = initial_supervisor_state(p, mode, inp0.ael_on > 0, inp0.p_ael_ref,
+                                           tr.measured(0))
+        return tr
+
+    def measured(self, k: int) -> dict:
+        """The supervisor's measurements (:data:`MEASURED`) at sample ``k``."""
+        yi = {n: i for i, n in enumerate(self.st.model.component.y)}
+        return {n: float(self.Y[k, yi[n]]) for n in MEASURED}
+
+    def output(self, name: str, k: int) -> float:
+        """Output ``name`` at sample ``k``."""
+        return float(self.Y[k, self.st.model.component.y.index(name)])
+
+    def advance(self, m: int, flags, ext=(0.0, 0.0, 0.0, 0.0)) -> bool:
+        """Run ``m`` samples; False (and ``error`` set) when a state turned non-finite."""
+        nx, k = len(self.st.model.component.x), self.k
+        Zc, Yc = self.st.run(np.concatenate([self.X[k], self.S[k]]), self.t[k + 1:k + 1 + m],
+                             self.v[k:k + m], flags, ext)
+        bad = np.flatnonzero(~np.all(np.isfinite(Zc[:, :nx]), axis=1))
+        good = m if bad.size == 0 else int(bad[0])
+        self.X[k + 1:k + 1 + good] = Zc[:good, :nx]
+        self.S[k + 1:k + 1 + good] = Zc[:good, nx:]
+        self.Y[k + 1:k + 1 + good] = Yc[:good]
+        self.k = k + good
+        if good < m:
+            row = Zc[good, :nx]
+            names = self.st.model.component.x
+            self.error = (float(self.t[k + 1 + good]),
+                          {names[i]: float(row[i]) for i in np.flatnonzero(~np.isfinite(row))})
+            return False
+        return True
+
+    def result(self, scenario_name: str, wall_s: float) -> SimulationResult:
+        """The :class:`SimulationResult` up to the last good sample.
+
+        Raises
+        ------
+        SimulationError
+            If :meth:`advance` met a failure; the partial result is attached.
+        """
+        comp, p = self.st.model.component, self.st.model.params
+        m = self.k + 1
+        signals = {name: self.X[:m, i] for i, name in enumerate(comp.x)}
+        signals.update({name: self.Y[:m, i] for i, name in enumerate(comp.y)})
+        signals.update({f"sup_{name}": self.S[:m, i] for i, name in enumerate(SUP_STATES)})
+        signals["v_wind_mps"] = self.v[:m]
+        units = dict(comp.units)
+        units.update({"v_wind_mps": "m/s", "_P_base_W": p.P_base})
+        mode_e = self.S[:m, SUP_STATES.index("mode_e")] > 0.5
+        err = self.error
+        res = SimulationResult(t_s=self.t[:m], signals=signals, units=units,
+                               mode=np.where(mode_e, "E", "N"),
+                               events=decode_events(self.t[:m], self.S[:m]), params_name=p.name,
+                               scenario_name=scenario_name, success=err is None,
+                               wall_time_s=wall_s,
+                               message="" if err is None else f"integrator failed at "
+                               f"t = {err[0]:.4f} s")
+        if err is not None:
+            names = ", ".join(f"{k} = {val}" for k, val in err[1].items())
+            raise SimulationError(f"integration failed at t = {err[0]:.4f} s: non-finite "
+                                  f"states {names}", err[0], err[1], partial=res)
+        return res

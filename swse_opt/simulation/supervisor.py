@@ -31,8 +31,9 @@ from .result import Event
 __all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "supervisor_function", "plant_inputs",
            "initial_supervisor_state", "decode_events"]
 
-SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext", "t_last", "ov_t",
-              "p_prev", "f_omega", "f_wmin", "f_ael", "f_umax", "trip_code", "cond_code")
+SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext", "t_last", "t_ael",
+              "ov_t", "p_prev", "f_omega", "f_wmin", "f_ael", "f_umax", "trip_code",
+              "cond_code")
 EXTERNAL = ("use_ext", "p_ael_ext", "ael_on_ext", "beta_ext")
 """External references (a scheduler in the loop): with ``use_ext = 1`` the electrolyzer
 follows ``p_ael_ext`` in power-current control, the DFIG holds the bus on the droop (the E-mode
@@ -111,7 +112,12 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     ref0 = ca.if_else(to_e, m["p_ael_pu"], s["p_ael_ref"])
     p_avail = ael_power_from_dfig_pu(m["p_mppt_pu"], p.losses)
     in_e = mode_e > 0.5
-    want_on = ca.if_else(in_e, p_avail >= p_min, 1.0)
+    # connection with hysteresis and a minimum off time, so a rotor recovering from a lull
+    # does not chatter the electrolyzer on and off
+    was_on = s["ael_on"] > 0.5
+    may_start = ca.logic_and(p_avail >= p_min + sup.hysteresis,
+                             t - s["t_ael"] >= sup.dwell - 1e-9)
+    want_on = ca.if_else(in_e, ca.if_else(was_on, p_avail >= p_min, may_start), 1.0)
     target = ca.if_else(want_on, ca.fmin(p_rated, p_avail), 0.0)
     step = ramp_limit_pu_s(p) * dt
     limited = ca.fmin(ca.fmax(target, ref0 - step), ref0 + step)
@@ -119,14 +125,15 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     p_ref = ca.if_else(in_e, target, m["p_ael_pu"])
     ext_on = ext["ael_on_ext"] > 0.5
     mode_e = ca.if_else(use_ext, 1.0, mode_e)
-    want_on = ca.if_else(use_ext, ext_on, want_on)
     p_ref = ca.if_else(use_ext, ext["p_ael_ext"] * ext_on, p_ref)
 
+    want_on = ca.if_else(use_ext, ext_on, want_on)
     code = c[0] * 1 + c[1] * 2 + c[2] * 4
     new = {
         "mode_e": mode_e, "ael_on": want_on, "dfig_on": 1.0, "p_ael_ref": p_ref,
         "beta_ext": ca.if_else(use_ext, ext["beta_ext"], 0.0),
         "t_last": ca.if_else(changed, t, s["t_last"]), "ov_t": ov_t, "p_prev": m["p_dfig_pu"],
+        "t_ael": ca.if_else((want_on > 0.5) != was_on, t, s["t_ael"]),
         **flags, "trip_code": 0.0, "cond_code": ca.if_else(to_e, code, 0.0),
     }
     tripped = dict(s, dfig_on=0.0, ael_on=0.0, ov_t=ov_t, beta_ext=0.0,
@@ -152,7 +159,8 @@ def initial_supervisor_state(p: SystemParams, mode: str, ael_on: bool, p_ael_ref
     """Supervisor state at t = 0: limits already active are armed silently (no events)."""
     s = dict.fromkeys(SUP_STATES, 0.0)
     s.update(mode_e=1.0 if mode == "E" else 0.0, ael_on=1.0 if ael_on else 0.0, dfig_on=1.0,
-             p_ael_ref=p_ael_ref, t_last=-1e9, ov_t=-1.0, p_prev=meas["p_dfig_pu"])
+             p_ael_ref=p_ael_ref, t_last=-1e9, t_ael=-1e9, ov_t=-1.0,
+             p_prev=meas["p_dfig_pu"])
     for key, (on, _) in _limit_bounds(p).items():
         s[key] = 1.0 if on(meas) else 0.0
     return np.array([s[k] for k in SUP_STATES], dtype=float)

@@ -1,0 +1,182 @@
+"""Schedulers driving the closed-loop simulator ("scheduler in the loop").
+
+Every scheduler step (``scheduler.dt_s``) the runner measures the simulated plant (rotor speed,
+electrolyzer power and connection, wind), asks ``scheduler.step(state, forecast)`` for a
+:class:`~swse_opt.scheduling.base.Setpoint` and holds it over the next step as external
+references of the closed loop (:data:`swse_opt.simulation.supervisor.EXTERNAL`): the IPBC runs
+its power-current controller on ``p_ael_ref_pu`` and the DFIG holds the bus on the
+load-following droop, i.e. it delivers ``p_dfig_ref_pu`` (the electrolyzer power plus the chain
+losses) taken from the rotor, the only buffer; the scheduler's curtailment pitch is a floor
+under the overspeed pitch controller. The central controller's own N/E logic is off, the
+protection stays on. :func:`compare_in_the_loop` sets the result next to the paper's built-in
+N/E logic on the same wind.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import SystemParams, load_params
+from ..simulation import SimulationResult, build_closed_loop, initial_state, simulate
+from ..simulation.run import Stepper, Trajectory
+from ..simulation.scenario import Scenario
+from ..steady.operating_point import operating_point
+from .base import PlantState, Setpoint, perfect_forecast, persistence_forecast
+
+__all__ = ["InTheLoopResult", "run_in_the_loop", "compare_in_the_loop"]
+
+
+@dataclass(frozen=True)
+class InTheLoopResult:
+    """A closed-loop run driven by a scheduler.
+
+    Attributes
+    ----------
+    simulation : SimulationResult
+        The simulated trajectory (all closed-loop signals and protection/limit events).
+    t_setpoint_s : ndarray
+        Times of the scheduler decisions (s).
+    setpoints : list of Setpoint
+    scheduler : str
+    """
+
+    simulation: SimulationResult
+    t_setpoint_s: np.ndarray
+    setpoints: list
+    scheduler: str
+
+    def summary(self) -> dict:
+        """Hydrogen (kg), electrolyzer starts/stops, U_ac range (pu), limits reached, trips,
+        fallbacks and the scheduler's solve time (median, p95, ms)."""
+        s = self.simulation.summary()
+        ev = self.simulation.events
+        times = np.array([sp.solve_time_s for sp in self.setpoints]) * 1e3
+        return {"method": self.scheduler, "h2_kg": s["h2_kg"],
+                "ael_starts": sum(e.kind == "ael_on" for e in ev),
+                "ael_stops": sum(e.kind == "ael_off" for e in ev),
+                "mode_changes": s["mode_changes"], "u_ac_min_pu": s["u_ac_min_pu"],
+                "u_ac_max_pu": s["u_ac_max_pu"],
+                "limits": ",".join(sorted({e.detail for e in ev if e.kind == "limit"})),
+                "tripped": s["tripped"],
+                "fallbacks": sum(sp.status not in ("optimal", "soft") for sp in self.setpoints),
+                "solve_ms_median": float(np.median(times)) if times.size else float("nan"),
+                "solve_ms_p95": float(np.percentile(times, 95)) if times.size else float("nan")}
+
+    def setpoints_to_pandas(self):
+        """Setpoints as a DataFrame (``t_s`` plus the :class:`Setpoint` fields)."""
+        import pandas as pd
+
+        rows = [{"t_s": t, **vars(sp)} for t, sp in zip(self.t_setpoint_s, self.setpoints,
+                                                        strict=True)]
+        return pd.DataFrame(rows)
+
+
+def _forecast(kind, v_sched: np.ndarray, j: int, n: int) -> np.ndarray:
+    if isinstance(kind, str) and kind == "perfect":
+        return perfect_forecast(v_sched, j, n)
+    if isinstance(kind, str) and kind == "persistence":
+        return persistence_forecast(v_sched, j, n)
+    raise ValueError(f"forecast must be 'perfect' or 'persistence', got {kind!r}")
+
+
+def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | None = None,
+                    forecast: str = "perfect", progress: bool = False,
+                    stepper: Stepper | None = None) -> InTheLoopResult:
+    """Drive the closed-loop simulator with ``scheduler``'s setpoints.
+
+    Parameters
+    ----------
+    params : SystemParams or str
+    wind : WindSeries
+        True wind (m/s) seen by the simulated turbine.
+    scheduler : Scheduler
+        Any :class:`swse_opt.scheduling.base.Scheduler`; its ``dt_s`` must be a multiple of the
+        supervisory sample.
+    t_end : float, optional
+        Run length (s); default the end of the wind series.
+    forecast : {"perfect", "persistence"}
+        What the scheduler is told about the wind ahead (sampled at its ``dt_s``).
+    progress : bool
+        tqdm progress bar over the scheduler steps.
+    stepper : Stepper, optional
+        Prebuilt stepper for ``params``.
+
+    Returns
+    -------
+    InTheLoopResult
+    """
+    p = params if isinstance(params, SystemParams) else load_params(params)
+    dt = p.supervisor.sample
+    per = int(round(scheduler.dt_s / dt))
+    if per < 1 or abs(per * dt - scheduler.dt_s) > 1e-9:
+        raise ValueError(f"scheduler step {scheduler.dt_s} s is not a multiple of the "
+                         f"supervisory sample {dt} s")
+    t_end = float(wind.t_s[-1]) if t_end is None else float(t_end)
+    n_sched = int(np.floor(t_end / scheduler.dt_s + 1e-9))
+    n = n_sched * per
+    st = stepper or Stepper.build(build_closed_loop(p), dt)
+    t = np.arange(n + 1) * dt
+    v = np.asarray(wind.at(t), dtype=float)
+    v_sched = np.asarray(wind.at(np.arange(n_sched + scheduler.n_horizon) * scheduler.dt_s))
+    op0 = operating_point(p, float(v[0]), mode="E")
+    x0, inp0 = initial_state(st.model, p, float(v[0]), "E")
+    tr = Trajectory.start(st, t, v, x0, inp0, "E")
+    scheduler.reset()
+    setpoints, t_sp = [], []
+    it = range(n_sched)
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, unit="step", desc=f"{scheduler.name} in the loop", leave=False)
+    t0 = time.perf_counter()
+    on = op0.p_ael_pu > 0
+    for j in it:
+        k = j * per
+        meas = tr.measured(k)
+        state = PlantState(t_s=float(t[k]), omega_pu=meas["omega_pu"],
+                           p_ael_pu=meas["p_ael_pu"], ael_on=bool(on),
+                           v_wind_mps=float(v[k]))
+        sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j,
+                                                       scheduler.n_horizon))
+        setpoints.append(sp)
+        t_sp.append(float(t[k]))
+        on = sp.ael_on
+        ext = (1.0, sp.p_ael_ref_pu, 1.0 if sp.ael_on else 0.0, sp.beta_ref_deg)
+        if not tr.advance(per, (0.0, 0.0), ext):
+            break
+    res = tr.result(f"{scheduler.name}-in-the-loop", time.perf_counter() - t0)
+    return InTheLoopResult(res, np.array(t_sp), setpoints, scheduler.name)
+
+
+def compare_in_the_loop(params: SystemParams | str, wind, schedulers, t_end=None,
+                        forecast: str = "perfect"):
+    """Each scheduler in the loop next to the paper's built-in N/E logic on the same wind.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per method (``"paper N/E logic"`` first) with the columns of
+        :meth:`InTheLoopResult.summary`.
+    """
+    import pandas as pd
+
+    p = params if isinstance(params, SystemParams) else load_params(params)
+    t_end = float(wind.t_s[-1]) if t_end is None else float(t_end)
+    st = Stepper.build(build_closed_loop(p), p.supervisor.sample)
+    sc = Scenario(name="paper-logic", description="built-in N/E logic", params=p.name,
+                  t_end=t_end, ramp_limit=True, mode_switching=True, wind=wind)
+    base = simulate(p, sc, stepper=st)
+    s = base.summary()
+    rows = [{"method": "paper N/E logic", "h2_kg": s["h2_kg"],
+             "ael_starts": len(base.events_of("ael_on")),
+             "ael_stops": len(base.events_of("ael_off")), "mode_changes": s["mode_changes"],
+             "u_ac_min_pu": s["u_ac_min_pu"], "u_ac_max_pu": s["u_ac_max_pu"],
+             "limits": ",".join(sorted({e.detail for e in base.events_of("limit")})),
+             "tripped": s["tripped"], "fallbacks": 0, "solve_ms_median": float("nan"),
+             "solve_ms_p95": float("nan")}]
+    for sched in schedulers:
+        rows.append(run_in_the_loop(p, wind, sched, t_end, forecast, stepper=st).summary())
+    return pd.DataFrame(rows)
