@@ -49,15 +49,18 @@ class InTheLoopResult:
     scheduler: str
 
     def summary(self) -> dict:
-        """Hydrogen (kg), electrolyzer starts/stops, U_ac range (pu), limits reached, trips,
-        fallbacks and the scheduler's solve time (median, p95, ms)."""
+        """Hydrogen (kg), electrolyzer starts/stops, changes of the scheduler's mode (N =
+        tracking the MPPT power, E = curtailing / ramp-held / off), U_ac range (pu), limits
+        reached, trips, fallbacks and the scheduler's solve time (median, p95, ms)."""
         s = self.simulation.summary()
         ev = self.simulation.events
         times = np.array([sp.solve_time_s for sp in self.setpoints]) * 1e3
         return {"method": self.scheduler, "h2_kg": s["h2_kg"],
                 "ael_starts": sum(e.kind == "ael_on" for e in ev),
                 "ael_stops": sum(e.kind == "ael_off" for e in ev),
-                "mode_changes": s["mode_changes"], "u_ac_min_pu": s["u_ac_min_pu"],
+                "mode_changes": sum(a.mode != b.mode for a, b in
+                                    zip(self.setpoints[:-1], self.setpoints[1:], strict=True)),
+                "u_ac_min_pu": s["u_ac_min_pu"],
                 "u_ac_max_pu": s["u_ac_max_pu"],
                 "limits": ",".join(sorted({e.detail for e in ev if e.kind == "limit"})),
                 "tripped": s["tripped"],
@@ -121,9 +124,11 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
     v_sched = np.asarray(wind.at(np.arange(n_sched + scheduler.n_horizon) * scheduler.dt_s))
-    op0 = operating_point(p, float(v[0]), mode="E")
-    x0, inp0 = initial_state(st.model, p, float(v[0]), "E")
-    tr = Trajectory.start(st, t, v, x0, inp0, "E")
+    # start from the built-in steady state at the first wind; from the first sample on the
+    # scheduler's references take over (E-mode structure)
+    op0 = operating_point(p, float(v[0]), mode="auto")
+    x0, inp0 = initial_state(st.model, p, float(v[0]), op0.mode)
+    tr = Trajectory.start(st, t, v, x0, inp0, op0.mode)
     scheduler.reset()
     setpoints, t_sp = [], []
     it = range(n_sched)

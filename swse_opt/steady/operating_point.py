@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from ..components import turbine as wt
 from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
@@ -107,6 +107,7 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
     if p_demand_pu is None:
         def g(w):
             return _net_aero_pu(w, v_mps, 0.0, p) - float(wt.mppt_power_pu(w, p, K))
+
         if g(t.omega_C) > 0.0:   # above rated: pitch holds the speed limit
             w = t.omega_C
             p_e = float(wt.mppt_power_pu(w, p, K))
@@ -117,11 +118,17 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
             return w, 0.0, float(wt.mppt_power_pu(w, p, K))
     else:
         p_e = float(p_demand_pu)
-        w_opt = float(wt.mppt_speed_pu(v_mps, p))
-        if _net_aero_pu(w_opt, v_mps, 0.0, p) < p_e:
-            return None
         def g(w):
             return _net_aero_pu(w, v_mps, 0.0, p) - p_e
+
+        # speed of the largest net (aerodynamic - friction) power: the left end of the flank
+        w_opt = float(minimize_scalar(lambda w: -g(w), bounds=(t.omega_A, t.omega_C),
+                                      method="bounded", options={"xatol": 1e-10}).x)
+        g_opt = g(w_opt)
+        if g_opt < -1e-9:       # the wind cannot carry the demand
+            return None
+        if g_opt <= 1e-12:      # the demand is the MPPT power itself
+            return w_opt, 0.0, p_e
         if g(t.omega_C) < 0.0:   # right flank of Cp below omega_C
             return brentq(g, w_opt, t.omega_C, xtol=1e-12), 0.0, p_e
         w = t.omega_C
