@@ -94,12 +94,16 @@ class OsqpBackend:
         tr = self.tr
         self.s.update(q=tr.q, l=self._l(), u=self._u())
         if self.warm and self._x is not None:
-            self.s.warm_start(x=tr.shifted(self._x))
+            m = tr.A.shape[0]
+            y = np.r_[tr.shifted_dual(self._y[:m]), tr.shifted(self._y[m:])]
+            self.s.warm_start(x=tr.shifted(self._x), y=y)
         res = self.s.solve()
         self.info = res.info
         if res.info.status_val != 1:
+            self._x = None
             return res.x, f"OSQP: {res.info.status}", float("nan")
         self._x = np.asarray(res.x, dtype=float)
+        self._y = np.asarray(res.y, dtype=float)
         return self._x, "optimal", tr.objective(self._x)
 
 
@@ -108,8 +112,10 @@ class CvxpyModel:
 
     Attributes
     ----------
-    p, eta, s : cvxpy.Variable
-        Electrolyzer power (pu), normalised hydrogen rate, soft-constraint slack.
+    p, s : cvxpy.Variable
+        Electrolyzer power (pu), soft-constraint slack.
+    eta : cvxpy.Variable or None
+        Normalised hydrogen rate (piecewise-linear map only).
     K : cvxpy.Variable or None
         Kinetic energy (pu s), storage models only.
     params : dict of cvxpy.Parameter
@@ -125,17 +131,26 @@ class CvxpyModel:
         dt, r = lim.dt_s, lim.ramp_step_pu
         self.problem_decl, self.n, self.solver, self.eps = problem, n, solver, eps
         self.p = cp.Variable(n, name="p_ael_pu")
-        self.eta = cp.Variable(n, name="eta_h2")
         self.s = cp.Variable(n, nonneg=True, name="slack")
         P = {"first_lo": cp.Parameter(name="first_lo"), "first_hi": cp.Parameter(name="first_hi")}
-        p, eta, s = self.p, self.eta, self.s
-        cons = [p >= 0, p <= lim.p_max_pu, eta >= 0, p[0] >= P["first_lo"],
-                p[0] <= P["first_hi"]]
+        p, s = self.p, self.s
+        cons = [p >= 0, p <= lim.p_max_pu, p[0] >= P["first_lo"], p[0] <= P["first_hi"]]
         if n > 1:
             cons += [cp.diff(p) <= r, cp.diff(p) >= -r]
-        cons += [eta <= a * p + b for a, b in zip(pr.h2.origin_slope, pr.h2.origin_icpt,
-                                                   strict=True)]
-        obj = -dt * cp.sum(eta)
+        if pr.h2_model == "quadratic":
+            alpha, beta = pr.h2_quad
+            self.eta = None
+            obj = -dt * alpha * cp.sum(p) + 0.5 * dt * beta * cp.sum_squares(p)
+        else:
+            self.eta = eta = cp.Variable(n, name="eta_h2")
+            cons += [eta >= 0]
+            cons += [eta <= a * p + b for a, b in zip(pr.h2.origin_slope, pr.h2.origin_icpt,
+                                                       strict=True)]
+            obj = -dt * cp.sum(eta)
+        w_s = (1.0 if pr.storage else dt)
+        obj = obj + pr.slack_penalty * w_s * cp.sum(s)
+        if pr.slack_quadratic > 0:
+            obj = obj + 0.5 * pr.slack_quadratic * w_s * cp.sum_squares(s)
         self.K = None
         if pr.storage:
             self.K = K = cp.Variable(n, name="K_pu_s")
@@ -143,14 +158,12 @@ class CvxpyModel:
             dK = cp.hstack([K[0:1], K[1:] - K[:-1]]) if n > 1 else K
             cons += [dK + dt * pr.g1 * p <= P["dyn_rhs"], K >= 0, K <= pr.K_max,
                      K + s >= pr.K_min]
-            obj = obj + pr.slack_penalty * cp.sum(s)
             if pr.ke_weight > 0:
                 P["k_star"] = cp.Parameter(n, name="k_star")
                 obj = obj + 0.5 * pr.ke_weight * dt * cp.sum_squares(K - P["k_star"])
         else:
             P["avail"] = cp.Parameter(n, name="avail")
             cons += [p - s <= P["avail"]]
-            obj = obj + pr.slack_penalty * dt * cp.sum(s)
         if extra_constraints is not None:
             cons += list(extra_constraints(self))
         self.params = P
@@ -181,7 +194,8 @@ class CvxpyModel:
         st = self.problem.status
         if st != cp.OPTIMAL or self.p.value is None:
             return None, f"cvxpy/{self.solver}: {st}", float("nan")
-        parts = [self.p.value, self.eta.value] + ([self.K.value] if self.K is not None else [])
+        parts = [self.p.value] + ([self.eta.value] if self.eta is not None else [])
+        parts += [self.K.value] if self.K is not None else []
         return np.concatenate(parts + [self.s.value]), "optimal", float(self.problem.value)
 
 
@@ -203,9 +217,15 @@ class ConvexScheduler(Scheduler):
     eps : float
         OSQP tolerance.
     ke_weight : float, optional
-        Off-MPPT speed penalty weight (None: from the Cp curvature; 0: pure LP).
+        Off-MPPT speed penalty weight (None: from the Cp curvature; 0: none).
+    h2_model : {"quadratic", "pwl"}
+        Hydrogen objective: the concave quadratic fit ``alpha p - 1/2 beta p^2`` of the
+        electrolyzer map (default: a QP, which OSQP solves in ~10x fewer iterations than the
+        LP form) or the piecewise-linear upper map (``h2_segments`` lines; an LP when
+        ``ke_weight=0`` or ``storage=False``).
     h2_segments : int
-    slack_penalty : float
+    slack_penalty, slack_quadratic : float
+        Linear (exact) and optional quadratic penalty on the soft-constraint slack.
     cvxpy_solver : str
         Solver of the cvxpy backend ("OSQP", "CLARABEL", "HIGHS").
     extra_constraints : callable, optional
@@ -214,8 +234,9 @@ class ConvexScheduler(Scheduler):
 
     name = "convex"
     _options = {"backend": "osqp", "storage": True, "on_off": "none", "eps": 1e-7,
-                "ke_weight": None, "h2_segments": 8, "slack_penalty": 1e3,
-                "cvxpy_solver": "OSQP", "extra_constraints": None, "warm_start": True}
+                "ke_weight": None, "h2_model": "quadratic", "h2_segments": 8,
+                "slack_penalty": 50.0, "slack_quadratic": 0.0, "cvxpy_solver": "OSQP",
+                "extra_constraints": None, "warm_start": True}
 
     def _default_horizon_steps(self, params, dt_s):
         lim = limits_from_params(params, dt_s)
@@ -231,7 +252,9 @@ class ConvexScheduler(Scheduler):
         kw = 0.0 if not o["storage"] else o["ke_weight"]
         self.problem = SchedulingProblem.from_params(
             self.params, self.dt_s, storage=o["storage"], on_off=o["on_off"], ke_weight=kw,
-            h2_segments=o["h2_segments"], slack_penalty=o["slack_penalty"], limits=self.limits)
+            h2_segments=o["h2_segments"], slack_penalty=o["slack_penalty"],
+            h2_model=o["h2_model"] if o["on_off"] == "none" else "pwl",
+            slack_quadratic=o["slack_quadratic"], limits=self.limits)
         self.transcription = Transcription(self.problem, self.n_horizon)
         if o["backend"] == "osqp":
             self.backend = OsqpBackend(self.transcription, o["eps"], warm_start=o["warm_start"])

@@ -312,25 +312,20 @@ class NMPCScheduler(Scheduler):
         ng, n = 2 * N + 1, N * nb
         bounds = {"lbg": np.zeros(ng), "ubg": np.r_[np.zeros(ng - 1), np.inf]}
         nx = nlp["x"].numel()
-        x_, lx, lg = ca.MX.sym("x", nx), ca.MX.sym("lam_x", nx), ca.MX.sym("lam_g", ng)
-        shifted = {"x0": ca.vertcat(x_[nb:n], x_[n - nb:n], x_[n:]),
-                   "lam_x0": ca.vertcat(lx[nb:n], lx[n - nb:n], lx[n:]),
-                   "lam_g0": ca.vertcat(lg[2:ng - 1], lg[ng - 3:ng - 1], lg[ng - 1])}
-        Pm, h2_all = ca.MX.sym("P", 2 + N), m.h2.map(N)
-        self._fn = {}
-        for key in ("warm", "on", "start"):
+        x_, lx, lg = ca.SX.sym("x", nx), ca.SX.sym("lam_x", nx), ca.SX.sym("lam_g", ng)
+        self._shift = ca.Function("shift", [x_, lx, lg], [
+            ca.vertcat(x_[nb:n], x_[n - nb:n], x_[n:]), ca.vertcat(lx[nb:n], lx[n - nb:n], lx[n:]),
+            ca.vertcat(lg[2:ng - 1], lg[ng - 3:ng - 1], lg[ng - 1])])
+        self._guess = {key: ca.Function(f"guess_{key}", [P], [ca.vertcat(*blk)])
+                       for key, blk in guess.items()}
+        self._bounds = {}
+        for key in ("on", "start"):
             lb, ub = lbx.copy(), ubx.copy()
             if key == "start":                             # jump 0 -> [P_min, SU]
                 lb[0], ub[0], ub[nb - 1] = -np.inf, np.inf, min(lim.startup_pu, lim.p_max_pu)
-            if key == "warm":
-                ins, x0 = [Pm, x_, lx, lg], shifted
-            else:
-                ins = [Pm]
-                x0 = {"x0": ca.Function("guess", [P], [ca.vertcat(*guess[key])])(Pm)}
-            r = solvers[key == "warm"](p=Pm, lbx=lb, ubx=ub, **bounds, **x0)
-            h2kg = ca.sum2(h2_all(r["x"][nb - 1:n:nb].T)) * lim.dt_s
-            self._fn[key] = ca.Function(f"nmpc_{key}", ins, [r["x"], r["lam_x"], r["lam_g"],
-                                                              r["f"], h2kg])
+            self._bounds[key] = {"lbx": ca.DM(lb), "ubx": ca.DM(ub),
+                                 **{k: ca.DM(v) for k, v in bounds.items()}}
+        self._h2_map = m.h2.map(N)
         self._table = availability_table(self.params)
         self.reset()
 
@@ -338,12 +333,12 @@ class NMPCScheduler(Scheduler):
         """Forget the warm start."""
         self._warm = None
 
-    def _call_solver(self, key: str, args: list) -> list:
-        """Evaluate the wrapped solver ``key`` (``"warm"``, ``"on"``, ``"start"``); test seam."""
-        return self._fn[key].call(args)
+    def _call_solver(self, warm: bool, args: dict) -> dict:
+        """Call the NLP solver (warm-start or cold-start variant) with DM arguments; test seam."""
+        return self._solvers[warm].call(args)
 
     def last_stats(self, warm: bool = True) -> dict:
-        """Statistics of the last solve with the warm (or cold) solver (iterations, times)."""
+        """Statistics of the last solve of the warm (or cold) solver (iterations, times)."""
         return self._solvers[warm].stats()
 
     def solve_horizon(self, state: PlantState, forecast, start: bool = False) -> NMPCSolution:
@@ -365,19 +360,25 @@ class NMPCScheduler(Scheduler):
         fc = np.asarray(forecast, dtype=float)[: self.n_horizon]
         K0 = float(kinetic_energy_pu_s(self.params, state.omega_pu))
         P = ca.DM(np.r_[K0, 0.0 if start else float(state.p_ael_pu), fc])
-        key = "start" if start else ("warm" if self._warm is not None else "on")
+        key, warm = ("start" if start else "on"), self._warm is not None and not start
+        args = {"p": P, **self._bounds[key]}
+        if warm:
+            args.update(zip(("x0", "lam_x0", "lam_g0"), self._shift.call(list(self._warm)),
+                            strict=True))
+        else:
+            args["x0"] = self._guess[key].call([P])[0]
         try:
-            x, lx, lg, f, h2 = self._call_solver(key, [P, *self._warm] if key == "warm" else [P])
+            out = self._call_solver(warm, args)
         except RuntimeError as exc:    # error_on_fail: the NLP solver did not succeed
             self._warm = None
             text = str(exc).strip().splitlines()
-            why = (self._solvers[key == "warm"].stats().get("return_status", "")
+            why = (self._solvers[warm].stats().get("return_status", "")
                    if "process failed" in str(exc) else (text[-1] if text else repr(exc)))
-            msg = f"{self.options['solver']}: {why}"
             nan = np.full(self.n_horizon, np.nan)
-            return NMPCSolution("failed", msg, np.nan, np.nan, nan, nan, nan,
-                                np.full(self.n_horizon + 1, np.nan), np.nan)
-        self._warm = (x, lx, lg)
+            return NMPCSolution("failed", f"{self.options['solver']}: {why}", np.nan, np.nan,
+                                nan, nan, nan, np.full(self.n_horizon + 1, np.nan), np.nan)
+        x, f = out["x"], float(out["f"])
+        self._warm = (x, out["lam_x"], out["lam_g"])
         m, nb, N = self.model, self._nb, self.n_horizon
         xa = x.full().ravel()
         blk = xa[: N * nb].reshape(N, nb)
@@ -385,8 +386,8 @@ class NMPCScheduler(Scheduler):
         K = np.r_[K0, blk[:, -2] - (blk[:, 2] if nb == 5 else 0.0)]
         omega = np.sqrt(2.0 * np.maximum(K, 0.0) / rotor_constants(self.params).M_s)
         cur = blk[:, 1] * (BETA_SCALE_DEG if m.pitch_model == "beta" else 1.0)
-        return NMPCSolution("soft" if slack > 1e-7 else "optimal", "", float(f), float(h2),
-                            blk[:, -1], blk[:, 0] * m.ramp_pu_s, cur, omega, slack)
+        h2 = float(ca.sum2(self._h2_map(blk[:, -1][None, :]))) * m.dt_s
+        return NMPCSolution("soft" if slack > 1e-7 else "optimal", "", f, h2, blk[:, -1], blk[:, 0] * m.ramp_pu_s, cur, omega, slack)
 
     def _pitch_ref(self, state: PlantState, sol: NMPCSolution) -> float:
         c0 = float(sol.curtail[0])

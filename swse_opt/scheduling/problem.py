@@ -311,12 +311,16 @@ class SchedulingProblem:
     min_down_steps: int = 0
     ke_weight: float = 0.0
     slack_penalty: float = 1e3
+    h2_model: str = "pwl"
+    h2_quad: tuple = (0.0, 0.0)
+    slack_quadratic: float = 0.0
 
     @classmethod
     def from_params(cls, params: SystemParams, dt_s: float = 1.0, *, storage: bool = True,
                     on_off: str = "none", start_cost_kg: float = 0.0, min_up_s: float = 0.0,
                     min_down_s: float = 0.0, ke_weight: float | None = None,
                     h2_segments: int = 8, slack_penalty: float = 1e3,
+                    h2_model: str = "pwl", slack_quadratic: float = 0.0,
                     limits: Limits | None = None) -> SchedulingProblem:
         """Declare the problem for a parameter set at step ``dt_s`` (s).
 
@@ -325,6 +329,10 @@ class SchedulingProblem:
         """
         if on_off not in ("none", "relaxed", "binary"):
             raise SchedulerError(f"on_off = {on_off!r} is not one of 'none', 'relaxed', 'binary'")
+        if h2_model not in ("pwl", "quadratic"):
+            raise SchedulerError(f"h2_model = {h2_model!r} is not 'pwl' or 'quadratic'")
+        if h2_model == "quadratic" and on_off != "none":
+            raise SchedulerError("h2_model='quadratic' needs on_off='none'")
         lim = limits if limits is not None else limits_from_params(params, dt_s)
         c = rotor_constants(params)
         h2 = hydrogen_map(params, h2_segments, lim)
@@ -334,11 +342,14 @@ class SchedulingProblem:
         g1 = 1.0 / (1.0 - loss.c1 - 2.0 * loss.c2 * d_ref)   # dd/dp at P_max
         g0 = d_ref - g1 * p_ref
         w = ke_curvature_weight(params, h2) if ke_weight is None else float(ke_weight)
-        steps = (lambda s: int(math.ceil(max(float(s), 0.0) / dt_s - 1e-9)))
+        def steps(s):
+            return int(math.ceil(max(float(s), 0.0) / dt_s - 1e-9))
+
         return cls(params, lim, h2, availability_table(params), bool(storage), on_off, c.M_s,
                    float(kinetic_energy_pu_s(params, c.omega_min)),
                    float(kinetic_energy_pu_s(params, c.omega_max)), g1, g0, float(start_cost_kg),
-                   steps(min_up_s), steps(min_down_s), w, float(slack_penalty))
+                   steps(min_up_s), steps(min_down_s), w, float(slack_penalty), h2_model,
+                   quadratic_h2_fit(h2, lim), float(slack_quadratic))
 
     @property
     def start_cost(self) -> float:
@@ -424,6 +435,22 @@ class StageData:
     k_star: np.ndarray | None
 
 
+def quadratic_h2_fit(h2: HydrogenMap, lim: Limits) -> tuple[float, float]:
+    """Concave quadratic ``eta ~ alpha p - 1/2 beta p^2`` fitted to the origin envelope.
+
+    Least squares on [0, P_max] (normalised rate, pu); ``beta >= 0``. The QP form of the
+    hydrogen objective: smooth and strongly concave, which OSQP converges on far faster than on
+    the piecewise-linear (LP) form.
+    """
+    p = np.linspace(0.0, lim.p_max_pu, 401)
+    y = np.min(h2.origin_slope * p[:, None] + h2.origin_icpt, axis=1)
+    X = np.column_stack([p, -0.5 * p ** 2])
+    alpha, beta = np.linalg.lstsq(X, y, rcond=None)[0]
+    if beta < 0:
+        alpha, beta = float(np.dot(p, y) / np.dot(p, p)), 0.0
+    return float(alpha), float(beta)
+
+
 def ke_curvature_weight(params: SystemParams, h2: HydrogenMap) -> float:
     """Weight of the off-MPPT penalty ``1/2 w (K - K*)^2`` (normalised hydrogen per (pu s)^2/s).
 
@@ -492,7 +519,9 @@ class Transcription:
         self.problem, self.n = problem, int(n)
         pr, lim = problem, problem.limits
         onoff = pr.on_off != "none"
-        names = ["p", "eta"] + (["K"] if pr.storage else []) + (["u", "v", "w"] if onoff else [])
+        quad = pr.h2_model == "quadratic"
+        names = ["p"] + ([] if quad else ["eta"]) + (["K"] if pr.storage else [])
+        names += ["u", "v", "w"] if onoff else []
         names.append("s")
         self.blocks = {nm: np.arange(i * n, (i + 1) * n) for i, nm in enumerate(names)}
         self.n_var = len(names) * n
@@ -511,7 +540,7 @@ class Transcription:
             self._rows[kind] = np.arange(r0, len(lo))
 
         r, dt, k_ = lim.ramp_step_pu, lim.dt_s, np.arange(n)
-        p, eta = B["p"], B["eta"]
+        p, eta = B["p"], B.get("eta")
         inf = np.inf
         if not onoff:
             add("ramp0", [([p[0]], [1.0])], 0.0, 0.0)
@@ -549,7 +578,9 @@ class Transcription:
                                  [1.0] * (k + 1 - max(0, k - pr.min_down_steps + 1)) + [1.0])
                                 for k in k_], -inf, 1.0)
         h2 = pr.h2
-        if onoff:
+        if quad:
+            pass
+        elif onoff:
             ent = [([eta[k], p[k], B["u"][k]], [1.0, -a, -b]) for k in k_
                    for a, b in zip(h2.slope, h2.icpt, strict=True)]
             add("h2", ent, -inf, 0.0)
@@ -586,11 +617,17 @@ class Transcription:
                 if pr.on_off == "binary":
                     self.integrality[B[nm]] = 1
         self.q = np.zeros(self.n_var)
-        self.q[eta] = -dt
+        diag = np.zeros(self.n_var)
+        if quad:
+            alpha, beta = pr.h2_quad
+            self.q[p] = -dt * alpha
+            diag[p] = dt * beta
+        else:
+            self.q[eta] = -dt
         if onoff:
             self.q[B["v"]] = pr.start_cost
         self.q[s] = pr.slack_penalty * (1.0 if pr.storage else dt)
-        diag = np.zeros(self.n_var)
+        diag[s] = pr.slack_quadratic * (1.0 if pr.storage else dt)
         if pr.storage and pr.ke_weight > 0:
             diag[B["K"]] = pr.ke_weight * dt
         self.P = sp.diags(diag, format="csc")
@@ -635,8 +672,15 @@ class Transcription:
     def unpack(self, x, objective: float = float("nan")) -> Plan:
         """Split a solution vector into a :class:`Plan`."""
         x = np.asarray(x, dtype=float)
-        g = (lambda nm: x[self.blocks[nm]].copy() if nm in self.blocks else None)
-        return Plan(g("p"), g("eta"), g("K"), g("u"), g("v"), g("w"), g("s"), float(objective))
+        def g(nm):
+            return x[self.blocks[nm]].copy() if nm in self.blocks else None
+
+        eta = g("eta")
+        if eta is None:
+            alpha, beta = self.problem.h2_quad
+            pp = g("p")
+            eta = alpha * pp - 0.5 * beta * pp ** 2
+        return Plan(g("p"), eta, g("K"), g("u"), g("v"), g("w"), g("s"), float(objective))
 
     def objective(self, x) -> float:
         """Objective value ``1/2 x'Px + q'x + const`` of a solution vector."""
@@ -649,3 +693,12 @@ class Transcription:
         for idx in self.blocks.values():
             x[idx[:-1]] = x[idx[1:]]
         return x
+
+    def shifted_dual(self, y) -> np.ndarray:
+        """Row multipliers moved one step earlier (rows are grouped by kind, step-major)."""
+        y = np.asarray(y, dtype=float).copy()
+        for idx in self._rows.values():
+            c = max(1, round(idx.size / self.n))
+            if idx.size > c:
+                y[idx[:-c]] = y[idx[c:]]
+        return y
