@@ -5,6 +5,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 import pytest
+from jacobian_check import check_jacobian_at
 
 from swse_opt.components import buck as bk
 from swse_opt.components.electrolyzer import ael_model, current_for_power_paper
@@ -13,25 +14,6 @@ from swse_opt.params import load_params
 
 P = load_params("paper-1p5mw")
 BP, EP = P.buck, P.electrolyzer
-
-
-def check_jacobian(comp, point, rtol=1e-5):
-    """CasADi Jacobian of [ode; y] w.r.t. [x; u] against central finite differences."""
-    v = ca.vertcat(comp.xs, comp.us)
-    out = ca.vertcat(comp.ode_vec, comp.y_vec)
-    f = ca.Function("f", [v], [out])
-    jf = ca.Function("j", [v], [ca.jacobian(out, v)])
-    v0 = np.array([point[n] for n in (*comp.x, *comp.u)], dtype=float)
-    jac = np.array(jf(v0))
-    fd = np.zeros_like(jac)
-    for k in range(v0.size):
-        h = 1e-6 * max(1.0, abs(v0[k]))
-        e = np.zeros_like(v0)
-        e[k] = h
-        fd[:, k] = (np.array(f(v0 + e)) - np.array(f(v0 - e))).ravel() / (2 * h)
-    assert np.all(np.isfinite(jac))
-    scale = np.abs(jac).max(axis=1, keepdims=True) + 1e-12
-    np.testing.assert_array_less(np.abs(jac - fd) / scale, rtol)
 
 
 def evaluate(comp, point):
@@ -196,5 +178,5 @@ def test_jacobian(kw):
     pt = {"u_dc2": 690.0, "u_stack": 305.0, "i_rect": 2000.0, "d": 0.45, "i_L": 4700.0}
     pt |= {f"i_L{g + 1}": 1100.0 + 50 * g for g in range(4)}
     pt |= {f"d_{g + 1}": 0.42 + 0.01 * g for g in range(4)}
-    check_jacobian(comp, pt)
+    check_jacobian_at(comp, pt)
     assert set(comp.units) >= {*comp.x, *comp.u, *comp.y}

@@ -1,8 +1,8 @@
 """Every symbolic component: CasADi Jacobians of (ode, y) against central finite differences."""
 
-import casadi as ca
 import numpy as np
 import pytest
+from jacobian_check import check_jacobian
 
 from swse_opt.components.buck import ipbc_model
 from swse_opt.components.drivetrain import one_mass_model, two_mass_model
@@ -23,23 +23,6 @@ def _point(comp, params):
     return x * (1 + 0.01 * np.arange(x.size)), u * (1 + 0.013 * np.arange(u.size))
 
 
-def _check(comp, x, u):
-    z = ca.vertcat(comp.xs, comp.us)
-    expr = ca.vertcat(comp.ode_vec, comp.y_vec)
-    f = ca.Function("f", [z], [expr])
-    J = np.asarray(ca.Function("J", [z], [ca.jacobian(expr, z)])(np.concatenate([x, u])))
-    z0 = np.concatenate([x, u])
-    for i in range(z0.size):
-        h = 1e-6 * max(1.0, abs(z0[i]))
-        zp, zm = z0.copy(), z0.copy()
-        zp[i] += h
-        zm[i] -= h
-        col = (np.asarray(f(zp)).ravel() - np.asarray(f(zm)).ravel()) / (2 * h)
-        np.testing.assert_allclose(J[:, i], col, rtol=2e-5,
-                                   atol=1e-7 * (1 + np.max(np.abs(col))),
-                                   err_msg=f"{comp.name}: d/d{(comp.x + comp.u)[i]}")
-
-
 @pytest.mark.parametrize("name", ["turbine", "turbine-table", "pitch", "one-mass", "two-mass",
                                   "ipbc", "ael-paper", "ael-ulleberg", "rectifier", "control"])
 def test_jacobian(params, name):
@@ -57,7 +40,7 @@ def test_jacobian(params, name):
         "control": lambda: control_model(p),
     }[name]()
     x, u = _point(comp, p)
-    _check(comp, x, u)
+    check_jacobian(comp, x, u, rtol=2e-5)
 
 
 def test_pitch_actuator_limits(params):
@@ -74,4 +57,4 @@ def test_closed_loop_jacobian_at_e_mode_point(params60):
     m = build_closed_loop(params60)
     x0, inp = initial_state(m, params60, 12.0, "E")
     comp = m.component
-    _check(comp, x0 * 1.001, _inputs_vector(12.0, inp))
+    check_jacobian(comp, x0 * 1.001, _inputs_vector(12.0, inp), rtol=2e-5)

@@ -7,6 +7,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+from jacobian_check import check_jacobian
 
 from swse_opt.components.converters import b2b_model, b2b_steady_state
 from swse_opt.components.dfig import dfig_steady_state, inv_park
@@ -119,20 +120,4 @@ def test_b2b_jacobians_match_finite_differences():
     rng = np.random.default_rng(7)
     x0 = np.array([xd[n] * (1 + 0.1 * rng.normal()) + 10 * rng.normal() for n in m.x])
     u0 = np.array([ud[n] * (1 + 0.1 * rng.normal()) + 10 * rng.normal() for n in m.u])
-    f = ca.Function("f", [m.xs, m.us], [m.ode_vec])
-    jac = ca.Function("j", [m.xs, m.us], [ca.jacobian(m.ode_vec, m.xs),
-                                          ca.jacobian(m.ode_vec, m.us)])
-    Jx, Ju = (np.array(J) for J in jac(x0, u0))
-    for J_ad, base, which in [(Jx, x0, "x"), (Ju, u0, "u")]:
-        J_fd = np.zeros_like(J_ad)
-        for j in range(base.size):
-            h = 1e-6 * max(abs(base[j]), 1.0)
-            e = np.zeros_like(base)
-            e[j] = h
-            args_p = (x0 + e, u0) if which == "x" else (x0, u0 + e)
-            args_m = (x0 - e, u0) if which == "x" else (x0, u0 - e)
-            J_fd[:, j] = (np.array(f(*args_p)) - np.array(f(*args_m))).ravel() / (2 * h)
-        scale = np.abs(J_ad).max(axis=1, keepdims=True)
-        assert np.all(np.abs(J_fd - J_ad) <= 1e-6 * scale), (which, J_ad, J_fd)
-        if which == "x":
-            assert np.count_nonzero(J_ad) > base.size
+    check_jacobian(m, x0, u0, rtol=1e-6, outputs=False)

@@ -7,6 +7,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+from jacobian_check import check_jacobian
 
 from swse_opt.components.dfig import (
     dfig_model,
@@ -246,28 +247,6 @@ def test_svo_gain_value():
 
 # ----------------------------------------------------------------------------- Jacobians
 
-def _fd_check(comp, x0, u0):
-    f = ca.Function("f", [comp.xs, comp.us], [comp.ode_vec])
-    jx = ca.Function("jx", [comp.xs, comp.us], [ca.jacobian(comp.ode_vec, comp.xs)])
-    ju = ca.Function("ju", [comp.xs, comp.us], [ca.jacobian(comp.ode_vec, comp.us)])
-    x0, u0 = np.asarray(x0, float), np.asarray(u0, float)
-    for J_ad, base, which in [(np.array(jx(x0, u0)), x0, "x"), (np.array(ju(x0, u0)), u0, "u")]:
-        J_fd = np.zeros_like(J_ad)
-        for j in range(base.size):
-            h = 1e-6 * max(abs(base[j]), 1.0)
-            e = np.zeros_like(base)
-            e[j] = h
-            if which == "x":
-                fp, fm = f(x0 + e, u0), f(x0 - e, u0)
-            else:
-                fp, fm = f(x0, u0 + e), f(x0, u0 - e)
-            J_fd[:, j] = (np.array(fp) - np.array(fm)).ravel() / (2 * h)
-        scale = np.abs(J_ad).max(axis=1, keepdims=True) + 1e-300
-        assert np.all(np.abs(J_fd - J_ad) <= 1e-6 * scale), (which, J_ad, J_fd)
-        if which == "x":  # non-trivial point: more than the diagonal is populated
-            assert np.count_nonzero(J_ad) > base.size
-
-
 @pytest.mark.parametrize("frame", ["synchronous", "stationary", "rotor"])
 def test_dfig_jacobians_match_finite_differences(frame):
     m = dfig_model(D, frame=frame, J=J_TOT, F=F_FRIC)
@@ -277,7 +256,8 @@ def test_dfig_jacobians_match_finite_differences(frame):
     xd, ud = ss.states(), ss.inputs()
     x0 = [xd[n] * (1 + 0.1 * rng.normal()) + 0.05 * rng.normal() for n in m.x]
     u0 = [ud[n] * (1 + 0.1 * rng.normal()) + 20.0 * rng.normal() for n in m.u]
-    _fd_check(m, x0, u0)
+    jac = check_jacobian(m, x0, u0, rtol=1e-6, outputs=False)
+    assert np.count_nonzero(jac[:, :len(m.x)]) > len(m.x)   # more than the diagonal populated
 
 
 def test_dfig_model_argument_errors():

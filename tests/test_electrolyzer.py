@@ -5,6 +5,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 import pytest
+from jacobian_check import check_jacobian_at
 
 from swse_opt.components import electrolyzer as el
 from swse_opt.params import load_params
@@ -14,25 +15,6 @@ EP = P.electrolyzer
 UL = EP.ulleberg
 UL_PLUS = dataclasses.replace(UL, t1=1.002)
 DENSITIES = np.array([0.05, 0.1, 0.2, 0.3, 0.4]) * 1e4  # A/cm^2 -> A/m^2
-
-
-def check_jacobian(comp, point, rtol=1e-5):
-    """CasADi Jacobian of [ode; y] w.r.t. [x; u] against central finite differences."""
-    v = ca.vertcat(comp.xs, comp.us)
-    out = ca.vertcat(comp.ode_vec, comp.y_vec)
-    f = ca.Function("f", [v], [out])
-    jf = ca.Function("j", [v], [ca.jacobian(out, v)])
-    v0 = np.array([point[n] for n in (*comp.x, *comp.u)], dtype=float)
-    jac = np.array(jf(v0))
-    fd = np.zeros_like(jac)
-    for k in range(v0.size):
-        h = 1e-6 * max(1.0, abs(v0[k]))
-        e = np.zeros_like(v0)
-        e[k] = h
-        fd[:, k] = (np.array(f(v0 + e)) - np.array(f(v0 - e))).ravel() / (2 * h)
-    assert np.all(np.isfinite(jac))
-    scale = np.abs(jac).max(axis=1, keepdims=True) + 1e-12
-    np.testing.assert_array_less(np.abs(jac - fd) / scale, rtol)
 
 
 def model_outputs(ael_params, i_stack, **kw):
@@ -164,4 +146,4 @@ def test_model_outputs_match_helpers(model):
 @pytest.mark.parametrize("i_stack", [600.0, 4800.0])
 def test_model_jacobian(model, i_stack):
     comp = el.ael_model(dataclasses.replace(EP, model=model))
-    check_jacobian(comp, {"i_stack": i_stack})
+    check_jacobian_at(comp, {"i_stack": i_stack})

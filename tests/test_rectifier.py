@@ -6,6 +6,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+from jacobian_check import check_jacobian_at
 
 from swse_opt.components import rectifier as rc
 from swse_opt.params import load_params
@@ -16,25 +17,6 @@ N = 36000  # samples per period; 15 degrees = 1500 samples, switching instants b
 def fourier_rms(w, h):
     """RMS of harmonic h of a periodic sample vector (midpoint grid over one period)."""
     return math.sqrt(2.0) * abs(np.fft.rfft(w)[h]) / len(w)
-
-
-def check_jacobian(comp, point, rtol=1e-5):
-    """CasADi Jacobian of [ode; y] w.r.t. [x; u] against central finite differences."""
-    v = ca.vertcat(comp.xs, comp.us)
-    out = ca.vertcat(comp.ode_vec, comp.y_vec)
-    f = ca.Function("f", [v], [out])
-    jf = ca.Function("j", [v], [ca.jacobian(out, v)])
-    v0 = np.array([point[n] for n in (*comp.x, *comp.u)], dtype=float)
-    jac = np.array(jf(v0))
-    fd = np.zeros_like(jac)
-    for k in range(v0.size):
-        h = 1e-6 * max(1.0, abs(v0[k]))
-        e = np.zeros_like(v0)
-        e[k] = h
-        fd[:, k] = (np.array(f(v0 + e)) - np.array(f(v0 - e))).ravel() / (2 * h)
-    assert np.all(np.isfinite(jac))
-    scale = np.abs(jac).max(axis=1, keepdims=True) + 1e-12
-    np.testing.assert_array_less(np.abs(jac - fd) / scale, rtol)
 
 
 def test_constants_values():
@@ -164,7 +146,7 @@ def test_model_jacobian(form, drive):
     rp = dataclasses.replace(p.rectifier, form=form)
     comp = rc.rectifier_model(rp, drive=drive)
     val = {"power": 1.1e6, "ac_current": 1100.0, "dc_current": 1500.0}[drive]
-    check_jacobian(comp, {"u_dc2": 690.0, comp.u[1]: val})
+    check_jacobian_at(comp, {"u_dc2": 690.0, comp.u[1]: val})
 
 
 def test_model_rejects_unknown_drive():
