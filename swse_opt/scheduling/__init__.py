@@ -16,14 +16,36 @@ OSQP / cvxpy / HiGHS), :class:`MILPScheduler` (on/off with binaries, HiGHS);
 Bound (:mod:`.bound`): :func:`clairvoyant_bound`, :func:`envelope_schedule`.
 """
 
-from .base import (PlantState, Projection, Scheduler, Setpoint, check_forecast,
-                   perfect_forecast, persistence_forecast, project_setpoint)
+from .base import (
+    PlantState,
+    Projection,
+    Scheduler,
+    Setpoint,
+    check_forecast,
+    perfect_forecast,
+    persistence_forecast,
+    project_setpoint,
+)
 from .greedy import GreedyScheduler
-from .plant import (PlantSample, ScheduleResult, SchedulingPlant, ScheduleTotals,
-                    curtail_pitch, kinetic_energy_J, kinetic_energy_pu_s, rotor_dynamics,
-                    rotor_step)
-from .problem import (Limits, SchedulingProblem, Transcription, availability_table,
-                      hydrogen_map, limits_from_params)
+from .plant import (
+    PlantSample,
+    ScheduleResult,
+    ScheduleTotals,
+    SchedulingPlant,
+    curtail_pitch,
+    kinetic_energy_J,
+    kinetic_energy_pu_s,
+    rotor_dynamics,
+    rotor_step,
+)
+from .problem import (
+    Limits,
+    SchedulingProblem,
+    Transcription,
+    availability_table,
+    hydrogen_map,
+    limits_from_params,
+)
 
 __all__ = ["PlantState", "Projection", "Scheduler", "Setpoint", "check_forecast",
            "perfect_forecast", "persistence_forecast", "project_setpoint", "GreedyScheduler",

@@ -29,9 +29,11 @@ __all__ = ["Setpoint", "PlantState", "Projection", "Scheduler", "check_forecast"
            "perfect_forecast", "persistence_forecast", "project_setpoint", "balance_limit_pu",
            "ACCEPTED_STATUS"]
 
-ACCEPTED_STATUS = ("optimal", "soft")
+ACCEPTED_STATUS = ("optimal", "soft", "infeasible-soft")
 """Statuses of ``_solve`` whose setpoint is used; anything else triggers the fallback.
-``"soft"``: optimal, but a soft constraint is active later in the horizon."""
+``"soft"``: optimal, a soft constraint active later in the horizon; ``"infeasible-soft"``:
+optimal, but the first step itself needs slack (an infeasible instant: the least-violation
+plan is used, then projected)."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,7 @@ class Setpoint:
     mode : str
         ``"N"`` (tracking the MPPT power) or ``"E"`` (curtailing, ramp-held, off).
     status : str
-        ``"optimal"``, ``"soft"``, ``"fallback"``, ``"infeasible-safe"``, ...
+        ``"optimal"``, ``"soft"``, ``"infeasible-soft"``, ``"fallback"``, ``"infeasible-safe"``.
     message : str
         Reason for a fallback / projection, empty when there is nothing to say.
     solve_time_s : float
@@ -139,7 +141,7 @@ def check_forecast(forecast, n_required: int) -> np.ndarray:
     fc = fc[:n_required]
     if (bad := np.flatnonzero(~np.isfinite(fc) | (fc < 0))).size:
         i = int(bad[0])
-        raise SchedulerError(f"forecast entry {i} is {fc[i]!r}: wind speeds must be finite "
+        raise SchedulerError(f"forecast entry {i} is {float(fc[i])!r}: wind speeds must be finite "
                              "and >= 0 m/s")
     return fc
 
@@ -168,7 +170,7 @@ def balance_limit_pu(params: SystemParams, omega_pu: float, v_mps: float, dt_s: 
     w_lo = c.omega_min * (1.0 + 1e-6)
     a = min(net_aero_pu(params, omega_pu, v_mps), net_aero_pu(params, w_lo, v_mps))
     d_max = a + (kinetic_energy_pu_s(params, omega_pu) - kinetic_energy_pu_s(params, w_lo)) / dt_s
-    return float(ael_power_from_dfig_pu(max(d_max, 0.0), params.losses)) if d_max > 0 else -1.0
+    return float(ael_power_from_dfig_pu(max(d_max, 0.0), params.losses))
 
 
 def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s: float,
@@ -231,7 +233,8 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
     if want_on:
         if interval:
             p = min(max(p_ref, lo), max(hi_bal, lo))
-            why = "" if p == p_ref else f"reference {p_ref:.6g} pu clipped to [{lo:.6g}, {hi_bal:.6g}]"
+            why = ("" if abs(p - p_ref) <= 1e-6 else
+                   f"reference {p_ref:.6g} pu clipped to [{lo:.6g}, {hi_bal:.6g}]")
             return out(p, True, True, why)
         if can_off:
             return out(0.0, False, True, f"cannot run: the rotor carries at most {p_bal:.4g} pu, "
@@ -432,7 +435,7 @@ def _wind_samples(wind, dt: float, t_end, n_extra: int):
         if arr.ndim != 1 or arr.size < 1:
             raise SchedulerError(f"wind must be a WindSeries or a 1-D array, got shape {arr.shape}")
         if (bad := np.flatnonzero(~np.isfinite(arr) | (arr < 0))).size:
-            raise SchedulerError(f"wind entry {int(bad[0])} is {arr[bad[0]]!r}: speeds must be "
+            raise SchedulerError(f"wind entry {int(bad[0])} is {float(arr[bad[0]])!r}: speeds must be "
                                  "finite and >= 0 m/s")
         t0 = 0.0
         n = arr.size if t_end is None else int(math.floor(float(t_end) / dt + 1e-9))

@@ -26,7 +26,13 @@ import numpy as np
 
 from ..errors import SchedulerError
 from ..params import SystemParams
-from .problem import Limits, SchedulingProblem, Transcription, h2_rate_kg_s_of_pu, limits_from_params
+from .problem import (
+    Limits,
+    SchedulingProblem,
+    Transcription,
+    h2_rate_kg_s_of_pu,
+    limits_from_params,
+)
 
 __all__ = ["BoundResult", "clairvoyant_bound", "envelope_schedule"]
 

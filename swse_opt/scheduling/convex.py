@@ -26,9 +26,10 @@ feasible: a level constraint ``s`` steps ahead binds the current move only throu
 ``P_avail(s) + r s``, which cannot bind for ``r s >= P_max`` (control-scheduling-facts §5.3).
 Below that, or with imperfect forecasts, a later solve can find the wind fallen faster than the
 ramp-down limit allows: the soft constraints (slack, penalty ``slack_penalty``) keep every solve
-solvable, a slack at the first step is reported as an infeasible instant (status
-``"infeasible"``, then the fallback and the projection; the step's result status becomes
-``"fallback"`` or ``"infeasible-safe"``), a slack later in the horizon as status ``"soft"``.
+solvable; a slack at the first step is an infeasible instant (status ``"infeasible-soft"``: the
+least-violation first move is used and projected; ``"infeasible-safe"`` if the projection must
+trip the electrolyzer), a slack later in the horizon gives status ``"soft"``. Both are counted
+in ``ScheduleTotals.infeasible_instants`` / visible per step.
 With storage on, the rotor's kinetic energy adds a small buffer (about 1.8 s of rated power for
 the default set).
 """
@@ -44,7 +45,13 @@ import scipy.sparse as sp
 from ..errors import SchedulerError
 from .base import PlantState, Scheduler, Setpoint
 from .milp import HighsBackend, _slack_status
-from .problem import SchedulingProblem, StageData, Transcription, limits_from_params
+from .problem import (
+    SchedulingProblem,
+    StageData,
+    Transcription,
+    available_at_speed_pu,
+    limits_from_params,
+)
 
 __all__ = ["ConvexScheduler", "OsqpBackend", "CvxpyModel"]
 
@@ -97,7 +104,7 @@ class OsqpBackend:
             m = tr.A.shape[0]
             y = np.r_[tr.shifted_dual(self._y[:m]), tr.shifted(self._y[m:])]
             self.s.warm_start(x=tr.shifted(self._x), y=y)
-        res = self.s.solve()
+        res = self.s.solve(raise_error=False)
         self.info = res.info
         if res.info.status_val != 1:
             self._x = None
@@ -154,13 +161,27 @@ class CvxpyModel:
         self.K = None
         if pr.storage:
             self.K = K = cp.Variable(n, name="K_pu_s")
-            P["dyn_rhs"] = cp.Parameter(n, name="dyn_rhs")
-            dK = cp.hstack([K[0:1], K[1:] - K[:-1]]) if n > 1 else K
-            cons += [dK + dt * pr.g1 * p <= P["dyn_rhs"], K >= 0, K <= pr.K_max,
-                     K + s >= pr.K_min]
+            m = pr.aero_slopes.size
+            K_prev = cp.hstack([np.zeros(1), K[:-1]]) if n > 1 else np.zeros(1)
+            if m > 1:
+                self.a = a = cp.Variable(n, name="a_aero_pu")
+                P["aero_rhs"] = cp.Parameter((n, m), name="aero_rhs")
+                P["dyn_rhs"] = cp.Parameter(n, name="dyn_rhs")
+                cons += [a - sig * K_prev <= P["aero_rhs"][:, j]
+                         for j, sig in enumerate(pr.aero_slopes)]
+                cons += [K - K_prev - dt * a + dt * pr.g1 * p <= P["dyn_rhs"]]
+            else:
+                self.a = None
+                P["dyn_rhs"] = cp.Parameter(n, name="dyn_rhs")
+                cons += [K - K_prev + dt * pr.g1 * p <= P["dyn_rhs"]]
+            cons += [K >= 0, K <= pr.K_max,
+                     K + s >= min(pr.K_min + pr.ke_reserve, pr.K_max)]
             if pr.ke_weight > 0:
                 P["k_star"] = cp.Parameter(n, name="k_star")
-                obj = obj + 0.5 * pr.ke_weight * dt * cp.sum_squares(K - P["k_star"])
+                P["k_lin"] = cp.Parameter(n, name="k_lin")
+                P["lin_const"] = cp.Parameter(name="lin_const")
+                obj = (obj + 0.5 * pr.ke_weight * dt * cp.sum_squares(K - P["k_star"])
+                       - dt * (P["k_lin"] @ K) + P["lin_const"])
         else:
             P["avail"] = cp.Parameter(n, name="avail")
             cons += [p - s <= P["avail"]]
@@ -173,10 +194,18 @@ class CvxpyModel:
         """Copy one solve's :class:`StageData` into the parameters."""
         P = self.params
         P["first_lo"].value, P["first_hi"].value = d.first_lo, d.first_hi
-        if "dyn_rhs" in P:
+        if "aero_rhs" in P:
+            P["aero_rhs"].value = d.dyn_rhs.reshape(P["aero_rhs"].shape)
+            dyn = -self.problem_decl.limits.dt_s * self.problem_decl.g0 * d.u_bar
+            dyn[0] += d.K0
+            P["dyn_rhs"].value = dyn
+        elif "dyn_rhs" in P:
             P["dyn_rhs"].value = d.dyn_rhs
         if "k_star" in P:
             P["k_star"].value = d.k_star
+            P["k_lin"].value = d.k_lin
+            P["lin_const"].value = self.problem_decl.limits.dt_s * float(np.dot(d.k_lin,
+                                                                                d.k_star))
         if "avail" in P:
             P["avail"].value = d.avail
 
@@ -196,6 +225,7 @@ class CvxpyModel:
             return None, f"cvxpy/{self.solver}: {st}", float("nan")
         parts = [self.p.value] + ([self.eta.value] if self.eta is not None else [])
         parts += [self.K.value] if self.K is not None else []
+        parts += [self.a.value] if getattr(self, "a", None) is not None else []
         return np.concatenate(parts + [self.s.value]), "optimal", float(self.problem.value)
 
 
@@ -223,6 +253,18 @@ class ConvexScheduler(Scheduler):
         electrolyzer map (default: a QP, which OSQP solves in ~10x fewer iterations than the
         LP form) or the piecewise-linear upper map (``h2_segments`` lines; an LP when
         ``ke_weight=0`` or ``storage=False``).
+    aero_lines : int
+        Upper lines of the aerodynamic power in the kinetic energy (default 7; 0: one constant,
+        the maximum over the speed range -- about 4x faster, but optimistic off MPPT: the
+        plan then over-draws a slow rotor and trips more often), see
+        :meth:`SchedulingProblem.from_params`.
+    on_threshold : float
+        A first move below ``on_threshold * P_min`` means "off" (rounding of the relaxation).
+    ke_reserve_pu_s : float
+        Kinetic energy kept above ``K(omega_B)`` in the plan (pu s), default 0.
+    speed_feedback : bool
+        Cap the move at the tracking-curve power at the measured speed (off by default; it
+        trades the pre-ramping ahead of gusts for robustness to the model mismatch).
     h2_segments : int
     slack_penalty, slack_quadratic : float
         Linear (exact) and optional quadratic penalty on the soft-constraint slack.
@@ -235,7 +277,9 @@ class ConvexScheduler(Scheduler):
     name = "convex"
     _options = {"backend": "osqp", "storage": True, "on_off": "none", "eps": 1e-7,
                 "ke_weight": None, "h2_model": "quadratic", "h2_segments": 8,
-                "slack_penalty": 50.0, "slack_quadratic": 0.0, "cvxpy_solver": "OSQP",
+                "slack_penalty": 50.0, "slack_quadratic": 0.0, "aero_lines": 7, "on_threshold": 0.5,
+                "ke_reserve_pu_s": 0.0, "speed_feedback": False,
+                "cvxpy_solver": "OSQP",
                 "extra_constraints": None, "warm_start": True}
 
     def _default_horizon_steps(self, params, dt_s):
@@ -254,7 +298,8 @@ class ConvexScheduler(Scheduler):
             self.params, self.dt_s, storage=o["storage"], on_off=o["on_off"], ke_weight=kw,
             h2_segments=o["h2_segments"], slack_penalty=o["slack_penalty"],
             h2_model=o["h2_model"] if o["on_off"] == "none" else "pwl",
-            slack_quadratic=o["slack_quadratic"], limits=self.limits)
+            slack_quadratic=o["slack_quadratic"], aero_lines=o["aero_lines"],
+            ke_reserve_pu_s=o["ke_reserve_pu_s"], limits=self.limits)
         self.transcription = Transcription(self.problem, self.n_horizon)
         if o["backend"] == "osqp":
             self.backend = OsqpBackend(self.transcription, o["eps"], warm_start=o["warm_start"])
@@ -283,6 +328,12 @@ class ConvexScheduler(Scheduler):
         self.last_plan = plan
         st, msg = _slack_status(plan.s)
         p1 = float(plan.p[0])
+        if self.options["speed_feedback"]:
+            # never ramp up beyond the tracking-curve power at the measured speed: the plan's
+            # energy model is optimistic off MPPT (a rotor below its MPPT speed captures less)
+            cap = max(float(available_at_speed_pu(self.params, state.omega_pu)),
+                      state.p_ael_pu if state.ael_on else 0.0)
+            p1 = min(p1, max(cap, self.limits.startup_pu if not state.ael_on else 0.0))
         on = bool(plan.u[0] > 0.5) if plan.u is not None else (
-            p1 > 0.0 and p1 >= 0.5 * self.limits.p_min_pu)
+            p1 > 0.0 and p1 >= self.options["on_threshold"] * self.limits.p_min_pu)
         return Setpoint(p1, 0.0, 0.0, on, "N", st, msg, 0.0)

@@ -88,6 +88,10 @@ class HighsBackend:
         h.changeRowsBounds(m, self._idx_r, tr.row_lo, tr.row_hi)
         h.run()
         ms = h.getModelStatus()
+        if ms != self._kOptimal and not self.mip:   # a stale hot start can fail: solve afresh
+            h.clearSolver()
+            h.run()
+            ms = h.getModelStatus()
         info = h.getInfo()
         self.dual_bound = float(info.mip_dual_bound) if self.mip else float("nan")
         self.mip_gap = float(info.mip_gap) if self.mip else 0.0
@@ -183,7 +187,7 @@ class MILPScheduler(Scheduler):
 def _slack_status(s, tol: float = 1e-6) -> tuple[str, str]:
     """Status from the soft-constraint slack: infeasible first step, later, or none."""
     if s[0] > tol:
-        return "infeasible", f"soft constraint violated at the first step by {s[0]:.3g}"
+        return "infeasible-soft", f"soft constraint violated at the first step by {s[0]:.3g}"
     if np.any(s > tol):
         k = int(np.argmax(s > tol))
         return "soft", f"soft constraint active from step {k} (max {float(s.max()):.3g})"

@@ -31,11 +31,12 @@ the steady MPPT speed plus the energy needed to ramp ``p`` down at ``delta`` fro
 ``[P_min, P_max]``). The speed floor alone would let the plan end too high to ramp down in time.
 
 ``soft=True`` (default) makes the speed floor and the terminal condition exact L1 penalties
-(weight ``slack_penalty``; status ``"soft"`` when a slack is used) so a wind collapse does not
-make the NLP infeasible; ``soft=False`` keeps them hard (what the do-mpc benchmark reproduces).
-The NLP and its solver are built once, wrapped in CasADi Functions of the parameters
-``(K_0, p_prev, v_0 .. v_{N-1})`` and the previous primal-dual solution, which they shift
-internally (warm start); a cold start rolls the model out from a ramp-limited guess.
+(slacks ``s_k``, ``sigma``, weight ``slack_penalty``; status ``"soft"`` when one is used) so a
+wind collapse does not make the NLP infeasible; ``soft=False`` keeps them hard (the form the
+do-mpc benchmark reproduces). The NLP and its solver are built once in ``_setup``; a step only
+passes the parameters ``(K_0, p_prev, v_0 .. v_{N-1})``, the bounds and the previous primal-dual
+solution shifted by one stage (a CasADi Function). A cold start, or the retry after a failed
+warm start, rolls the model out from a ramp-limited guess.
 """
 
 from __future__ import annotations
@@ -50,8 +51,8 @@ from ..components.electrolyzer import current_for_power_paper, faraday_efficienc
 from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from ..errors import SchedulerError
 from ..params import SystemParams
-from .base import PlantState, Scheduler, Setpoint
-from .plant import curtail_pitch, kinetic_energy_pu_s, net_aero_pu, rotor_constants, rotor_dynamics
+from .base import PlantState, Scheduler, Setpoint, check_forecast
+from .plant import OMEGA_FLOOR_PU, curtail_pitch, kinetic_energy_pu_s, net_aero_pu, rotor_constants
 from .problem import Limits, availability_table, h2_rate_kg_s_of_pu
 
 __all__ = ["NMPCModel", "NMPCSolution", "NMPCScheduler", "hydrogen_rate_function",
@@ -88,24 +89,12 @@ def hydrogen_rate_function(params: SystemParams) -> ca.Function:
 class NMPCModel:
     """The discrete-time NMPC model as CasADi Functions (the do-mpc benchmark reuses them).
 
-    Attributes
-    ----------
-    step : casadi.Function
-        ``step(x, u, v) -> x_next``; ``x = (K pu s, p_prev pu)``, ``u = (r / delta, c)``, v m/s.
-    stage : casadi.Function
-        ``stage(x, u) -> l`` (normalised hydrogen s: minus hydrogen plus penalties).
-    terminal : casadi.Function
-        ``terminal(x_N, v_N) -> margin`` (pu s), feasible when ``>= 0``.
-    sustained : casadi.Function
-        ``sustained(v) -> p_s`` (pu): MPPT power less losses, clipped to ``[P_min, P_max]``.
-    h2 : casadi.Function
-        ``h2(p) -> kg/s``.
-    h_ref_kg_s, ramp_pu_s, dt_s, K_min, K_max : float
-        Rate at ``P_max`` (kg/s), ramp (pu/s), step (s), kinetic energy at ``omega_B`` and
-        ``omega_C`` (pu s).
-    u_lb, u_ub : numpy.ndarray
-        Input bounds (scaled).
-    pitch_model : str
+    ``step(x, u, v) -> x_next`` with ``x = (K pu s, p_prev pu)``, ``u = (r / delta, c)``, ``v``
+    (m/s); ``stage(x, u) -> l`` (normalised hydrogen s: minus hydrogen plus penalties);
+    ``terminal(x_N, v_N) -> margin`` (pu s, feasible when ``>= 0``); ``sustained(v) -> p_s``
+    (pu, MPPT power less losses clipped to ``[P_min, P_max]``); ``h2(p) -> kg/s``. Constants:
+    ``h_ref_kg_s`` (rate at ``P_max``), ``ramp_pu_s``, ``dt_s``, ``K_min`` / ``K_max`` (kinetic
+    energy at ``omega_B`` / ``omega_C``, pu s), scaled input bounds ``u_lb``, ``u_ub``.
     """
 
     step: ca.Function
@@ -142,15 +131,15 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
         raise SchedulerError(f"pitch_model = {pitch_model!r} is not one of 'shed', 'beta'")
     c = rotor_constants(params)
     dt, delta, loss, t = limits.dt_s, limits.ramp_pu_s, params.losses, params.turbine
-    rotor, h2 = rotor_dynamics(params), hydrogen_rate_function(params)
+    h2 = hydrogen_rate_function(params)
     x, u, v = ca.SX.sym("x", 2), ca.SX.sym("u", 2), ca.SX.sym("v")
     p_k = x[1] + dt * delta * u[0]
     d = dfig_power_for_ael_pu(p_k, loss)
     beta, load = (BETA_SCALE_DEG * u[1], d) if pitch_model == "beta" else (0.0, d + u[1])
 
-    def dK(K):
-        w = ca.sqrt(2.0 * K / c.M_s)
-        return c.M_s * w * rotor(w, v, beta, load)
+    def dK(K):   # = M omega rotor_dynamics(omega, v, beta, load); speed floored at 0.05 pu
+        w = ca.sqrt(ca.fmax(2.0 * K / c.M_s, OMEGA_FLOOR_PU ** 2))
+        return wt.aero_power(w, v, beta, params) / params.P_base - load - c.f_pu * w ** 2
 
     K, h = x[0], dt / n_sub
     for _ in range(n_sub):
@@ -160,7 +149,7 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
         K = K + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + dK(K + h * k3))
     step = ca.Function("step", [x, u, v], [ca.vertcat(K, p_k)], ["x", "u", "v"], ["x_next"])
     h_ref = float(h2(limits.p_max_pu))
-    cost = dt * (-h2(p_k) / h_ref + pitch_weight * u[1] ** 2 + rate_weight * u[0] ** 2)
+    cost = dt * (-h2(ca.fmax(p_k, 0.0)) / h_ref + pitch_weight * u[1] ** 2 + rate_weight * u[0] ** 2)
     stage = ca.Function("stage", [x, u], [cost], ["x", "u"], ["l"])
     lam_opt, _ = wt.cp_optimum(t.cp)
     w_s = ca.fmin(ca.fmax(lam_opt * v / c.lam_per_omega_v, c.omega_min), c.omega_max)
@@ -242,14 +231,19 @@ class NMPCScheduler(Scheduler):
 
     Options (besides the base ones): ``solver`` (``"sqpmethod"`` with qrqp, or ``"ipopt"``),
     ``soft`` (bool), ``slack_penalty`` (normalised hydrogen per pu s), ``pitch_model``
-    (``"shed"``, ``"beta"``), ``pitch_weight``, ``rate_weight``, ``n_sub`` (RK4 substeps),
-    ``tol``, ``max_iter`` and ``solver_options`` (merged over :func:`solver_options`).
-    Default horizon 10 s.
+    (``"shed"``, ``"beta"``), ``pitch_weight``, ``rate_weight``, ``n_sub`` (RK4 substeps per
+    step; default: substeps of at most 0.25 s), ``tol``, ``max_iter`` and ``solver_options``
+    (merged over :func:`solver_options`). Default horizon 10 s.
+
+    Examples
+    --------
+    >>> sched = NMPCScheduler(load_params(), dt_s=0.2)             # doctest: +SKIP
+    >>> result = sched.run(wind, forecast="perfect", ael_on0=True)  # doctest: +SKIP
     """
 
     name = "nmpc"
     _options = {"solver": "sqpmethod", "soft": True, "slack_penalty": 100.0,
-                "pitch_model": "shed", "pitch_weight": 1e-3, "rate_weight": 1e-4, "n_sub": 1,
+                "pitch_model": "shed", "pitch_weight": 1e-3, "rate_weight": 1e-4, "n_sub": None,
                 "tol": 1e-8, "max_iter": 100, "solver_options": None}
 
     def _default_horizon_steps(self, params: SystemParams, dt_s: float) -> int:
@@ -258,14 +252,13 @@ class NMPCScheduler(Scheduler):
     def _setup(self) -> None:
         o, N, lim = self.options, self.n_horizon, self.limits
         solver_options(o["solver"])                        # validates the name
-        m = self.model = nmpc_model(self.params, lim, int(o["n_sub"]), float(o["pitch_weight"]),
+        n_sub = o["n_sub"] or max(1, int(np.ceil(lim.dt_s / 0.25 - 1e-9)))   # RK4 h <= 0.25 s
+        m = self.model = nmpc_model(self.params, lim, int(n_sub), float(o["pitch_weight"]),
                                     float(o["rate_weight"]), o["pitch_model"])
         soft, W = bool(o["soft"]), float(o["slack_penalty"])
         nb = self._nb = 5 if soft else 4                   # variables per stage
         P = ca.SX.sym("P", 2 + N)                          # K_0, p_prev, v_0 .. v_{N-1}
-        xk, w, g, J, guess, xg = P[0:2], [], [], 0, {}, {}
-        for key in ("on", "start"):
-            xg[key], guess[key] = P[0:2], []
+        xk, w, g, J = P[0:2], [], [], 0
         for k in range(N):
             uk, xn = ca.SX.sym(f"u{k}", 2), ca.SX.sym(f"x{k + 1}", 2)
             J += m.stage(xk, uk)
@@ -278,56 +271,67 @@ class NMPCScheduler(Scheduler):
                 w += [uk, xn]
             g.append(xn - m.step(xk, uk, P[2 + k]))
             xk = xn
-            for key, blk in guess.items():                 # ramp-limited roll-out (cold start)
-                x_, r = xg[key], m.ramp_pu_s * m.dt_s
-                lo, hi = (lim.p_min_pu, lim.startup_pu) if key == "start" and k == 0 \
-                    else (x_[1] - r, x_[1] + r)
-                pk = ca.fmin(ca.fmax(m.sustained(P[2 + k]), ca.fmax(lo, lim.p_min_pu)),
-                             ca.fmax(ca.fmin(hi, lim.p_max_pu), lo))
-                ug = ca.vertcat((pk - x_[1]) / r, 0.0)
-                Kt = ca.fmin(ca.fmax(m.step(x_, ug, P[2 + k])[0], 0.3 * m.K_min), m.K_max)
-                Kc = ca.fmax(Kt, m.K_min)
-                blk += [ug, Kc - Kt, Kc, pk] if soft else [ug, Kc, pk]
-                xg[key] = ca.vertcat(Kt if soft else Kc, pk)
         term = m.terminal(xk, P[1 + N])
         if soft:
             sig = ca.SX.sym("sigma")
             w.append(sig)
             term, J = term + sig, J + W * sig
-            for key in guess:
-                guess[key].append(ca.fmax(-m.terminal(xg[key], P[1 + N]), 0.0))
-        g.append(term)
-        nlp = {"x": ca.vertcat(*w), "p": P, "f": J, "g": ca.vertcat(*g)}
+        nlp = {"x": ca.vertcat(*w), "p": P, "f": J, "g": ca.vertcat(*g, term)}
         opts = dict(o["solver_options"] or {})
-        solvers = {warm: ca.nlpsol(f"nmpc_{o['solver']}", o["solver"], nlp,
-                                   {**solver_options(o["solver"], o["tol"], o["max_iter"], warm),
-                                    **opts})
-                   for warm in ((True, False) if o["solver"] == "ipopt" else (True,))}
-        solvers.setdefault(False, solvers[True])
-        self._solvers = solvers
+        self._solvers = {warm: ca.nlpsol(f"nmpc_{o['solver']}", o["solver"], nlp, {
+            **solver_options(o["solver"], o["tol"], o["max_iter"], warm), **opts})
+            for warm in ((True, False) if o["solver"] == "ipopt" else (True,))}
+        self._solvers.setdefault(False, self._solvers[True])
         blk_lb = np.r_[m.u_lb, [0.0] if soft else [], m.K_min, lim.p_min_pu]
-        blk_ub = np.r_[m.u_ub, [0.75 * m.K_min] if soft else [], m.K_max, lim.p_max_pu]
+        blk_ub = np.r_[m.u_ub, [np.inf] if soft else [], m.K_max, lim.p_max_pu]
         lbx = np.r_[np.tile(blk_lb, N), [0.0] if soft else []]
         ubx = np.r_[np.tile(blk_ub, N), [np.inf] if soft else []]
-        ng, n = 2 * N + 1, N * nb
-        bounds = {"lbg": np.zeros(ng), "ubg": np.r_[np.zeros(ng - 1), np.inf]}
-        nx = nlp["x"].numel()
-        x_, lx, lg = ca.SX.sym("x", nx), ca.SX.sym("lam_x", nx), ca.SX.sym("lam_g", ng)
-        self._shift = ca.Function("shift", [x_, lx, lg], [
-            ca.vertcat(x_[nb:n], x_[n - nb:n], x_[n:]), ca.vertcat(lx[nb:n], lx[n - nb:n], lx[n:]),
-            ca.vertcat(lg[2:ng - 1], lg[ng - 3:ng - 1], lg[ng - 1])])
-        self._guess = {key: ca.Function(f"guess_{key}", [P], [ca.vertcat(*blk)])
-                       for key, blk in guess.items()}
+        ng, n, nx = 2 * N + 1, N * nb, nlp["x"].numel()
         self._bounds = {}
         for key in ("on", "start"):
             lb, ub = lbx.copy(), ubx.copy()
             if key == "start":                             # jump 0 -> [P_min, SU]
                 lb[0], ub[0], ub[nb - 1] = -np.inf, np.inf, min(lim.startup_pu, lim.p_max_pu)
-            self._bounds[key] = {"lbx": ca.DM(lb), "ubx": ca.DM(ub),
-                                 **{k: ca.DM(v) for k, v in bounds.items()}}
-        self._h2_map = m.h2.map(N)
+            self._bounds[key] = {"lbx": ca.DM(lb), "ubx": ca.DM(ub), "lbg": ca.DM.zeros(ng),
+                                 "ubg": ca.DM(np.r_[np.zeros(ng - 1), np.inf])}
+        # cold start: ramp-limited roll-out towards the sustained power, no curtailment
+        self._guess = {}
+        for key in ("on", "start"):
+            xg, blks = P[0:2], []
+            for k in range(N):
+                r = m.ramp_pu_s * m.dt_s
+                lo, hi = ((lim.p_min_pu, lim.startup_pu) if key == "start" and k == 0
+                          else (xg[1] - r, xg[1] + r))
+                pk = ca.fmin(ca.fmax(m.sustained(P[2 + k]), ca.fmax(lo, lim.p_min_pu)),
+                             ca.fmax(ca.fmin(hi, lim.p_max_pu), lo))
+                blk, xg = self._roll(xg, ca.vertcat((pk - xg[1]) / r, 0.0), P[2 + k])
+                blks.append(blk)
+            self._guess[key] = ca.Function(f"guess_{key}", [P], [ca.vertcat(
+                *blks, *([ca.fmax(-m.terminal(xg, P[1 + N]), 0.0)] if soft else []))])
+        # warm start: shift by one stage; the new last stage repeats the last input
+        x_, lx, lg = ca.SX.sym("x", nx), ca.SX.sym("lam_x", nx), ca.SX.sym("lam_g", ng)
+        xN = ca.vertcat(x_[n - 2] - (x_[n - 3] if soft else 0.0), x_[n - 1])
+        tail = self._roll(xN, x_[n - nb:n - nb + 2], P[1 + N])[0]
+        self._shift = ca.Function("shift", [x_, lx, lg, P], [
+            ca.vertcat(x_[nb:n], tail, x_[n:]),
+            ca.vertcat(lx[nb:n], lx[n - nb:n], lx[n:]),
+            ca.vertcat(lg[2:ng - 1], lg[ng - 3:ng - 1], lg[ng - 1])])
+        self._h2_kg = ca.Function("h2_kg", [x_], [ca.sum1(m.h2.map(N)(x_[nb - 1:n:nb].T).T)
+                                                  * lim.dt_s])
+        self._pbuf = np.zeros(2 + N)
         self._table = availability_table(self.params)
         self.reset()
+
+    def _roll(self, x, u, v):
+        """One guessed stage: ``(block of NLP variables, next state)`` with K kept in range."""
+        m, lim = self.model, self.limits
+        p = ca.fmin(ca.fmax(x[1] + m.dt_s * m.ramp_pu_s * u[0], lim.p_min_pu), lim.p_max_pu)
+        u = ca.vertcat((p - x[1]) / (m.dt_s * m.ramp_pu_s), u[1])
+        Kt = ca.fmin(ca.fmax(m.step(x, u, v)[0], 0.3 * m.K_min), m.K_max)
+        Kc = ca.fmax(Kt, m.K_min)
+        if self._nb == 5:
+            return ca.vertcat(u, Kc - Kt, Kc, p), ca.vertcat(Kt, p)
+        return ca.vertcat(u, Kc, p), ca.vertcat(Kc, p)
 
     def reset(self) -> None:
         """Forget the warm start."""
@@ -357,23 +361,32 @@ class NMPCScheduler(Scheduler):
         -------
         NMPCSolution
         """
-        fc = np.asarray(forecast, dtype=float)[: self.n_horizon]
-        K0 = float(kinetic_energy_pu_s(self.params, state.omega_pu))
-        P = ca.DM(np.r_[K0, 0.0 if start else float(state.p_ael_pu), fc])
+        buf = self._pbuf
+        buf[0] = K0 = float(kinetic_energy_pu_s(self.params, state.omega_pu))
+        buf[1] = 0.0 if start else float(state.p_ael_pu)
+        buf[2:] = check_forecast(forecast, self.n_horizon)
+        P = ca.DM(buf)
         key, warm = ("start" if start else "on"), self._warm is not None and not start
         args = {"p": P, **self._bounds[key]}
         if warm:
-            args.update(zip(("x0", "lam_x0", "lam_g0"), self._shift.call(list(self._warm)),
-                            strict=True))
+            args.update(zip(("x0", "lam_x0", "lam_g0"),
+                            self._shift.call([*self._warm, P]), strict=True))
         else:
             args["x0"] = self._guess[key].call([P])[0]
+        self._warm = None
         try:
             out = self._call_solver(warm, args)
         except RuntimeError as exc:    # error_on_fail: the NLP solver did not succeed
-            self._warm = None
+            if warm:                   # retry once from the cold-start roll-out
+                return self.solve_horizon(state, forecast, start)
             text = str(exc).strip().splitlines()
-            why = (self._solvers[warm].stats().get("return_status", "")
-                   if "process failed" in str(exc) else (text[-1] if text else repr(exc)))
+            if "process failed" in str(exc):
+                try:
+                    why = f"{self._solvers[warm].stats()['return_status']} (not successful)"
+                except (RuntimeError, KeyError):   # stats are not always available
+                    why = "not successful"
+            else:
+                why = text[-1] if text else repr(exc)
             nan = np.full(self.n_horizon, np.nan)
             return NMPCSolution("failed", f"{self.options['solver']}: {why}", np.nan, np.nan,
                                 nan, nan, nan, np.full(self.n_horizon + 1, np.nan), np.nan)
@@ -386,8 +399,9 @@ class NMPCScheduler(Scheduler):
         K = np.r_[K0, blk[:, -2] - (blk[:, 2] if nb == 5 else 0.0)]
         omega = np.sqrt(2.0 * np.maximum(K, 0.0) / rotor_constants(self.params).M_s)
         cur = blk[:, 1] * (BETA_SCALE_DEG if m.pitch_model == "beta" else 1.0)
-        h2 = float(ca.sum2(self._h2_map(blk[:, -1][None, :]))) * m.dt_s
-        return NMPCSolution("soft" if slack > 1e-7 else "optimal", "", f, h2, blk[:, -1], blk[:, 0] * m.ramp_pu_s, cur, omega, slack)
+        h2 = float(self._h2_kg(x))
+        return NMPCSolution("soft" if slack > 1e-7 else "optimal", "", f, h2, blk[:, -1],
+                            blk[:, 0] * m.ramp_pu_s, cur, omega, slack)
 
     def _pitch_ref(self, state: PlantState, sol: NMPCSolution) -> float:
         c0 = float(sol.curtail[0])
@@ -401,17 +415,25 @@ class NMPCScheduler(Scheduler):
     def _solve(self, state: PlantState, forecast: np.ndarray) -> Setpoint:
         """On/off rule around :meth:`solve_horizon` (the NLP keeps the electrolyzer on).
 
-        * on: solve; if only a soft solution exists (the rotor cannot carry ``P_min`` over the
-          horizon, or the terminal reserve) and ``p_prev <= SD`` (shut-down allowance), stop;
-          otherwise use the first step of the plan;
-        * off: stay off while the forecast never offers ``P_min``; else solve a start-up plan
-          (first power in ``[P_min, SU]``) and start only when it needs no slack.
+        * on: if ``p_prev <= SD`` (shut-down allowance) and the forecast never offers ``P_min``,
+          stop; else solve, and if only a soft solution exists (the rotor cannot carry the plan
+          or the terminal reserve) with ``p_prev <= SD``, stop; otherwise use the plan's first
+          step;
+        * off: stay off while the forecast offers less than ``P_min`` on average; else solve a
+          start-up plan (first power in ``[P_min, SU]``) and start only when it needs no slack.
+
+        Without this look-ahead the electrolyzer would start and trip repeatedly in winds near
+        ``P_min`` (what the greedy rule does).
         """
         lim = self.limits
         on = bool(state.ael_on) and state.p_ael_pu > 0.0
-        if not on and np.max(self._table.p_avail(forecast)) < lim.p_min_pu:
+        avail = self._table.p_avail(forecast)
+        low = np.mean(avail) < lim.p_min_pu if not on else (
+            np.max(avail) < lim.p_min_pu and state.p_ael_pu <= lim.shutdown_pu + 1e-9)
+        if low:
             self._warm = None
-            return Setpoint(0.0, 0.0, 0.0, False, "E", "optimal", "off: forecast below P_min", 0.0)
+            return Setpoint(0.0, 0.0, 0.0, False, "E", "optimal",
+                            f"{'stop' if on else 'off'}: forecast below P_min", 0.0)
         sol = self.solve_horizon(state, forecast, start=not on)
         if sol.status == "failed":
             return Setpoint(0.0, 0.0, 0.0, on, "E", "failed", sol.message, 0.0)
@@ -422,6 +444,9 @@ class NMPCScheduler(Scheduler):
                             f"{why}: the rotor cannot carry the plan (slack "
                             f"{sol.slack_pu_s:.3g} pu s)", 0.0)
         msg = "" if sol.status == "optimal" else f"soft constraint active ({sol.slack_pu_s:.3g} pu s)"
-        p0 = float(sol.p_ael_pu[0])
+        r = lim.ramp_step_pu                             # remove rounding beyond the limits
+        lo, hi = ((lim.p_min_pu, lim.startup_pu) if not on else
+                  (state.p_ael_pu - r, state.p_ael_pu + r))
+        p0 = min(max(float(sol.p_ael_pu[0]), lo, lim.p_min_pu), hi, lim.p_max_pu)
         return Setpoint(p0, float(dfig_power_for_ael_pu(p0, self.params.losses)),
                         self._pitch_ref(state, sol), True, "E", sol.status, msg, 0.0)

@@ -76,19 +76,23 @@ class RotorConstants:
 _CACHE: dict[tuple[int, str], tuple[object, object]] = {}
 
 
-def cached(params: SystemParams, key: str, factory):
+def cached(params: SystemParams, key: str, factory, on: tuple | None = None):
     """``factory(params)``, memoised per parameter-set *object* (identity, not equality).
 
     Hashing a SystemParams hashes every field, which is slower than the models it would save,
-    so the cache is keyed by ``id`` and guarded by an identity check.
+    so the cache is keyed by ``id`` and guarded by an identity check. ``on``: the sub-objects
+    the value depends on (e.g. ``(params.turbine, params.drivetrain)``), so that a copy made by
+    ``params.replace(electrolyzer__...)`` shares it.
     """
-    hit = _CACHE.get((id(params), key))
-    if hit is not None and hit[0] is params:
+    objs = (params,) if on is None else tuple(on)
+    k = (tuple(id(o) for o in objs), key)
+    hit = _CACHE.get(k)
+    if hit is not None and all(a is b for a, b in zip(hit[0], objs, strict=True)):
         return hit[1]
     if len(_CACHE) > 256:
         _CACHE.clear()
     value = factory(params)
-    _CACHE[(id(params), key)] = (params, value)
+    _CACHE[k] = (objs, value)
     return value
 
 
@@ -364,7 +368,8 @@ class ScheduleTotals:
         Steps violating the ramp limit, the range (eq. 15), the rotor speed floor ``omega_B``
         at the end of a step, and the pitch rate.
     fallbacks, infeasible_instants : int
-        Steps answered by the fallback, and steps where no setpoint met every limit.
+        Steps answered by the fallback, and infeasible instants: the plan's first step needed
+        slack (``"infeasible-soft"``) or no setpoint met every limit (``"infeasible-safe"``).
     bound_h2_kg, bound_pct : float
         Clairvoyant bound (kg) and hydrogen as % of it (NaN when not computed).
     solve_time_median_s, solve_time_p95_s : float
@@ -451,7 +456,8 @@ class ScheduleResult:
                                        & np.asarray(c["ael_on"], dtype=bool))),
             pitch_rate_violations=int(np.sum(~np.asarray(c["pitch_rate_ok"], dtype=bool))),
             fallbacks=int(np.sum(st == "fallback")),
-            infeasible_instants=int(np.sum(st == "infeasible-safe")),
+            infeasible_instants=int(np.sum((st == "infeasible-safe")
+                                           | (st == "infeasible-soft"))),
             bound_h2_kg=b, bound_pct=100.0 * h2 / b if b > 0 else float("nan"),
             solve_time_median_s=float(np.median(ts)) if ts.size else float("nan"),
             solve_time_p95_s=float(np.percentile(ts, 95)) if ts.size else float("nan"),

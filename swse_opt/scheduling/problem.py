@@ -9,14 +9,19 @@ Time scale: seconds to minutes, step ``dt``. Per step ``k`` (wind ``v_k`` held o
 * constraints: ``omega_B <= omega <= omega_C`` (as ``K_min <= K <= K_max``); ``P_min <= p <= P_max``
   when on, ``p = 0`` when off (eq. 15), ``P_max = min(P_rated, power the DFIG rating delivers)``;
   start-up allowance (a jump 0 -> SU) and shut-down allowance (a stop from at most SD);
-  rotor energy ``K_k <= K_{k-1} + dt (A_k - d(p_k))`` with ``A_k`` the largest net aerodynamic
-  power at ``v_k`` over the speed range and ``d(p) = g1 p + g0 u`` the DFIG power (affine for
-  quadratic-free losses, exact with ``losses.c2 = 0``; otherwise the tangent at P_max, a slight
-  underestimate);
+  rotor energy ``K_k <= K_{k-1} + dt (a_k - d(p_k))`` ("<=": the pitch may shed power) with
+  ``a_k`` the net aerodynamic power, bounded either by its maximum over the speed range at
+  ``v_k`` (one constant, valid for upper bounds) or by fixed-slope upper lines in the kinetic
+  energy ``a_k <= sigma_j K_{k-1} + b_j(v_k)`` (Cp's speed dependence, a concave upper
+  bound in (K, v) as in Hovgaard et al.), and ``d(p) = g1 p + g0 u`` the DFIG power (affine,
+  exact with ``losses.c2 = 0``; otherwise the tangent at P_max, a slight underestimate);
 * objective: hydrogen mass ``sum dt h(p_k)``, ``h`` from the electrolyzer model (Faraday
   efficiency included) as a piecewise-linear concave upper approximation (:class:`HydrogenMap`),
-  minus optional start costs (kg) and, for the rolling horizon, a small quadratic penalty on the
-  speed's distance from the MPPT speed standing in for the aerodynamic efficiency lost off MPPT.
+  or its concave quadratic fit (the QP form), minus optional start costs (kg) and, for the
+  rolling horizon, a penalty on the kinetic energy's distance from the MPPT speed (first order
+  where the speed is clipped at a limit, second order from the Cp curvature otherwise) standing
+  in for the aerodynamic efficiency lost off MPPT. No pitch-activity penalty is declared: pitch
+  is the free disposal of the energy inequality.
 
 :class:`SchedulingProblem` holds the declaration; :class:`Transcription` turns it into a sparse
 standard form over a horizon (``l <= A x <= u``, bounds, integrality), built once and updated in
@@ -29,9 +34,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import scipy.sparse as sp
-
 import numpy as np
+import scipy.sparse as sp
 
 from ..components import turbine as wt
 from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
@@ -44,7 +48,8 @@ from .plant import cached, kinetic_energy_pu_s, net_aero_pu, rotor_constants
 
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
            "HydrogenMap", "hydrogen_map", "AvailabilityTable", "availability_table",
-           "SchedulingProblem", "ke_curvature_weight", "Transcription", "Plan", "StageData"]
+           "SchedulingProblem", "ke_curvature_weight", "aero_upper_lines", "quadratic_h2_fit", "Transcription", "Plan",
+           "StageData"]
 
 
 @dataclass(frozen=True)
@@ -211,9 +216,13 @@ class AvailabilityTable:
         Electrolyzer side of it (less the chain losses): eq. (15)'s ``P_W^MPPT``.
     a_max_pu : numpy.ndarray
         Largest net aerodynamic power (aero less friction, fine pitch) over
-        ``omega_B <= omega <= omega_C`` (pu), plus 1e-9: the upper bound the energy balance uses.
+        ``omega_A - 0.05 <= omega <= omega_C`` (pu), plus 1e-9: the upper bound the energy
+        balance uses.
     omega_mppt_pu : numpy.ndarray
         Equilibrium speed on the tracking curve (pu), clipped to the speed limits.
+    dA_dK_pu : numpy.ndarray
+        Slope of the net aerodynamic power in the kinetic energy at that speed (1/s): 0 on the
+        cubic part of the tracking curve, one-sided where the speed is clipped at a limit.
     """
 
     v_mps: np.ndarray
@@ -221,6 +230,7 @@ class AvailabilityTable:
     p_avail_pu: np.ndarray
     a_max_pu: np.ndarray
     omega_mppt_pu: np.ndarray
+    dA_dK_pu: np.ndarray
 
     def _interp(self, v, y):
         return np.interp(np.asarray(v, dtype=float), self.v_mps, y)
@@ -237,12 +247,17 @@ class AvailabilityTable:
         """MPPT equilibrium speed (pu) at wind ``v_mps`` (m/s)."""
         return self._interp(v_mps, self.omega_mppt_pu)
 
+    def dA_dK(self, v_mps):
+        """Slope of the net aerodynamic power in K at the MPPT speed (1/s)."""
+        return self._interp(v_mps, self.dA_dK_pu)
+
 
 def availability_table(params: SystemParams, v_max_mps: float = 40.0, dv_mps: float = 0.05
                        ) -> AvailabilityTable:
     """Build (once per parameter set, cached) the :class:`AvailabilityTable`."""
     return cached(params, f"avail{v_max_mps}/{dv_mps}",
-                  lambda q: _availability_table(q, v_max_mps, dv_mps))
+                  lambda q: _availability_table(q, v_max_mps, dv_mps),
+                  on=(params.turbine, params.drivetrain, params.losses, params.dfig))
 
 
 def _availability_table(params, v_max, dv):
@@ -253,12 +268,23 @@ def _availability_table(params, v_max, dv):
         eq = turbine_equilibrium(params, float(vi)) if vi > 0 else None
         if eq is not None:
             w[i], pd[i] = eq[0], min(eq[2], params.turbine.P_track_max)
-    wg = np.linspace(c.omega_min, c.omega_max, 1001)
+    # over the whole tracking range (the rotor may sit a little below omega_B while off)
+    wg = np.linspace(min(params.turbine.omega_A, c.omega_min) - 0.05, c.omega_max, 1201)
     amax = np.max(net_aero_pu(params, wg[None, :], v[:, None]), axis=1)
     # grid refinement: a smooth maximum is missed by at most curvature * (step / 2)^2 / 2
     amax = np.maximum(amax, 0.0) * (1.0 + 1e-6) + 1e-9
+    w = np.clip(w, c.omega_min, c.omega_max)
+    dw = 1e-4
+
+    def K_of(x):
+        return 0.5 * c.M_s * x ** 2
+
+    hi = np.minimum(w + dw, c.omega_max)
+    lo = np.maximum(w - dw, c.omega_min)
+    slope = ((net_aero_pu(params, hi, v) - net_aero_pu(params, lo, v)) / (K_of(hi) - K_of(lo)))
+    slope = np.where((w > c.omega_min + dw) & (w < c.omega_max - dw), 0.0, slope)
     return AvailabilityTable(v, pd, np.asarray(ael_power_from_dfig_pu(pd, params.losses)), amax,
-                             np.clip(w, c.omega_min, c.omega_max))
+                             w, slope)
 
 
 @dataclass(frozen=True)
@@ -314,6 +340,31 @@ class SchedulingProblem:
     h2_model: str = "pwl"
     h2_quad: tuple = (0.0, 0.0)
     slack_quadratic: float = 0.0
+    ke_reserve: float = 0.0
+    ke_lambda: float = 0.0
+    aero_slopes: np.ndarray = field(default_factory=lambda: np.zeros(1), repr=False,
+                                    compare=False)
+    aero_icpt: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def aero_rhs(self, v_mps) -> np.ndarray:
+        """Intercepts ``b_j(v)`` of the aerodynamic upper lines (pu), shape (len(v), m)."""
+        v = np.asarray(v_mps, dtype=float)
+        if self.aero_icpt is None:
+            return self.table.a_max(v)[:, None]
+        b = np.column_stack([np.interp(v, self.table.v_mps, self.aero_icpt[:, j])
+                             for j in range(self.aero_slopes.size)])
+        # lines off the lower envelope at both neighbouring grid winds are dropped (+inf):
+        # they cannot bind, and the redundant rows slow ADMM down several times
+        tv = self.table.v_mps
+        i = np.clip(np.searchsorted(tv, v) - 1, 0, tv.size - 2)
+        keep = self._aero_keep[i] | self._aero_keep[i + 1]
+        return np.where(keep, b, np.inf)
+
+    @property
+    def _aero_keep(self) -> np.ndarray:
+        return cached(self.params, f"aero_keep{self.aero_slopes.tobytes().hex()}",
+                      lambda q: _envelope_mask(q, self.aero_slopes, self.aero_icpt),
+                      on=(self.params.turbine, self.params.drivetrain, self.params.dfig))
 
     @classmethod
     def from_params(cls, params: SystemParams, dt_s: float = 1.0, *, storage: bool = True,
@@ -321,11 +372,17 @@ class SchedulingProblem:
                     min_down_s: float = 0.0, ke_weight: float | None = None,
                     h2_segments: int = 8, slack_penalty: float = 1e3,
                     h2_model: str = "pwl", slack_quadratic: float = 0.0,
+                    aero_lines: int = 0, ke_reserve_pu_s: float = 0.0,
                     limits: Limits | None = None) -> SchedulingProblem:
         """Declare the problem for a parameter set at step ``dt_s`` (s).
 
         ``ke_weight=None`` derives the weight from the curvature of the aerodynamic power around
         the MPPT speed at the wind where that speed is 1 pu (see :func:`ke_curvature_weight`).
+        ``aero_lines=0`` bounds the aerodynamic power by its maximum over the speed range
+        (valid for upper bounds); ``aero_lines=m`` (odd, >= 3) by ``m`` lines in the kinetic
+        energy at the start of the step, ``A <= sigma_j K + b_j(v)`` with fixed slopes and
+        tabulated intercepts (:func:`aero_upper_lines`): the speed-dependence of Cp that the
+        constant bound ignores, still with a constant constraint matrix.
         """
         if on_off not in ("none", "relaxed", "binary"):
             raise SchedulerError(f"on_off = {on_off!r} is not one of 'none', 'relaxed', 'binary'")
@@ -345,11 +402,16 @@ class SchedulingProblem:
         def steps(s):
             return int(math.ceil(max(float(s), 0.0) / dt_s - 1e-9))
 
-        return cls(params, lim, h2, availability_table(params), bool(storage), on_off, c.M_s,
+        table = availability_table(params)
+        slopes, icpt = (np.zeros(1), None) if aero_lines <= 1 else aero_upper_lines(
+            params, table, int(aero_lines))
+
+        return cls(params, lim, h2, table, bool(storage), on_off, c.M_s,
                    float(kinetic_energy_pu_s(params, c.omega_min)),
                    float(kinetic_energy_pu_s(params, c.omega_max)), g1, g0, float(start_cost_kg),
                    steps(min_up_s), steps(min_down_s), w, float(slack_penalty), h2_model,
-                   quadratic_h2_fit(h2, lim), float(slack_quadratic))
+                   quadratic_h2_fit(h2, lim), float(slack_quadratic), float(ke_reserve_pu_s),
+                   float(np.mean(h2.slope)) if w > 0 else 0.0, slopes, icpt)
 
     @property
     def start_cost(self) -> float:
@@ -379,24 +441,33 @@ class SchedulingProblem:
         on0 = bool(on0) and p0 > 0.0
         p0 = float(p0) if on0 else 0.0
         avail = np.minimum(self.table.p_avail(v), lim.p_max_pu)
-        if on0:
-            lo = 0.0 if p0 <= lim.shutdown_pu + 1e-9 else max(p0 - r, 0.0)
+        if on0:   # exactly the first-step set of project_setpoint (no relaxation)
+            lo = 0.0 if p0 <= lim.shutdown_pu + 1e-9 else max(p0 - r, lim.p_min_pu)
             hi = min(p0 + r, lim.p_max_pu)
         else:
             lo, hi = 0.0, lim.startup_pu
         n_on = max(self.min_up_steps - steps_on0, 0) if on0 else 0
         n_off = max(self.min_down_steps - steps_off0, 0) if not on0 else 0
         dyn = k_star = None
-        if self.storage:
+        u_bar = (avail >= lim.p_min_pu).astype(float)
+        u_bar[0] = max(u_bar[0], float(on0))
+        K0 = float(kinetic_energy_pu_s(self.params, omega0))
+        if self.storage and self.aero_slopes.size > 1:
+            # rows a_k - sigma_j K_{k-1} <= b_j(v_k); K_0 is data in the first step
+            dyn = self.aero_rhs(v)                                        # (n, m)
+            dyn[0] += self.aero_slopes * K0
+            dyn = dyn.ravel()
+        elif self.storage:
             dyn = dt * self.table.a_max(v)
             if self.on_off == "none":
-                u_bar = (avail >= lim.p_min_pu).astype(float)
-                u_bar[0] = max(u_bar[0], float(on0))
                 dyn = dyn - dt * self.g0 * u_bar
-            dyn[0] += float(kinetic_energy_pu_s(self.params, omega0))
+            dyn[0] += K0
+        k_lin = None
+        if self.storage:
             k_star = kinetic_energy_pu_s(self.params, self.table.omega_mppt(v))
+            k_lin = self.ke_lambda * self.table.dA_dK(v)
         return StageData(on0, p0, lo, hi, p0 + r * on0, -p0, int(n_on), int(n_off), avail, dyn,
-                         k_star)
+                         k_star, k_lin, K0, u_bar)
 
 
 @dataclass(frozen=True)
@@ -417,9 +488,13 @@ class StageData:
     avail : numpy.ndarray
         Electrolyzer-side MPPT power per step, capped at P_max.
     dyn_rhs : numpy.ndarray or None
-        Right-hand side of the kinetic-energy rows (``K0`` folded into the first).
+        Right-hand side of the kinetic-energy rows (``K0`` folded into the first); with
+        aerodynamic lines, of the rows ``a_k - sigma_j K_{k-1} <= b_j(v_k)`` (step-major).
     k_star : numpy.ndarray or None
         Kinetic energy at the MPPT speed per step.
+    k_lin : numpy.ndarray or None
+        First-order off-MPPT loss weight per step, ``lambda dA/dK(K*)`` (normalised hydrogen
+        per pu s): the objective adds ``dt k_lin (K* - K)`` (>= 0 where the speed is clipped).
     """
 
     on0: bool
@@ -433,6 +508,47 @@ class StageData:
     avail: np.ndarray
     dyn_rhs: np.ndarray | None
     k_star: np.ndarray | None
+    k_lin: np.ndarray | None = None
+    K0: float = 0.0
+    u_bar: np.ndarray | None = None
+
+
+def aero_upper_lines(params: SystemParams, table: AvailabilityTable, m: int
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed-slope upper lines of the net aerodynamic power in the kinetic energy.
+
+    Slopes ``sigma_j`` (1/s) span the range of ``dA/dK`` over the table's winds (0 included);
+    intercepts ``b_j(v) = max_K (A(K, v) - sigma_j K)`` over ``K_min..K_max`` (the concave
+    conjugate: a valid upper line even where A is not concave in K).
+
+    Returns
+    -------
+    (slopes, intercepts) : numpy.ndarray (m,), numpy.ndarray (len(table.v_mps), m)
+    """
+    c = rotor_constants(params)
+    w = np.linspace(c.omega_min, c.omega_max, 241)
+    K = kinetic_energy_pu_s(params, w)
+    A = net_aero_pu(params, w[None, :], table.v_mps[:, None])          # (nv, nK)
+    dA = np.gradient(A, K, axis=1)
+    sel = (table.v_mps >= 3.0) & (table.v_mps <= 20.0)
+    lo, hi = float(np.min(dA[sel])), float(np.max(dA[sel]))
+    half = (m - 1) // 2
+    frac = np.linspace(0.0, 1.0, half + 1)[1:] ** 1.5
+    slopes = np.r_[lo * frac[::-1], 0.0, hi * frac[: m - 1 - half]]
+    icpt = np.max(A[:, :, None] - slopes[None, None, :] * K[None, :, None], axis=1)
+    return slopes, np.maximum(icpt, 0.0) * (1.0 + 1e-6) + 1e-9
+
+
+def _envelope_mask(params, slopes, icpt) -> np.ndarray:
+    """Which upper lines are on the lower envelope somewhere in K_min..K_max, per table wind."""
+    c = rotor_constants(params)
+    K = kinetic_energy_pu_s(params, np.linspace(c.omega_min, c.omega_max, 241))
+    vals = slopes[None, None, :] * K[None, :, None] + icpt[:, None, :]   # (nv, nK, m)
+    arg = np.argmin(vals, axis=2)
+    keep = np.zeros(icpt.shape, dtype=bool)
+    for j in range(slopes.size):
+        keep[:, j] = np.any(arg == j, axis=1)
+    return keep
 
 
 def quadratic_h2_fit(h2: HydrogenMap, lim: Limits) -> tuple[float, float]:
@@ -520,7 +636,9 @@ class Transcription:
         pr, lim = problem, problem.limits
         onoff = pr.on_off != "none"
         quad = pr.h2_model == "quadratic"
+        lines = pr.storage and pr.aero_slopes.size > 1
         names = ["p"] + ([] if quad else ["eta"]) + (["K"] if pr.storage else [])
+        names += ["a"] if lines else []
         names += ["u", "v", "w"] if onoff else []
         names.append("s")
         self.blocks = {nm: np.arange(i * n, (i + 1) * n) for i, nm in enumerate(names)}
@@ -596,12 +714,20 @@ class Transcription:
                 if k > 0:
                     cc.append(K[k - 1])
                     vv.append(-1.0)
+                if lines:        # aerodynamic power as a variable under the upper lines
+                    cc.append(B["a"][k])
+                    vv.append(-dt)
                 if onoff:
                     cc.append(B["u"][k])
                     vv.append(dt * pr.g0)
                 dyn.append((cc, vv))
             add("dyn", dyn, -inf, 0.0)
-            add("soft", [([K[k], s[k]], [1.0, 1.0]) for k in k_], pr.K_min, inf)
+            if lines:
+                ent = [([B["a"][k]] + ([K[k - 1]] if k > 0 else []),
+                        [1.0] + ([-sig] if k > 0 else [])) for k in k_ for sig in pr.aero_slopes]
+                add("aero", ent, -inf, 0.0)
+            add("soft", [([K[k], s[k]], [1.0, 1.0]) for k in k_],
+                min(pr.K_min + pr.ke_reserve, pr.K_max), inf)
         else:
             add("soft", [([p[k], s[k]], [1.0, -1.0]) for k in k_], -inf, 0.0)
         self.A = sp.csc_matrix((vals, (rows, cols)), shape=(len(lo), self.n_var))
@@ -610,6 +736,8 @@ class Transcription:
         self.col_hi[p] = lim.p_max_pu
         if pr.storage:
             self.col_hi[B["K"]] = pr.K_max
+        if "a" in B:
+            self.col_lo[B["a"]] = -inf      # friction may exceed the aerodynamic power
         self.integrality = np.zeros(self.n_var, dtype=int)
         if onoff:
             for nm in ("u", "v", "w"):
@@ -661,10 +789,22 @@ class Transcription:
             self.col_lo[B["u"][:d.n_force_on]] = 1.0
             self.col_hi[B["u"][:d.n_force_off]] = 0.0
         if pr.storage:
-            self.row_hi[R["dyn"]] = d.dyn_rhs
+            if "aero" in R:
+                m = pr.aero_slopes.size
+                self.row_hi[R["aero"]] = d.dyn_rhs
+                dyn = np.zeros(self.n)
+                dyn[0] = d.K0
+                if pr.on_off == "none":
+                    dyn -= pr.limits.dt_s * pr.g0 * d.u_bar
+                self.row_hi[R["dyn"]] = dyn
+                assert d.dyn_rhs.size == m * self.n
+            else:
+                self.row_hi[R["dyn"]] = d.dyn_rhs
             if pr.ke_weight > 0:
-                self.q[B["K"]] = -pr.ke_weight * pr.limits.dt_s * d.k_star
-                self.const = 0.5 * pr.ke_weight * pr.limits.dt_s * float(np.sum(d.k_star ** 2))
+                dt = pr.limits.dt_s
+                self.q[B["K"]] = -pr.ke_weight * dt * d.k_star - dt * d.k_lin
+                self.const = dt * (0.5 * pr.ke_weight * float(np.sum(d.k_star ** 2))
+                                   + float(np.dot(d.k_lin, d.k_star)))
         else:
             self.row_hi[R["soft"]] = d.avail
         return d

@@ -1,0 +1,128 @@
+"""Benchmark of the convex rolling-horizon scheduler (runs in well under 2 minutes).
+
+1. One step at N = 300: direct OSQP (scipy.sparse, q/l/u updates, warm start, eps 1e-7,
+   polishing) against cvxpy + OSQP on the identical problem (same objective printed), for the
+   default problem (7 upper lines of Cp in the kinetic energy) and the fast one (1 line).
+2. Memory over 10 000 steps (tracemalloc current / peak before and after), fast problem, N = 36.
+3. Hydrogen on a seeded 10-minute turbulent wind: greedy, convex, clairvoyant bound.
+
+Usage: ``python benchmarks/bench_convex.py [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import tracemalloc
+
+import numpy as np
+
+from swse_opt import load_params
+from swse_opt.scheduling import ConvexScheduler, GreedyScheduler, PlantState
+from swse_opt.scheduling.convex import CvxpyModel, OsqpBackend
+from swse_opt.scheduling.problem import SchedulingProblem, Transcription
+from swse_opt.wind import stochastic_wind
+
+
+def _median_ms(ts):
+    return 1e3 * float(np.median(ts))
+
+
+def bench_step(params, v, n=300, aero_lines=7, solves=40):
+    """Median solve time of the direct OSQP backend and cvxpy+OSQP at horizon ``n``."""
+    pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic",
+                                       aero_lines=aero_lines, slack_penalty=50.0)
+    tr = Transcription(pr, n)
+    direct = OsqpBackend(tr, eps=1e-7)
+    peer = CvxpyModel(pr, n, solver="OSQP", eps=1e-7)
+    t_d, t_c, f_d, f_c = [], [], [], []
+    p0 = 0.3
+    for k in range(solves):
+        d = tr.update(p0, True, 0.95, v[k:k + n])
+        t0 = time.perf_counter()
+        x, st, f = direct.solve()
+        t_d.append(time.perf_counter() - t0)
+        peer.set_data(d)
+        t0 = time.perf_counter()
+        _, st2, f2 = peer.solve()
+        t_c.append(time.perf_counter() - t0)
+        f_d.append(f)
+        f_c.append(f2)
+        if st == "optimal":
+            p0 = float(np.clip(x[0], 0.1, 0.8))
+    rel = np.nanmax(np.abs(np.array(f_d) - np.array(f_c)) / np.abs(np.array(f_c)))
+    return _median_ms(t_d[1:]), _median_ms(t_c[1:]), f_d[-1], f_c[-1], rel
+
+
+def bench_memory(params, steps=10_000):
+    """tracemalloc current/peak (kB) after 100 warm-up steps and after ``steps`` more."""
+    s = ConvexScheduler(params, horizon_s=36.0, aero_lines=0)
+    rng = np.random.default_rng(1)
+    v = 9.0 + np.cumsum(rng.normal(0, 0.05, steps + 240))
+    v = np.clip(v, 4.0, 16.0)
+    state = PlantState(0.0, 0.95, 0.3, True, 9.0)
+
+    def go(k0, k1):
+        nonlocal state
+        for k in range(k0, k1):
+            sp = s.step(state, v[k:k + 36])
+            state = PlantState(float(k), 0.95, sp.p_ael_ref_pu, sp.ael_on, float(v[k]))
+
+    go(0, 100)
+    tracemalloc.start()
+    go(100, 200)
+    before = tracemalloc.get_traced_memory()
+    tracemalloc.reset_peak()
+    t0 = time.perf_counter()
+    go(200, 200 + steps)
+    el = time.perf_counter() - t0
+    after = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return before, after, el / steps
+
+
+def bench_hydrogen(params, seed=7, mean=10.0):
+    w = stochastic_wind(duration_s=600, mean_mps=mean, seed=seed)
+    v = w.at(np.arange(600.0))
+    rows = []
+    for sched in (GreedyScheduler(params), ConvexScheduler(params, aero_lines=0),
+                  ConvexScheduler(params)):
+        t0 = time.perf_counter()
+        r = sched.run(v)
+        t = r.totals
+        rows.append((sched.name + ("" if sched.options.get("aero_lines", 7) else " (1 line)"),
+                     t.h2_kg, t.bound_pct, t.trips, t.solve_time_median_s * 1e3,
+                     time.perf_counter() - t0))
+    return rows, r.bound.h2_kg
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer solves and steps")
+    a = ap.parse_args(argv)
+    p = load_params("paper-1p5mw")
+    v = stochastic_wind(duration_s=1200, dt_s=1.0, mean_mps=9.0, seed=3).at(np.arange(1200.0))
+    print("1) one convex step at N = 300 (median over solves, ms)")
+    print(f"   {'problem':26s} {'OSQP direct':>12s} {'cvxpy+OSQP':>11s} {'ratio':>6s} "
+          f"{'objective (direct / cvxpy)':>30s}")
+    for label, lines in (("default (7 Cp lines)", 7), ("fast (1 line)", 0)):
+        md, mc, fd, fc, rel = bench_step(p, v, 300, lines, 10 if a.quick else 40)
+        print(f"   {label:26s} {md:12.3f} {mc:11.3f} {mc / md:6.1f} "
+              f"{fd:14.8f} / {fc:.8f}  (max rel diff {rel:.1e})")
+    steps = 1000 if a.quick else 10_000
+    before, after, per = bench_memory(p, steps)
+    print(f"2) memory over {steps} steps (fast problem, N = 36, {per * 1e3:.3f} ms/step): "
+          f"current {before[0] / 1e3:.1f} -> {after[0] / 1e3:.1f} kB, "
+          f"peak {before[1] / 1e3:.1f} -> {after[1] / 1e3:.1f} kB")
+    rows, b = bench_hydrogen(p)
+    print(f"3) hydrogen, 10-minute turbulent wind (mean 10 m/s, seed 7), bound {b:.4f} kg")
+    print(f"   {'scheduler':26s} {'H2 kg':>8s} {'% bound':>8s} {'trips':>6s} {'median ms':>10s} "
+          f"{'run s':>6s}")
+    g = rows[0][1]
+    for name, h, pct, trips, ms, el in rows:
+        print(f"   {name:26s} {h:8.4f} {pct:8.2f} {trips:6d} {ms:10.3f} {el:6.1f}"
+              f"   ({100 * (h / g - 1):+.2f} % vs greedy)")
+
+
+if __name__ == "__main__":
+    main()

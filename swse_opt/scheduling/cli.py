@@ -1,0 +1,165 @@
+"""``swse-opt schedule``: run a hydrogen scheduler on a case or a wind CSV and summarise it.
+
+The subcommand parses its arguments and calls :func:`schedule` (the library function); errors
+are :class:`swse_opt.errors.SwseError` subclasses, which ``swse_opt.cli.main`` prints as one line
+with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import SchedulerError
+
+__all__ = ["add_schedule_parser", "cmd_schedule", "schedule", "make_scheduler", "summary_lines"]
+
+METHODS = ("greedy", "greedy-paper", "convex", "milp", "nmpc")
+
+
+def add_schedule_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``schedule`` subcommand on an argparse ``subparsers`` object."""
+    s = subparsers.add_parser("schedule", help="hydrogen scheduling: greedy eq. (16), convex "
+                              "rolling horizon, MILP or NMPC, against the clairvoyant bound")
+    s.add_argument("--params", default="paper-1p5mw", help="parameter set name or TOML file")
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--case", help="paper case (1..5) or scenario name/file: its wind")
+    g.add_argument("--wind", help="wind CSV with columns t_s, v_mps")
+    s.add_argument("--method", choices=METHODS, default="greedy")
+    s.add_argument("--horizon", type=float, default=None, help="look-ahead (s)")
+    s.add_argument("--dt", type=float, default=1.0, help="scheduler step (s)")
+    s.add_argument("--forecast", choices=("perfect", "persistence"), default="perfect")
+    s.add_argument("--t-end", type=float, default=None, help="run length (s)")
+    s.add_argument("--in-the-loop", action="store_true",
+                   help="drive the closed-loop simulator instead of the scheduling plant")
+    s.add_argument("--no-bound", action="store_true", help="skip the clairvoyant bound")
+    s.add_argument("--out", help="CSV of the setpoints / trajectory")
+    s.add_argument("--plot", help="PNG of the schedule")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_schedule)
+    return s
+
+
+def make_scheduler(method: str, params, dt_s: float = 1.0, horizon_s: float | None = None):
+    """Scheduler object for a CLI method name (``nmpc`` imported lazily)."""
+    if method in ("greedy", "greedy-paper"):
+        from .greedy import GreedyScheduler
+
+        return GreedyScheduler(params, dt_s, horizon_s,
+                               variant="paper" if method == "greedy-paper" else "default")
+    if method == "convex":
+        from .convex import ConvexScheduler
+
+        return ConvexScheduler(params, dt_s, horizon_s)
+    if method == "milp":
+        from .milp import MILPScheduler
+
+        return MILPScheduler(params, dt_s, horizon_s)
+    if method == "nmpc":
+        try:
+            from .nmpc import NMPCScheduler
+        except ImportError as exc:
+            raise SchedulerError(f"the NMPC scheduler is not available: {exc}") from exc
+        return NMPCScheduler(params, dt_s, horizon_s)
+    raise SchedulerError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+
+
+def _load_wind(case: str | None, wind_csv: str | None):
+    if wind_csv is not None:
+        from ..wind import load_wind_csv
+
+        return load_wind_csv(wind_csv), None
+    from .. import load_scenario
+
+    name = f"case{case}" if str(case).isdigit() else case
+    sc = load_scenario(name)
+    return sc.wind, sc
+
+
+def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", horizon_s=None,
+             dt_s=1.0, forecast="perfect", t_end=None, in_the_loop=False, bound=True,
+             progress=False):
+    """Run one scheduler; the library function behind ``swse-opt schedule``.
+
+    Parameters
+    ----------
+    params : str or SystemParams
+        Parameter set (name or TOML file).
+    case : str or int, optional
+        Paper case number or scenario name/file (its wind and default duration).
+    wind : str, path or WindSeries, optional
+        Wind CSV (``t_s, v_mps``) or series; exactly one of ``case`` and ``wind``.
+    method : {"greedy", "greedy-paper", "convex", "milp", "nmpc"}
+    horizon_s, dt_s : float
+        Look-ahead and step (s).
+    forecast : {"perfect", "persistence"}
+    t_end : float, optional
+        Run length (s).
+    in_the_loop : bool
+        Drive the closed-loop simulator (``swse_opt.scheduling.in_the_loop``).
+    bound : bool
+        Compute the clairvoyant bound (scheduling-plant runs).
+    progress : bool
+
+    Returns
+    -------
+    ScheduleResult or InTheLoopResult
+    """
+    from ..params import SystemParams, load_params
+
+    p = params if isinstance(params, SystemParams) else load_params(params)
+    if (case is None) == (wind is None):
+        raise SchedulerError("give exactly one of a case and a wind CSV")
+    if wind is not None and hasattr(wind, "at"):
+        series, sc = wind, None
+    else:
+        series, sc = _load_wind(None if case is None else str(case),
+                                None if wind is None else str(wind))
+    if t_end is None and sc is not None:
+        t_end = sc.t_end
+    sched = make_scheduler(method, p, dt_s, horizon_s)
+    if in_the_loop:
+        from .in_the_loop import run_in_the_loop
+
+        return run_in_the_loop(p, series, sched, t_end=t_end, forecast=forecast,
+                               progress=progress)
+    return sched.run(series, forecast=forecast, t_end=t_end, progress=progress, bound=bound)
+
+
+def summary_lines(result) -> list[str]:
+    """Human-readable summary of a :class:`ScheduleResult` (or anything with ``summary()``)."""
+    if not hasattr(result, "totals"):
+        return [f"{k}: {v}" for k, v in result.summary().items()]
+    t = result.totals
+    bound = (f"{t.bound_pct:.2f} % of the clairvoyant bound ({t.bound_h2_kg:.4f} kg)"
+             if t.bound_h2_kg == t.bound_h2_kg else "bound not computed")
+    return [f"scheduler      {result.scheduler}, {t.n_steps} steps of {result.dt_s:g} s",
+            f"hydrogen       {t.h2_kg:.4f} kg, {bound}",
+            f"electrolyzer   {t.energy_ael_mwh:.4f} MWh, {t.starts} starts, {t.stops} stops "
+            f"({t.trips} trips)",
+            f"curtailed      {t.curtailed_mwh:.4f} MWh ({t.curtailed_pu_s:.2f} pu s)",
+            f"violations     ramp {t.ramp_violations}, range {t.range_violations}, "
+            f"balance {t.balance_violations}, infeasible instants {t.infeasible_instants}, "
+            f"fallbacks {t.fallbacks}",
+            f"solve time     median {t.solve_time_median_s * 1e3:.3f} ms, "
+            f"p95 {t.solve_time_p95_s * 1e3:.3f} ms"]
+
+
+def cmd_schedule(args) -> int:
+    """Handler of ``swse-opt schedule``: print the summary, write ``--out`` / ``--plot``."""
+    res = schedule(args.params, case=args.case, wind=args.wind, method=args.method,
+                   horizon_s=args.horizon, dt_s=args.dt, forecast=args.forecast,
+                   t_end=args.t_end, in_the_loop=args.in_the_loop,
+                   bound=not args.no_bound, progress=not args.quiet)
+    for line in summary_lines(res):
+        print(line)
+    if args.out:
+        if hasattr(res, "to_csv"):
+            res.to_csv(args.out)
+        else:
+            res.setpoints_to_pandas().to_csv(args.out, index=False)
+        print(f"wrote {args.out}")
+    if args.plot:
+        fig = res.plot()
+        fig.savefig(args.plot, dpi=120)
+        print(f"wrote {args.plot}")
+    return 0

@@ -1,0 +1,143 @@
+"""Convex rolling-horizon scheduler: solver agreement, feasibility horizon, in-place updates."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swse_opt.scheduling import (
+    ConvexScheduler,
+    GreedyScheduler,
+    SchedulingProblem,
+    Transcription,
+    limits_from_params,
+)
+from swse_opt.scheduling.convex import CvxpyModel, OsqpBackend
+from swse_opt.scheduling.milp import HighsBackend
+from swse_opt.wind import stochastic_wind
+
+
+@pytest.fixture(scope="module")
+def wind9():
+    return stochastic_wind(400, dt_s=1.0, mean_mps=9.0, seed=3).at(np.arange(400.0))
+
+
+INSTANCES = [(0.30, True, 0.95, 100), (0.0, False, 0.80, 180), (0.70, True, 1.15, 250)]
+
+
+@pytest.mark.parametrize("aero_lines", [0, 7])
+def test_osqp_and_highs_agree_on_the_same_problem(params, wind9, aero_lines):
+    pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic", aero_lines=aero_lines,
+                                       slack_penalty=50.0)
+    tr = Transcription(pr, 60)
+    osqp_b, highs_b = OsqpBackend(tr, eps=1e-7), HighsBackend(tr)
+    for p0, on0, w0, k in INSTANCES:
+        tr.update(p0, on0, w0, wind9[k:k + 60])
+        x1, s1, f1 = osqp_b.solve()
+        x2, s2, f2 = highs_b.solve()
+        assert s1 == s2 == "optimal"
+        assert abs(f1 - f2) <= 1e-6 * abs(f2)
+        assert x1[0] == pytest.approx(x2[0], abs=1e-5)
+
+
+def test_cvxpy_peer_is_the_identical_problem(params, wind9):
+    pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic", aero_lines=7,
+                                       slack_penalty=50.0)
+    tr = Transcription(pr, 40)
+    osqp_b = OsqpBackend(tr, eps=1e-7)
+    peer = CvxpyModel(pr, 40, solver="CLARABEL")
+    for p0, on0, w0, k in INSTANCES:
+        d = tr.update(p0, on0, w0, wind9[k:k + 40])
+        peer.set_data(d)
+        x1, _, f1 = osqp_b.solve()
+        x2, s2, f2 = peer.solve()
+        assert s2 == "optimal"
+        assert abs(f1 - f2) <= 1e-6 * abs(f2)
+        assert tr.objective(x2) == pytest.approx(f2, rel=1e-7)   # same variable order too
+        assert x1[0] == pytest.approx(x2[0], abs=1e-5)
+
+
+def test_lp_form_highs_against_cvxpy_highs(params, wind9):
+    pr = SchedulingProblem.from_params(params, 1.0, storage=False, h2_model="pwl")
+    tr = Transcription(pr, 30)
+    peer = CvxpyModel(pr, 30, solver="HIGHS")
+    hb = HighsBackend(tr)
+    d = tr.update(0.4, True, 1.0, wind9[50:80])
+    peer.set_data(d)
+    _, _, f1 = hb.solve()
+    _, _, f2 = peer.solve()
+    assert f1 == pytest.approx(f2, rel=1e-9)
+
+
+def test_backends_give_the_same_schedule(params, wind9):
+    v = wind9[:80]
+    runs = {b: ConvexScheduler(params, backend=b, horizon_s=30.0).run(v, bound=False)
+            for b in ("osqp", "cvxpy")}
+    h = {b: r.totals.h2_kg for b, r in runs.items()}
+    assert h["osqp"] == pytest.approx(h["cvxpy"], rel=1e-6)
+
+
+def _collapse():
+    # 0.855 -> 0.27 pu available within 4 s, far above P_min (no on/off involved)
+    return np.r_[np.full(40, 12.0), np.linspace(12.0, 8.0, 5), np.full(40, 8.0)]
+
+
+def test_horizon_below_the_full_ramp_time_has_infeasible_instants(params):
+    """Storage-free LP, perfect forecast: N >= P_max / (delta dt) keeps every solve feasible."""
+    lim = limits_from_params(params, 1.0)
+    n_min = math.ceil(lim.p_max_pu / lim.ramp_step_pu - 1e-9)
+    v = _collapse()
+
+    def first_step_slack(n):
+        s = ConvexScheduler(params, horizon_s=float(n), storage=False)
+        df = s.run(v, bound=False).to_pandas()
+        return int((df.status == "infeasible-soft").sum()), df
+
+    assert first_step_slack(n_min)[0] == 0
+    assert first_step_slack(n_min + 10)[0] == 0
+    bad, df = first_step_slack(2)
+    assert bad >= 1                                      # reported, not raised
+    assert set(df.status) <= {"optimal", "soft", "infeasible-soft", "infeasible-safe"}
+    assert df.message[df.status == "infeasible-soft"].str.contains("first step").all()
+
+
+def test_persistence_forecast_reports_instead_of_failing(params):
+    s = ConvexScheduler(params, storage=False)
+    res = s.run(_collapse(), forecast="persistence", bound=False)
+    t = res.totals
+    assert t.infeasible_instants >= 1
+    assert t.ramp_violations == 0 and t.range_violations == 0
+
+
+def test_built_once_updated_in_place(params, wind9):
+    s = ConvexScheduler(params, horizon_s=30.0)
+    solver, A = s.backend.s, s.transcription.A
+    s.run(wind9[:20], bound=False)
+    assert s.backend.s is solver and s.transcription.A is A
+
+
+def test_extra_constraint_hook(params, wind9):
+    s = ConvexScheduler(params, backend="cvxpy", horizon_s=20.0,
+                        extra_constraints=lambda m: [m.p <= 0.3])
+    df = s.run(wind9[:40], bound=False).to_pandas()
+    assert df.p_ael_pu.max() <= 0.3 + 1e-6
+    assert s.backend.problem.is_dpp()
+
+
+@pytest.mark.parametrize("mean, seed", [(9.0, 3), (11.0, 7)])
+def test_perfect_forecast_beats_greedy_on_turbulent_wind(params, mean, seed):
+    v = stochastic_wind(300, dt_s=1.0, mean_mps=mean, seed=seed).at(np.arange(300.0))
+    g = GreedyScheduler(params).run(v, bound=False).totals
+    c = ConvexScheduler(params).run(v, bound=False).totals
+    assert c.h2_kg >= g.h2_kg
+    assert c.ramp_violations == c.range_violations == c.balance_violations == 0
+
+
+def test_near_minimum_load_the_relaxation_can_lose_to_greedy(params):
+    """Known limit: at 7 m/s the electrolyzer hovers around P_min, where the on/off decision
+    is non-convex; the convex relaxation (p may glide through (0, P_min) in its plan) then
+    does not dominate greedy. It stays within a few per cent (the MILP handles on/off)."""
+    v = stochastic_wind(300, dt_s=1.0, mean_mps=7.0, seed=5).at(np.arange(300.0))
+    g = GreedyScheduler(params).run(v, bound=False).totals.h2_kg
+    c = ConvexScheduler(params).run(v, bound=False).totals.h2_kg
+    assert abs(c - g) <= 0.03 * g

@@ -1,0 +1,159 @@
+"""Scheduler interface: validation, forecasts, projection, fallback, infeasible instants."""
+
+import numpy as np
+import pytest
+
+from swse_opt.errors import SchedulerError
+from swse_opt.scheduling import (
+    ConvexScheduler,
+    GreedyScheduler,
+    PlantState,
+    Setpoint,
+    check_forecast,
+    limits_from_params,
+    perfect_forecast,
+    persistence_forecast,
+    project_setpoint,
+)
+from swse_opt.scheduling.greedy import greedy_reference
+
+
+# ----------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("horizon", [0.0, -5.0, float("nan")])
+def test_horizon_not_positive_is_refused_naming_the_value(params, horizon):
+    with pytest.raises(SchedulerError, match=f"horizon_s = {horizon!r}"):
+        ConvexScheduler(params, dt_s=1.0, horizon_s=horizon)
+
+
+def test_dt_not_dividing_the_horizon_names_both(params):
+    with pytest.raises(SchedulerError, match=r"horizon_s = 2.5 s is not a multiple of dt_s = 1.0"):
+        ConvexScheduler(params, dt_s=1.0, horizon_s=2.5)
+
+
+def test_dt_not_positive_and_unknown_option(params):
+    with pytest.raises(SchedulerError, match="dt_s = 0"):
+        GreedyScheduler(params, dt_s=0)
+    with pytest.raises(SchedulerError, match=r"unknown option\(s\) \['horizn'\]"):
+        GreedyScheduler(params, horizn=3)
+
+
+def test_forecast_shorter_than_horizon_names_the_lengths(params):
+    s = ConvexScheduler(params, dt_s=1.0, horizon_s=20.0)
+    state = PlantState(0.0, 0.9, 0.3, True, 9.0)
+    with pytest.raises(SchedulerError, match="forecast has 5 entries, shorter than the horizon "
+                                             "of 20 steps"):
+        s.step(state, np.full(5, 9.0))
+
+
+def test_forecast_with_nan_names_the_index():
+    fc = np.full(10, 9.0)
+    fc[3] = np.nan
+    with pytest.raises(SchedulerError, match="forecast entry 3 is nan"):
+        check_forecast(fc, 10)
+    with pytest.raises(SchedulerError, match="entry 1 is -1.0"):
+        check_forecast([9.0, -1.0], 2)
+
+
+def test_run_rejects_bad_wind_and_forecast(params):
+    g = GreedyScheduler(params)
+    with pytest.raises(SchedulerError, match="wind entry 2"):
+        g.run(np.array([9.0, 9.0, np.nan, 9.0]), bound=False)
+    with pytest.raises(SchedulerError, match="'oracle'"):
+        g.run(np.full(5, 9.0), forecast="oracle", bound=False)
+
+
+def test_forecast_helpers():
+    w = np.arange(5.0)
+    np.testing.assert_array_equal(perfect_forecast(w, 3, 4), [3.0, 4.0, 4.0, 4.0])
+    np.testing.assert_array_equal(persistence_forecast(w, 2, 3), [2.0, 2.0, 2.0])
+
+
+# ----------------------------------------------------------------------------- projection
+def _state(p, on, omega=1.0, v=10.0):
+    return PlantState(0.0, omega, p, on, v)
+
+
+def test_projection_ramp_and_range(params):
+    lim = limits_from_params(params, 1.0)
+    r = lim.ramp_step_pu
+    up = project_setpoint(params, _state(0.4, True), 0.9, 1.0)
+    assert up.feasible and up.p_ael_pu == pytest.approx(0.4 + r, abs=1e-15)
+    down = project_setpoint(params, _state(0.4, True, 1.1, 12.0), 0.0, 1.0)
+    assert down.ael_on and down.p_ael_pu == pytest.approx(0.4 - r, abs=1e-15)
+    assert "stop deferred" in down.reason
+    cap = project_setpoint(params, _state(lim.p_max_pu, True, 1.2, 20.0), 5.0, 1.0)
+    assert cap.p_ael_pu == pytest.approx(lim.p_max_pu)
+
+
+def test_projection_start_allowance_and_stop(params):
+    lim = limits_from_params(params, 1.0)
+    start = project_setpoint(params, _state(0.0, False), 0.6, 1.0)
+    assert start.ael_on and start.p_ael_pu == pytest.approx(lim.startup_pu)
+    assert lim.startup_pu > lim.ramp_step_pu   # the jump eq. (14) alone would forbid
+    stop = project_setpoint(params, _state(lim.shutdown_pu, True), 0.0, 1.0)
+    assert not stop.ael_on and stop.p_ael_pu == 0.0 and stop.feasible
+    lim2 = limits_from_params(params, 1.0, startup_frac=0.3)
+    s2 = project_setpoint(params, _state(0.0, False), 0.6, 1.0, limits=lim2)
+    assert s2.p_ael_pu == pytest.approx(0.3)
+
+
+def test_projection_below_half_minimum_means_off(params):
+    lim = limits_from_params(params, 1.0)
+    pr = project_setpoint(params, _state(0.0, False), 0.4 * lim.p_min_pu, 1.0)
+    assert not pr.ael_on and pr.p_ael_pu == 0.0
+
+
+def test_infeasible_instant_trips_instead_of_raising(params):
+    # full power, rotor just above omega_B, wind gone: the ramp-down limit cannot be met
+    state = _state(0.8, True, omega=params.turbine.omega_B + 0.005, v=3.0)
+    pr = project_setpoint(params, state, 0.8, 1.0)
+    assert not pr.feasible and not pr.ael_on and pr.p_ael_pu == 0.0
+    assert "infeasible instant" in pr.reason
+    sp = GreedyScheduler(params).step(state, [3.0])
+    assert sp.status == "infeasible-safe" and sp.p_ael_ref_pu == 0.0 and not sp.ael_on
+
+
+def test_wind_collapse_in_a_run_is_reported(params):
+    v = np.r_[np.full(40, 12.0), np.full(30, 3.0)]
+    res = GreedyScheduler(params).run(v, bound=False)
+    t = res.totals
+    assert t.infeasible_instants >= 1 and t.trips >= 1
+    assert t.ramp_violations == 0 and t.range_violations == 0 and t.balance_violations == 0
+    assert "infeasible-safe" in set(res.to_pandas().status)
+
+
+# ----------------------------------------------------------------------------- fallback
+def test_forced_solver_failure_gives_the_greedy_setpoint(params, monkeypatch):
+    s = ConvexScheduler(params, horizon_s=20.0)
+    state = PlantState(0.0, 0.95, 0.35, True, 9.5)
+
+    def boom():
+        raise RuntimeError("solver exploded")
+
+    monkeypatch.setattr(s.backend, "solve", boom)
+    sp = s.step(state, np.full(20, 9.5))
+    p_ref, on = greedy_reference(params, state, 1.0, s.limits)
+    expected = project_setpoint(params, state, p_ref, 1.0, want_on=on)
+    assert sp.status == "fallback"
+    assert "RuntimeError: solver exploded" in sp.message
+    assert sp.p_ael_ref_pu == pytest.approx(expected.p_ael_pu, abs=1e-15)
+    assert sp.ael_on == expected.ael_on
+
+
+def test_non_optimal_status_and_overrun_fall_back(params, monkeypatch):
+    s = ConvexScheduler(params, horizon_s=20.0)
+    state = PlantState(0.0, 0.95, 0.35, True, 9.5)
+    monkeypatch.setattr(s.backend, "solve", lambda: (None, "OSQP: primal infeasible", np.nan))
+    sp = s.step(state, np.full(20, 9.5))
+    assert sp.status == "fallback" and "primal infeasible" in sp.message
+    s2 = ConvexScheduler(params, horizon_s=20.0, max_solve_time_s=1e-9)
+    sp2 = s2.step(state, np.full(20, 9.5))
+    assert sp2.status == "fallback" and "overran" in sp2.message
+
+
+def test_setpoint_is_a_frozen_result_object(params):
+    sp = GreedyScheduler(params).step(_state(0.3, True, 0.95, 9.5), [9.5])
+    assert isinstance(sp, Setpoint)
+    with pytest.raises(AttributeError):
+        sp.p_ael_ref_pu = 1.0
+    assert sp.p_dfig_ref_pu > sp.p_ael_ref_pu > 0

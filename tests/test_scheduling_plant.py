@@ -1,0 +1,99 @@
+"""Scheduling plant and problem declaration: rotor model, maps, tables, transcription."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from swse_opt.components import turbine as wt
+from swse_opt.scheduling import (
+    SchedulingPlant,
+    SchedulingProblem,
+    Transcription,
+    availability_table,
+    curtail_pitch,
+    hydrogen_map,
+    kinetic_energy_J,
+    rotor_dynamics,
+    rotor_step,
+)
+from swse_opt.scheduling.plant import net_aero_pu, rotor_constants
+from swse_opt.scheduling.problem import h2_rate_kg_s_of_pu
+from swse_opt.steady.operating_point import turbine_equilibrium
+
+
+def test_rotor_function_matches_the_swing_equation(params):
+    f = rotor_dynamics(params)
+    J = params.drivetrain.J_turbine + params.drivetrain.J_gen
+    wb = params.base.omega_m
+    for w, v, b, pd in [(0.9, 9.0, 0.0, 0.4), (1.2, 14.0, 8.0, 1.0), (0.75, 6.0, 0.0, 0.1)]:
+        pa = float(wt.aero_power(w, v, b, params))
+        expected = (pa - pd * params.P_base - params.drivetrain.F_friction * (wb * w) ** 2) / (
+            J * wb ** 2 * w)
+        assert float(f(w, v, b, pd)) == pytest.approx(expected, rel=1e-12)
+        assert net_aero_pu(params, w, v, b) == pytest.approx(
+            pa / params.P_base - rotor_constants(params).f_pu * w ** 2, rel=1e-12)
+    assert isinstance(f, ca.Function) and f.name() == "rotor"
+
+
+def test_equilibrium_is_a_flat_run_and_rk4_converges(params):
+    w, beta, p_e = turbine_equilibrium(params, 9.0)
+    assert rotor_step(params, w, 9.0, beta, p_e, 10.0) == pytest.approx(w, abs=1e-9)
+    coarse = rotor_step(params, 1.0, 9.0, 0.0, 0.2, 1.0, n_sub=4)
+    fine = rotor_step(params, 1.0, 9.0, 0.0, 0.2, 1.0, n_sub=256)
+    assert coarse == pytest.approx(fine, abs=1e-7)
+
+
+def test_kinetic_energy(params):
+    J = params.drivetrain.J_turbine + params.drivetrain.J_gen
+    assert float(kinetic_energy_J(params, 1.0)) == pytest.approx(0.5 * J * params.base.omega_m ** 2)
+
+
+def test_curtail_pitch_holds_the_speed(params):
+    w = params.turbine.omega_C
+    b = curtail_pitch(params, w, 15.0, 1.0)
+    assert 0.0 < b < params.turbine.pitch_max
+    assert net_aero_pu(params, w, 15.0, b) == pytest.approx(1.0, abs=1e-7)
+    assert curtail_pitch(params, w, 6.0, 0.5) == 0.0
+
+
+def test_plant_holds_the_speed_limit_with_pitch(params):
+    plant = SchedulingPlant(params, 1.0, 1.15)
+    for _ in range(5):
+        smp = plant.step(0.5, True, 16.0)
+    assert smp.omega_pu == pytest.approx(params.turbine.omega_C)
+    assert smp.beta_deg > 0.0 and smp.curtailed_pu_s > 0.0
+
+
+def test_hydrogen_map_is_an_upper_bound_of_the_model(params):
+    h2 = hydrogen_map(params, 8)
+    p = np.linspace(params.electrolyzer.P_min_frac, 0.855, 777)
+    model = h2_rate_kg_s_of_pu(params, p) / h2.h_ref_kg_s
+    lines = h2.rate(p)
+    assert np.all(lines >= model - 1e-12)
+    assert np.max(lines / model - 1.0) == pytest.approx(h2.max_rel_error, rel=1e-2, abs=1e-5)
+    assert h2.max_rel_error < 5e-3
+    assert np.all(np.diff(h2.slope) < 0)                      # concave
+    # rate at rated: eta_F n I M / 2F is about 7 g/s for 1.28 MW
+    assert 5e-3 < h2.h_ref_kg_s < 1e-2
+
+
+def test_availability_table_matches_the_turbine_model(params):
+    tab = availability_table(params)
+    for v in (6.0, 9.0, 10.35, 11.0):
+        w, _, p_e = turbine_equilibrium(params, v)
+        loss = params.losses
+        assert tab.p_avail(v) == pytest.approx(p_e - loss.c0 - loss.c1 * p_e, abs=2e-4)
+        assert tab.a_max(v) >= p_e - 1e-9                          # an upper bound
+        w_lim = min(max(w, params.turbine.omega_B), params.turbine.omega_C)   # clipped
+        assert tab.omega_mppt(v) == pytest.approx(w_lim, abs=2e-3)
+
+
+def test_transcription_updates_only_bounds_and_costs(params):
+    pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic", ke_weight=None)
+    tr = Transcription(pr, 30)
+    A0, P0 = tr.A.copy(), tr.P.copy()
+    tr.update(0.3, True, 0.95, np.full(30, 9.0))
+    tr.update(0.0, False, 0.80, np.linspace(7.0, 12.0, 30))
+    assert (tr.A != A0).nnz == 0 and (tr.P != P0).nnz == 0
+    with pytest.raises(Exception, match="on_off"):
+        SchedulingProblem.from_params(params, 1.0, on_off="maybe")

@@ -1,0 +1,73 @@
+"""Properties over random wind series and parameter variations (hypothesis)."""
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from swse_opt import load_params
+from swse_opt.scheduling import ConvexScheduler, GreedyScheduler, limits_from_params
+
+_BASE = {name: load_params(name) for name in ("paper-1p5mw", "paper-1p5mw-ael60")}
+N_STEPS = 60
+
+
+def _convex(params):
+    """Convex scheduler at the shortest feasibility horizon N = ceil(P_max / (delta dt))."""
+    lim = limits_from_params(params, 1.0)
+    return ConvexScheduler(params, horizon_s=float(math.ceil(lim.p_max_pu / lim.ramp_step_pu)))
+
+
+@st.composite
+def cases(draw, v_lo=5.0, v_hi=15.0):
+    base = _BASE[draw(st.sampled_from(sorted(_BASE)))]
+    p_min = draw(st.sampled_from([0.1, 0.15, 0.2]))
+    ramp = draw(st.floats(0.03, 0.1))
+    params = base.replace(electrolyzer__P_min_frac=p_min, electrolyzer__startup_frac=p_min,
+                          electrolyzer__ramp_frac_per_s=ramp)
+    n_knots = draw(st.integers(2, 7))
+    levels = draw(st.lists(st.floats(v_lo, v_hi), min_size=n_knots, max_size=n_knots))
+    seed = draw(st.integers(0, 2 ** 16))
+    rng = np.random.default_rng(seed)
+    knots = np.r_[0.0, np.sort(rng.uniform(0, N_STEPS, n_knots - 1))]
+    v = np.interp(np.arange(N_STEPS), knots, levels) + rng.normal(0.0, 0.4, N_STEPS)
+    return params, np.maximum(v, 0.0)
+
+
+SETTINGS = settings(max_examples=15, deadline=None, derandomize=True,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+
+def _assert_within_limits(res):
+    t = res.totals
+    assert t.ramp_violations == 0
+    assert t.range_violations == 0
+    assert t.balance_violations == 0
+
+
+@SETTINGS
+@given(cases())
+def test_every_setpoint_within_ramp_range_and_balance(case):
+    params, v = case
+    for sched in (GreedyScheduler(params), _convex(params)):
+        res = sched.run(v, bound=False)
+        _assert_within_limits(res)
+
+
+@SETTINGS
+@given(cases(v_lo=8.0))
+def test_bound_dominates_and_convex_matches_greedy(case):
+    """Bound >= every causal scheduler. Perfect-forecast convex >= greedy *up to 1 %*, on winds
+    of 8-15 m/s: the convex model (steady availability, upper lines of Cp in the kinetic
+    energy, no on/off) is not the plant, so it does not dominate greedy on every series (in
+    random trials about 1 in 6 series lost, by at most 0.5 %; on the seeded 10-minute
+    turbulent winds of test_scheduling_convex it wins outright). Near P_min (lower winds) the
+    on/off relaxation loses more, see test_near_minimum_load_the_relaxation_can_lose_to_greedy."""
+    params, v = case
+    g = GreedyScheduler(params).run(v)
+    c = _convex(params).run(v, bound=False)
+    bound = g.bound.h2_kg
+    assert bound >= g.totals.h2_kg
+    assert bound >= c.totals.h2_kg
+    assert c.totals.h2_kg >= 0.99 * g.totals.h2_kg
