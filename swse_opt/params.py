@@ -15,10 +15,10 @@ names the file and the key (``file.toml: [section] key: ...``).
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import math
 import tomllib
 from dataclasses import dataclass, field, fields
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -421,13 +421,16 @@ _TOP_KEYS = {"extends", "description", *_SECTIONS}
 
 def _models_dir() -> Path:
     """Directory holding the built-in parameter sets (installed package data or repo)."""
+    # installed: package data mapped to the (namespace) package swse_opt._models
     try:
-        d = resources.files("swse_opt._models")
-        p = Path(str(d))
-        if p.is_dir():
-            return p
-    except (ModuleNotFoundError, TypeError):
-        pass
+        spec = importlib.util.find_spec("swse_opt._models")
+    except ModuleNotFoundError:
+        spec = None
+    if spec is not None and spec.submodule_search_locations:
+        for loc in spec.submodule_search_locations:
+            if any(Path(loc).glob("*.toml")):
+                return Path(loc)
+    # source checkout
     return Path(__file__).resolve().parent.parent / "models"
 
 
