@@ -167,3 +167,11 @@ def test_bad_scenario(tmp_path):
         load_scenario(f)
     with pytest.raises(ScenarioError, match="case1"):
         load_scenario("nope")
+
+
+def test_summary_energy_matches_integrated_state(runs):
+    """Trapezoid of the sampled DFIG power (summary) against the integrated state e_dfig."""
+    r = runs[4]
+    s = r.summary()
+    assert s["e_dfig_mwh"] == pytest.approx(r.signals["e_dfig"][-1] * 1.5 / 3600.0, rel=1e-4)
+    assert 0 < s["e_ael_mwh"] < s["e_dfig_mwh"]

@@ -58,6 +58,8 @@ class SimulationResult:
     message : str
     wall_time_s : float
         Wall-clock time of the integration (s).
+    p_base_w : float
+        System power base (W) of the ``*_pu`` signals.
     """
 
     t_s: np.ndarray
@@ -70,6 +72,7 @@ class SimulationResult:
     success: bool = True
     message: str = ""
     wall_time_s: float = float("nan")
+    p_base_w: float = float("nan")
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -113,7 +116,7 @@ class SimulationResult:
         live = s["u_ac_pu"] > 0
         u = s["u_ac_pu"][live] if live.any() else np.array([np.nan])
         dt = np.diff(self.t_s)
-        p_base_mw = 1e-6 * float(self.units.get("_P_base_W", 0.0) or 0.0)
+        p_base_mw = 1e-6 * self.p_base_w
 
         def energy(sig):
             v = s[sig]

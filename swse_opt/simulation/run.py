@@ -374,14 +374,14 @@ class Trajectory:
         signals.update({f"sup_{name}": self.S[:m, i] for i, name in enumerate(SUP_STATES)})
         signals["v_wind_mps"] = self.v[:m]
         units = dict(comp.units)
-        units.update({"v_wind_mps": "m/s", "_P_base_W": p.P_base})
+        units["v_wind_mps"] = "m/s"
         mode_e = self.S[:m, SUP_STATES.index("mode_e")] > 0.5
         err = self.error
         res = SimulationResult(t_s=self.t[:m], signals=signals, units=units,
                                mode=np.where(mode_e, "E", "N"),
                                events=decode_events(self.t[:m], self.S[:m]), params_name=p.name,
                                scenario_name=scenario_name, success=err is None,
-                               wall_time_s=wall_s,
+                               wall_time_s=wall_s, p_base_w=p.P_base,
                                message="" if err is None else f"integrator failed at "
                                f"t = {err[0]:.4f} s")
         if err is not None:

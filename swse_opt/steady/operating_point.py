@@ -218,7 +218,7 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
         reasons.append(f"U_ac {u_ac:.4f} pu above U_max {g.U_max / g.U_rated:.4f} pu")
     if u_ac < g.U_min / g.U_rated - 1e-12:
         reasons.append(f"U_ac {u_ac:.4f} pu below U_min {g.U_min / g.U_rated:.4f} pu")
-    if p_ael > 0 and u_ac < g.U_rated / g.U_rated - 1e-9 and mode == "E":
+    if p_ael > 0 and u_ac < 1.0 - 1e-9 and mode == "E":
         reasons.append("E-mode point below U_rated (eq. 17 without loss compensation)")
     if duty > p.buck.d_max:
         reasons.append(f"duty {duty:.3f} above d_max {p.buck.d_max}")
