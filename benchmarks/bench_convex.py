@@ -20,7 +20,8 @@ import numpy as np
 from swse_opt import load_params
 from swse_opt.scheduling import ConvexScheduler, GreedyScheduler, PlantState
 from swse_opt.scheduling.convex import CvxpyModel, OsqpBackend
-from swse_opt.scheduling.problem import SchedulingProblem, Transcription
+from swse_opt.scheduling.problem import SchedulingProblem
+from swse_opt.scheduling.transcription import Transcription
 from swse_opt.wind import stochastic_wind
 
 

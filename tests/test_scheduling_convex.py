@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from swse_opt.errors import SchedulerError
 from swse_opt.scheduling import (
     ConvexScheduler,
     GreedyScheduler,
@@ -141,3 +142,48 @@ def test_near_minimum_load_the_relaxation_can_lose_to_greedy(params):
     g = GreedyScheduler(params).run(v, bound=False).totals.h2_kg
     c = ConvexScheduler(params).run(v, bound=False).totals.h2_kg
     assert abs(c - g) <= 0.03 * g
+
+
+@pytest.mark.parametrize("aero_lines", [0, 7])
+def test_pitch_weight_reduces_curtailment(params, aero_lines):
+    """A positive pitch_weight never increases the plan's curtailed energy; 0 is the default."""
+    n, cut = 60, []
+    for seed in (1, 2, 3):
+        v = stochastic_wind(200, dt_s=1.0, mean_mps=13.0, seed=seed).at(np.arange(200.0))[20:20 + n]
+        curt, objs = [], []
+        for kw in ({}, {"pitch_weight": 0.0}, {"pitch_weight": 1e-4}, {"pitch_weight": 1e-3}):
+            pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic",
+                                               aero_lines=aero_lines, slack_penalty=50.0, **kw)
+            tr = Transcription(pr, n)
+            tr.update(0.6, True, 1.1, v)
+            x, status, f = HighsBackend(tr).solve()
+            assert status == "optimal"
+            c = tr.curtailed_pu_s(x)
+            assert c.min() >= -1e-6                       # a shed energy, never negative
+            curt.append(float(c.sum()))
+            objs.append(f)
+        assert curt[0] > 1.0                              # windy: the plan does curtail
+        assert objs[1] == objs[0] and curt[1] == curt[0]  # pitch_weight=0: the old objective
+        assert curt[2] <= curt[1] + 1e-6 and curt[3] <= curt[2] + 1e-6
+        assert objs[3] > objs[0]                          # the penalty is paid
+        cut.append(curt[0] - curt[3])
+    assert max(cut) > 1e-2                                # strictly less on some series
+
+
+def test_pitch_weight_backends_agree_and_pass_through(params):
+    v = stochastic_wind(200, dt_s=1.0, mean_mps=13.0, seed=1).at(np.arange(200.0))[20:60]
+    pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic", aero_lines=7,
+                                       slack_penalty=50.0, pitch_weight=1e-3)
+    tr = Transcription(pr, 40)
+    peer = CvxpyModel(pr, 40, solver="CLARABEL")
+    peer.set_data(tr.update(0.6, True, 1.1, v))
+    x1, _, f1 = OsqpBackend(tr, eps=1e-7).solve()
+    x2, s2, f2 = peer.solve()
+    assert s2 == "optimal"
+    assert abs(f1 - f2) <= 1e-6 * abs(f2)
+    assert tr.objective(x2) == pytest.approx(f2, rel=1e-7)
+    s = ConvexScheduler(params, horizon_s=20.0, pitch_weight=2e-3)
+    assert s.problem.pitch_weight == 2e-3
+    assert ConvexScheduler(params, horizon_s=20.0).problem.pitch_weight == 0.0
+    with pytest.raises(SchedulerError):
+        SchedulingProblem.from_params(params, 1.0, pitch_weight=-1.0)

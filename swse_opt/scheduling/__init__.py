@@ -6,10 +6,10 @@ Interface (:mod:`.base`): :class:`Setpoint`, :class:`PlantState`, :class:`Schedu
 :func:`project_setpoint`, :func:`perfect_forecast`, :func:`persistence_forecast`,
 :func:`check_forecast`.
 Plant (:mod:`.plant`): :class:`SchedulingPlant`, :func:`rotor_dynamics`, :func:`rotor_step`,
-:func:`curtail_pitch`, :func:`kinetic_energy_J`, :class:`ScheduleResult`,
-:class:`ScheduleTotals`.
-Problem (:mod:`.problem`): :class:`SchedulingProblem`, :class:`Transcription`,
-:class:`Limits`, :func:`hydrogen_map`, :func:`availability_table`.
+:func:`curtail_pitch`, :func:`kinetic_energy_J`.
+Results (:mod:`.result`): :class:`ScheduleResult`, :class:`ScheduleTotals`.
+Problem (:mod:`.problem`): :class:`SchedulingProblem`, :class:`Limits`, :func:`hydrogen_map`,
+:func:`availability_table`; its sparse form (:mod:`.transcription`): :class:`Transcription`.
 Schedulers: :class:`GreedyScheduler` (eq. 16), :class:`ConvexScheduler` (rolling LP/QP,
 OSQP / cvxpy / HiGHS), :class:`MILPScheduler` (on/off with binaries, HiGHS);
 ``swse_opt.scheduling.nmpc.NMPCScheduler`` is imported lazily.
@@ -29,8 +29,6 @@ from .base import (
 from .greedy import GreedyScheduler
 from .plant import (
     PlantSample,
-    ScheduleResult,
-    ScheduleTotals,
     SchedulingPlant,
     curtail_pitch,
     kinetic_energy_J,
@@ -41,11 +39,12 @@ from .plant import (
 from .problem import (
     Limits,
     SchedulingProblem,
-    Transcription,
     availability_table,
     hydrogen_map,
     limits_from_params,
 )
+from .result import ScheduleResult, ScheduleTotals
+from .transcription import Transcription
 
 __all__ = ["PlantState", "Projection", "Scheduler", "Setpoint", "check_forecast",
            "perfect_forecast", "persistence_forecast", "project_setpoint", "GreedyScheduler",

@@ -470,8 +470,9 @@ def _run(sched: Scheduler, wind, forecast, t_end, omega0, progress, bound, ael_o
     from tqdm.auto import tqdm
 
     from ..steady.operating_point import turbine_equilibrium
-    from .plant import ScheduleResult, SchedulingPlant
+    from .plant import SchedulingPlant
     from .problem import h2_rate_kg_s_of_pu
+    from .result import ScheduleResult
 
     p, dt, n_h = sched.params, sched.dt_s, sched.n_horizon
     t0, n, v = _wind_samples(wind, dt, t_end, n_h + 1)

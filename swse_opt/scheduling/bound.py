@@ -29,10 +29,10 @@ from ..params import SystemParams
 from .problem import (
     Limits,
     SchedulingProblem,
-    Transcription,
     h2_rate_kg_s_of_pu,
     limits_from_params,
 )
+from .transcription import Transcription
 
 __all__ = ["BoundResult", "clairvoyant_bound", "envelope_schedule"]
 

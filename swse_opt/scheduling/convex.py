@@ -48,10 +48,10 @@ from .milp import HighsBackend, _slack_status
 from .problem import (
     SchedulingProblem,
     StageData,
-    Transcription,
     available_at_speed_pu,
     limits_from_params,
 )
+from .transcription import Transcription
 
 __all__ = ["ConvexScheduler", "OsqpBackend", "CvxpyModel"]
 
@@ -185,6 +185,12 @@ class CvxpyModel:
         else:
             P["avail"] = cp.Parameter(n, name="avail")
             cons += [p - s <= P["avail"]]
+        if pr.pitch_weight > 0:
+            # pitch penalty pitch_cost sum_k c_k, telescoped as in the Transcription
+            P["pitch_const"] = cp.Parameter(name="pitch_const")
+            obj = obj - pr.pitch_cost * dt * pr.g1 * cp.sum(p) + P["pitch_const"]
+            if pr.storage:
+                obj = obj - pr.pitch_cost * self.K[n - 1]
         if extra_constraints is not None:
             cons += list(extra_constraints(self))
         self.params = P
@@ -208,6 +214,8 @@ class CvxpyModel:
                                                                                 d.k_star))
         if "avail" in P:
             P["avail"].value = d.avail
+        if "pitch_const" in P:
+            P["pitch_const"].value = d.pitch_const
 
     def solve(self):
         """Solve; returns ``(x, status, objective)`` with x in the :class:`Transcription` order."""
@@ -262,6 +270,10 @@ class ConvexScheduler(Scheduler):
         A first move below ``on_threshold * P_min`` means "off" (rounding of the relaxation).
     ke_reserve_pu_s : float
         Kinetic energy kept above ``K(omega_B)`` in the plan (pu s), default 0.
+    pitch_weight : float
+        Penalty on the energy the plan curtails with the pitch, in kg of hydrogen per pu s of
+        curtailed energy (pu of P_base times seconds), default 0.0 (curtailment free, the
+        previous objective); see :meth:`SchedulingProblem.from_params`.
     speed_feedback : bool
         Cap the move at the tracking-curve power at the measured speed (off by default; it
         trades the pre-ramping ahead of gusts for robustness to the model mismatch).
@@ -278,7 +290,7 @@ class ConvexScheduler(Scheduler):
     _options = {"backend": "osqp", "storage": True, "on_off": "none", "eps": 1e-7,
                 "ke_weight": None, "h2_model": "quadratic", "h2_segments": 8,
                 "slack_penalty": 50.0, "slack_quadratic": 0.0, "aero_lines": 7, "on_threshold": 0.5,
-                "ke_reserve_pu_s": 0.0, "speed_feedback": False,
+                "ke_reserve_pu_s": 0.0, "speed_feedback": False, "pitch_weight": 0.0,
                 "cvxpy_solver": "OSQP",
                 "extra_constraints": None, "warm_start": True}
 
@@ -299,7 +311,8 @@ class ConvexScheduler(Scheduler):
             h2_segments=o["h2_segments"], slack_penalty=o["slack_penalty"],
             h2_model=o["h2_model"] if o["on_off"] == "none" else "pwl",
             slack_quadratic=o["slack_quadratic"], aero_lines=o["aero_lines"],
-            ke_reserve_pu_s=o["ke_reserve_pu_s"], limits=self.limits)
+            ke_reserve_pu_s=o["ke_reserve_pu_s"], limits=self.limits,
+            pitch_weight=o["pitch_weight"])
         self.transcription = Transcription(self.problem, self.n_horizon)
         if o["backend"] == "osqp":
             self.backend = OsqpBackend(self.transcription, o["eps"], warm_start=o["warm_start"])

@@ -15,7 +15,8 @@ import numpy as np
 
 from ..errors import SchedulerError
 from .base import PlantState, Scheduler, Setpoint
-from .problem import SchedulingProblem, Transcription
+from .problem import SchedulingProblem
+from .transcription import Transcription
 
 __all__ = ["HighsBackend", "MILPScheduler"]
 

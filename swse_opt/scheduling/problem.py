@@ -20,11 +20,15 @@ Time scale: seconds to minutes, step ``dt``. Per step ``k`` (wind ``v_k`` held o
   or its concave quadratic fit (the QP form), minus optional start costs (kg) and, for the
   rolling horizon, a penalty on the kinetic energy's distance from the MPPT speed (first order
   where the speed is clipped at a limit, second order from the Cp curvature otherwise) standing
-  in for the aerodynamic efficiency lost off MPPT. No pitch-activity penalty is declared: pitch
-  is the free disposal of the energy inequality.
+  in for the aerodynamic efficiency lost off MPPT, and an optional pitch (curtailment) penalty
+  ``pitch_weight`` (kg per pu s) on the energy the plan neither converts nor stores,
+  ``c_k = dt a_max(v_k) - dt d(p_k) - (K_k - K_{k-1})`` with storage (the slack of the energy
+  inequality against the constant aerodynamic bound: exactly the pitch with ``aero_lines=0``, the
+  pitch plus the off-MPPT loss otherwise), ``c_k = dt g1 (P_avail(v_k) - p_k)`` without. By
+  default (``pitch_weight=0``) pitch is the free disposal of the energy inequality.
 
-:class:`SchedulingProblem` holds the declaration; :class:`Transcription` turns it into a sparse
-standard form over a horizon (``l <= A x <= u``, bounds, integrality), built once and updated in
+:class:`SchedulingProblem` holds the declaration; :class:`~.transcription.Transcription`
+(:mod:`.transcription`) turns it into a sparse standard form over a horizon (``l <= A x <= u``, bounds, integrality), built once and updated in
 place per solve (bounds and linear costs only); solvers live in :mod:`.convex` (OSQP direct, the
 cvxpy peer) and :mod:`.milp` (HiGHS).
 """
@@ -35,7 +39,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..components import turbine as wt
 from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
@@ -48,7 +51,7 @@ from .plant import cached, kinetic_energy_pu_s, net_aero_pu, rotor_constants
 
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
            "HydrogenMap", "hydrogen_map", "AvailabilityTable", "availability_table",
-           "SchedulingProblem", "ke_curvature_weight", "aero_upper_lines", "quadratic_h2_fit", "Transcription", "Plan",
+           "SchedulingProblem", "ke_curvature_weight", "aero_upper_lines", "quadratic_h2_fit",
            "StageData"]
 
 
@@ -291,7 +294,8 @@ def _availability_table(params, v_max, dv):
 class SchedulingProblem:
     """Declaration of the scheduling problem (data only; see the module docstring).
 
-    Build with :meth:`from_params`. Transcribe with :class:`Transcription` (over a horizon),
+    Build with :meth:`from_params`. Transcribe with :class:`~.transcription.Transcription`
+    (over a horizon),
     solve with a backend of :mod:`.convex` or :mod:`.milp`.
 
     Attributes
@@ -319,6 +323,10 @@ class SchedulingProblem:
         Weight of ``1/2 w (K - K*)^2`` per step (normalised hydrogen per (pu s)^2).
     slack_penalty : float
         Penalty per pu (s) of soft-constraint violation, in normalised hydrogen units.
+    pitch_weight : float
+        Cost of the curtailed (pitched-off) energy, in kg of hydrogen per pu s (pu of P_base
+        times seconds); 0 (default): curtailment is free. See the module docstring for the
+        curtailed energy ``c_k`` it multiplies.
     """
 
     params: SystemParams = field(repr=False)
@@ -345,6 +353,7 @@ class SchedulingProblem:
     aero_slopes: np.ndarray = field(default_factory=lambda: np.zeros(1), repr=False,
                                     compare=False)
     aero_icpt: np.ndarray | None = field(default=None, repr=False, compare=False)
+    pitch_weight: float = 0.0
 
     def aero_rhs(self, v_mps) -> np.ndarray:
         """Intercepts ``b_j(v)`` of the aerodynamic upper lines (pu), shape (len(v), m)."""
@@ -373,7 +382,8 @@ class SchedulingProblem:
                     h2_segments: int = 8, slack_penalty: float = 1e3,
                     h2_model: str = "pwl", slack_quadratic: float = 0.0,
                     aero_lines: int = 0, ke_reserve_pu_s: float = 0.0,
-                    limits: Limits | None = None) -> SchedulingProblem:
+                    limits: Limits | None = None, pitch_weight: float = 0.0
+                    ) -> SchedulingProblem:
         """Declare the problem for a parameter set at step ``dt_s`` (s).
 
         ``ke_weight=None`` derives the weight from the curvature of the aerodynamic power around
@@ -383,7 +393,12 @@ class SchedulingProblem:
         energy at the start of the step, ``A <= sigma_j K + b_j(v)`` with fixed slopes and
         tabulated intercepts (:func:`aero_upper_lines`): the speed-dependence of Cp that the
         constant bound ignores, still with a constant constraint matrix.
+        ``pitch_weight`` (kg of hydrogen per pu s of curtailed energy, >= 0; default 0: no
+        penalty) prices the energy shed by the pitch (module docstring): a linear cost, so the
+        problem stays an LP/QP with the same constraint matrix.
         """
+        if not (float(pitch_weight) >= 0.0 and math.isfinite(float(pitch_weight))):
+            raise SchedulerError(f"pitch_weight = {pitch_weight!r} must be finite and >= 0")
         if on_off not in ("none", "relaxed", "binary"):
             raise SchedulerError(f"on_off = {on_off!r} is not one of 'none', 'relaxed', 'binary'")
         if h2_model not in ("pwl", "quadratic"):
@@ -411,12 +426,18 @@ class SchedulingProblem:
                    float(kinetic_energy_pu_s(params, c.omega_max)), g1, g0, float(start_cost_kg),
                    steps(min_up_s), steps(min_down_s), w, float(slack_penalty), h2_model,
                    quadratic_h2_fit(h2, lim), float(slack_quadratic), float(ke_reserve_pu_s),
-                   float(np.mean(h2.slope)) if w > 0 else 0.0, slopes, icpt)
+                   float(np.mean(h2.slope)) if w > 0 else 0.0, slopes, icpt,
+                   float(pitch_weight))
 
     @property
     def start_cost(self) -> float:
         """Start cost in normalised hydrogen units (``kg / h_ref``)."""
         return self.start_cost_kg / self.h2.h_ref_kg_s
+
+    @property
+    def pitch_cost(self) -> float:
+        """Pitch (curtailment) cost in normalised hydrogen units per pu s (``kg / h_ref``)."""
+        return self.pitch_weight / self.h2.h_ref_kg_s
 
     def stage_data(self, p0: float, on0: bool, omega0: float, v_mps, steps_on0: int = 10 ** 9,
                    steps_off0: int = 10 ** 9) -> StageData:
@@ -466,8 +487,18 @@ class SchedulingProblem:
         if self.storage:
             k_star = kinetic_energy_pu_s(self.params, self.table.omega_mppt(v))
             k_lin = self.ke_lambda * self.table.dA_dK(v)
+        pitch_const = 0.0
+        if self.pitch_weight > 0:
+            # the part of sum_k c_k that is data (the rest is linear in p, u and K_n)
+            if self.storage:
+                e = dt * float(np.sum(self.table.a_max(v))) + K0
+                if self.on_off == "none":
+                    e -= dt * self.g0 * float(np.sum(u_bar))
+            else:
+                e = dt * self.g1 * float(np.sum(avail))
+            pitch_const = self.pitch_cost * e
         return StageData(on0, p0, lo, hi, p0 + r * on0, -p0, int(n_on), int(n_off), avail, dyn,
-                         k_star, k_lin, K0, u_bar)
+                         k_star, k_lin, K0, u_bar, pitch_const)
 
 
 @dataclass(frozen=True)
@@ -495,6 +526,12 @@ class StageData:
     k_lin : numpy.ndarray or None
         First-order off-MPPT loss weight per step, ``lambda dA/dK(K*)`` (normalised hydrogen
         per pu s): the objective adds ``dt k_lin (K* - K)`` (>= 0 where the speed is clipped).
+    K0 : float
+        Measured kinetic energy (pu s).
+    u_bar : numpy.ndarray or None
+        On/off estimate per step (``P_avail >= P_min``) for the DFIG constant without on/off.
+    pitch_const : float
+        Constant part of the pitch penalty ``pitch_cost sum_k c_k`` (normalised hydrogen).
     """
 
     on0: bool
@@ -511,6 +548,7 @@ class StageData:
     k_lin: np.ndarray | None = None
     K0: float = 0.0
     u_bar: np.ndarray | None = None
+    pitch_const: float = 0.0
 
 
 def aero_upper_lines(params: SystemParams, table: AvailabilityTable, m: int
@@ -585,260 +623,3 @@ def ke_curvature_weight(params: SystemParams, h2: HydrogenMap) -> float:
 
     curv = abs(A(K1 + dK) - 2.0 * A(K1) + A(K1 - dK)) / dK ** 2
     return float(curv * np.mean(h2.slope))
-
-
-@dataclass(frozen=True)
-class Plan:
-    """Solution of a transcribed problem, by block (arrays over the horizon steps 1..n).
-
-    Attributes
-    ----------
-    p : numpy.ndarray
-        Electrolyzer power (pu).
-    eta : numpy.ndarray
-        Normalised hydrogen rate (times ``h2.h_ref_kg_s`` for kg/s).
-    K : numpy.ndarray or None
-        Kinetic energy (pu s), storage models only.
-    u, v, w : numpy.ndarray or None
-        On, start, stop (on/off models only).
-    s : numpy.ndarray
-        Soft-constraint slack (pu s with storage, pu without).
-    objective : float
-        Objective value (normalised hydrogen units, minimised).
-    """
-
-    p: np.ndarray
-    eta: np.ndarray
-    K: np.ndarray | None
-    u: np.ndarray | None
-    v: np.ndarray | None
-    w: np.ndarray | None
-    s: np.ndarray
-    objective: float
-
-
-class Transcription:
-    """Sparse standard form of a :class:`SchedulingProblem` over ``n`` steps.
-
-    ``minimise 1/2 x' P x + q' x  s.t.  row_lo <= A x <= row_hi,  col_lo <= x <= col_hi``, with
-    ``integrality`` (1 for the on/start/stop binaries of ``on_off="binary"``). The matrices are
-    fixed; :meth:`update` rewrites only ``q``, ``row_lo/row_hi`` and ``col_lo/col_hi`` from the
-    measured state and the forecast.
-
-    Variables (blocks of length n, in this order): ``p``, ``eta`` (normalised hydrogen rate),
-    ``K`` (storage), ``u, v, w`` (on/off modes), ``s`` (slack).
-    """
-
-    def __init__(self, problem: SchedulingProblem, n: int):
-        if n < 1:
-            raise SchedulerError(f"horizon must have at least 1 step, got {n}")
-        self.problem, self.n = problem, int(n)
-        pr, lim = problem, problem.limits
-        onoff = pr.on_off != "none"
-        quad = pr.h2_model == "quadratic"
-        lines = pr.storage and pr.aero_slopes.size > 1
-        names = ["p"] + ([] if quad else ["eta"]) + (["K"] if pr.storage else [])
-        names += ["a"] if lines else []
-        names += ["u", "v", "w"] if onoff else []
-        names.append("s")
-        self.blocks = {nm: np.arange(i * n, (i + 1) * n) for i, nm in enumerate(names)}
-        self.n_var = len(names) * n
-        B = self.blocks
-        rows, cols, vals, lo, hi = [], [], [], [], []
-        self._rows = {}
-
-        def add(kind, entries, l, h):
-            r0 = len(lo)
-            for k_row, (cc, vv) in enumerate(entries):
-                rows.extend([r0 + k_row] * len(cc))
-                cols.extend(cc)
-                vals.extend(vv)
-            lo.extend(np.broadcast_to(l, len(entries)).tolist())
-            hi.extend(np.broadcast_to(h, len(entries)).tolist())
-            self._rows[kind] = np.arange(r0, len(lo))
-
-        r, dt, k_ = lim.ramp_step_pu, lim.dt_s, np.arange(n)
-        p, eta = B["p"], B.get("eta")
-        inf = np.inf
-        if not onoff:
-            add("ramp0", [([p[0]], [1.0])], 0.0, 0.0)
-            add("ramp", [([p[k], p[k - 1]], [1.0, -1.0]) for k in range(1, n)], -r, r)
-        else:
-            u, v, w = B["u"], B["v"], B["w"]
-            up = [([p[0], v[0]], [1.0, -lim.startup_pu])]
-            up += [([p[k], p[k - 1], u[k - 1], v[k]], [1.0, -1.0, -r, -lim.startup_pu])
-                   for k in range(1, n)]
-            add("up", up, -inf, 0.0)
-            dn = [([p[0], u[0], w[0]], [-1.0, -r, -lim.shutdown_pu])]
-            dn += [([p[k - 1], p[k], u[k], w[k]], [1.0, -1.0, -r, -lim.shutdown_pu])
-                   for k in range(1, n)]
-            add("down", dn, -inf, 0.0)
-            add("pmax", [([p[k], u[k]], [1.0, -lim.p_max_pu]) for k in k_], -inf, 0.0)
-            add("pmin", [([p[k], u[k]], [1.0, -lim.p_min_pu]) for k in k_], 0.0, inf)
-            logic = [([u[0], v[0], w[0]], [1.0, -1.0, 1.0])]
-            logic += [([u[k], u[k - 1], v[k], w[k]], [1.0, -1.0, -1.0, 1.0]) for k in range(1, n)]
-            add("logic", logic, 0.0, 0.0)
-            add("vw", [([v[k], w[k]], [1.0, 1.0]) for k in k_], -inf, 1.0)
-            # valid for binaries, tightening the relaxation: start only from off, stop only
-            # from on (no simultaneous half start / half stop buying ramp allowance)
-            add("v_on", [([v[k], u[k]], [1.0, -1.0]) for k in k_], -inf, 0.0)
-            add("w_off", [([w[k], u[k]], [1.0, 1.0]) for k in k_], -inf, 1.0)
-            add("v_prev", [([v[0]], [1.0])] + [([v[k], u[k - 1]], [1.0, 1.0])
-                                                for k in range(1, n)], -inf, 1.0)
-            add("w_prev", [([w[0]], [1.0])] + [([w[k], u[k - 1]], [1.0, -1.0])
-                                                for k in range(1, n)], -inf, 0.0)
-            if pr.min_up_steps > 1:
-                add("minup", [(list(v[max(0, k - pr.min_up_steps + 1):k + 1]) + [u[k]],
-                               [1.0] * (k + 1 - max(0, k - pr.min_up_steps + 1)) + [-1.0])
-                              for k in k_], -inf, 0.0)
-            if pr.min_down_steps > 1:
-                add("mindown", [(list(w[max(0, k - pr.min_down_steps + 1):k + 1]) + [u[k]],
-                                 [1.0] * (k + 1 - max(0, k - pr.min_down_steps + 1)) + [1.0])
-                                for k in k_], -inf, 1.0)
-        h2 = pr.h2
-        if quad:
-            pass
-        elif onoff:
-            ent = [([eta[k], p[k], B["u"][k]], [1.0, -a, -b]) for k in k_
-                   for a, b in zip(h2.slope, h2.icpt, strict=True)]
-            add("h2", ent, -inf, 0.0)
-        else:
-            ent = [([eta[k], p[k]], [1.0, -a]) for k in k_ for a in h2.origin_slope]
-            add("h2", ent, -inf, np.tile(h2.origin_icpt, n))
-        s = B["s"]
-        if pr.storage:
-            K = B["K"]
-            dyn = []
-            for k in k_:
-                cc, vv = [K[k], p[k]], [1.0, dt * pr.g1]
-                if k > 0:
-                    cc.append(K[k - 1])
-                    vv.append(-1.0)
-                if lines:        # aerodynamic power as a variable under the upper lines
-                    cc.append(B["a"][k])
-                    vv.append(-dt)
-                if onoff:
-                    cc.append(B["u"][k])
-                    vv.append(dt * pr.g0)
-                dyn.append((cc, vv))
-            add("dyn", dyn, -inf, 0.0)
-            if lines:
-                ent = [([B["a"][k]] + ([K[k - 1]] if k > 0 else []),
-                        [1.0] + ([-sig] if k > 0 else [])) for k in k_ for sig in pr.aero_slopes]
-                add("aero", ent, -inf, 0.0)
-            add("soft", [([K[k], s[k]], [1.0, 1.0]) for k in k_],
-                min(pr.K_min + pr.ke_reserve, pr.K_max), inf)
-        else:
-            add("soft", [([p[k], s[k]], [1.0, -1.0]) for k in k_], -inf, 0.0)
-        self.A = sp.csc_matrix((vals, (rows, cols)), shape=(len(lo), self.n_var))
-        self.row_lo, self.row_hi = np.array(lo, float), np.array(hi, float)
-        self.col_lo, self.col_hi = np.zeros(self.n_var), np.full(self.n_var, inf)
-        self.col_hi[p] = lim.p_max_pu
-        if pr.storage:
-            self.col_hi[B["K"]] = pr.K_max
-        if "a" in B:
-            self.col_lo[B["a"]] = -inf      # friction may exceed the aerodynamic power
-        self.integrality = np.zeros(self.n_var, dtype=int)
-        if onoff:
-            for nm in ("u", "v", "w"):
-                self.col_hi[B[nm]] = 1.0
-                if pr.on_off == "binary":
-                    self.integrality[B[nm]] = 1
-        self.q = np.zeros(self.n_var)
-        diag = np.zeros(self.n_var)
-        if quad:
-            alpha, beta = pr.h2_quad
-            self.q[p] = -dt * alpha
-            diag[p] = dt * beta
-        else:
-            self.q[eta] = -dt
-        if onoff:
-            self.q[B["v"]] = pr.start_cost
-        self.q[s] = pr.slack_penalty * (1.0 if pr.storage else dt)
-        diag[s] = pr.slack_quadratic * (1.0 if pr.storage else dt)
-        if pr.storage and pr.ke_weight > 0:
-            diag[B["K"]] = pr.ke_weight * dt
-        self.P = sp.diags(diag, format="csc")
-        self.const = 0.0
-        self._col_lo0, self._col_hi0 = self.col_lo.copy(), self.col_hi.copy()
-
-    @property
-    def is_qp(self) -> bool:
-        """Whether the objective has a quadratic term."""
-        return self.P.nnz > 0 and float(abs(self.P).max()) > 0.0
-
-    def update(self, p0: float, on0: bool, omega0: float, v_mps, steps_on0: int = 10 ** 9,
-               steps_off0: int = 10 ** 9) -> StageData:
-        """Write the measured state and the forecast into bounds and costs (in place).
-
-        Arguments as :meth:`SchedulingProblem.stage_data`, which computes the data; returns it.
-        """
-        pr, B, R = self.problem, self.blocks, self._rows
-        d = pr.stage_data(p0, on0, omega0, np.asarray(v_mps, dtype=float)[:self.n],
-                          steps_on0, steps_off0)
-        self.col_lo[:], self.col_hi[:] = self._col_lo0, self._col_hi0
-        if pr.on_off == "none":
-            i = R["ramp0"][0]
-            self.row_lo[i], self.row_hi[i] = d.first_lo, d.first_hi
-        else:
-            self.row_hi[R["up"][0]] = d.up0_rhs
-            self.row_hi[R["down"][0]] = d.down0_rhs
-            self.row_lo[R["logic"][0]] = self.row_hi[R["logic"][0]] = float(d.on0)
-            self.row_hi[R["v_prev"][0]] = 1.0 - float(d.on0)
-            self.row_hi[R["w_prev"][0]] = float(d.on0)
-            self.col_lo[B["u"][:d.n_force_on]] = 1.0
-            self.col_hi[B["u"][:d.n_force_off]] = 0.0
-        if pr.storage:
-            if "aero" in R:
-                m = pr.aero_slopes.size
-                self.row_hi[R["aero"]] = d.dyn_rhs
-                dyn = np.zeros(self.n)
-                dyn[0] = d.K0
-                if pr.on_off == "none":
-                    dyn -= pr.limits.dt_s * pr.g0 * d.u_bar
-                self.row_hi[R["dyn"]] = dyn
-                assert d.dyn_rhs.size == m * self.n
-            else:
-                self.row_hi[R["dyn"]] = d.dyn_rhs
-            if pr.ke_weight > 0:
-                dt = pr.limits.dt_s
-                self.q[B["K"]] = -pr.ke_weight * dt * d.k_star - dt * d.k_lin
-                self.const = dt * (0.5 * pr.ke_weight * float(np.sum(d.k_star ** 2))
-                                   + float(np.dot(d.k_lin, d.k_star)))
-        else:
-            self.row_hi[R["soft"]] = d.avail
-        return d
-
-    def unpack(self, x, objective: float = float("nan")) -> Plan:
-        """Split a solution vector into a :class:`Plan`."""
-        x = np.asarray(x, dtype=float)
-        def g(nm):
-            return x[self.blocks[nm]].copy() if nm in self.blocks else None
-
-        eta = g("eta")
-        if eta is None:
-            alpha, beta = self.problem.h2_quad
-            pp = g("p")
-            eta = alpha * pp - 0.5 * beta * pp ** 2
-        return Plan(g("p"), eta, g("K"), g("u"), g("v"), g("w"), g("s"), float(objective))
-
-    def objective(self, x) -> float:
-        """Objective value ``1/2 x'Px + q'x + const`` of a solution vector."""
-        x = np.asarray(x, dtype=float)
-        return float(0.5 * x @ (self.P @ x) + self.q @ x + self.const)
-
-    def shifted(self, x) -> np.ndarray:
-        """Warm start for the next step: every block moved one step earlier, last held."""
-        x = np.asarray(x, dtype=float).copy()
-        for idx in self.blocks.values():
-            x[idx[:-1]] = x[idx[1:]]
-        return x
-
-    def shifted_dual(self, y) -> np.ndarray:
-        """Row multipliers moved one step earlier (rows are grouped by kind, step-major)."""
-        y = np.asarray(y, dtype=float).copy()
-        for idx in self._rows.values():
-            c = max(1, round(idx.size / self.n))
-            if idx.size > c:
-                y[idx[:-c]] = y[idx[c:]]
-        return y

@@ -1,0 +1,219 @@
+"""Results of a schedule run on the scheduling plant: trajectory, totals and violation counts.
+
+:class:`ScheduleResult` holds the per-step columns of a run (:meth:`.base.Scheduler.run`) and
+computes its :class:`ScheduleTotals` once; :func:`count_violations` counts starts, stops and
+limit violations of an electrolyzer trajectory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import SystemParams
+
+__all__ = ["ScheduleTotals", "ScheduleResult", "count_violations"]
+
+
+def count_violations(limits, p_ael_pu, ael_on, p0_pu: float = 0.0, on0: bool = False,
+                     tol: float = 1e-9) -> dict:
+    """Count starts, stops and limit violations of an electrolyzer trajectory.
+
+    Parameters
+    ----------
+    limits : swse_opt.scheduling.problem.Limits
+    p_ael_pu : array_like
+        Power per step (pu).
+    ael_on : array_like of bool
+        On per step.
+    p0_pu, on0 : float, bool
+        State before the first step.
+
+    Returns
+    -------
+    dict
+        ``starts``, ``stops``, ``trips`` (stops from above the shut-down allowance),
+        ``ramp_violations`` (on-to-on changes above ``ramp dt``, starts above the start-up
+        allowance), ``range_violations`` (on outside ``[P_min, P_max]``, off with p != 0).
+    """
+    p = np.asarray(p_ael_pu, dtype=float)
+    on = np.asarray(ael_on, dtype=bool)
+    pp = np.r_[p0_pu if on0 else 0.0, p[:-1]]
+    op = np.r_[bool(on0), on[:-1]]
+    r = limits.ramp_step_pu
+    both = on & op
+    start = on & ~op
+    stop = ~on & op
+    ramp = (both & (np.abs(p - pp) > r + tol)) | (start & (p > limits.startup_pu + tol))
+    rng = (on & ((p < limits.p_min_pu - tol) | (p > limits.p_max_pu + tol))) | (~on & (p != 0))
+    return {"starts": int(start.sum()), "stops": int(stop.sum()),
+            "trips": int((stop & (pp > limits.shutdown_pu + tol)).sum()),
+            "ramp_violations": int(ramp.sum()), "range_violations": int(rng.sum())}
+
+
+@dataclass(frozen=True)
+class ScheduleTotals:
+    """Totals of a schedule run. Energies in MWh and in pu s (pu of P_base times seconds).
+
+    Attributes
+    ----------
+    h2_kg : float
+        Hydrogen produced (kg), Faraday efficiency included.
+    energy_ael_mwh : float
+        Energy delivered to the electrolyzer (MWh).
+    curtailed_pu_s, curtailed_mwh : float
+        Energy shed by the pitch (pu s and MWh).
+    starts, stops, trips : int
+        Electrolyzer starts, stops, and stops from above the shut-down allowance.
+    ramp_violations, range_violations, balance_violations, pitch_rate_violations : int
+        Steps violating the ramp limit, the range (eq. 15), the rotor speed floor ``omega_B``
+        at the end of a step, and the pitch rate.
+    fallbacks, infeasible_instants : int
+        Steps answered by the fallback, and infeasible instants: the plan's first step needed
+        slack (``"infeasible-soft"``) or no setpoint met every limit (``"infeasible-safe"``).
+    bound_h2_kg, bound_pct : float
+        Clairvoyant bound (kg) and hydrogen as % of it (NaN when not computed).
+    solve_time_median_s, solve_time_p95_s : float
+        Solve-time statistics (s).
+    n_steps : int
+    """
+
+    h2_kg: float
+    energy_ael_mwh: float
+    curtailed_pu_s: float
+    curtailed_mwh: float
+    starts: int
+    stops: int
+    trips: int
+    ramp_violations: int
+    range_violations: int
+    balance_violations: int
+    pitch_rate_violations: int
+    fallbacks: int
+    infeasible_instants: int
+    bound_h2_kg: float
+    bound_pct: float
+    solve_time_median_s: float
+    solve_time_p95_s: float
+    n_steps: int
+
+
+class ScheduleResult:
+    """Trajectory of a scheduler on the scheduling plant, with totals.
+
+    Attributes
+    ----------
+    scheduler : str
+        Scheduler name.
+    dt_s : float
+    columns : dict of numpy.ndarray
+        Per step (row k: the step [t_k, t_k + dt)): ``t_s``, ``v_wind_mps``, ``p_ael_pu``,
+        ``p_dfig_pu``, ``omega_pu`` (measured at t_k), ``omega_end_pu``, ``beta_deg``,
+        ``ael_on``, ``h2_kg`` (cumulative at the end of the step), ``curtailed_pu_s``,
+        ``status``, ``message``, ``solve_time_s``.
+    limits : Limits
+    bound : BoundResult or None
+        The clairvoyant bound of the same wind and initial state.
+    """
+
+    COLUMNS = ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu", "beta_deg", "ael_on",
+               "h2_kg", "status", "solve_time_s")
+
+    def __init__(self, scheduler: str, params: SystemParams, dt_s: float, columns: dict,
+                 limits, p0_pu: float = 0.0, on0: bool = False, bound=None):
+        self.scheduler = scheduler
+        self.params = params
+        self.dt_s = float(dt_s)
+        self.columns = {k: np.asarray(v) for k, v in columns.items()}
+        self.limits = limits
+        self.p0_pu, self.on0 = p0_pu, on0
+        self.bound = bound
+        self._totals = None
+
+    def __len__(self) -> int:
+        return int(self.columns["t_s"].size)
+
+    @property
+    def totals(self) -> ScheduleTotals:
+        """:class:`ScheduleTotals` (computed once)."""
+        if self._totals is None:
+            self._totals = self._compute_totals()
+        return self._totals
+
+    def _compute_totals(self) -> ScheduleTotals:
+        c, dt, P = self.columns, self.dt_s, self.params.P_base
+        v = count_violations(self.limits, c["p_ael_pu"], c["ael_on"], self.p0_pu, self.on0)
+        h2 = float(c["h2_kg"][-1]) if len(self) else 0.0
+        st = np.asarray(c["status"]).astype(str)
+        ts = np.asarray(c["solve_time_s"], dtype=float)
+        b = float(self.bound.h2_kg) if self.bound is not None else float("nan")
+        curt = float(np.sum(c["curtailed_pu_s"]))
+        return ScheduleTotals(
+            h2_kg=h2, energy_ael_mwh=float(np.sum(c["p_ael_pu"]) * dt * P / 3.6e9),
+            curtailed_pu_s=curt, curtailed_mwh=curt * P / 3.6e9, starts=v["starts"],
+            stops=v["stops"], trips=v["trips"], ramp_violations=v["ramp_violations"],
+            range_violations=v["range_violations"],
+            balance_violations=int(np.sum((c["omega_end_pu"] < self.params.turbine.omega_B - 1e-6)
+                                       & np.asarray(c["ael_on"], dtype=bool))),
+            pitch_rate_violations=int(np.sum(~np.asarray(c["pitch_rate_ok"], dtype=bool))),
+            fallbacks=int(np.sum(st == "fallback")),
+            infeasible_instants=int(np.sum((st == "infeasible-safe")
+                                           | (st == "infeasible-soft"))),
+            bound_h2_kg=b, bound_pct=100.0 * h2 / b if b > 0 else float("nan"),
+            solve_time_median_s=float(np.median(ts)) if ts.size else float("nan"),
+            solve_time_p95_s=float(np.percentile(ts, 95)) if ts.size else float("nan"),
+            n_steps=len(self))
+
+    def to_pandas(self):
+        """DataFrame with the columns ``COLUMNS`` first, then the others."""
+        import pandas as pd
+
+        rest = [k for k in self.columns if k not in self.COLUMNS]
+        return pd.DataFrame({k: self.columns[k] for k in (*self.COLUMNS, *rest)})
+
+    def to_csv(self, path):
+        """Write :meth:`to_pandas` to ``path`` (CSV, no index); returns the path."""
+        from pathlib import Path
+
+        path = Path(path)
+        self.to_pandas().to_csv(path, index=False)
+        return path
+
+    def plot(self, fig=None):
+        """Wind, powers, speed and cumulative hydrogen against time (matplotlib Figure).
+
+        Uses :class:`matplotlib.figure.Figure` directly (no pyplot state), so it works with
+        any backend, Agg included.
+        """
+        from matplotlib.figure import Figure
+
+        fig = fig if fig is not None else Figure(figsize=(8.0, 8.0), layout="constrained")
+        ax = fig.subplots(4, 1, sharex=True)
+        c = self.columns
+        t = c["t_s"]
+        ax[0].plot(t, c["v_wind_mps"], lw=0.8)
+        ax[0].set_ylabel("wind (m/s)")
+        ax[1].step(t, c["p_ael_pu"], where="post", label="p_ael", lw=0.9)
+        ax[1].step(t, c["p_dfig_pu"], where="post", label="p_dfig", lw=0.7)
+        ax[1].axhline(self.limits.p_min_pu, color="0.6", ls=":", lw=0.7)
+        ax[1].set_ylabel("power (pu)")
+        ax[1].legend(loc="upper right", fontsize="small")
+        ax[2].plot(t, c["omega_pu"], lw=0.9)
+        for w in (self.params.turbine.omega_B, self.params.turbine.omega_C):
+            ax[2].axhline(w, color="0.6", ls=":", lw=0.7)
+        ax[2].set_ylabel("speed (pu)")
+        ax[3].plot(t + self.dt_s, c["h2_kg"], lw=0.9)
+        tot = self.totals
+        title = f"{self.scheduler}: {tot.h2_kg:.3f} kg H2"
+        if np.isfinite(tot.bound_pct):
+            title += f" ({tot.bound_pct:.2f} % of the clairvoyant bound)"
+        ax[0].set_title(title, fontsize="medium")
+        ax[3].set_ylabel("H2 (kg)")
+        ax[3].set_xlabel("time (s)")
+        return fig
+
+    def __repr__(self) -> str:
+        t = self.totals
+        return (f"ScheduleResult({self.scheduler!r}, {len(self)} steps of {self.dt_s:g} s, "
+                f"h2={t.h2_kg:.4g} kg, bound_pct={t.bound_pct:.4g})")

@@ -1,0 +1,310 @@
+"""Sparse standard form of a :class:`~.problem.SchedulingProblem` over a horizon.
+
+:class:`Transcription` turns the declaration of :mod:`.problem` into
+``minimise 1/2 x' P x + q' x  s.t.  l <= A x <= u``, variable bounds and integrality, built once
+and updated in place per solve (bounds and linear costs only); :class:`Plan` is a solution split
+by block. Solvers live in :mod:`.convex` (OSQP direct, the cvxpy peer) and :mod:`.milp` (HiGHS).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import SchedulerError
+from .problem import SchedulingProblem, StageData
+
+__all__ = ["Transcription", "Plan"]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Solution of a transcribed problem, by block (arrays over the horizon steps 1..n).
+
+    Attributes
+    ----------
+    p : numpy.ndarray
+        Electrolyzer power (pu).
+    eta : numpy.ndarray
+        Normalised hydrogen rate (times ``h2.h_ref_kg_s`` for kg/s).
+    K : numpy.ndarray or None
+        Kinetic energy (pu s), storage models only.
+    u, v, w : numpy.ndarray or None
+        On, start, stop (on/off models only).
+    s : numpy.ndarray
+        Soft-constraint slack (pu s with storage, pu without).
+    objective : float
+        Objective value (normalised hydrogen units, minimised).
+    """
+
+    p: np.ndarray
+    eta: np.ndarray
+    K: np.ndarray | None
+    u: np.ndarray | None
+    v: np.ndarray | None
+    w: np.ndarray | None
+    s: np.ndarray
+    objective: float
+
+
+class Transcription:
+    """Sparse standard form of a :class:`SchedulingProblem` over ``n`` steps.
+
+    ``minimise 1/2 x' P x + q' x  s.t.  row_lo <= A x <= row_hi,  col_lo <= x <= col_hi``, with
+    ``integrality`` (1 for the on/start/stop binaries of ``on_off="binary"``). The matrices are
+    fixed; :meth:`update` rewrites only ``q``, ``row_lo/row_hi`` and ``col_lo/col_hi`` from the
+    measured state and the forecast.
+
+    Variables (blocks of length n, in this order): ``p``, ``eta`` (normalised hydrogen rate),
+    ``K`` (storage), ``u, v, w`` (on/off modes), ``s`` (slack).
+    """
+
+    def __init__(self, problem: SchedulingProblem, n: int):
+        if n < 1:
+            raise SchedulerError(f"horizon must have at least 1 step, got {n}")
+        self.problem, self.n = problem, int(n)
+        pr, lim = problem, problem.limits
+        onoff = pr.on_off != "none"
+        quad = pr.h2_model == "quadratic"
+        lines = pr.storage and pr.aero_slopes.size > 1
+        names = ["p"] + ([] if quad else ["eta"]) + (["K"] if pr.storage else [])
+        names += ["a"] if lines else []
+        names += ["u", "v", "w"] if onoff else []
+        names.append("s")
+        self.blocks = {nm: np.arange(i * n, (i + 1) * n) for i, nm in enumerate(names)}
+        self.n_var = len(names) * n
+        B = self.blocks
+        rows, cols, vals, lo, hi = [], [], [], [], []
+        self._rows = {}
+
+        def add(kind, entries, l, h):
+            r0 = len(lo)
+            for k_row, (cc, vv) in enumerate(entries):
+                rows.extend([r0 + k_row] * len(cc))
+                cols.extend(cc)
+                vals.extend(vv)
+            lo.extend(np.broadcast_to(l, len(entries)).tolist())
+            hi.extend(np.broadcast_to(h, len(entries)).tolist())
+            self._rows[kind] = np.arange(r0, len(lo))
+
+        r, dt, k_ = lim.ramp_step_pu, lim.dt_s, np.arange(n)
+        p, eta = B["p"], B.get("eta")
+        inf = np.inf
+        if not onoff:
+            add("ramp0", [([p[0]], [1.0])], 0.0, 0.0)
+            add("ramp", [([p[k], p[k - 1]], [1.0, -1.0]) for k in range(1, n)], -r, r)
+        else:
+            u, v, w = B["u"], B["v"], B["w"]
+            up = [([p[0], v[0]], [1.0, -lim.startup_pu])]
+            up += [([p[k], p[k - 1], u[k - 1], v[k]], [1.0, -1.0, -r, -lim.startup_pu])
+                   for k in range(1, n)]
+            add("up", up, -inf, 0.0)
+            dn = [([p[0], u[0], w[0]], [-1.0, -r, -lim.shutdown_pu])]
+            dn += [([p[k - 1], p[k], u[k], w[k]], [1.0, -1.0, -r, -lim.shutdown_pu])
+                   for k in range(1, n)]
+            add("down", dn, -inf, 0.0)
+            add("pmax", [([p[k], u[k]], [1.0, -lim.p_max_pu]) for k in k_], -inf, 0.0)
+            add("pmin", [([p[k], u[k]], [1.0, -lim.p_min_pu]) for k in k_], 0.0, inf)
+            logic = [([u[0], v[0], w[0]], [1.0, -1.0, 1.0])]
+            logic += [([u[k], u[k - 1], v[k], w[k]], [1.0, -1.0, -1.0, 1.0]) for k in range(1, n)]
+            add("logic", logic, 0.0, 0.0)
+            add("vw", [([v[k], w[k]], [1.0, 1.0]) for k in k_], -inf, 1.0)
+            # valid for binaries, tightening the relaxation: start only from off, stop only
+            # from on (no simultaneous half start / half stop buying ramp allowance)
+            add("v_on", [([v[k], u[k]], [1.0, -1.0]) for k in k_], -inf, 0.0)
+            add("w_off", [([w[k], u[k]], [1.0, 1.0]) for k in k_], -inf, 1.0)
+            add("v_prev", [([v[0]], [1.0])] + [([v[k], u[k - 1]], [1.0, 1.0])
+                                                for k in range(1, n)], -inf, 1.0)
+            add("w_prev", [([w[0]], [1.0])] + [([w[k], u[k - 1]], [1.0, -1.0])
+                                                for k in range(1, n)], -inf, 0.0)
+            if pr.min_up_steps > 1:
+                add("minup", [(list(v[max(0, k - pr.min_up_steps + 1):k + 1]) + [u[k]],
+                               [1.0] * (k + 1 - max(0, k - pr.min_up_steps + 1)) + [-1.0])
+                              for k in k_], -inf, 0.0)
+            if pr.min_down_steps > 1:
+                add("mindown", [(list(w[max(0, k - pr.min_down_steps + 1):k + 1]) + [u[k]],
+                                 [1.0] * (k + 1 - max(0, k - pr.min_down_steps + 1)) + [1.0])
+                                for k in k_], -inf, 1.0)
+        h2 = pr.h2
+        if quad:
+            pass
+        elif onoff:
+            ent = [([eta[k], p[k], B["u"][k]], [1.0, -a, -b]) for k in k_
+                   for a, b in zip(h2.slope, h2.icpt, strict=True)]
+            add("h2", ent, -inf, 0.0)
+        else:
+            ent = [([eta[k], p[k]], [1.0, -a]) for k in k_ for a in h2.origin_slope]
+            add("h2", ent, -inf, np.tile(h2.origin_icpt, n))
+        s = B["s"]
+        if pr.storage:
+            K = B["K"]
+            dyn = []
+            for k in k_:
+                cc, vv = [K[k], p[k]], [1.0, dt * pr.g1]
+                if k > 0:
+                    cc.append(K[k - 1])
+                    vv.append(-1.0)
+                if lines:        # aerodynamic power as a variable under the upper lines
+                    cc.append(B["a"][k])
+                    vv.append(-dt)
+                if onoff:
+                    cc.append(B["u"][k])
+                    vv.append(dt * pr.g0)
+                dyn.append((cc, vv))
+            add("dyn", dyn, -inf, 0.0)
+            if lines:
+                ent = [([B["a"][k]] + ([K[k - 1]] if k > 0 else []),
+                        [1.0] + ([-sig] if k > 0 else [])) for k in k_ for sig in pr.aero_slopes]
+                add("aero", ent, -inf, 0.0)
+            add("soft", [([K[k], s[k]], [1.0, 1.0]) for k in k_],
+                min(pr.K_min + pr.ke_reserve, pr.K_max), inf)
+        else:
+            add("soft", [([p[k], s[k]], [1.0, -1.0]) for k in k_], -inf, 0.0)
+        self.A = sp.csc_matrix((vals, (rows, cols)), shape=(len(lo), self.n_var))
+        self.row_lo, self.row_hi = np.array(lo, float), np.array(hi, float)
+        self.col_lo, self.col_hi = np.zeros(self.n_var), np.full(self.n_var, inf)
+        self.col_hi[p] = lim.p_max_pu
+        if pr.storage:
+            self.col_hi[B["K"]] = pr.K_max
+        if "a" in B:
+            self.col_lo[B["a"]] = -inf      # friction may exceed the aerodynamic power
+        self.integrality = np.zeros(self.n_var, dtype=int)
+        if onoff:
+            for nm in ("u", "v", "w"):
+                self.col_hi[B[nm]] = 1.0
+                if pr.on_off == "binary":
+                    self.integrality[B[nm]] = 1
+        self.q = np.zeros(self.n_var)
+        diag = np.zeros(self.n_var)
+        if quad:
+            alpha, beta = pr.h2_quad
+            self.q[p] = -dt * alpha
+            diag[p] = dt * beta
+        else:
+            self.q[eta] = -dt
+        if onoff:
+            self.q[B["v"]] = pr.start_cost
+        self.q[s] = pr.slack_penalty * (1.0 if pr.storage else dt)
+        diag[s] = pr.slack_quadratic * (1.0 if pr.storage else dt)
+        if pr.storage and pr.ke_weight > 0:
+            diag[B["K"]] = pr.ke_weight * dt
+        if pr.pitch_weight > 0:
+            # pitch_cost sum_k c_k (problem module docstring), telescoped: the curtailed energy
+            # falls with every unit converted (p, u) and with the energy stored at the end (K_n)
+            cw = pr.pitch_cost
+            self.q[p] -= cw * dt * pr.g1
+            if pr.storage:
+                self.q[B["K"][-1]] -= cw
+                if onoff:
+                    self.q[B["u"]] -= cw * dt * pr.g0
+        self.P = sp.diags(diag, format="csc")
+        self.const = 0.0
+        self._col_lo0, self._col_hi0 = self.col_lo.copy(), self.col_hi.copy()
+        self._data, self._v = None, None
+
+    @property
+    def is_qp(self) -> bool:
+        """Whether the objective has a quadratic term."""
+        return self.P.nnz > 0 and float(abs(self.P).max()) > 0.0
+
+    def update(self, p0: float, on0: bool, omega0: float, v_mps, steps_on0: int = 10 ** 9,
+               steps_off0: int = 10 ** 9) -> StageData:
+        """Write the measured state and the forecast into bounds and costs (in place).
+
+        Arguments as :meth:`SchedulingProblem.stage_data`, which computes the data; returns it.
+        """
+        pr, B, R = self.problem, self.blocks, self._rows
+        self._v = np.asarray(v_mps, dtype=float)[:self.n]
+        d = pr.stage_data(p0, on0, omega0, self._v, steps_on0, steps_off0)
+        self.col_lo[:], self.col_hi[:] = self._col_lo0, self._col_hi0
+        if pr.on_off == "none":
+            i = R["ramp0"][0]
+            self.row_lo[i], self.row_hi[i] = d.first_lo, d.first_hi
+        else:
+            self.row_hi[R["up"][0]] = d.up0_rhs
+            self.row_hi[R["down"][0]] = d.down0_rhs
+            self.row_lo[R["logic"][0]] = self.row_hi[R["logic"][0]] = float(d.on0)
+            self.row_hi[R["v_prev"][0]] = 1.0 - float(d.on0)
+            self.row_hi[R["w_prev"][0]] = float(d.on0)
+            self.col_lo[B["u"][:d.n_force_on]] = 1.0
+            self.col_hi[B["u"][:d.n_force_off]] = 0.0
+        if pr.storage:
+            if "aero" in R:
+                m = pr.aero_slopes.size
+                self.row_hi[R["aero"]] = d.dyn_rhs
+                dyn = np.zeros(self.n)
+                dyn[0] = d.K0
+                if pr.on_off == "none":
+                    dyn -= pr.limits.dt_s * pr.g0 * d.u_bar
+                self.row_hi[R["dyn"]] = dyn
+                assert d.dyn_rhs.size == m * self.n
+            else:
+                self.row_hi[R["dyn"]] = d.dyn_rhs
+            if pr.ke_weight > 0:
+                dt = pr.limits.dt_s
+                self.q[B["K"]] = -pr.ke_weight * dt * d.k_star - dt * d.k_lin
+                if pr.pitch_weight > 0:
+                    self.q[B["K"][-1]] -= pr.pitch_cost     # the pitch term of __init__
+                self.const = dt * (0.5 * pr.ke_weight * float(np.sum(d.k_star ** 2))
+                                   + float(np.dot(d.k_lin, d.k_star)))
+        else:
+            self.row_hi[R["soft"]] = d.avail
+        if pr.pitch_weight > 0:
+            self.const = (self.const if pr.storage and pr.ke_weight > 0 else 0.0) + d.pitch_const
+        self._data = d
+        return d
+
+    def curtailed_pu_s(self, x) -> np.ndarray:
+        """Curtailed energy ``c_k`` per step (pu s) of a solution, for the last :meth:`update`.
+
+        The quantity ``pitch_weight`` prices (problem module docstring): with storage
+        ``dt a_max(v_k) - dt d(p_k) - (K_k - K_{k-1})``, without ``dt g1 (P_avail(v_k) - p_k)``.
+        """
+        pr, d, dt = self.problem, self._data, self.problem.limits.dt_s
+        if d is None:
+            raise SchedulerError("curtailed_pu_s needs a previous update()")
+        x = np.asarray(x, dtype=float)
+        p = x[self.blocks["p"]]
+        if not pr.storage:
+            return dt * pr.g1 * (d.avail - p)
+        v = self._v
+        K = x[self.blocks["K"]]
+        u = x[self.blocks["u"]] if "u" in self.blocks else d.u_bar
+        return (dt * pr.table.a_max(v) - dt * (pr.g1 * p + pr.g0 * u)
+                - np.diff(np.r_[d.K0, K]))
+
+    def unpack(self, x, objective: float = float("nan")) -> Plan:
+        """Split a solution vector into a :class:`Plan`."""
+        x = np.asarray(x, dtype=float)
+        def g(nm):
+            return x[self.blocks[nm]].copy() if nm in self.blocks else None
+
+        eta = g("eta")
+        if eta is None:
+            alpha, beta = self.problem.h2_quad
+            pp = g("p")
+            eta = alpha * pp - 0.5 * beta * pp ** 2
+        return Plan(g("p"), eta, g("K"), g("u"), g("v"), g("w"), g("s"), float(objective))
+
+    def objective(self, x) -> float:
+        """Objective value ``1/2 x'Px + q'x + const`` of a solution vector."""
+        x = np.asarray(x, dtype=float)
+        return float(0.5 * x @ (self.P @ x) + self.q @ x + self.const)
+
+    def shifted(self, x) -> np.ndarray:
+        """Warm start for the next step: every block moved one step earlier, last held."""
+        x = np.asarray(x, dtype=float).copy()
+        for idx in self.blocks.values():
+            x[idx[:-1]] = x[idx[1:]]
+        return x
+
+    def shifted_dual(self, y) -> np.ndarray:
+        """Row multipliers moved one step earlier (rows are grouped by kind, step-major)."""
+        y = np.asarray(y, dtype=float).copy()
+        for idx in self._rows.values():
+            c = max(1, round(idx.size / self.n))
+            if idx.size > c:
+                y[idx[:-c]] = y[idx[c:]]
+        return y
