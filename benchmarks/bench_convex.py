@@ -2,7 +2,8 @@
 
 1. One step at N = 300: direct OSQP (scipy.sparse, q/l/u updates, warm start, eps 1e-7,
    polishing) against cvxpy + OSQP on the identical problem (same objective printed), for the
-   default problem (7 upper lines of Cp in the kinetic energy) and the fast one (1 line).
+   default problem (7 upper lines of Cp in the kinetic energy) and the fast one (1 line); and
+   the lean storage-free LP (``AvailableLPScheduler``): HiGHS hot start against cvxpy + OSQP.
 2. Memory over 10 000 steps (tracemalloc current / peak before and after), fast problem, N = 36.
 3. Hydrogen on a seeded 10-minute turbulent wind: greedy, convex, clairvoyant bound.
 
@@ -20,6 +21,7 @@ import numpy as np
 from swse_opt import load_params
 from swse_opt.scheduling import ConvexScheduler, GreedyScheduler, PlantState
 from swse_opt.scheduling.convex import CvxpyModel, OsqpBackend
+from swse_opt.scheduling.fast_lp import AvailableLPScheduler, cvxpy_peer
 from swse_opt.scheduling.problem import SchedulingProblem
 from swse_opt.scheduling.transcription import Transcription
 from swse_opt.wind import stochastic_wind
@@ -82,12 +84,39 @@ def bench_memory(params, steps=10_000):
     return before, after, el / steps
 
 
+def bench_lean_lp(params, v, n=300, solves=60):
+    """Lean storage-free LP at horizon ``n``: HiGHS hot start vs cvxpy+OSQP, timed apart."""
+    import cvxpy as cp
+
+    s = AvailableLPScheduler(params, horizon_s=float(n))
+    r = s.limits.ramp_step_pu
+    caps = [s.caps(v[k:k + n]) for k in range(solves)]
+    t_h, f_h, p0 = [], [], 0.3
+    for c in caps:
+        t0 = time.perf_counter()
+        x, _, f = s.lp.solve(c, p0)
+        t_h.append(time.perf_counter() - t0)
+        f_h.append(f)
+        p0 = max(float(x[0]), p0 - r)
+    prob, _, cap, hi0 = cvxpy_peer(n, r, s.lp.c)
+    t_c, f_c, p0 = [], [], 0.3
+    for c in caps:
+        cap.value, hi0.value = c, min(c[0], p0 + r)
+        t0 = time.perf_counter()
+        prob.solve(solver=cp.OSQP, eps_abs=1e-7, eps_rel=1e-7, max_iter=200000)
+        t_c.append(time.perf_counter() - t0)
+        f_c.append(prob.value)
+        p0 = max(float(prob.variables()[0].value[0]), p0 - r)
+    rel = float(np.max(np.abs(np.array(f_h) - np.array(f_c)) / np.abs(np.array(f_h))))
+    return _median_ms(t_h[1:]), _median_ms(t_c[1:]), f_h[-1], f_c[-1], rel
+
+
 def bench_hydrogen(params, seed=7, mean=10.0):
     w = stochastic_wind(duration_s=600, mean_mps=mean, seed=seed)
     v = w.at(np.arange(600.0))
     rows = []
-    for sched in (GreedyScheduler(params), ConvexScheduler(params, aero_lines=0),
-                  ConvexScheduler(params)):
+    for sched in (GreedyScheduler(params), AvailableLPScheduler(params),
+                  ConvexScheduler(params, aero_lines=0), ConvexScheduler(params)):
         t0 = time.perf_counter()
         r = sched.run(v)
         t = r.totals
@@ -110,6 +139,9 @@ def main(argv=None):
         md, mc, fd, fc, rel = bench_step(p, v, 300, lines, 10 if a.quick else 40)
         print(f"   {label:26s} {md:12.3f} {mc:11.3f} {mc / md:6.1f} "
               f"{fd:14.8f} / {fc:.8f}  (max rel diff {rel:.1e})")
+    md, mc, fd, fc, rel = bench_lean_lp(p, v, 300, 20 if a.quick else 60)
+    print(f"   {'lean LP, no storage':26s} {md:12.3f} {mc:11.3f} {mc / md:6.1f} "
+          f"{fd:14.8f} / {fc:.8f}  (max rel diff {rel:.1e}; direct = HiGHS hot start)")
     steps = 1000 if a.quick else 10_000
     before, after, per = bench_memory(p, steps)
     print(f"2) memory over {steps} steps (fast problem, N = 36, {per * 1e3:.3f} ms/step): "

@@ -51,7 +51,7 @@ __all__ = ["PlantState", "Projection", "Scheduler", "Setpoint", "check_forecast"
            "PlantSample", "ScheduleResult", "SchedulingPlant", "ScheduleTotals", "curtail_pitch",
            "kinetic_energy_J", "kinetic_energy_pu_s", "rotor_dynamics", "rotor_step", "Limits",
            "SchedulingProblem", "Transcription", "availability_table", "hydrogen_map",
-           "limits_from_params", "ConvexScheduler", "MILPScheduler", "clairvoyant_bound",
+           "limits_from_params", "ConvexScheduler", "AvailableLPScheduler", "MILPScheduler", "clairvoyant_bound",
            "envelope_schedule", "BoundResult"]
 
 
@@ -59,6 +59,9 @@ def __getattr__(name):
     if name == "ConvexScheduler":
         from .convex import ConvexScheduler
         return ConvexScheduler
+    if name == "AvailableLPScheduler":
+        from .fast_lp import AvailableLPScheduler
+        return AvailableLPScheduler
     if name == "MILPScheduler":
         from .milp import MILPScheduler
         return MILPScheduler

@@ -13,7 +13,7 @@ from ..errors import SchedulerError
 
 __all__ = ["add_schedule_parser", "cmd_schedule", "schedule", "make_scheduler", "summary_lines"]
 
-METHODS = ("greedy", "greedy-paper", "convex", "milp", "nmpc")
+METHODS = ("greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc")
 
 
 def add_schedule_parser(subparsers) -> argparse.ArgumentParser:
@@ -50,6 +50,10 @@ def make_scheduler(method: str, params, dt_s: float = 1.0, horizon_s: float | No
         from .convex import ConvexScheduler
 
         return ConvexScheduler(params, dt_s, horizon_s)
+    if method == "convex-lp":
+        from .fast_lp import AvailableLPScheduler
+
+        return AvailableLPScheduler(params, dt_s, horizon_s)
     if method == "milp":
         from .milp import MILPScheduler
 
@@ -88,7 +92,7 @@ def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", hor
         Paper case number or scenario name/file (its wind and default duration).
     wind : str, path or WindSeries, optional
         Wind CSV (``t_s, v_mps``) or series; exactly one of ``case`` and ``wind``.
-    method : {"greedy", "greedy-paper", "convex", "milp", "nmpc"}
+    method : {"greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc"}
     horizon_s, dt_s : float
         Look-ahead and step (s).
     forecast : {"perfect", "persistence"}
