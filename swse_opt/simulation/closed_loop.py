@@ -96,9 +96,11 @@ def control_model(p: SystemParams) -> Component:
 
     # --- MSC: ramp-limited MPPT (N) or droop (E), first-order closed power loop
     delta = ramp_limit_pu_s(p)
-    target = (1 - mode_e) * p_mppt + mode_e * p_dfig
-    err = target - p_rl
-    dp_rl = ramp_on * delta * ca.tanh(err / (delta * TAU_RAMP)) + (1 - ramp_on) * err / TAU_RAMP
+    # N-mode: the MPPT power through the eq. (8) rate limiter; E-mode: the limiter state follows
+    # the DFIG power freely, so a return to N-mode starts from the power actually delivered
+    err = p_mppt - p_rl
+    dp_n = ramp_on * delta * ca.tanh(err / (delta * TAU_RAMP)) + (1 - ramp_on) * err / TAU_RAMP
+    dp_rl = (1 - mode_e) * dp_n + mode_e * (p_dfig - p_rl) / TAU_RAMP
     p_droop = droop_power_pu(u_ac, p, p_ref_ael * ael_on)
     p_ref = dfig_on * _clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0, p.turbine.P_track_max)
     dp_dfig = (p_ref - p_dfig) / p.dfig.tau_P
