@@ -52,21 +52,13 @@ class InTheLoopResult:
         """Hydrogen (kg), electrolyzer starts/stops, changes of the scheduler's mode (N =
         tracking the MPPT power, E = curtailing / ramp-held / off), U_ac range (pu), limits
         reached, trips, fallbacks and the scheduler's solve time (median, p95, ms)."""
-        s = self.simulation.summary()
-        ev = self.simulation.events
         times = np.array([sp.solve_time_s for sp in self.setpoints]) * 1e3
-        return {"method": self.scheduler, "h2_kg": s["h2_kg"],
-                "ael_starts": sum(e.kind == "ael_on" for e in ev),
-                "ael_stops": sum(e.kind == "ael_off" for e in ev),
-                "mode_changes": sum(a.mode != b.mode for a, b in
-                                    zip(self.setpoints[:-1], self.setpoints[1:], strict=True)),
-                "u_ac_min_pu": s["u_ac_min_pu"],
-                "u_ac_max_pu": s["u_ac_max_pu"],
-                "limits": ",".join(sorted({e.detail for e in ev if e.kind == "limit"})),
-                "tripped": s["tripped"],
-                "fallbacks": sum(sp.status not in ("optimal", "soft") for sp in self.setpoints),
-                "solve_ms_median": float(np.median(times)) if times.size else float("nan"),
-                "solve_ms_p95": float(np.percentile(times, 95)) if times.size else float("nan")}
+        modes = sum(a.mode != b.mode for a, b in
+                    zip(self.setpoints[:-1], self.setpoints[1:], strict=True))
+        return _plant_summary(self.scheduler, self.simulation, modes,
+                              fallbacks=sum(sp.status not in ("optimal", "soft")
+                                            for sp in self.setpoints),
+                              solve_ms=times)
 
     def setpoints_to_pandas(self):
         """Setpoints as a DataFrame (``t_s`` plus the :class:`Setpoint` fields)."""
@@ -75,6 +67,21 @@ class InTheLoopResult:
         rows = [{"t_s": t, **vars(sp)} for t, sp in zip(self.t_setpoint_s, self.setpoints,
                                                         strict=True)]
         return pd.DataFrame(rows)
+
+
+def _plant_summary(method: str, sim: SimulationResult, mode_changes: int, fallbacks: int = 0,
+                   solve_ms=()) -> dict:
+    """One comparison row: what the simulated plant did plus the scheduler's bookkeeping."""
+    s = sim.summary()
+    solve_ms = np.asarray(solve_ms, float)
+    return {"method": method, "h2_kg": s["h2_kg"], "ael_starts": len(sim.events_of("ael_on")),
+            "ael_stops": len(sim.events_of("ael_off")), "mode_changes": int(mode_changes),
+            "u_ac_min_pu": s["u_ac_min_pu"], "u_ac_max_pu": s["u_ac_max_pu"],
+            "limits": ",".join(sorted({e.detail for e in sim.events_of("limit")})),
+            "tripped": s["tripped"], "fallbacks": int(fallbacks),
+            "solve_ms_median": float(np.median(solve_ms)) if solve_ms.size else float("nan"),
+            "solve_ms_p95": float(np.percentile(solve_ms, 95)) if solve_ms.size
+            else float("nan")}
 
 
 def _forecast(kind, v_sched: np.ndarray, j: int, n: int) -> np.ndarray:
@@ -174,14 +181,7 @@ def compare_in_the_loop(params: SystemParams | str, wind, schedulers, t_end=None
     sc = Scenario(name="paper-logic", description="built-in N/E logic", params=p.name,
                   t_end=t_end, ramp_limit=True, mode_switching=True, wind=wind)
     base = simulate(p, sc, stepper=st)
-    s = base.summary()
-    rows = [{"method": "paper N/E logic", "h2_kg": s["h2_kg"],
-             "ael_starts": len(base.events_of("ael_on")),
-             "ael_stops": len(base.events_of("ael_off")), "mode_changes": s["mode_changes"],
-             "u_ac_min_pu": s["u_ac_min_pu"], "u_ac_max_pu": s["u_ac_max_pu"],
-             "limits": ",".join(sorted({e.detail for e in base.events_of("limit")})),
-             "tripped": s["tripped"], "fallbacks": 0, "solve_ms_median": float("nan"),
-             "solve_ms_p95": float("nan")}]
+    rows = [_plant_summary("paper N/E logic", base, len(base.events_of("mode")))]
     for sched in schedulers:
         rows.append(run_in_the_loop(p, wind, sched, t_end, forecast, stepper=st).summary())
     return pd.DataFrame(rows)
