@@ -1,7 +1,8 @@
 """Benchmark of the convex rolling-horizon scheduler (runs in well under 2 minutes).
 
-1. One step at N = 300: direct OSQP (scipy.sparse, q/l/u updates, warm start, eps 1e-7,
-   polishing) against cvxpy + OSQP on the identical problem (same objective printed), for the
+1. One step at N = 300: the banded interior point (default backend, tol 1e-9) and direct OSQP
+   (scipy.sparse, q/l/u updates, warm start, eps 1e-7, polishing) against cvxpy + OSQP on the
+   identical problem (same objective printed; ratio = cvxpy / IPM), for the
    default problem (7 upper lines of Cp in the kinetic energy) and the fast one (1 line); and
    the lean storage-free LP (``AvailableLPScheduler``): HiGHS hot start against cvxpy + OSQP.
 2. Memory over 10 000 steps (tracemalloc current / peak before and after), fast problem, N = 36.
@@ -22,6 +23,7 @@ from swse_opt import load_params
 from swse_opt.scheduling import ConvexScheduler, GreedyScheduler, PlantState
 from swse_opt.scheduling.convex import CvxpyModel, OsqpBackend
 from swse_opt.scheduling.fast_lp import AvailableLPScheduler, cvxpy_peer
+from swse_opt.scheduling.ipm import IpmBackend
 from swse_opt.scheduling.problem import SchedulingProblem
 from swse_opt.scheduling.transcription import Transcription
 from swse_opt.wind import stochastic_wind
@@ -31,19 +33,27 @@ def _median_ms(ts):
     return 1e3 * float(np.median(ts))
 
 
-def bench_step(params, v, n=300, aero_lines=7, solves=40):
-    """Median solve time of the direct OSQP backend and cvxpy+OSQP at horizon ``n``."""
+def bench_step(params, v, n=300, aero_lines=7, solves=40, line_steps=0):
+    """Median solve time of the IPM and direct OSQP backends and of cvxpy+OSQP at horizon ``n``.
+
+    Returns ``(ipm ms, osqp ms, cvxpy ms, ipm objective, cvxpy objective, max rel diff)``.
+    """
     pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic",
-                                       aero_lines=aero_lines, slack_penalty=50.0)
+                                       aero_lines=aero_lines, slack_penalty=50.0,
+                                       aero_line_steps=line_steps)
     tr = Transcription(pr, n)
+    ipm = IpmBackend(tr)
     direct = OsqpBackend(tr, eps=1e-7)
     peer = CvxpyModel(pr, n, solver="OSQP", eps=1e-7)
-    t_d, t_c, f_d, f_c = [], [], [], []
+    t_i, t_d, t_c, f_d, f_c = [], [], [], [], []
     p0 = 0.3
     for k in range(solves):
         d = tr.update(p0, True, 0.95, v[k:k + n])
         t0 = time.perf_counter()
-        x, st, f = direct.solve()
+        x, st, f = ipm.solve()
+        t_i.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        direct.solve()
         t_d.append(time.perf_counter() - t0)
         peer.set_data(d)
         t0 = time.perf_counter()
@@ -54,7 +64,7 @@ def bench_step(params, v, n=300, aero_lines=7, solves=40):
         if st == "optimal":
             p0 = float(np.clip(x[0], 0.1, 0.8))
     rel = np.nanmax(np.abs(np.array(f_d) - np.array(f_c)) / np.abs(np.array(f_c)))
-    return _median_ms(t_d[1:]), _median_ms(t_c[1:]), f_d[-1], f_c[-1], rel
+    return _median_ms(t_i[1:]), _median_ms(t_d[1:]), _median_ms(t_c[1:]), f_d[-1], f_c[-1], rel
 
 
 def bench_memory(params, steps=10_000):
@@ -133,14 +143,15 @@ def main(argv=None):
     p = load_params("paper-1p5mw")
     v = stochastic_wind(duration_s=1200, dt_s=1.0, mean_mps=9.0, seed=3).at(np.arange(1200.0))
     print("1) one convex step at N = 300 (median over solves, ms)")
-    print(f"   {'problem':26s} {'OSQP direct':>12s} {'cvxpy+OSQP':>11s} {'ratio':>6s} "
-          f"{'objective (direct / cvxpy)':>30s}")
-    for label, lines in (("default (7 Cp lines)", 7), ("fast (1 line)", 0)):
-        md, mc, fd, fc, rel = bench_step(p, v, 300, lines, 10 if a.quick else 40)
-        print(f"   {label:26s} {md:12.3f} {mc:11.3f} {mc / md:6.1f} "
+    print(f"   {'problem':30s} {'IPM':>7s} {'OSQP direct':>12s} {'cvxpy+OSQP':>11s} "
+          f"{'ratio':>6s} {'objective (IPM / cvxpy)':>28s}")
+    for label, lines, ls in (("default (7 Cp lines)", 7, 0), ("7 lines over the first 60 s", 7, 60),
+                             ("fast (1 line)", 0, 0)):
+        mi, md, mc, fd, fc, rel = bench_step(p, v, 300, lines, 10 if a.quick else 40, ls)
+        print(f"   {label:30s} {mi:7.3f} {md:12.3f} {mc:11.3f} {mc / mi:6.1f} "
               f"{fd:14.8f} / {fc:.8f}  (max rel diff {rel:.1e})")
     md, mc, fd, fc, rel = bench_lean_lp(p, v, 300, 20 if a.quick else 60)
-    print(f"   {'lean LP, no storage':26s} {md:12.3f} {mc:11.3f} {mc / md:6.1f} "
+    print(f"   {'lean LP, no storage':30s} {'':7s} {md:12.3f} {mc:11.3f} {mc / md:6.1f} "
           f"{fd:14.8f} / {fc:.8f}  (max rel diff {rel:.1e}; direct = HiGHS hot start)")
     steps = 1000 if a.quick else 10_000
     before, after, per = bench_memory(p, steps)

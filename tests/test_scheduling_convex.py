@@ -73,9 +73,10 @@ def test_lp_form_highs_against_cvxpy_highs(params, wind9):
 def test_backends_give_the_same_schedule(params, wind9):
     v = wind9[:80]
     runs = {b: ConvexScheduler(params, backend=b, horizon_s=30.0).run(v, bound=False)
-            for b in ("osqp", "cvxpy")}
+            for b in ("ipm", "osqp", "cvxpy")}
     h = {b: r.totals.h2_kg for b, r in runs.items()}
     assert h["osqp"] == pytest.approx(h["cvxpy"], rel=1e-6)
+    assert h["ipm"] == pytest.approx(h["cvxpy"], rel=1e-6)
 
 
 def _collapse():
@@ -111,10 +112,11 @@ def test_persistence_forecast_reports_instead_of_failing(params):
 
 
 def test_built_once_updated_in_place(params, wind9):
-    s = ConvexScheduler(params, horizon_s=30.0)
-    solver, A = s.backend.s, s.transcription.A
-    s.run(wind9[:20], bound=False)
-    assert s.backend.s is solver and s.transcription.A is A
+    for backend, attr in (("osqp", "s"), ("ipm", "G")):
+        s = ConvexScheduler(params, horizon_s=30.0, backend=backend)
+        solver, A = getattr(s.backend, attr), s.transcription.A
+        s.run(wind9[:20], bound=False)
+        assert getattr(s.backend, attr) is solver and s.transcription.A is A
 
 
 def test_extra_constraint_hook(params, wind9):

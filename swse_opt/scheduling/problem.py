@@ -354,6 +354,7 @@ class SchedulingProblem:
                                     compare=False)
     aero_icpt: np.ndarray | None = field(default=None, repr=False, compare=False)
     pitch_weight: float = 0.0
+    aero_line_steps: int = 0
 
     def aero_rhs(self, v_mps) -> np.ndarray:
         """Intercepts ``b_j(v)`` of the aerodynamic upper lines (pu), shape (len(v), m)."""
@@ -382,8 +383,8 @@ class SchedulingProblem:
                     h2_segments: int = 8, slack_penalty: float = 1e3,
                     h2_model: str = "pwl", slack_quadratic: float = 0.0,
                     aero_lines: int = 0, ke_reserve_pu_s: float = 0.0,
-                    limits: Limits | None = None, pitch_weight: float = 0.0
-                    ) -> SchedulingProblem:
+                    limits: Limits | None = None, pitch_weight: float = 0.0,
+                    aero_line_steps: int = 0) -> SchedulingProblem:
         """Declare the problem for a parameter set at step ``dt_s`` (s).
 
         ``ke_weight=None`` derives the weight from the curvature of the aerodynamic power around
@@ -393,10 +394,16 @@ class SchedulingProblem:
         energy at the start of the step, ``A <= sigma_j K + b_j(v)`` with fixed slopes and
         tabulated intercepts (:func:`aero_upper_lines`): the speed-dependence of Cp that the
         constant bound ignores, still with a constant constraint matrix.
+        ``aero_line_steps`` (> 0): the lines bound only the first that many steps of a horizon,
+        later steps the constant maximum (their zero-slope line); 0 (default): every step. The
+        speed dependence of Cp matters for the next moves, hardly for a minute ahead, and the
+        rows dropped that way make the interior-point backend about twice as fast.
         ``pitch_weight`` (kg of hydrogen per pu s of curtailed energy, >= 0; default 0: no
         penalty) prices the energy shed by the pitch (module docstring): a linear cost, so the
         problem stays an LP/QP with the same constraint matrix.
         """
+        if int(aero_line_steps) != aero_line_steps or aero_line_steps < 0:
+            raise SchedulerError(f"aero_line_steps = {aero_line_steps!r} must be an integer >= 0")
         if not (float(pitch_weight) >= 0.0 and math.isfinite(float(pitch_weight))):
             raise SchedulerError(f"pitch_weight = {pitch_weight!r} must be finite and >= 0")
         if on_off not in ("none", "relaxed", "binary"):
@@ -427,7 +434,7 @@ class SchedulingProblem:
                    steps(min_up_s), steps(min_down_s), w, float(slack_penalty), h2_model,
                    quadratic_h2_fit(h2, lim), float(slack_quadratic), float(ke_reserve_pu_s),
                    float(np.mean(h2.slope)) if w > 0 else 0.0, slopes, icpt,
-                   float(pitch_weight))
+                   float(pitch_weight), int(aero_line_steps))
 
     @property
     def start_cost(self) -> float:
@@ -476,6 +483,11 @@ class SchedulingProblem:
         if self.storage and self.aero_slopes.size > 1:
             # rows a_k - sigma_j K_{k-1} <= b_j(v_k); K_0 is data in the first step
             dyn = self.aero_rhs(v)                                        # (n, m)
+            if 0 < self.aero_line_steps < v.size:
+                tail = slice(self.aero_line_steps, None)
+                j0 = int(np.argmin(np.abs(self.aero_slopes)))              # the zero slope
+                dyn[tail] = np.inf
+                dyn[tail, j0] = self.table.a_max(v[tail])
             dyn[0] += self.aero_slopes * K0
             dyn = dyn.ravel()
         elif self.storage:

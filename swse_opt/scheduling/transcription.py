@@ -70,7 +70,6 @@ class Transcription:
         quad = pr.h2_model == "quadratic"
         lines = pr.storage and pr.aero_slopes.size > 1
         names = ["p"] + ([] if quad else ["eta"]) + (["K"] if pr.storage else [])
-        names += ["a"] if lines else []
         names += ["u", "v", "w"] if onoff else []
         names.append("s")
         self.blocks = {nm: np.arange(i * n, (i + 1) * n) for i, nm in enumerate(names)}
@@ -140,24 +139,22 @@ class Transcription:
         s = B["s"]
         if pr.storage:
             K = B["K"]
+            # K_k <= K_{k-1} + dt (a_k - g1 p_k - g0 u_k), a_k the net aerodynamic power; with
+            # upper lines a_k <= sigma_j K_{k-1} + b_j(v_k) substituted, one row per line
+            # (step-major): K_k - (1 + dt sigma_j) K_{k-1} + dt g1 p_k (+ dt g0 u_k) <= rhs
+            sig = pr.aero_slopes if lines else np.zeros(1)
             dyn = []
             for k in k_:
-                cc, vv = [K[k], p[k]], [1.0, dt * pr.g1]
-                if k > 0:
-                    cc.append(K[k - 1])
-                    vv.append(-1.0)
-                if lines:        # aerodynamic power as a variable under the upper lines
-                    cc.append(B["a"][k])
-                    vv.append(-dt)
-                if onoff:
-                    cc.append(B["u"][k])
-                    vv.append(dt * pr.g0)
-                dyn.append((cc, vv))
+                for sg in sig:
+                    cc, vv = [K[k], p[k]], [1.0, dt * pr.g1]
+                    if k > 0:
+                        cc.append(K[k - 1])
+                        vv.append(-(1.0 + dt * sg))
+                    if onoff:
+                        cc.append(B["u"][k])
+                        vv.append(dt * pr.g0)
+                    dyn.append((cc, vv))
             add("dyn", dyn, -inf, 0.0)
-            if lines:
-                ent = [([B["a"][k]] + ([K[k - 1]] if k > 0 else []),
-                        [1.0] + ([-sig] if k > 0 else [])) for k in k_ for sig in pr.aero_slopes]
-                add("aero", ent, -inf, 0.0)
             add("soft", [([K[k], s[k]], [1.0, 1.0]) for k in k_],
                 min(pr.K_min + pr.ke_reserve, pr.K_max), inf)
         else:
@@ -168,8 +165,6 @@ class Transcription:
         self.col_hi[p] = lim.p_max_pu
         if pr.storage:
             self.col_hi[B["K"]] = pr.K_max
-        if "a" in B:
-            self.col_lo[B["a"]] = -inf      # friction may exceed the aerodynamic power
         self.integrality = np.zeros(self.n_var, dtype=int)
         if onoff:
             for nm in ("u", "v", "w"):
@@ -231,15 +226,13 @@ class Transcription:
             self.col_lo[B["u"][:d.n_force_on]] = 1.0
             self.col_hi[B["u"][:d.n_force_off]] = 0.0
         if pr.storage:
-            if "aero" in R:
-                m = pr.aero_slopes.size
-                self.row_hi[R["aero"]] = d.dyn_rhs
-                dyn = np.zeros(self.n)
-                dyn[0] = d.K0
+            if pr.aero_slopes.size > 1:
+                dt = pr.limits.dt_s
+                rhs = dt * d.dyn_rhs.reshape(self.n, -1)      # dt (b_j(v_k) + [k=0] sigma_j K0)
+                rhs[0] += d.K0
                 if pr.on_off == "none":
-                    dyn -= pr.limits.dt_s * pr.g0 * d.u_bar
-                self.row_hi[R["dyn"]] = dyn
-                assert d.dyn_rhs.size == m * self.n
+                    rhs -= dt * pr.g0 * d.u_bar[:, None]
+                self.row_hi[R["dyn"]] = rhs.ravel()
             else:
                 self.row_hi[R["dyn"]] = d.dyn_rhs
             if pr.ke_weight > 0:

@@ -1,0 +1,452 @@
+"""A banded interior-point QP solver for the scheduling transcription (numba-compiled).
+
+The rolling-horizon problem of :mod:`.transcription` is a QP with a diagonal Hessian whose
+constraints couple only neighbouring steps: ordered step by step, the Newton matrix
+``P + G' diag(lambda / z) G`` of an interior-point method is *banded* (half-bandwidth 7 for the
+default problem). :func:`solve_banded_qp` runs Mehrotra's predictor-corrector on
+
+    minimise 1/2 x' diag(P) x + q' x   subject to   G x <= h
+
+with a banded Cholesky factorisation per iteration (``O(N kd^2)``, about 10 us at N = 300), in
+one call into compiled code. Rows with ``h_i = +inf`` are absent for that solve (their
+multipliers are 0), so one ``G`` serves every forecast. :class:`IpmBackend` puts a
+:class:`~.transcription.Transcription` (``l <= A x <= u``, bounds) into that form once, reorders
+the variables by step and warm-starts from the previous solution shifted by one step.
+
+This is the structure HPIPM exploits with its Riccati recursion; through CasADi's ``conic``
+interface that solver took 11 ms here (1.7 ms of fixed overhead, 0.45 ms per iteration), and
+CasADi's generic ``ipqp`` 20 ms, so the few dozen lines below are compiled with numba instead.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import SchedulerError
+
+__all__ = ["solve_banded_qp", "IpmBackend", "band_width"]
+
+try:  # numba is a dependency; the fallback keeps the module importable for docs builds
+    import numba as _nb
+
+    def _jit(f):
+        return _nb.njit(cache=True, fastmath=True, nogil=True)(f)
+except ImportError:  # pragma: no cover - exercised only without numba
+    _nb = None
+
+    def _jit(f):
+        return f
+
+
+STATUS = {0: "optimal", 1: "max-iterations", 2: "not positive definite", 3: "step collapsed"}
+"""Status codes of :func:`solve_banded_qp`."""
+
+
+@_jit
+def _assemble(ab, pdiag, reg, indptr, indices, data, w, active, wb):
+    """Lower band of ``diag(P) + reg I + diag(wb) + G' diag(w) G`` into ``ab`` (row j holds
+    column j's band: ``ab[j, d] = M[j + d, j]``)."""
+    n, kd1 = ab.shape
+    for j in range(n):
+        ab[j, 0] = pdiag[j] + reg + wb[j]
+        for d in range(1, kd1):
+            ab[j, d] = 0.0
+    for i in range(indptr.size - 1):
+        if not active[i]:
+            continue
+        wi = w[i]
+        for a in range(indptr[i], indptr[i + 1]):
+            ca, va = indices[a], wi * data[a]
+            for b in range(indptr[i], a + 1):       # indices sorted: cb <= ca
+                ab[indices[b], ca - indices[b]] += va * data[b]
+
+
+@_jit
+def _cholesky(ab):
+    """In-place banded Cholesky (lower, storage of :func:`_assemble`); False if not PD."""
+    n, kd1 = ab.shape
+    kd = kd1 - 1
+    for j in range(n):
+        s = ab[j, 0]
+        for k in range(max(0, j - kd), j):
+            s -= ab[k, j - k] * ab[k, j - k]
+        if not s > 0.0:
+            return False
+        ljj = math.sqrt(s)
+        ab[j, 0] = ljj
+        for i in range(j + 1, min(n, j + kd1)):
+            t = ab[j, i - j]
+            for k in range(max(0, i - kd), j):
+                t -= ab[k, i - k] * ab[k, j - k]
+            ab[j, i - j] = t / ljj
+    return True
+
+
+@_jit
+def _chol_solve(ab, b):
+    """Solve ``L L' x = b`` in place with the factor of :func:`_cholesky`."""
+    n, kd1 = ab.shape
+    kd = kd1 - 1
+    for j in range(n):
+        t = b[j]
+        for k in range(max(0, j - kd), j):
+            t -= ab[k, j - k] * b[k]
+        b[j] = t / ab[j, 0]
+    for j in range(n - 1, -1, -1):
+        t = b[j]
+        for i in range(j + 1, min(n, j + kd1)):
+            t -= ab[j, i - j] * b[i]
+        b[j] = t / ab[j, 0]
+
+
+@_jit
+def _gx(indptr, indices, data, x, active, out):
+    for i in range(indptr.size - 1):
+        s = 0.0
+        if active[i]:
+            for a in range(indptr[i], indptr[i + 1]):
+                s += data[a] * x[indices[a]]
+        out[i] = s
+
+
+@_jit
+def _gtv(indptr, indices, data, v, active, out):
+    for j in range(out.size):
+        out[j] = 0.0
+    for i in range(indptr.size - 1):
+        if active[i]:
+            vi = v[i]
+            for a in range(indptr[i], indptr[i + 1]):
+                out[indices[a]] += data[a] * vi
+
+
+@_jit
+def _residuals(indptr, indices, data, pdiag, q, h, x, z, lam, act, sgn, hb, zb, lb, actb,
+               rd, rp, rpb):
+    """Dual residual ``rd``, primal residuals ``rp`` (rows) and ``rpb`` (box); returns
+    ``(complementarity sum, max |rd|, max |rp|)``."""
+    _gtv(indptr, indices, data, lam, act, rd)
+    _gx(indptr, indices, data, x, act, rp)
+    mu, e_d, e_p = 0.0, 0.0, 0.0
+    for j in range(q.size):
+        rd[j] += pdiag[j] * x[j] + q[j]
+    for i in range(h.size):
+        if act[i]:
+            rp[i] += z[i] - h[i]
+            mu += z[i] * lam[i]
+            e_p = max(e_p, abs(rp[i]))
+        else:
+            rp[i] = 0.0
+    for k in range(hb.size):           # box rows: sgn_k x_{k mod n} + zb_k = hb_k
+        j = k % q.size
+        if actb[k]:
+            rd[j] += sgn[k] * lb[k]
+            rpb[k] = sgn[k] * x[j] + zb[k] - hb[k]
+            mu += zb[k] * lb[k]
+            e_p = max(e_p, abs(rpb[k]))
+        else:
+            rpb[k] = 0.0
+    for j in range(q.size):
+        e_d = max(e_d, abs(rd[j]))
+    return mu, e_d, e_p
+
+
+@_jit
+def _direction(ab, indptr, indices, data, act, sgn, rd, rp, rpb, rc, rcb, z, iz, il, w,
+               zb, izb, ilb, wb, dx, dz, dl, dzb, dlb, tmp_m, tmp_n):
+    """Newton direction for the complementarity right-hand sides ``rc`` (rows), ``rcb``
+    (box), with the factor of ``P + G'WG + diag(wb)`` in ``ab``. ``iz, il, izb, ilb`` are the
+    reciprocals of slacks and multipliers, 0 (as are ``w``, ``rc``) on absent rows."""
+    n = dx.size
+    for i in range(z.size):
+        tmp_m[i] = w[i] * rp[i] + rc[i] * iz[i]
+    _gtv(indptr, indices, data, tmp_m, act, tmp_n)
+    for j in range(n):
+        dx[j] = (-rd[j] - tmp_n[j] - (wb[j] * rpb[j] + rcb[j] * izb[j])
+                 + (wb[j + n] * rpb[j + n] + rcb[j + n] * izb[j + n]))
+    _chol_solve(ab, dx)
+    _gx(indptr, indices, data, dx, act, tmp_m)
+    for i in range(z.size):
+        dl[i] = w[i] * (tmp_m[i] + rp[i]) + rc[i] * iz[i]
+        dz[i] = (rc[i] - z[i] * dl[i]) * il[i]
+    for k in range(zb.size):
+        dlb[k] = wb[k] * (sgn[k] * dx[k % n] + rpb[k]) + rcb[k] * izb[k]
+        dzb[k] = (rcb[k] - zb[k] * dlb[k]) * ilb[k]
+
+
+@_jit
+def _max_step(z, dz, lam, dl):
+    """Largest step in (0, 1] keeping ``z, lam >= 0`` (absent rows have ``dz = dl = 0``)."""
+    a = 1.0
+    for i in range(z.size):
+        if dz[i] < 0.0 and a * -dz[i] > z[i]:
+            a = -z[i] / dz[i]
+        if dl[i] < 0.0 and a * -dl[i] > lam[i]:
+            a = -lam[i] / dl[i]
+    return a
+
+
+@_jit
+def _ipm(indptr, indices, data, pdiag, q, h, hb, x, z, lam, zb, lb, kd, tol, max_iter, reg):
+    n, m, nb = q.size, h.size, hb.size
+    sgn = np.empty(nb)
+    for k in range(nb):
+        sgn[k] = 1.0 if k < n else -1.0
+    act = np.zeros(m, dtype=np.bool_)
+    actb = np.zeros(nb, dtype=np.bool_)
+    n_act, qn, hn = 0, 0.0, 0.0
+    for i in range(m):
+        act[i] = h[i] < 1e300
+        if act[i]:
+            n_act += 1
+            hn = max(hn, abs(h[i]))
+        else:
+            z[i], lam[i] = 1.0, 0.0
+    for k in range(nb):
+        actb[k] = hb[k] < 1e300
+        if actb[k]:
+            n_act += 1
+            hn = max(hn, abs(hb[k]))
+        else:
+            zb[k], lb[k] = 1.0, 0.0
+    for j in range(n):
+        qn = max(qn, abs(q[j]))
+    n_act = max(n_act, 1)
+    ab = np.zeros((n, kd + 1))
+    rd, rp, rc, w = np.empty(n), np.empty(m), np.empty(m), np.empty(m)
+    rpb, rcb, wb, wbn = np.empty(nb), np.empty(nb), np.empty(nb), np.empty(n)
+    dxa, dza, dla, dzba, dlba = np.empty(n), np.empty(m), np.empty(m), np.empty(nb), np.empty(nb)
+    dx, dz, dl, dzb, dlb = np.empty(n), np.empty(m), np.empty(m), np.empty(nb), np.empty(nb)
+    tmp_m, tmp_n = np.empty(m), np.empty(n)
+    iz, il, izb, ilb = np.empty(m), np.empty(m), np.empty(nb), np.empty(nb)
+    it, status = 0, 1
+    while True:
+        mu, e_d, e_p = _residuals(indptr, indices, data, pdiag, q, h, x, z, lam, act, sgn, hb,
+                                  zb, lb, actb, rd, rp, rpb)
+        mu /= n_act
+        if e_d <= tol * (1.0 + qn) and e_p <= tol * (1.0 + hn) and mu <= tol:
+            status = 0
+            break
+        if it >= max_iter:
+            break
+        for i in range(m):
+            iz[i] = 1.0 / z[i] if act[i] else 0.0
+            il[i] = 1.0 / lam[i] if act[i] else 0.0
+            w[i] = lam[i] * iz[i]
+        for k in range(nb):
+            izb[k] = 1.0 / zb[k] if actb[k] else 0.0
+            ilb[k] = 1.0 / lb[k] if actb[k] else 0.0
+            wb[k] = lb[k] * izb[k]
+        for j in range(n):
+            wbn[j] = wb[j] + wb[j + n]
+        _assemble(ab, pdiag, reg, indptr, indices, data, w, act, wbn)
+        if not _cholesky(ab):
+            status = 2
+            break
+        for i in range(m):
+            rc[i] = -z[i] * lam[i] if act[i] else 0.0
+        for k in range(nb):
+            rcb[k] = -zb[k] * lb[k] if actb[k] else 0.0
+        _direction(ab, indptr, indices, data, act, sgn, rd, rp, rpb, rc, rcb, z, iz, il, w,
+                   zb, izb, ilb, wb, dxa, dza, dla, dzba, dlba, tmp_m, tmp_n)
+        aa = min(_max_step(z, dza, lam, dla), _max_step(zb, dzba, lb, dlba))
+        mua = 0.0
+        for i in range(m):
+            mua += (z[i] + aa * dza[i]) * (lam[i] + aa * dla[i]) if act[i] else 0.0
+        for k in range(nb):
+            mua += (zb[k] + aa * dzba[k]) * (lb[k] + aa * dlba[k]) if actb[k] else 0.0
+        mua /= n_act
+        sig = min((mua / mu) ** 3, 1.0) if mu > 0 else 0.0
+        for i in range(m):
+            rc[i] = -z[i] * lam[i] + sig * mu - dza[i] * dla[i] if act[i] else 0.0
+        for k in range(nb):
+            rcb[k] = -zb[k] * lb[k] + sig * mu - dzba[k] * dlba[k] if actb[k] else 0.0
+        _direction(ab, indptr, indices, data, act, sgn, rd, rp, rpb, rc, rcb, z, iz, il, w,
+                   zb, izb, ilb, wb, dx, dz, dl, dzb, dlb, tmp_m, tmp_n)
+        a = 0.99 * min(_max_step(z, dz, lam, dl), _max_step(zb, dzb, lb, dlb))
+        if a < 1e-12:
+            status = 3
+            break
+        for j in range(n):
+            x[j] += a * dx[j]
+        for i in range(m):
+            z[i] += a * dz[i]
+            lam[i] += a * dl[i]
+        for k in range(nb):
+            zb[k] += a * dzb[k]
+            lb[k] += a * dlb[k]
+        it += 1
+    return it, status
+
+
+def band_width(G: sp.spmatrix) -> int:
+    """Half-bandwidth ``kd`` of ``G' G``: the largest column spread of a row of ``G``."""
+    G = sp.csr_matrix(G)
+    kd = 0
+    for i in range(G.shape[0]):
+        cols = G.indices[G.indptr[i]:G.indptr[i + 1]]
+        if cols.size:
+            kd = max(kd, int(cols.max() - cols.min()))
+    return kd
+
+
+def solve_banded_qp(G, pdiag, q, h, lo=None, hi=None, x0=None, tol: float = 1e-9,
+                    max_iter: int = 60, reg: float = 1e-10):
+    """Solve ``min 1/2 x' diag(pdiag) x + q' x  s.t.  G x <= h, lo <= x <= hi`` (banded IPM).
+
+    Parameters
+    ----------
+    G : scipy.sparse matrix (m, n)
+        Constraint matrix; its rows should couple nearby columns (small :func:`band_width`).
+    pdiag : array_like (n,)
+        Diagonal of the (positive semi-definite) Hessian.
+    q, h : array_like
+        Linear cost (n,) and right-hand side (m,); ``h_i = +inf`` drops row i for this solve.
+    lo, hi : array_like (n,), optional
+        Variable bounds (default unbounded; infinite entries are absent).
+    x0 : array_like (n,), optional
+        Primal starting point (default 0); slacks start at ``max(h - G x0, 1)``.
+    tol : float
+        Tolerance on the scaled residuals and the complementarity ``z' lam / m``.
+    max_iter : int
+    reg : float
+        Diagonal regularisation of the Newton matrix.
+
+    Returns
+    -------
+    x : numpy.ndarray
+    iterations : int
+    status : str
+        ``"optimal"`` or one of :data:`STATUS`.
+    """
+    G = sp.csr_matrix(G, dtype=float)
+    G.sort_indices()
+    m, n = G.shape
+    h = np.asarray(h, dtype=float)
+    if h.shape != (m,) or np.size(q) != n or np.size(pdiag) != n:
+        raise SchedulerError(f"solve_banded_qp: shapes G {G.shape}, q {np.shape(q)}, "
+                             f"h {h.shape}, pdiag {np.shape(pdiag)} do not match")
+    lo = np.full(n, -np.inf) if lo is None else np.asarray(lo, dtype=float)
+    hi = np.full(n, np.inf) if hi is None else np.asarray(hi, dtype=float)
+    hb = np.r_[hi, -lo]
+    for name, arr in (("h", h), ("bounds", hb)):
+        if np.any(np.isnan(arr)) or np.any(arr == -np.inf):
+            raise SchedulerError(f"solve_banded_qp: {name} must be finite or +inf (absent)")
+    x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
+    z, zb = _slacks(G @ x, h), _slacks(np.r_[x, -x], hb)
+    it, st = _call(G.indptr.astype(np.int64), G.indices.astype(np.int64), G.data,
+                   np.asarray(pdiag, dtype=float), np.asarray(q, dtype=float), h, hb, x, z,
+                   np.ones(m), zb, np.ones(2 * n), band_width(G), tol, max_iter, reg)
+    return x, it, STATUS[st]
+
+
+def _slacks(gx, h, margin: float = 1.0):
+    """Starting slacks ``max(h - g x, margin)`` (1 where the row is absent)."""
+    return np.maximum(np.where(np.isfinite(h), h - gx, 1.0), margin)
+
+
+def _call(*args):
+    with warnings.catch_warnings():
+        # numba reports an unwritable cache directory as a warning; the solve is unaffected
+        warnings.simplefilter("ignore")
+        return _ipm(*args)
+
+
+class IpmBackend:
+    """:func:`solve_banded_qp`'s interior point on a :class:`~.transcription.Transcription`.
+
+    Each side of ``l <= A x <= u`` that is finite when the transcription is built becomes a row
+    of ``G x <= h`` (a side that is ``+-inf`` in a later update, such as a dropped upper line of
+    the aerodynamic power, is absent for that solve); the variable bounds stay bounds. Variables
+    are reordered step by step, which makes the Newton matrix banded. Warm start: the previous
+    solution shifted by one step, slacks and multipliers at least ``warm_margin`` inside.
+
+    Parameters
+    ----------
+    tr : Transcription
+    tol : float
+        Interior-point tolerance (default 1e-9).
+    max_iter : int
+    warm_start : bool
+    warm_margin : float
+    """
+
+    def __init__(self, tr, tol: float = 1e-9, max_iter: int = 60, warm_start: bool = True,
+                 warm_margin: float = 1e-2):
+        if sp.triu(tr.P, 1).nnz:
+            raise SchedulerError("IpmBackend needs a diagonal Hessian")
+        self.tr, self.tol, self.max_iter = tr, float(tol), int(max_iter)
+        self.warm, self.margin = bool(warm_start), float(warm_margin)
+        n = tr.n_var
+        order = np.empty(n, dtype=np.int64)
+        nb = len(tr.blocks)
+        for i, idx in enumerate(tr.blocks.values()):
+            order[np.arange(tr.n) * nb + i] = idx
+        self.order = order                          # new position -> transcription index
+        A = tr.A.tocsr()[:, order]
+        self._up = np.flatnonzero(np.isfinite(tr.row_hi))
+        self._dn = np.flatnonzero(np.isfinite(tr.row_lo))
+        G = sp.vstack([A[self._up], -A[self._dn]], format="csr")
+        G.sort_indices()
+        self.G = G
+        self._ip, self._ix = G.indptr.astype(np.int64), G.indices.astype(np.int64)
+        self.kd = band_width(G)
+        self._pdiag = np.asarray(tr.P.diagonal(), dtype=float)[order]
+        self._prev = None
+        self.iterations = 0
+
+    def reset(self) -> None:
+        """Drop the warm start."""
+        self._prev = None
+
+    def _shift_duals(self, lam, lamb):
+        """Multipliers moved one step earlier (rows by kind, bounds by step)."""
+        tr, tr_rows = self.tr, self.tr.A.shape[0]
+        out = []
+        k = 0
+        for idx in (self._up, self._dn):
+            full = np.zeros(tr_rows)
+            full[idx] = lam[k:k + idx.size]
+            out.append(tr.shifted_dual(full)[idx])
+            k += idx.size
+        nb, n = len(tr.blocks), tr.n_var
+        lb = lamb.reshape(2, n).copy()
+        lb[:, :-nb] = lb[:, nb:]
+        return np.concatenate(out), lb.ravel()
+
+    def _rhs(self):
+        tr, o = self.tr, self.order
+        h = np.r_[tr.row_hi[self._up], -tr.row_lo[self._dn]]
+        return h, np.r_[tr.col_hi[o], -tr.col_lo[o]]
+
+    def solve(self):
+        """Solve with the transcription's current data; returns ``(x, status, objective)``."""
+        tr = self.tr
+        h, hb = self._rhs()
+        q = tr.q[self.order]
+        if self.warm and self._prev is not None:
+            xp, lam, lamb = self._prev
+            xs = np.empty_like(xp)
+            xs[self.order] = xp
+            x = tr.shifted(xs)[self.order]
+            z, zb = _slacks(self.G @ x, h, self.margin), _slacks(np.r_[x, -x], hb, self.margin)
+            lam, lamb = self._shift_duals(lam, lamb)
+            lam, lamb = np.maximum(lam, self.margin), np.maximum(lamb, self.margin)
+        else:
+            x = np.zeros(tr.n_var)
+            z, zb = _slacks(self.G @ x, h), _slacks(np.r_[x, -x], hb)
+            lam, lamb = np.ones(h.size), np.ones(hb.size)
+        it, st = _call(self._ip, self._ix, self.G.data, self._pdiag, q, h, hb, x, z, lam, zb,
+                       lamb, self.kd, self.tol, self.max_iter, 1e-10)
+        self.iterations = int(it)
+        out = np.empty_like(x)
+        out[self.order] = x
+        if st != 0:
+            self._prev = None
+            return out, f"IPM: {STATUS[st]} after {it} iterations", float("nan")
+        self._prev = (x.copy(), lam.copy(), lamb.copy())
+        return out, "optimal", tr.objective(out)
