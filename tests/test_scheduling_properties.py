@@ -58,16 +58,18 @@ def test_every_setpoint_within_ramp_range_and_balance(case):
 @SETTINGS
 @given(cases(v_lo=8.0))
 def test_bound_dominates_and_convex_matches_greedy(case):
-    """Bound >= every causal scheduler. Perfect-forecast convex >= greedy *up to 1 %*, on winds
-    of 8-15 m/s: the convex model (steady availability, upper lines of Cp in the kinetic
-    energy, no on/off) is not the plant, so it does not dominate greedy on every series (in
-    random trials about 1 in 6 series lost, by at most 0.5 %; on the seeded 10-minute
-    turbulent winds of test_scheduling_convex it wins outright). Near P_min (lower winds) the
-    on/off relaxation loses more, see test_near_minimum_load_the_relaxation_can_lose_to_greedy."""
+    """Bound >= every causal scheduler. Perfect-forecast convex >= greedy *up to 0.1 %*, on
+    winds of 8-15 m/s: the convex model (steady availability, upper lines of Cp in the kinetic
+    energy, no on/off) is not the plant, so it does not dominate greedy on every series: with
+    the exact interior-point backend 10 of 40 random series lost, by at most 0.0075 % (series on
+    which both follow the same cap); with OSQP at 1e-7 the losses reached 0.5 %. On the seeded
+    10-minute turbulent winds of test_scheduling_convex it wins outright. Near P_min (lower
+    winds) the on/off relaxation loses more, see
+    test_near_minimum_load_the_relaxation_can_lose_to_greedy."""
     params, v = case
     g = GreedyScheduler(params).run(v)
     c = _convex(params).run(v, bound=False)
     bound = g.bound.h2_kg
     assert bound >= g.totals.h2_kg
     assert bound >= c.totals.h2_kg
-    assert c.totals.h2_kg >= 0.99 * g.totals.h2_kg
+    assert c.totals.h2_kg >= 0.999 * g.totals.h2_kg

@@ -34,7 +34,7 @@ try:  # numba is a dependency; the fallback keeps the module importable for docs
     import numba as _nb
 
     def _jit(f):
-        return _nb.njit(cache=True, fastmath=True, nogil=True)(f)
+        return _nb.njit(cache=True, fastmath=True, nogil=True, error_model="numpy")(f)
 except ImportError:  # pragma: no cover - exercised only without numba
     _nb = None
 
