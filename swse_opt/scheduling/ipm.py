@@ -47,17 +47,34 @@ STATUS = {0: "optimal", 1: "max-iterations", 2: "not positive definite", 3: "ste
 
 
 @_jit
-def _assemble(ab, pdiag, reg, indptr, indices, data, w, active, wb):
-    """Lower band of ``diag(P) + reg I + diag(wb) + G' diag(w) G`` into ``ab`` (row j holds
-    column j's band: ``ab[j, d] = M[j + d, j]``)."""
-    n, kd1 = ab.shape
-    for j in range(n):
-        ab[j, 0] = pdiag[j] + reg + wb[j]
-        for d in range(1, kd1):
-            ab[j, d] = 0.0
+def _gx(indptr, indices, data, x, out):
+    """``out = G x`` (CSR)."""
     for i in range(indptr.size - 1):
-        if not active[i]:
-            continue
+        t = 0.0
+        for a in range(indptr[i], indptr[i + 1]):
+            t += data[a] * x[indices[a]]
+        out[i] = t
+
+
+@_jit
+def _gtv(indptr, indices, data, v, out):
+    """``out = G' v`` (CSR)."""
+    out[:] = 0.0
+    for i in range(indptr.size - 1):
+        vi = v[i]
+        for a in range(indptr[i], indptr[i + 1]):
+            out[indices[a]] += data[a] * vi
+
+
+@_jit
+def _assemble(ab, pdiag, reg, indptr, indices, data, w):
+    """Lower band of ``diag(P) + reg I + G' diag(w) G`` into ``ab`` (row j holds column j's
+    band: ``ab[j, d] = M[j + d, j]``)."""
+    n, kd1 = ab.shape
+    ab[:, :] = 0.0
+    for j in range(n):
+        ab[j, 0] = pdiag[j] + reg
+    for i in range(indptr.size - 1):
         wi = w[i]
         for a in range(indptr[i], indptr[i + 1]):
             ca, va = indices[a], wi * data[a]
@@ -104,83 +121,24 @@ def _chol_solve(ab, b):
 
 
 @_jit
-def _gx(indptr, indices, data, x, active, out):
-    for i in range(indptr.size - 1):
-        s = 0.0
-        if active[i]:
-            for a in range(indptr[i], indptr[i + 1]):
-                s += data[a] * x[indices[a]]
-        out[i] = s
-
-
-@_jit
-def _gtv(indptr, indices, data, v, active, out):
-    for j in range(out.size):
-        out[j] = 0.0
-    for i in range(indptr.size - 1):
-        if active[i]:
-            vi = v[i]
-            for a in range(indptr[i], indptr[i + 1]):
-                out[indices[a]] += data[a] * vi
-
-
-@_jit
-def _residuals(indptr, indices, data, pdiag, q, h, x, z, lam, act, sgn, hb, zb, lb, actb,
-               rd, rp, rpb):
-    """Dual residual ``rd``, primal residuals ``rp`` (rows) and ``rpb`` (box); returns
-    ``(complementarity sum, max |rd|, max |rp|)``."""
-    _gtv(indptr, indices, data, lam, act, rd)
-    _gx(indptr, indices, data, x, act, rp)
-    mu, e_d, e_p = 0.0, 0.0, 0.0
-    for j in range(q.size):
-        rd[j] += pdiag[j] * x[j] + q[j]
-    for i in range(h.size):
-        if act[i]:
-            rp[i] += z[i] - h[i]
-            mu += z[i] * lam[i]
-            e_p = max(e_p, abs(rp[i]))
-        else:
-            rp[i] = 0.0
-    for k in range(hb.size):           # box rows: sgn_k x_{k mod n} + zb_k = hb_k
-        j = k % q.size
-        if actb[k]:
-            rd[j] += sgn[k] * lb[k]
-            rpb[k] = sgn[k] * x[j] + zb[k] - hb[k]
-            mu += zb[k] * lb[k]
-            e_p = max(e_p, abs(rpb[k]))
-        else:
-            rpb[k] = 0.0
-    for j in range(q.size):
-        e_d = max(e_d, abs(rd[j]))
-    return mu, e_d, e_p
-
-
-@_jit
-def _direction(ab, indptr, indices, data, act, sgn, rd, rp, rpb, rc, rcb, z, iz, il, w,
-               zb, izb, ilb, wb, dx, dz, dl, dzb, dlb, tmp_m, tmp_n):
-    """Newton direction for the complementarity right-hand sides ``rc`` (rows), ``rcb``
-    (box), with the factor of ``P + G'WG + diag(wb)`` in ``ab``. ``iz, il, izb, ilb`` are the
-    reciprocals of slacks and multipliers, 0 (as are ``w``, ``rc``) on absent rows."""
-    n = dx.size
+def _direction(ab, indptr, indices, data, rd, rp, rc, z, iz, il, w, dx, dz, dl, tmp_m):
+    """Newton direction for the complementarity right-hand side ``rc``, with the factor of
+    ``P + G' W G`` in ``ab``; ``iz, il`` are the reciprocals of slacks and multipliers."""
     for i in range(z.size):
         tmp_m[i] = w[i] * rp[i] + rc[i] * iz[i]
-    _gtv(indptr, indices, data, tmp_m, act, tmp_n)
-    for j in range(n):
-        dx[j] = (-rd[j] - tmp_n[j] - (wb[j] * rpb[j] + rcb[j] * izb[j])
-                 + (wb[j + n] * rpb[j + n] + rcb[j + n] * izb[j + n]))
+    _gtv(indptr, indices, data, tmp_m, dx)
+    for j in range(dx.size):
+        dx[j] = -rd[j] - dx[j]
     _chol_solve(ab, dx)
-    _gx(indptr, indices, data, dx, act, tmp_m)
+    _gx(indptr, indices, data, dx, tmp_m)
     for i in range(z.size):
         dl[i] = w[i] * (tmp_m[i] + rp[i]) + rc[i] * iz[i]
         dz[i] = (rc[i] - z[i] * dl[i]) * il[i]
-    for k in range(zb.size):
-        dlb[k] = wb[k] * (sgn[k] * dx[k % n] + rpb[k]) + rcb[k] * izb[k]
-        dzb[k] = (rcb[k] - zb[k] * dlb[k]) * ilb[k]
 
 
 @_jit
 def _max_step(z, dz, lam, dl):
-    """Largest step in (0, 1] keeping ``z, lam >= 0`` (absent rows have ``dz = dl = 0``)."""
+    """Largest step in (0, 1] keeping ``z, lam >= 0``."""
     a = 1.0
     for i in range(z.size):
         if dz[i] < 0.0 and a * -dz[i] > z[i]:
@@ -191,83 +149,61 @@ def _max_step(z, dz, lam, dl):
 
 
 @_jit
-def _ipm(indptr, indices, data, pdiag, q, h, hb, x, z, lam, zb, lb, kd, tol, max_iter, reg):
-    n, m, nb = q.size, h.size, hb.size
-    sgn = np.empty(nb)
-    for k in range(nb):
-        sgn[k] = 1.0 if k < n else -1.0
-    act = np.zeros(m, dtype=np.bool_)
-    actb = np.zeros(nb, dtype=np.bool_)
-    n_act, qn, hn = 0, 0.0, 0.0
-    for i in range(m):
-        act[i] = h[i] < 1e300
-        if act[i]:
-            n_act += 1
-            hn = max(hn, abs(h[i]))
-        else:
-            z[i], lam[i] = 1.0, 0.0
-    for k in range(nb):
-        actb[k] = hb[k] < 1e300
-        if actb[k]:
-            n_act += 1
-            hn = max(hn, abs(hb[k]))
-        else:
-            zb[k], lb[k] = 1.0, 0.0
+def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg):
+    """Mehrotra predictor-corrector on ``min 1/2 x'Px + q'x, G x + z = h, z >= 0`` (all rows
+    present); ``x, z, lam`` hold the start and receive the result. Returns (iterations,
+    status code of :data:`STATUS`)."""
+    n, m = q.size, h.size
+    qn, hn = 0.0, 0.0
     for j in range(n):
         qn = max(qn, abs(q[j]))
-    n_act = max(n_act, 1)
+    for i in range(m):
+        hn = max(hn, abs(h[i]))
+    mm = max(m, 1)
     ab = np.zeros((n, kd + 1))
     rd, rp, rc, w = np.empty(n), np.empty(m), np.empty(m), np.empty(m)
-    rpb, rcb, wb, wbn = np.empty(nb), np.empty(nb), np.empty(nb), np.empty(n)
-    dxa, dza, dla, dzba, dlba = np.empty(n), np.empty(m), np.empty(m), np.empty(nb), np.empty(nb)
-    dx, dz, dl, dzb, dlb = np.empty(n), np.empty(m), np.empty(m), np.empty(nb), np.empty(nb)
-    tmp_m, tmp_n = np.empty(m), np.empty(n)
-    iz, il, izb, ilb = np.empty(m), np.empty(m), np.empty(nb), np.empty(nb)
+    iz, il, tmp_m = np.empty(m), np.empty(m), np.empty(m)
+    dxa, dza, dla = np.empty(n), np.empty(m), np.empty(m)
+    dx, dz, dl = np.empty(n), np.empty(m), np.empty(m)
     it, status = 0, 1
     while True:
-        mu, e_d, e_p = _residuals(indptr, indices, data, pdiag, q, h, x, z, lam, act, sgn, hb,
-                                  zb, lb, actb, rd, rp, rpb)
-        mu /= n_act
+        _gtv(indptr, indices, data, lam, rd)
+        e_d = 0.0
+        for j in range(n):
+            rd[j] += pdiag[j] * x[j] + q[j]
+            e_d = max(e_d, abs(rd[j]))
+        _gx(indptr, indices, data, x, rp)
+        mu, e_p = 0.0, 0.0
+        for i in range(m):
+            rp[i] += z[i] - h[i]
+            e_p = max(e_p, abs(rp[i]))
+            mu += z[i] * lam[i]
+        mu /= mm
         if e_d <= tol * (1.0 + qn) and e_p <= tol * (1.0 + hn) and mu <= tol:
             status = 0
             break
         if it >= max_iter:
             break
         for i in range(m):
-            iz[i] = 1.0 / z[i] if act[i] else 0.0
-            il[i] = 1.0 / lam[i] if act[i] else 0.0
+            iz[i] = 1.0 / z[i]
+            il[i] = 1.0 / lam[i]
             w[i] = lam[i] * iz[i]
-        for k in range(nb):
-            izb[k] = 1.0 / zb[k] if actb[k] else 0.0
-            ilb[k] = 1.0 / lb[k] if actb[k] else 0.0
-            wb[k] = lb[k] * izb[k]
-        for j in range(n):
-            wbn[j] = wb[j] + wb[j + n]
-        _assemble(ab, pdiag, reg, indptr, indices, data, w, act, wbn)
+            rc[i] = -z[i] * lam[i]
+        _assemble(ab, pdiag, reg, indptr, indices, data, w)
         if not _cholesky(ab):
             status = 2
             break
-        for i in range(m):
-            rc[i] = -z[i] * lam[i] if act[i] else 0.0
-        for k in range(nb):
-            rcb[k] = -zb[k] * lb[k] if actb[k] else 0.0
-        _direction(ab, indptr, indices, data, act, sgn, rd, rp, rpb, rc, rcb, z, iz, il, w,
-                   zb, izb, ilb, wb, dxa, dza, dla, dzba, dlba, tmp_m, tmp_n)
-        aa = min(_max_step(z, dza, lam, dla), _max_step(zb, dzba, lb, dlba))
+        _direction(ab, indptr, indices, data, rd, rp, rc, z, iz, il, w, dxa, dza, dla, tmp_m)
+        aa = _max_step(z, dza, lam, dla)
         mua = 0.0
         for i in range(m):
-            mua += (z[i] + aa * dza[i]) * (lam[i] + aa * dla[i]) if act[i] else 0.0
-        for k in range(nb):
-            mua += (zb[k] + aa * dzba[k]) * (lb[k] + aa * dlba[k]) if actb[k] else 0.0
-        mua /= n_act
+            mua += (z[i] + aa * dza[i]) * (lam[i] + aa * dla[i])
+        mua /= mm
         sig = min((mua / mu) ** 3, 1.0) if mu > 0 else 0.0
         for i in range(m):
-            rc[i] = -z[i] * lam[i] + sig * mu - dza[i] * dla[i] if act[i] else 0.0
-        for k in range(nb):
-            rcb[k] = -zb[k] * lb[k] + sig * mu - dzba[k] * dlba[k] if actb[k] else 0.0
-        _direction(ab, indptr, indices, data, act, sgn, rd, rp, rpb, rc, rcb, z, iz, il, w,
-                   zb, izb, ilb, wb, dx, dz, dl, dzb, dlb, tmp_m, tmp_n)
-        a = 0.99 * min(_max_step(z, dz, lam, dl), _max_step(zb, dzb, lb, dlb))
+            rc[i] = -z[i] * lam[i] + sig * mu - dza[i] * dla[i]
+        _direction(ab, indptr, indices, data, rd, rp, rc, z, iz, il, w, dx, dz, dl, tmp_m)
+        a = 0.99 * _max_step(z, dz, lam, dl)
         if a < 1e-12:
             status = 3
             break
@@ -276,10 +212,62 @@ def _ipm(indptr, indices, data, pdiag, q, h, hb, x, z, lam, zb, lb, kd, tol, max
         for i in range(m):
             z[i] += a * dz[i]
             lam[i] += a * dl[i]
-        for k in range(nb):
-            zb[k] += a * dzb[k]
-            lb[k] += a * dlb[k]
         it += 1
+    return it, status
+
+
+@_jit
+def _ipm(indptr, indices, data, pdiag, q, h, hb, x, z, lam, zb, lb, kd, tol, max_iter, reg):
+    """:func:`_ipm_core` on the rows present: rows of ``G`` with ``h < inf`` and the finite
+    bounds (``hb = [hi, -lo]``, one-entry rows ``+-x_j``); slacks and multipliers of the
+    full row set in, results out (absent rows: ``z = 1``, ``lam = 0``)."""
+    n, m, nb = q.size, h.size, hb.size
+    rows = 0
+    nnz = 0
+    for i in range(m):
+        if h[i] < 1e300:
+            rows += 1
+            nnz += indptr[i + 1] - indptr[i]
+    for k in range(nb):
+        if hb[k] < 1e300:
+            rows += 1
+            nnz += 1
+    cp = np.empty(rows + 1, dtype=np.int64)
+    ci = np.empty(nnz, dtype=np.int64)
+    cd = np.empty(nnz)
+    ch, cz, cl = np.empty(rows), np.empty(rows), np.empty(rows)
+    cp[0] = 0
+    r, e = 0, 0
+    for i in range(m):
+        if h[i] < 1e300:
+            for a in range(indptr[i], indptr[i + 1]):
+                ci[e], cd[e] = indices[a], data[a]
+                e += 1
+            ch[r], cz[r], cl[r] = h[i], z[i], lam[i]
+            r += 1
+            cp[r] = e
+    for k in range(nb):
+        if hb[k] < 1e300:
+            ci[e] = k if k < n else k - n
+            cd[e] = 1.0 if k < n else -1.0
+            e += 1
+            ch[r], cz[r], cl[r] = hb[k], zb[k], lb[k]
+            r += 1
+            cp[r] = e
+    it, status = _ipm_core(cp, ci, cd, pdiag, q, ch, x, cz, cl, kd, tol, max_iter, reg)
+    r = 0
+    for i in range(m):
+        if h[i] < 1e300:
+            z[i], lam[i] = cz[r], cl[r]
+            r += 1
+        else:
+            z[i], lam[i] = 1.0, 0.0
+    for k in range(nb):
+        if hb[k] < 1e300:
+            zb[k], lb[k] = cz[r], cl[r]
+            r += 1
+        else:
+            zb[k], lb[k] = 1.0, 0.0
     return it, status
 
 
