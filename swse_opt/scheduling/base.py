@@ -27,6 +27,7 @@ from .problem import Limits, available_at_speed_pu, limits_from_params
 
 __all__ = ["Setpoint", "PlantState", "Projection", "Scheduler", "check_forecast",
            "perfect_forecast", "persistence_forecast", "project_setpoint", "balance_limit_pu",
+           "ramp_down_is_safe",
            "ACCEPTED_STATUS"]
 
 ACCEPTED_STATUS = ("optimal", "soft", "infeasible-soft")
@@ -173,6 +174,44 @@ def balance_limit_pu(params: SystemParams, omega_pu: float, v_mps: float, dt_s: 
     return float(ael_power_from_dfig_pu(max(d_max, 0.0), params.losses))
 
 
+AERO_MARGIN = 0.10
+"""Fraction of the modelled aerodynamic power :func:`ramp_down_is_safe` does not count on
+(turbulence within a step, pitch not at fine, drive-train and generator losses the scheduling
+rotor leaves out)."""
+
+
+def ramp_down_is_safe(params: SystemParams, omega_pu: float, v_mps: float, p_pu: float,
+                      ramp_pu_s: float, dt_s: float) -> bool:
+    """Whether a ramp-down at the limit from ``p_pu`` keeps the rotor at or above ω_B.
+
+    The one-step :func:`balance_limit_pu` is not enough under a ramp limit: the electrolyzer
+    needs ``(p - p*) / r`` steps to come down to the power ``p*`` the rotor carries, and the
+    kinetic energy above ω_B must cover the deficit all the way. The descent ``p_j = p - j r``
+    is simulated on the scheduling rotor (:mod:`.plant`, the wind held at ``v_mps``, the
+    aerodynamic power tabulated over the speed range, the pitch shedding any surplus above
+    ω_C) until the DFIG power no longer exceeds the aerodynamic power at the present speed.
+    """
+    c = rotor_constants(params)
+    r = max(float(ramp_pu_s) * dt_s, 1e-12)
+    w_grid = np.linspace(0.9 * c.omega_min, c.omega_max, 65)
+    a_grid = (1.0 - AERO_MARGIN) * np.asarray(net_aero_pu(params, w_grid, v_mps), dtype=float)
+    K_lo = float(kinetic_energy_pu_s(params, c.omega_min))
+    K_hi = float(kinetic_energy_pu_s(params, c.omega_max))
+    K = min(float(kinetic_energy_pu_s(params, omega_pu)), K_hi)
+    steps = int(math.ceil(max(p_pu, 0.0) / r)) + 1
+    p_j = np.maximum(p_pu - r * np.arange(steps), 0.0)
+    d_j = np.asarray(dfig_power_for_ael_pu(p_j, params.losses), dtype=float)
+    d_j[p_j <= 0.0] = 0.0
+    for d in d_j:
+        a = float(np.interp(math.sqrt(2.0 * K / c.M_s), w_grid, a_grid))
+        if d <= a:
+            return True
+        K = min(K + dt_s * (a - d), K_hi)
+        if K < K_lo:
+            return False
+    return True
+
+
 def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s: float,
                      want_on: bool | None = None, limits: Limits | None = None) -> Projection:
     """Project a power reference onto the electrolyzer's ramp, range and on/off rules.
@@ -185,7 +224,11 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
       ``limits.startup_pu``, the jump 0 -> SU; afterwards eq. (14) applies);
 
     where ``p_bal`` is :func:`balance_limit_pu` (the rotor may not be pulled below ω_B). The
-    reference is clipped into the interval; a reference below ``P_min`` asks for "off" when it
+    reference is clipped into the interval; if a ramp-down at the limit from the result would
+    pull the rotor below ω_B (:func:`ramp_down_is_safe`), the electrolyzer descends at the limit
+    now (the lower end) -- without that reserve, a plan that holds full power while the rotor
+    slows reaches an instant where only a trip is left, which at high wind leaves the rotor
+    unloaded and overspeeding; a reference below ``P_min`` asks for "off" when it
     is under ``P_min / 2`` (rounding of the convex relaxation), unless ``want_on`` says. When
     neither the interval nor 0 is allowed (the wind collapsed faster than the electrolyzer may
     ramp down and the kinetic energy is spent) the electrolyzer is tripped: ``p = 0``,
@@ -235,6 +278,12 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
             p = min(max(p_ref, lo), max(hi_bal, lo))
             why = ("" if abs(p - p_ref) <= 1e-6 else
                    f"reference {p_ref:.6g} pu clipped to [{lo:.6g}, {hi_bal:.6g}]")
+            if was_on and p > lo and not ramp_down_is_safe(
+                    params, state.omega_pu, state.v_wind_mps, p, lim.ramp_pu_s, dt_s):
+                why = (f"ramp-down reserve: from {p:.6g} pu a descent at the ramp limit would "
+                       f"pull the rotor below omega_B at {state.v_wind_mps:.3g} m/s; "
+                       f"descending at the limit to {lo:.6g} pu")
+                p = lo
             return out(p, True, True, why)
         if can_off:
             return out(0.0, False, True, f"cannot run: the rotor carries at most {p_bal:.4g} pu, "
