@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from swse_opt.errors import SchedulerError
 from swse_opt.scheduling import (
@@ -15,6 +17,7 @@ from swse_opt.scheduling import (
     persistence_forecast,
     project_setpoint,
 )
+from swse_opt.scheduling.base import ramp_down_is_safe
 from swse_opt.scheduling.greedy import greedy_reference
 
 
@@ -157,3 +160,42 @@ def test_setpoint_is_a_frozen_result_object(params):
     with pytest.raises(AttributeError):
         sp.p_ael_ref_pu = 1.0
     assert sp.p_dfig_ref_pu > sp.p_ael_ref_pu > 0
+
+
+# ----------------------------------------------------------------------------- ramp-down reserve
+def _descent_stays_above_omega_b(params, omega, v, p, dt=1.0):
+    """Independent check: RK4 rotor (plant.rotor_step) under a descent at the ramp limit."""
+    from swse_opt.components.losses import dfig_power_for_ael_pu
+    from swse_opt.scheduling.plant import rotor_step
+
+    r = limits_from_params(params, dt).ramp_step_pu
+    w = omega
+    while p > 0.0:
+        w = min(rotor_step(params, w, v, 0.0, float(dfig_power_for_ael_pu(p, params.losses)),
+                           dt), params.turbine.omega_C)
+        if w < params.turbine.omega_B:
+            return False
+        p -= r
+    return True
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(omega=st.floats(0.72, 1.2), v=st.floats(6.0, 14.0), p=st.floats(0.1, 0.855))
+def test_a_descent_called_safe_is_safe_on_the_rk4_rotor(params, omega, v, p):
+    lim = limits_from_params(params, 1.0)
+    if ramp_down_is_safe(params, omega, v, p, lim.ramp_pu_s, 1.0):
+        assert _descent_stays_above_omega_b(params, omega, v, p)
+
+
+def test_reserve_descends_early_instead_of_tripping_later(params):
+    # full power, rotor slow for the wind: one step is fine, the descent is not
+    state = _state(0.855, True, omega=0.95, v=10.0)
+    lim = limits_from_params(params, 1.0)
+    assert not ramp_down_is_safe(params, 0.95, 10.0, 0.855, lim.ramp_pu_s, 1.0)
+    assert not _descent_stays_above_omega_b(params, 0.95, 10.0, 0.855)     # and truly not
+    pr = project_setpoint(params, state, 0.855, 1.0)
+    assert pr.feasible and pr.ael_on
+    assert pr.p_ael_pu == pytest.approx(0.855 - lim.ramp_step_pu)
+    assert "ramp-down reserve" in pr.reason
+    # a rotor carrying the power at its present speed needs no reserve
+    assert ramp_down_is_safe(params, 1.2, 14.0, 0.855, lim.ramp_pu_s, 1.0)
