@@ -58,17 +58,23 @@ def test_every_setpoint_within_ramp_range_and_balance(case):
 @SETTINGS
 @given(cases(v_lo=8.0))
 def test_bound_dominates_and_convex_matches_greedy(case):
-    """Bound >= every causal scheduler. Perfect-forecast convex >= greedy *up to 0.1 %*, on
-    winds of 8-15 m/s: the convex model (steady availability, upper lines of Cp in the kinetic
-    energy, no on/off) is not the plant, so it does not dominate greedy on every series: with
-    the exact interior-point backend 10 of 40 random series lost, by at most 0.0075 % (series on
-    which both follow the same cap); with OSQP at 1e-7 the losses reached 0.5 %. On the seeded
-    10-minute turbulent winds of test_scheduling_convex it wins outright. Near P_min (lower
-    winds) the on/off relaxation loses more, see
-    test_near_minimum_load_the_relaxation_can_lose_to_greedy."""
+    """Bound >= every causal scheduler; perfect-forecast convex >= greedy up to 0.1 %, on winds
+    of 8-15 m/s, tallied over the series followed by a tail at its last wind as long as the
+    convex horizon.
+
+    The tail matters: the perfect forecast holds the last wind past the end of a series, so a
+    forward-looking scheduler ramps down ahead of a lull that the tally never reaches, while
+    greedy spends the rotor's energy on the last steps (on 60-step series without the tail the
+    convex lost up to 2.7 %, 117 of 400). With the tail, 99 of 200 random series lost by at most
+    0.027 %: the QP's hydrogen fit and rotor-speed penalty settle a steady state a hair off the
+    tracking curve's. The convex model (steady availability, upper lines of Cp, no on/off) is
+    not the plant, so strict dominance is not expected; near P_min (lower winds) the on/off
+    relaxation loses more, see test_near_minimum_load_the_relaxation_can_lose_to_greedy."""
     params, v = case
+    conv = _convex(params)
+    v = np.r_[v, np.full(conv.n_horizon, v[-1])]
     g = GreedyScheduler(params).run(v)
-    c = _convex(params).run(v, bound=False)
+    c = conv.run(v, bound=False)
     bound = g.bound.h2_kg
     assert bound >= g.totals.h2_kg
     assert bound >= c.totals.h2_kg
