@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from swse_opt import load_params
-from swse_opt.scheduling import ConvexScheduler, GreedyScheduler, limits_from_params
+from swse_opt.scheduling import ConvexScheduler, GreedyScheduler, NMPCScheduler, limits_from_params
 
 _BASE = {name: load_params(name) for name in ("paper-1p5mw", "paper-1p5mw-ael60")}
 N_STEPS = 60
@@ -79,3 +79,19 @@ def test_bound_dominates_and_convex_matches_greedy(case):
     assert bound >= g.totals.h2_kg
     assert bound >= c.totals.h2_kg
     assert c.totals.h2_kg >= 0.999 * g.totals.h2_kg
+
+
+@settings(max_examples=10, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(cases(v_lo=8.0))
+def test_nmpc_matches_greedy_with_a_perfect_forecast(case):
+    """Perfect-forecast NMPC (10-s horizon) >= greedy up to 0.01 % (tail as above). Found by
+    this property: without the kinetic-energy tie-break (``ke_reward``) the NLP is degenerate
+    while the ramp limit binds and sqpmethod sometimes shed the surplus or parked the rotor at a
+    low speed, losing up to 5.6 %; with it, 150 random series lost at most 0.0033 %."""
+    params, v = case
+    v = np.r_[v, np.full(20, v[-1])]
+    g = GreedyScheduler(params).run(v, bound=False)
+    n = NMPCScheduler(params).run(v, bound=False)
+    _assert_within_limits(n)
+    assert n.totals.h2_kg >= 0.9999 * g.totals.h2_kg

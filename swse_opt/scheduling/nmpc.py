@@ -22,7 +22,9 @@ Constraints ``K(omega_B) <= K <= K(omega_C)``, ``P_min <= p <= P_max``; the elec
 **on over the whole horizon** (the on/off rule is in :meth:`NMPCScheduler._solve`). Objective
 (minimised, normalised by ``h_ref`` = hydrogen rate at ``P_max``, per step ``dt``)::
 
-    -h(p_k) / h_ref + w_pitch c_k^2 + w_rate (r_k / delta)^2       (h: hydrogen_rate_function)
+    -h(p_k) / h_ref + w_pitch c_k^2 + w_rate (r_k / delta)^2 - w_K K_k    (h: hydrogen_rate_function)
+
+with ``w_K = ke_reward`` a tie-break towards storing energy (see :func:`nmpc_model`).
 
 Terminal condition, a **constraint** (not a cost): with the wind held at the last forecast
 ``v_N``, ``K_N >= K(omega*(v_N)) + q (d(p_s + q) - d(p_s)) / (2 delta)``: the kinetic energy of
@@ -113,7 +115,8 @@ class NMPCModel:
 
 
 def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weight: float = 1e-3,
-               rate_weight: float = 1e-4, pitch_model: str = "shed") -> NMPCModel:
+               rate_weight: float = 1e-4, pitch_model: str = "shed",
+               ke_reward: float = 1e-3) -> NMPCModel:
     """Build :class:`NMPCModel` on the step ``limits.dt_s`` (see the module notes).
 
     Parameters
@@ -126,6 +129,13 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
     pitch_weight, rate_weight : float
         Weights of ``c^2`` and ``(r / delta)^2`` per second (normalised hydrogen).
     pitch_model : {"shed", "beta"}
+    ke_reward : float
+        Reward per second for the kinetic energy at the start of each stage (normalised
+        hydrogen per pu s^2). While the ramp limit binds, the hydrogen does not depend on the
+        speed, and without this tie-break the solver may shed the surplus with the pitch instead
+        of storing it, or park the rotor at a low, inefficient speed it later cannot leave: on
+        60 random wind series that cost up to 5.6 % of greedy's hydrogen, with ``1e-3`` none
+        (``1e-2`` starts to trade hydrogen for speed).
     """
     if pitch_model not in ("shed", "beta"):
         raise SchedulerError(f"pitch_model = {pitch_model!r} is not one of 'shed', 'beta'")
@@ -149,7 +159,8 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
         K = K + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + dK(K + h * k3))
     step = ca.Function("step", [x, u, v], [ca.vertcat(K, p_k)], ["x", "u", "v"], ["x_next"])
     h_ref = float(h2(limits.p_max_pu))
-    cost = dt * (-h2(ca.fmax(p_k, 0.0)) / h_ref + pitch_weight * u[1] ** 2 + rate_weight * u[0] ** 2)
+    cost = dt * (-h2(ca.fmax(p_k, 0.0)) / h_ref + pitch_weight * u[1] ** 2 + rate_weight * u[0] ** 2
+                 - ke_reward * x[0])
     stage = ca.Function("stage", [x, u], [cost], ["x", "u"], ["l"])
     lam_opt, _ = wt.cp_optimum(t.cp)
     w_s = ca.fmin(ca.fmax(lam_opt * v / c.lam_per_omega_v, c.omega_min), c.omega_max)
@@ -244,6 +255,7 @@ class NMPCScheduler(Scheduler):
     name = "nmpc"
     _options = {"solver": "sqpmethod", "soft": True, "slack_penalty": 100.0,
                 "pitch_model": "shed", "pitch_weight": 1e-3, "rate_weight": 1e-4, "n_sub": None,
+                "ke_reward": 1e-3,
                 "tol": 1e-8, "max_iter": 100, "solver_options": None}
 
     def _default_horizon_steps(self, params: SystemParams, dt_s: float) -> int:
@@ -254,7 +266,8 @@ class NMPCScheduler(Scheduler):
         solver_options(o["solver"])                        # validates the name
         n_sub = o["n_sub"] or max(1, int(np.ceil(lim.dt_s / 0.25 - 1e-9)))   # RK4 h <= 0.25 s
         m = self.model = nmpc_model(self.params, lim, int(n_sub), float(o["pitch_weight"]),
-                                    float(o["rate_weight"]), o["pitch_model"])
+                                    float(o["rate_weight"]), o["pitch_model"],
+                                    float(o["ke_reward"]))
         soft, W = bool(o["soft"]), float(o["slack_penalty"])
         nb = self._nb = 5 if soft else 4                   # variables per stage
         P = ca.SX.sym("P", 2 + N)                          # K_0, p_prev, v_0 .. v_{N-1}
