@@ -2,9 +2,10 @@
 
 1. One step at N = 300: the banded interior point (default backend, tol 1e-9) and direct OSQP
    (scipy.sparse, q/l/u updates, warm start, eps 1e-7, polishing) against cvxpy + OSQP on the
-   identical problem (same objective printed; ratio = cvxpy / IPM), for the
-   default problem (7 upper lines of Cp in the kinetic energy) and the fast one (1 line); and
-   the lean storage-free LP (``AvailableLPScheduler``): HiGHS hot start against cvxpy + OSQP.
+   identical problem (same objective printed; ratio = cvxpy / IPM), for the default
+   two-fidelity form (the storage QP over twice the full-ramp time, the storage-free tail as a
+   bound), the QP over all 300 steps (7 Cp lines; lines over the first 60 s; 1 line), and the
+   lean storage-free LP (``AvailableLPScheduler``): HiGHS hot start against cvxpy + OSQP.
 2. Memory over 10 000 steps (tracemalloc current / peak before and after), fast problem, N = 36.
 3. Hydrogen on a seeded 10-minute turbulent wind: greedy, convex, clairvoyant bound.
 
@@ -33,22 +34,25 @@ def _median_ms(ts):
     return 1e3 * float(np.median(ts))
 
 
-def bench_step(params, v, n=300, aero_lines=7, solves=40, line_steps=0):
-    """Median solve time of the IPM and direct OSQP backends and of cvxpy+OSQP at horizon ``n``.
+def bench_step(params, v, n=300, aero_lines=7, solves=40, line_steps=0, qp_steps=0):
+    """Median solve time of the IPM and direct OSQP backends and of cvxpy+OSQP at horizon ``n``
+    (``qp_steps`` > 0: the two-fidelity form, the QP over the first ``qp_steps`` steps and the
+    storage-free tail as a bound on its last power).
 
     Returns ``(ipm ms, osqp ms, cvxpy ms, ipm objective, cvxpy objective, max rel diff)``.
     """
     pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic",
                                        aero_lines=aero_lines, slack_penalty=50.0,
                                        aero_line_steps=line_steps)
-    tr = Transcription(pr, n)
+    w = qp_steps or n
+    tr = Transcription(pr, w)
     ipm = IpmBackend(tr)
     direct = OsqpBackend(tr, eps=1e-7)
-    peer = CvxpyModel(pr, n, solver="OSQP", eps=1e-7)
+    peer = CvxpyModel(pr, w, solver="OSQP", eps=1e-7)
     t_i, t_d, t_c, f_d, f_c = [], [], [], [], []
     p0 = 0.3
     for k in range(solves):
-        d = tr.update(p0, True, 0.95, v[k:k + n])
+        d = tr.update(p0, True, 0.95, v[k:k + w], v_tail=v[k + w:k + n])
         t0 = time.perf_counter()
         x, st, f = ipm.solve()
         t_i.append(time.perf_counter() - t0)
@@ -65,6 +69,23 @@ def bench_step(params, v, n=300, aero_lines=7, solves=40, line_steps=0):
             p0 = float(np.clip(x[0], 0.1, 0.8))
     rel = np.nanmax(np.abs(np.array(f_d) - np.array(f_c)) / np.abs(np.array(f_c)))
     return _median_ms(t_i[1:]), _median_ms(t_d[1:]), _median_ms(t_c[1:]), f_d[-1], f_c[-1], rel
+
+
+def bench_two_fidelity(params, v, solves=60):
+    """Default two-fidelity scheduler vs the QP over all 300 steps, whole ``step()`` calls:
+    median ms of each and the largest first-move difference (pu) on the same states."""
+    two = ConvexScheduler(params, horizon_s=300.0)
+    full = ConvexScheduler(params, horizon_s=300.0, qp_steps=0)
+    st = PlantState(0.0, 0.95, 0.3, True, float(v[0]))
+    t2, tf, dp = [], [], []
+    for k in range(solves):
+        a, b = two.step(st, v[k:k + 300]), full.step(st, v[k:k + 300])
+        t2.append(a.solve_time_s)
+        tf.append(b.solve_time_s)
+        dp.append(abs(a.p_ael_ref_pu - b.p_ael_ref_pu))
+        st = PlantState(float(k + 1), 0.95 + 0.05 * np.sin(k / 7.0), b.p_ael_ref_pu, b.ael_on,
+                        float(v[k + 1]))
+    return _median_ms(t2[1:]), _median_ms(tf[1:]), max(dp), two.qp_steps
 
 
 def bench_memory(params, steps=10_000):
@@ -126,11 +147,14 @@ def bench_hydrogen(params, seed=7, mean=10.0):
     v = w.at(np.arange(600.0))
     rows = []
     for sched in (GreedyScheduler(params), AvailableLPScheduler(params),
-                  ConvexScheduler(params, aero_lines=0), ConvexScheduler(params)):
+                  ConvexScheduler(params, aero_lines=0), ConvexScheduler(params),
+                  ConvexScheduler(params, horizon_s=300.0)):
         t0 = time.perf_counter()
         r = sched.run(v)
         t = r.totals
-        rows.append((sched.name + ("" if sched.options.get("aero_lines", 7) else " (1 line)"),
+        tag = "" if sched.options.get("aero_lines", 7) else " (1 line)"
+        tag += f" (horizon {sched.horizon_s:g} s)" if sched.horizon_s >= 300 else ""
+        rows.append((sched.name + tag,
                      t.h2_kg, t.bound_pct, t.trips, t.solve_time_median_s * 1e3,
                      time.perf_counter() - t0))
     return rows, r.bound.h2_kg
@@ -145,11 +169,17 @@ def main(argv=None):
     print("1) one convex step at N = 300 (median over solves, ms)")
     print(f"   {'problem':30s} {'IPM':>7s} {'OSQP direct':>12s} {'cvxpy+OSQP':>11s} "
           f"{'ratio':>6s} {'objective (IPM / cvxpy)':>28s}")
-    for label, lines, ls in (("default (7 Cp lines)", 7, 0), ("7 lines over the first 60 s", 7, 60),
-                             ("fast (1 line)", 0, 0)):
-        mi, md, mc, fd, fc, rel = bench_step(p, v, 300, lines, 10 if a.quick else 40, ls)
+    q = ConvexScheduler(p, horizon_s=300.0).qp_steps
+    for label, lines, ls, qs in ((f"default: QP {q} steps + tail", 7, 0, q),
+                                 ("QP over all 300 steps", 7, 0, 0),
+                                 ("all 300, lines first 60 s", 7, 60, 0),
+                                 ("all 300, 1 line", 0, 0, 0)):
+        mi, md, mc, fd, fc, rel = bench_step(p, v, 300, lines, 10 if a.quick else 40, ls, qs)
         print(f"   {label:30s} {mi:7.3f} {md:12.3f} {mc:11.3f} {mc / mi:6.1f} "
               f"{fd:14.8f} / {fc:.8f}  (max rel diff {rel:.1e})")
+    m2, mf, dp, q = bench_two_fidelity(p, v, 20 if a.quick else 60)
+    print(f"   whole step(), horizon 300 s: two-fidelity (QP {q} steps) {m2:.3f} ms, QP over all "
+          f"300 steps {mf:.3f} ms; first moves differ by at most {dp:.1e} pu")
     md, mc, fd, fc, rel = bench_lean_lp(p, v, 300, 20 if a.quick else 60)
     print(f"   {'lean LP, no storage':30s} {'':7s} {md:12.3f} {mc:11.3f} {mc / md:6.1f} "
           f"{fd:14.8f} / {fc:.8f}  (max rel diff {rel:.1e}; direct = HiGHS hot start)")
@@ -160,11 +190,11 @@ def main(argv=None):
           f"peak {before[1] / 1e3:.1f} -> {after[1] / 1e3:.1f} kB")
     rows, b = bench_hydrogen(p)
     print(f"3) hydrogen, 10-minute turbulent wind (mean 10 m/s, seed 7), bound {b:.4f} kg")
-    print(f"   {'scheduler':26s} {'H2 kg':>8s} {'% bound':>8s} {'trips':>6s} {'median ms':>10s} "
+    print(f"   {'scheduler':34s} {'H2 kg':>8s} {'% bound':>8s} {'trips':>6s} {'median ms':>10s} "
           f"{'run s':>6s}")
     g = rows[0][1]
     for name, h, pct, trips, ms, el in rows:
-        print(f"   {name:26s} {h:8.4f} {pct:8.2f} {trips:6d} {ms:10.3f} {el:6.1f}"
+        print(f"   {name:34s} {h:8.4f} {pct:8.2f} {trips:6d} {ms:10.3f} {el:6.1f}"
               f"   ({100 * (h / g - 1):+.2f} % vs greedy)")
 
 

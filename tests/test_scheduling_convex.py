@@ -9,6 +9,7 @@ from swse_opt.errors import SchedulerError
 from swse_opt.scheduling import (
     ConvexScheduler,
     GreedyScheduler,
+    PlantState,
     SchedulingProblem,
     Transcription,
     limits_from_params,
@@ -189,3 +190,51 @@ def test_pitch_weight_backends_agree_and_pass_through(params):
     assert ConvexScheduler(params, horizon_s=20.0).problem.pitch_weight == 0.0
     with pytest.raises(SchedulerError):
         SchedulingProblem.from_params(params, 1.0, pitch_weight=-1.0)
+
+
+# ----------------------------------------------------------------------------- two-fidelity horizon
+def test_tail_bound_is_the_envelope_backward_pass(params):
+    from swse_opt.scheduling.bound import envelope_schedule
+    from swse_opt.scheduling.problem import availability_table, tail_ramp_bound
+
+    lim = limits_from_params(params, 1.0)
+    table = availability_table(params)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        v_tail = rng.uniform(3.0, 14.0, 40)
+        caps = np.minimum(table.p_avail(v_tail), lim.p_max_pu)
+        # the largest feasible power one step before the tail, from the O(T) envelope
+        want = envelope_schedule(np.r_[10.0, caps], lim.ramp_step_pu)[0]
+        assert tail_ramp_bound(table, lim, v_tail) == pytest.approx(want, abs=1e-12)
+    assert tail_ramp_bound(table, lim, []) == np.inf
+
+
+def test_two_fidelity_first_move_matches_the_full_qp(params, wind9):
+    two = ConvexScheduler(params, horizon_s=200.0)
+    full = ConvexScheduler(params, horizon_s=200.0, qp_steps=0)
+    assert two.qp_steps < full.qp_steps == 200
+    for p0, on0, w0, k in INSTANCES:
+        st = PlantState(0.0, w0, p0, on0, float(wind9[k]))
+        fc = wind9[k:k + 200] if k + 200 <= wind9.size else np.r_[
+            wind9[k:], np.full(k + 200 - wind9.size, wind9[-1])]
+        a, b = two.step(st, fc), full.step(st, fc)
+        assert a.status == b.status
+        assert a.p_ael_ref_pu == pytest.approx(b.p_ael_ref_pu, abs=1e-3)
+
+
+def test_two_fidelity_ipm_and_cvxpy_agree(params, wind9):
+    pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic", aero_lines=7,
+                                       slack_penalty=50.0)
+    tr = Transcription(pr, 36)
+    peer = CvxpyModel(pr, 36, solver="CLARABEL")
+    from swse_opt.scheduling.ipm import IpmBackend
+
+    d = tr.update(0.7, True, 1.1, wind9[100:136], v_tail=np.full(100, 7.0))   # a lull ahead
+    assert np.isfinite(d.term_hi) and d.term_hi < 0.7
+    peer.set_data(d)
+    x1, s1, f1 = IpmBackend(tr).solve()
+    _, s2, f2 = peer.solve()
+    assert s1 == s2 == "optimal" and abs(f1 - f2) <= 1e-6 * abs(f2)
+    assert x1[tr.blocks["p"][-1]] <= d.term_hi + 1e-9
+    with pytest.raises(SchedulerError, match="qp_steps"):
+        ConvexScheduler(params, qp_steps=-1)

@@ -144,9 +144,11 @@ class CvxpyModel:
         self.problem_decl, self.n, self.solver, self.eps = problem, n, solver, eps
         self.p = cp.Variable(n, name="p_ael_pu")
         self.s = cp.Variable(n, nonneg=True, name="slack")
-        P = {"first_lo": cp.Parameter(name="first_lo"), "first_hi": cp.Parameter(name="first_hi")}
+        P = {"first_lo": cp.Parameter(name="first_lo"), "first_hi": cp.Parameter(name="first_hi"),
+             "term_hi": cp.Parameter(name="term_hi")}
         p, s = self.p, self.s
-        cons = [p >= 0, p <= lim.p_max_pu, p[0] >= P["first_lo"], p[0] <= P["first_hi"]]
+        cons = [p >= 0, p <= lim.p_max_pu, p[0] >= P["first_lo"], p[0] <= P["first_hi"],
+                p[n - 1] <= P["term_hi"]]
         if n > 1:
             cons += [cp.diff(p) <= r, cp.diff(p) >= -r]
         if pr.h2_model == "quadratic":
@@ -205,6 +207,7 @@ class CvxpyModel:
         """Copy one solve's :class:`StageData` into the parameters."""
         P = self.params
         P["first_lo"].value, P["first_hi"].value = d.first_lo, d.first_hi
+        P["term_hi"].value = min(d.term_hi, 1e6)          # inf: no tail (a finite stand-in)
         if "aero_rhs" in P:
             P["aero_rhs"].value = d.dyn_rhs.reshape(P["aero_rhs"].shape)
             dyn = -self.problem_decl.limits.dt_s * self.problem_decl.g0 * d.u_bar
@@ -280,6 +283,15 @@ class ConvexScheduler(Scheduler):
         Penalty on the energy the plan curtails with the pitch, in kg of hydrogen per pu s of
         curtailed energy (pu of P_base times seconds), default 0.0 (curtailment free, the
         previous objective); see :meth:`SchedulingProblem.from_params`.
+    qp_steps : int, optional
+        Two-fidelity horizon: the LP/QP (rotor storage, Cp lines, hydrogen map) covers the first
+        ``qp_steps`` steps, the rest of the horizon is storage-free and enters as one bound on
+        the last QP power (:func:`~.problem.tail_ramp_bound`, the backward pass of the exact
+        two-pass envelope: from there the electrolyzer can still ramp down to every later
+        available power). Default ``None``: twice the full-ramp time ``2 ceil(P_max / (delta
+        dt))`` (the default horizon, so a default scheduler is one QP); ``0``: the QP over the
+        whole horizon. The rotor's buffer (about 1.8 s of rated power) matters for the next
+        tens of seconds only; a 300-s horizon then costs about what a 40-step one does.
     speed_feedback : bool
         Cap the move at the tracking-curve power at the measured speed (off by default; it
         trades the pre-ramping ahead of gusts for robustness to the model mismatch).
@@ -297,7 +309,7 @@ class ConvexScheduler(Scheduler):
                 "ke_weight": None, "h2_model": "quadratic", "h2_segments": 8,
                 "slack_penalty": 50.0, "slack_quadratic": 0.0, "aero_lines": 7, "on_threshold": 0.5,
                 "ke_reserve_pu_s": 0.0, "speed_feedback": False, "pitch_weight": 0.0,
-                "aero_line_steps": 0, "cvxpy_solver": "OSQP",
+                "aero_line_steps": 0, "qp_steps": None, "cvxpy_solver": "OSQP",
                 "extra_constraints": None, "warm_start": True}
 
     def _default_horizon_steps(self, params, dt_s):
@@ -320,7 +332,13 @@ class ConvexScheduler(Scheduler):
             slack_quadratic=o["slack_quadratic"], aero_lines=o["aero_lines"],
             ke_reserve_pu_s=o["ke_reserve_pu_s"], limits=self.limits,
             pitch_weight=o["pitch_weight"], aero_line_steps=o["aero_line_steps"])
-        self.transcription = Transcription(self.problem, self.n_horizon)
+        full = self._default_horizon_steps(self.params, self.dt_s)
+        q = o["qp_steps"]
+        if q is not None and (int(q) != q or q < 0):
+            raise SchedulerError(f"qp_steps = {q!r} must be None or an integer >= 0")
+        self.qp_steps = (self.n_horizon if q == 0 else
+                         min(self.n_horizon, full if q is None else max(int(q), 1)))
+        self.transcription = Transcription(self.problem, self.qp_steps)
         if o["backend"] == "ipm":
             self.backend = IpmBackend(self.transcription, warm_start=o["warm_start"])
         elif o["backend"] == "osqp":
@@ -328,7 +346,7 @@ class ConvexScheduler(Scheduler):
         elif o["backend"] == "highs":
             self.backend = HighsBackend(self.transcription)
         else:
-            self.backend = CvxpyModel(self.problem, self.n_horizon, o["cvxpy_solver"], o["eps"],
+            self.backend = CvxpyModel(self.problem, self.qp_steps, o["cvxpy_solver"], o["eps"],
                                       o["extra_constraints"])
         self.name = f"convex-{o['backend']}"
         self.last_plan = None
@@ -339,8 +357,9 @@ class ConvexScheduler(Scheduler):
             self.backend.reset()
 
     def _solve(self, state: PlantState, forecast: np.ndarray) -> Setpoint:
-        tr = self.transcription
-        d = tr.update(state.p_ael_pu, state.ael_on, state.omega_pu, forecast)
+        tr, w = self.transcription, self.qp_steps
+        d = tr.update(state.p_ael_pu, state.ael_on, state.omega_pu, forecast[:w],
+                      v_tail=forecast[w:])
         if isinstance(self.backend, CvxpyModel):
             self.backend.set_data(d)
         x, status, obj = self.backend.solve()

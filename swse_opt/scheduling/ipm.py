@@ -347,9 +347,9 @@ def _call(*args):
 class IpmBackend:
     """:func:`solve_banded_qp`'s interior point on a :class:`~.transcription.Transcription`.
 
-    Each side of ``l <= A x <= u`` that is finite when the transcription is built becomes a row
-    of ``G x <= h`` (a side that is ``+-inf`` in a later update, such as a dropped upper line of
-    the aerodynamic power, is absent for that solve); the variable bounds stay bounds. Variables
+    Each side of ``l <= A x <= u`` that an update may make finite (``Transcription.lo_used``,
+    ``hi_used``) becomes a row of ``G x <= h`` (a side that is ``+-inf`` in an update, such as a
+    dropped upper line of the aerodynamic power, is absent for that solve); the variable bounds stay bounds. Variables
     are reordered step by step, which makes the Newton matrix banded. Warm start: the previous
     solution shifted by one step, slacks and multipliers at least ``warm_margin`` inside.
 
@@ -376,8 +376,8 @@ class IpmBackend:
             order[np.arange(tr.n) * nb + i] = idx
         self.order = order                          # new position -> transcription index
         A = tr.A.tocsr()[:, order]
-        self._up = np.flatnonzero(np.isfinite(tr.row_hi))
-        self._dn = np.flatnonzero(np.isfinite(tr.row_lo))
+        self._up = np.flatnonzero(tr.hi_used)
+        self._dn = np.flatnonzero(tr.lo_used)
         G = sp.vstack([A[self._up], -A[self._dn]], format="csr")
         G.sort_indices()
         self.G = G

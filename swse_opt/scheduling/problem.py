@@ -52,7 +52,7 @@ from .plant import cached, kinetic_energy_pu_s, net_aero_pu, rotor_constants
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
            "HydrogenMap", "hydrogen_map", "AvailabilityTable", "availability_table",
            "SchedulingProblem", "ke_curvature_weight", "aero_upper_lines", "quadratic_h2_fit",
-           "StageData"]
+           "StageData", "tail_ramp_bound"]
 
 
 @dataclass(frozen=True)
@@ -447,7 +447,7 @@ class SchedulingProblem:
         return self.pitch_weight / self.h2.h_ref_kg_s
 
     def stage_data(self, p0: float, on0: bool, omega0: float, v_mps, steps_on0: int = 10 ** 9,
-                   steps_off0: int = 10 ** 9) -> StageData:
+                   steps_off0: int = 10 ** 9, v_tail=None) -> StageData:
         """Data of one solve from the measured state and the forecast (every transcription).
 
         Parameters
@@ -462,6 +462,10 @@ class SchedulingProblem:
             Forecast wind (m/s), one entry per horizon step, held over each.
         steps_on0, steps_off0 : int
             Steps the electrolyzer has been on / off (minimum up/down times).
+        v_tail : array_like, optional
+            Forecast beyond the transcribed steps (m/s): the far part of a two-fidelity
+            horizon, modelled storage-free; it bounds the last transcribed power by
+            :func:`tail_ramp_bound` (``StageData.term_hi``).
         """
         lim = self.limits
         v = np.asarray(v_mps, dtype=float)
@@ -510,7 +514,8 @@ class SchedulingProblem:
                 e = dt * self.g1 * float(np.sum(avail))
             pitch_const = self.pitch_cost * e
         return StageData(on0, p0, lo, hi, p0 + r * on0, -p0, int(n_on), int(n_off), avail, dyn,
-                         k_star, k_lin, K0, u_bar, pitch_const)
+                         k_star, k_lin, K0, u_bar, pitch_const,
+                         tail_ramp_bound(self.table, lim, v_tail))
 
 
 @dataclass(frozen=True)
@@ -544,6 +549,9 @@ class StageData:
         On/off estimate per step (``P_avail >= P_min``) for the DFIG constant without on/off.
     pitch_const : float
         Constant part of the pitch penalty ``pitch_cost sum_k c_k`` (normalised hydrogen).
+    term_hi : float
+        Upper bound of the last transcribed power from the horizon's storage-free tail
+        (``inf`` without a tail).
     """
 
     on0: bool
@@ -561,6 +569,21 @@ class StageData:
     K0: float = 0.0
     u_bar: np.ndarray | None = None
     pitch_const: float = 0.0
+    term_hi: float = float("inf")
+
+
+def tail_ramp_bound(table: AvailabilityTable, limits: Limits, v_tail) -> float:
+    """Largest power (pu) from which the storage-free tail of a horizon stays feasible.
+
+    The tail steps ``j = 0, 1, ...`` after the last transcribed step cap the power at
+    ``A_j = min(P_avail(v_j), P_max)`` and the ramp limits every step to ``r``: the last
+    transcribed power may be at most ``min_j (A_j + r (j + 1))`` (the backward pass of the
+    two-pass envelope, :func:`.bound.envelope_schedule`). ``inf`` for an empty tail.
+    """
+    if v_tail is None or np.size(v_tail) == 0:
+        return float("inf")
+    cap = np.minimum(table.p_avail(np.asarray(v_tail, dtype=float)), limits.p_max_pu)
+    return float(np.min(cap + limits.ramp_step_pu * np.arange(1, cap.size + 1)))
 
 
 def aero_upper_lines(params: SystemParams, table: AvailabilityTable, m: int

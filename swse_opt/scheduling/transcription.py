@@ -159,8 +159,13 @@ class Transcription:
                 min(pr.K_min + pr.ke_reserve, pr.K_max), inf)
         else:
             add("soft", [([p[k], s[k]], [1.0, -1.0]) for k in k_], -inf, 0.0)
+        # the last power under the bound of a storage-free tail (two-fidelity horizon; inf else)
+        add("term", [([p[n - 1]], [1.0])], -inf, inf)
         self.A = sp.csc_matrix((vals, (rows, cols)), shape=(len(lo), self.n_var))
         self.row_lo, self.row_hi = np.array(lo, float), np.array(hi, float)
+        # sides that update() may make finite (solvers that drop absent sides keep these)
+        self.lo_used, self.hi_used = np.isfinite(self.row_lo), np.isfinite(self.row_hi)
+        self.hi_used[self._rows["term"]] = True
         self.col_lo, self.col_hi = np.zeros(self.n_var), np.full(self.n_var, inf)
         self.col_hi[p] = lim.p_max_pu
         if pr.storage:
@@ -205,14 +210,15 @@ class Transcription:
         return self.P.nnz > 0 and float(abs(self.P).max()) > 0.0
 
     def update(self, p0: float, on0: bool, omega0: float, v_mps, steps_on0: int = 10 ** 9,
-               steps_off0: int = 10 ** 9) -> StageData:
+               steps_off0: int = 10 ** 9, v_tail=None) -> StageData:
         """Write the measured state and the forecast into bounds and costs (in place).
 
         Arguments as :meth:`SchedulingProblem.stage_data`, which computes the data; returns it.
         """
         pr, B, R = self.problem, self.blocks, self._rows
         self._v = np.asarray(v_mps, dtype=float)[:self.n]
-        d = pr.stage_data(p0, on0, omega0, self._v, steps_on0, steps_off0)
+        d = pr.stage_data(p0, on0, omega0, self._v, steps_on0, steps_off0, v_tail)
+        self.row_hi[R["term"][0]] = d.term_hi
         self.col_lo[:], self.col_hi[:] = self._col_lo0, self._col_hi0
         if pr.on_off == "none":
             i = R["ramp0"][0]
