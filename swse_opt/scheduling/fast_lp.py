@@ -29,6 +29,7 @@ import scipy.sparse as sp
 
 from ..params import SystemParams
 from .base import PlantState, Scheduler, Setpoint
+from .milp import quiet_highs
 from .problem import availability_table, h2_rate_kg_s_of_pu
 
 __all__ = ["AvailableLP", "AvailableLPScheduler", "cvxpy_peer"]
@@ -56,8 +57,7 @@ class AvailableLP:
         import highspy
 
         self.n, self.r, self.c = int(n), float(ramp_step_pu), float(cost_kg_per_pu_s)
-        h = highspy.Highs()
-        h.setOptionValue("output_flag", False)
+        h = quiet_highs()
         lp = highspy.HighsLp()
         A = _ramp_matrix(self.n)
         lp.num_col_, lp.num_row_ = self.n, A.shape[0]

@@ -18,7 +18,33 @@ from .base import PlantState, Scheduler, Setpoint
 from .problem import SchedulingProblem
 from .transcription import Transcription
 
-__all__ = ["HighsBackend", "MILPScheduler"]
+__all__ = ["HighsBackend", "MILPScheduler", "quiet_highs"]
+
+
+def quiet_highs():
+    """A ``highspy.Highs`` with its output off, and without the licence banner that the first
+    instance in a process prints from C++ straight to the standard output (file descriptor 1 is
+    pointed at ``os.devnull`` while it is built; Python's ``sys.stdout`` is flushed first)."""
+    import os
+    import sys
+
+    import highspy
+
+    sys.stdout.flush()
+    try:
+        fd = sys.stdout.fileno() if hasattr(sys.stdout, "fileno") else 1
+    except (OSError, ValueError):        # a captured stdout (pytest, notebooks) has no fd
+        fd = 1
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            h = highspy.Highs()
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+    h.setOptionValue("output_flag", False)
+    return h
 
 
 class HighsBackend:
@@ -38,8 +64,7 @@ class HighsBackend:
         import highspy
 
         self.tr = tr
-        h = highspy.Highs()
-        h.setOptionValue("output_flag", False)
+        h = quiet_highs()
         if time_limit_s is not None:
             h.setOptionValue("time_limit", float(time_limit_s))
         h.setOptionValue("mip_rel_gap", float(mip_rel_gap))
