@@ -93,6 +93,41 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _x_list(text: str) -> list[float]:
+    """``0.2,0.5,0.8`` or ``start:stop:count`` (inclusive)."""
+    try:
+        if ":" in text:
+            a, b, n = text.split(":")
+            import numpy as np
+
+            vals = np.linspace(float(a), float(b), int(n)).tolist()
+        else:
+            vals = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"malformed droop list {text!r}: expected 0.2,0.5,0.8 or start:stop:count") from None
+    if not vals:
+        raise argparse.ArgumentTypeError(f"malformed droop list {text!r}: no values")
+    return vals
+
+
+def cmd_droop_sweep(args) -> int:
+    """``swse-opt droop-sweep``: E-mode damping over the eq. (18) droop parameter."""
+    from .control import droop_sweep
+    from .params import load_params
+
+    p = load_params(args.params)
+    df = droop_sweep(p, args.x, args.wind)
+    if "u_ac_pu" not in df:
+        raise SwseError(f"no E-mode operating point at {args.wind:g} m/s: {df.note.iloc[0]}")
+    print(f"E-mode droop sweep of {p.name} at {args.wind:g} m/s (linearized closed loop)")
+    print(df.to_string(index=False, float_format=lambda x: f"{x:.4f}"))
+    if args.out:
+        df.to_csv(args.out, index=False)
+        print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``swse-opt``."""
     ap = argparse.ArgumentParser(prog="swse-opt", description=__doc__.splitlines()[0])
@@ -118,6 +153,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", help="PNG of the paper-style panel")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_simulate)
+
+    d = sub.add_parser("droop-sweep", help="E-mode damping over the droop parameter x (eq. 18)")
+    d.add_argument("--params", default="paper-1p5mw-ael60", help="parameter set name or TOML file")
+    d.add_argument("--x", type=_x_list, default=[0.0, 0.25, 0.5, 0.75, 0.95],
+                   help="droop parameters, e.g. 0.2,0.5,0.8 or 0:0.9:10")
+    d.add_argument("--wind", type=float, default=12.5, help="wind speed (m/s), E-mode")
+    d.add_argument("--out", help="CSV file for the table")
+    d.set_defaults(func=cmd_droop_sweep)
 
     try:
         from .scheduling.cli import add_schedule_parser

@@ -1,0 +1,151 @@
+"""PI tuning rules and loop margins (control-scheduling-facts §1.3, §2).
+
+* :func:`imc_pi`: internal-model (bandwidth) tuning of a first-order plant ``k / (L s + R)``
+  (Harnefors & Nee 1998): the PI zero cancels the plant pole, ``L(s) = alpha / s``.
+* :func:`symmetric_optimum_pi`: Kessler's symmetric optimum for ``K / (C s (1 + s T_eq))``
+  (the DC-link / input-capacitor voltage loop), symmetry factor ``a``.
+* :func:`second_order_pi`: the ROSCO rule for ``dx/dt = A x + B u``: closed loop
+  ``s^2 + 2 zeta w_n s + w_n^2``; with :func:`pitch_plant` it gives the pitch gain schedule of
+  :func:`pitch_gain_schedule`, and :func:`implied_second_order` reads ``(w_n, zeta)`` back off a
+  parameter set's fixed gains.
+* :func:`loop_margins`: python-control's ``stability_margins`` with the two traps of facts §1.3
+  handled: a closed-loop stability check (margins are computed blindly on L(jw)) and ``epsw``
+  against the spurious zero gain margin at w = 0 of a cancelled integrator.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from ..errors import SwseError
+from ..params import SystemParams
+from ..scheduling.plant import curtail_pitch, rotor_dynamics
+
+__all__ = ["imc_pi", "symmetric_optimum_pi", "second_order_pi", "implied_second_order",
+           "pitch_plant", "pitch_gain_schedule", "loop_margins"]
+
+
+def _positive(name, value):
+    v = float(value)
+    if not (v > 0 and math.isfinite(v)):
+        raise SwseError(f"{name} = {value!r} must be a positive, finite number")
+    return v
+
+
+def imc_pi(L: float, R: float, alpha_rad_s: float, gain: float = 1.0) -> tuple[float, float]:
+    """``(Kp, Ki)`` for ``G = gain / (L s + R)`` with closed-loop bandwidth ``alpha`` (rad/s).
+
+    ``Kp = alpha L / gain``, ``Ki = alpha R / gain``: ``L(s) = alpha / s``, phase margin 90 deg,
+    crossover = bandwidth = alpha.
+    """
+    a = _positive("alpha_rad_s", alpha_rad_s)
+    return a * float(L) / float(gain), a * float(R) / float(gain)
+
+
+def symmetric_optimum_pi(K: float, C: float, T_eq_s: float, a: float = 3.0
+                         ) -> tuple[float, float]:
+    """``(Kp, Ki)`` of the symmetric optimum for ``G = K / (C s (1 + s T_eq))``.
+
+    ``Ti = a^2 T_eq``, ``Kp = C / (K a T_eq)``, ``Ki = Kp / Ti``; crossover ``1 / (a T_eq)``,
+    phase margin ``asin((a^2 - 1) / (a^2 + 1))`` (53.13 deg at ``a = 3``).
+    """
+    T, a = _positive("T_eq_s", T_eq_s), _positive("a", a)
+    if a <= 1.0:
+        raise SwseError(f"a = {a!r} must exceed 1 (a = 1 has no phase margin)")
+    kp = float(C) / (float(K) * a * T)
+    return kp, kp / (a * a * T)
+
+
+def second_order_pi(A: float, B: float, zeta: float, omega_n: float,
+                    error: str = "measured-minus-reference") -> tuple[float, float]:
+    """PI gains placing ``dx/dt = A x + B u`` at ``s^2 + 2 zeta w_n s + w_n^2`` (ROSCO rule).
+
+    ROSCO's ``Kp = (2 zeta w_n + A) / B``, ``Ki = w_n^2 / B`` is for the error reference minus
+    measurement; the closed loop here (pitch PI on ``omega - omega_C``) uses measured minus
+    reference, which flips both signs (``error="measured-minus-reference"``, the default).
+    """
+    if B == 0 or not math.isfinite(B):
+        raise SwseError(f"B = {B!r}: the input does not act on the state")
+    w = _positive("omega_n", omega_n)
+    kp, ki = (2.0 * float(zeta) * w + A) / B, w * w / B
+    if error == "measured-minus-reference":
+        return -kp, -ki
+    if error == "reference-minus-measured":
+        return kp, ki
+    raise SwseError(f"error = {error!r} is not 'measured-minus-reference' or "
+                    "'reference-minus-measured'")
+
+
+def implied_second_order(A: float, B: float, kp: float, ki: float) -> tuple[float, float]:
+    """``(w_n, zeta)`` that fixed gains give on ``dx/dt = A x + B u`` (measured minus reference):
+    closed loop ``s^2 - (A + B kp) s - B ki``; ``w_n = nan`` if it is not oscillatory-stable."""
+    w2 = -B * ki
+    if w2 <= 0:
+        return float("nan"), float("nan")
+    w = math.sqrt(w2)
+    return w, -(A + B * kp) / (2.0 * w)
+
+
+def pitch_plant(params: SystemParams, v_mps: float, p_dfig_pu: float = 1.0
+                ) -> tuple[float, float, float]:
+    """Rotor-speed plant of the pitch loop above rated: ``(beta_op_deg, A, B)``.
+
+    At ``omega_C`` with the DFIG drawing ``p_dfig_pu``, the pitch ``beta_op`` that holds the speed
+    (:func:`~swse_opt.scheduling.plant.curtail_pitch`) and the exact derivatives of the rotor
+    equation ``d omega/dt`` (pu/s) in the speed, ``A`` (1/s), and in the pitch, ``B``
+    (pu/s/deg), with the DFIG power held (the MSC's power loop is far faster).
+    """
+    t = params.turbine
+    beta = float(curtail_pitch(params, t.omega_C, float(v_mps), float(p_dfig_pu)))
+    f = rotor_dynamics(params)
+    w, b = ca.SX.sym("w"), ca.SX.sym("b")
+    e = f(w, float(v_mps), b, float(p_dfig_pu))
+    g = ca.Function("pitch_plant", [w, b], [ca.jacobian(e, w), ca.jacobian(e, b)])
+    A, B = (float(x) for x in g(t.omega_C, beta))
+    return beta, A, B
+
+
+def pitch_gain_schedule(params: SystemParams, winds_mps, zeta: float = 0.7,
+                        omega_n: float = 0.6):
+    """ROSCO-style pitch gain schedule over above-rated winds.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``v_mps, beta_op_deg, A_per_s, B_pu_per_s_deg, kp_deg_per_pu, ki_deg_per_pu_s`` and the
+        ``(omega_n, zeta)`` the parameter set's fixed gains (``control.pitch_kp/ki``) give there.
+    """
+    import pandas as pd
+
+    rows = []
+    for v in np.atleast_1d(np.asarray(winds_mps, dtype=float)):
+        beta, A, B = pitch_plant(params, v)
+        kp, ki = second_order_pi(A, B, zeta, omega_n)
+        wn, z = implied_second_order(A, B, params.control.pitch_kp, params.control.pitch_ki)
+        rows.append({"v_mps": v, "beta_op_deg": beta, "A_per_s": A, "B_pu_per_s_deg": B,
+                     "kp_deg_per_pu": kp, "ki_deg_per_pu_s": ki,
+                     "fixed_omega_n_rad_s": wn, "fixed_zeta": z})
+    return pd.DataFrame(rows)
+
+
+def loop_margins(L, epsw: float = 1e-3) -> dict:
+    """Margins of the loop transfer ``L`` with its closed-loop stability checked.
+
+    Returns
+    -------
+    dict
+        ``gm`` (ratio), ``gm_db``, ``pm_deg``, ``sm`` (1/Ms), ``wpc_rad_s``, ``wgc_rad_s`` from
+        ``control.stability_margins(L, epsw=epsw)``, and ``closed_loop_stable`` from the poles of
+        ``feedback(L)`` (margins alone do not tell, e.g. for an unstable open loop).
+    """
+    import control as ct
+
+    gm, pm, sm, wpc, wgc, _ = ct.stability_margins(L, epsw=epsw)
+    cl = ct.feedback(L)
+    stable = bool(np.all(np.real(ct.poles(cl)) < 0))
+    gm_db = 20.0 * math.log10(gm) if gm > 0 and math.isfinite(gm) else float(gm)
+    return {"gm": float(gm), "gm_db": float(gm_db), "pm_deg": float(pm), "sm": float(sm),
+            "wpc_rad_s": float(wpc), "wgc_rad_s": float(wgc), "closed_loop_stable": stable}
