@@ -147,3 +147,41 @@ def test_droop_sweep_cli(tmp_path, capsys):
     assert main(["droop-sweep", "--wind", "4"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("swse-opt: error: no E-mode operating point")
+
+
+def test_linear_model_predicts_the_simulated_small_step(params60):
+    """Independent check of the whole chain (operating point, Jacobians, input map): a -0.01 pu
+    step of the electrolyzer reference in the nonlinear closed loop (scheduler in the loop,
+    E-mode, 12.5 m/s) against the linear model's response. The reference set at a sample takes
+    effect in the next output sample, hence the one-sample shift."""
+    from swse_opt.scheduling.base import Scheduler, Setpoint
+    from swse_opt.scheduling.in_the_loop import run_in_the_loop
+    from swse_opt.wind import constant_wind
+
+    lm = linearize(params60, 12.5, "E")
+    p0, dp = lm.u0["p_ael_ref"], -0.01
+
+    class StepRef(Scheduler):
+        name = "step"
+
+        def _default_horizon_steps(self, params, dt_s):
+            return 1
+
+        def _solve(self, state, forecast):
+            ref = p0 + (dp if state.t_s >= 2.0 - 1e-9 else 0.0)
+            return Setpoint(ref, 0.0, 0.0, True, "E", "optimal", "", 0.0)
+
+    df = run_in_the_loop(params60, constant_wind(12.5, 3.5), StepRef(params60),
+                         t_end=3.5).simulation.to_pandas()
+    t = df.t_s.to_numpy()
+    dts = params60.supervisor.sample
+    assert np.max(np.abs(df.u_ac_pu.to_numpy()[t < 2.0] - lm.y0["u_ac_pu"])) < 1e-9  # flat
+    sel = t >= 2.0 + dts - 1e-12
+    tt = t[sel] - 2.0 - dts
+    u = np.zeros((lm.ss.ninputs, tt.size))
+    u[lm.ss.input_labels.index("p_ael_ref")] = dp
+    lin = ct.forced_response(lm.ss, tt, u)
+    for name, tol in (("u_ac_pu", 0.02), ("p_dfig_pu", 0.005), ("p_ael_pu", 0.005)):
+        y_lin = lin.outputs[lm.ss.output_labels.index(name)]
+        y_sim = df[name].to_numpy()[sel] - lm.y0[name]
+        assert np.max(np.abs(y_sim - y_lin)) <= tol * np.max(np.abs(y_lin)), name
