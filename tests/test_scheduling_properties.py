@@ -92,6 +92,7 @@ def test_nmpc_matches_greedy_with_a_perfect_forecast(case):
     params, v = case
     v = np.r_[v, np.full(20, v[-1])]
     g = GreedyScheduler(params).run(v, bound=False)
-    n = NMPCScheduler(params).run(v, bound=False)
+    n = NMPCScheduler(params).run(v)
     _assert_within_limits(n)
+    assert n.bound.h2_kg >= n.totals.h2_kg
     assert n.totals.h2_kg >= 0.9999 * g.totals.h2_kg
