@@ -2,20 +2,23 @@
 
 The rolling-horizon problem of :mod:`.transcription` is a QP with a diagonal Hessian whose
 constraints couple only neighbouring steps: ordered step by step, the Newton matrix
-``P + G' diag(lambda / z) G`` of an interior-point method is *banded* (half-bandwidth 7 for the
-default problem). :func:`solve_banded_qp` runs Mehrotra's predictor-corrector on
+``P + G' diag(lambda / z) G`` of an interior-point method is *banded* (half-bandwidth 3 for the
+default problem: power, kinetic energy and slack per step). :func:`solve_banded_qp` runs
+Mehrotra's predictor-corrector on
 
-    minimise 1/2 x' diag(P) x + q' x   subject to   G x <= h
+    minimise 1/2 x' diag(P) x + q' x   subject to   G x <= h,  lo <= x <= hi
 
-with a banded Cholesky factorisation per iteration (``O(N kd^2)``, about 10 us at N = 300), in
-one call into compiled code. Rows with ``h_i = +inf`` are absent for that solve (their
+with a banded Cholesky factorisation per iteration (``O(N kd^2)``, about 12 us at N = 300), in
+one call into compiled code: 9-14 iterations of about 190 us each at N = 300 (the sparse
+products and the per-row updates dominate, not the factorisation). Rows with ``h_i = +inf`` are absent for that solve (their
 multipliers are 0), so one ``G`` serves every forecast. :class:`IpmBackend` puts a
 :class:`~.transcription.Transcription` (``l <= A x <= u``, bounds) into that form once, reorders
 the variables by step and warm-starts from the previous solution shifted by one step.
 
 This is the structure HPIPM exploits with its Riccati recursion; through CasADi's ``conic``
 interface that solver took 11 ms here (1.7 ms of fixed overhead, 0.45 ms per iteration), and
-CasADi's generic ``ipqp`` 20 ms, so the few dozen lines below are compiled with numba instead.
+CasADi's generic ``ipqp`` 20 ms, so the couple of hundred lines below are compiled with numba
+instead.
 """
 
 from __future__ import annotations
