@@ -238,3 +238,12 @@ def test_two_fidelity_ipm_and_cvxpy_agree(params, wind9):
     assert x1[tr.blocks["p"][-1]] <= d.term_hi + 1e-9
     with pytest.raises(SchedulerError, match="qp_steps"):
         ConvexScheduler(params, qp_steps=-1)
+
+
+def test_short_qp_part_stays_feasible_before_a_lull(params):
+    # full power, a lull in the tail that a 3-step QP part cannot ramp down to in time
+    s = ConvexScheduler(params, horizon_s=60.0, qp_steps=3)
+    st = PlantState(0.0, 1.1, 0.8, True, 12.0)
+    sp_ = s.step(st, np.r_[np.full(10, 12.0), np.full(50, 4.0)])
+    assert sp_.status != "fallback"
+    assert sp_.p_ael_ref_pu == pytest.approx(0.8 - s.limits.ramp_step_pu)   # ramping down now

@@ -515,7 +515,9 @@ class SchedulingProblem:
             pitch_const = self.pitch_cost * e
         return StageData(on0, p0, lo, hi, p0 + r * on0, -p0, int(n_on), int(n_off), avail, dyn,
                          k_star, k_lin, K0, u_bar, pitch_const,
-                         tail_ramp_bound(self.table, lim, v_tail))
+                         # never below what the ramp-down can reach by the last step: a QP
+                         # part shorter than the full-ramp time stays feasible
+                         max(tail_ramp_bound(self.table, lim, v_tail), p0 - r * v.size))
 
 
 @dataclass(frozen=True)
