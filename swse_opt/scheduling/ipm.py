@@ -220,21 +220,15 @@ def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, 
 
 
 @_jit
-def _ipm(indptr, indices, data, pdiag, q, h, hb, x, z, lam, zb, lb, kd, tol, max_iter, reg):
-    """:func:`_ipm_core` on the rows present: rows of ``G`` with ``h < inf`` and the finite
-    bounds (``hb = [hi, -lo]``, one-entry rows ``+-x_j``); slacks and multipliers of the
-    full row set in, results out (absent rows: ``z = 1``, ``lam = 0``)."""
-    n, m, nb = q.size, h.size, hb.size
-    rows = 0
-    nnz = 0
+def _ipm(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg):
+    """:func:`_ipm_core` on the rows present (``h < inf``), compressed once per solve; slacks
+    and multipliers of the full row set in, results out (absent rows: ``z = 1``, ``lam = 0``)."""
+    m = h.size
+    rows, nnz = 0, 0
     for i in range(m):
         if h[i] < 1e300:
             rows += 1
             nnz += indptr[i + 1] - indptr[i]
-    for k in range(nb):
-        if hb[k] < 1e300:
-            rows += 1
-            nnz += 1
     cp = np.empty(rows + 1, dtype=np.int64)
     ci = np.empty(nnz, dtype=np.int64)
     cd = np.empty(nnz)
@@ -249,14 +243,6 @@ def _ipm(indptr, indices, data, pdiag, q, h, hb, x, z, lam, zb, lb, kd, tol, max
             ch[r], cz[r], cl[r] = h[i], z[i], lam[i]
             r += 1
             cp[r] = e
-    for k in range(nb):
-        if hb[k] < 1e300:
-            ci[e] = k if k < n else k - n
-            cd[e] = 1.0 if k < n else -1.0
-            e += 1
-            ch[r], cz[r], cl[r] = hb[k], zb[k], lb[k]
-            r += 1
-            cp[r] = e
     it, status = _ipm_core(cp, ci, cd, pdiag, q, ch, x, cz, cl, kd, tol, max_iter, reg)
     r = 0
     for i in range(m):
@@ -265,13 +251,15 @@ def _ipm(indptr, indices, data, pdiag, q, h, hb, x, z, lam, zb, lb, kd, tol, max
             r += 1
         else:
             z[i], lam[i] = 1.0, 0.0
-    for k in range(nb):
-        if hb[k] < 1e300:
-            zb[k], lb[k] = cz[r], cl[r]
-            r += 1
-        else:
-            zb[k], lb[k] = 1.0, 0.0
     return it, status
+
+
+def _with_bounds(G) -> sp.csr_matrix:
+    """``[G; I; -I]``: the variable bounds ``x <= hi``, ``-x <= -lo`` as one-entry rows."""
+    eye = sp.identity(G.shape[1], format="csr")
+    out = sp.vstack([G, eye, -eye], format="csr")
+    out.sort_indices()
+    return out
 
 
 def band_width(G: sp.spmatrix) -> int:
@@ -323,15 +311,14 @@ def solve_banded_qp(G, pdiag, q, h, lo=None, hi=None, x0=None, tol: float = 1e-9
                              f"h {h.shape}, pdiag {np.shape(pdiag)} do not match")
     lo = np.full(n, -np.inf) if lo is None else np.asarray(lo, dtype=float)
     hi = np.full(n, np.inf) if hi is None else np.asarray(hi, dtype=float)
-    hb = np.r_[hi, -lo]
-    for name, arr in (("h", h), ("bounds", hb)):
+    for name, arr in (("h", h), ("bounds", np.r_[hi, -lo])):
         if np.any(np.isnan(arr)) or np.any(arr == -np.inf):
             raise SchedulerError(f"solve_banded_qp: {name} must be finite or +inf (absent)")
+    Gb, hb = _with_bounds(G), np.r_[h, hi, -lo]
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
-    z, zb = _slacks(G @ x, h), _slacks(np.r_[x, -x], hb)
-    it, st = _call(G.indptr.astype(np.int64), G.indices.astype(np.int64), G.data,
-                   np.asarray(pdiag, dtype=float), np.asarray(q, dtype=float), h, hb, x, z,
-                   np.ones(m), zb, np.ones(2 * n), band_width(G), tol, max_iter, reg)
+    it, st = _call(Gb.indptr.astype(np.int64), Gb.indices.astype(np.int64), Gb.data,
+                   np.asarray(pdiag, dtype=float), np.asarray(q, dtype=float), hb, x,
+                   _slacks(Gb @ x, hb), np.ones(hb.size), band_width(G), tol, max_iter, reg)
     return x, it, STATUS[st]
 
 
@@ -352,8 +339,8 @@ class IpmBackend:
 
     Each side of ``l <= A x <= u`` that an update may make finite (``Transcription.lo_used``,
     ``hi_used``) becomes a row of ``G x <= h`` (a side that is ``+-inf`` in an update, such as a
-    dropped upper line of the aerodynamic power, is absent for that solve); the variable bounds stay bounds. Variables
-    are reordered step by step, which makes the Newton matrix banded. Warm start: the previous
+    dropped upper line of the aerodynamic power, is absent for that solve), and so does each finite
+    variable bound (a one-entry row). Variables are reordered step by step, which makes the Newton matrix banded. Warm start: the previous
     solution shifted by one step, slacks and multipliers at least ``warm_margin`` inside.
 
     Parameters
@@ -381,8 +368,7 @@ class IpmBackend:
         A = tr.A.tocsr()[:, order]
         self._up = np.flatnonzero(tr.hi_used)
         self._dn = np.flatnonzero(tr.lo_used)
-        G = sp.vstack([A[self._up], -A[self._dn]], format="csr")
-        G.sort_indices()
+        G = _with_bounds(sp.vstack([A[self._up], -A[self._dn]], format="csr"))
         self.G = G
         self._ip, self._ix = G.indptr.astype(np.int64), G.indices.astype(np.int64)
         self.kd = band_width(G)
@@ -394,50 +380,46 @@ class IpmBackend:
         """Drop the warm start."""
         self._prev = None
 
-    def _shift_duals(self, lam, lamb):
+    def _shift_duals(self, lam):
         """Multipliers moved one step earlier (rows by kind, bounds by step)."""
-        tr, tr_rows = self.tr, self.tr.A.shape[0]
-        out = []
-        k = 0
+        tr, n_rows = self.tr, self.tr.A.shape[0]
+        out, k = [], 0
         for idx in (self._up, self._dn):
-            full = np.zeros(tr_rows)
+            full = np.zeros(n_rows)
             full[idx] = lam[k:k + idx.size]
             out.append(tr.shifted_dual(full)[idx])
             k += idx.size
-        nb, n = len(tr.blocks), tr.n_var
-        lb = lamb.reshape(2, n).copy()
+        nb = len(tr.blocks)
+        lb = lam[k:].reshape(2, tr.n_var).copy()
         lb[:, :-nb] = lb[:, nb:]
-        return np.concatenate(out), lb.ravel()
+        return np.concatenate(out + [lb.ravel()])
 
-    def _rhs(self):
+    def _rhs(self) -> np.ndarray:
         tr, o = self.tr, self.order
-        h = np.r_[tr.row_hi[self._up], -tr.row_lo[self._dn]]
-        return h, np.r_[tr.col_hi[o], -tr.col_lo[o]]
+        return np.r_[tr.row_hi[self._up], -tr.row_lo[self._dn], tr.col_hi[o], -tr.col_lo[o]]
 
     def solve(self):
         """Solve with the transcription's current data; returns ``(x, status, objective)``."""
         tr = self.tr
-        h, hb = self._rhs()
+        h = self._rhs()
         q = tr.q[self.order]
         if self.warm and self._prev is not None:
-            xp, lam, lamb = self._prev
+            xp, lam = self._prev
             xs = np.empty_like(xp)
             xs[self.order] = xp
             x = tr.shifted(xs)[self.order]
-            z, zb = _slacks(self.G @ x, h, self.margin), _slacks(np.r_[x, -x], hb, self.margin)
-            lam, lamb = self._shift_duals(lam, lamb)
-            lam, lamb = np.maximum(lam, self.margin), np.maximum(lamb, self.margin)
+            z = _slacks(self.G @ x, h, self.margin)
+            lam = np.maximum(self._shift_duals(lam), self.margin)
         else:
             x = np.zeros(tr.n_var)
-            z, zb = _slacks(self.G @ x, h), _slacks(np.r_[x, -x], hb)
-            lam, lamb = np.ones(h.size), np.ones(hb.size)
-        it, st = _call(self._ip, self._ix, self.G.data, self._pdiag, q, h, hb, x, z, lam, zb,
-                       lamb, self.kd, self.tol, self.max_iter, 1e-10)
+            z, lam = _slacks(self.G @ x, h), np.ones(h.size)
+        it, st = _call(self._ip, self._ix, self.G.data, self._pdiag, q, h, x, z, lam, self.kd,
+                       self.tol, self.max_iter, 1e-10)
         self.iterations = int(it)
         out = np.empty_like(x)
         out[self.order] = x
         if st != 0:
             self._prev = None
             return out, f"IPM: {STATUS[st]} after {it} iterations", float("nan")
-        self._prev = (x.copy(), lam.copy(), lamb.copy())
+        self._prev = (x.copy(), lam.copy())
         return out, "optimal", tr.objective(out)
