@@ -28,7 +28,7 @@ __all__ = [
     "GridParams", "CpCoefficients", "TurbineParams", "DrivetrainParams", "DfigParams",
     "ConverterParams", "RectifierParams", "BuckParams", "ElectrolyzerParams", "UllebergParams",
     "LossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "SystemParams",
-    "load_params", "list_param_sets", "resolve_model_file",
+    "load_params", "list_param_sets", "resolve_model_file", "OPTIONAL_SECTIONS",
 ]
 
 
@@ -199,8 +199,9 @@ class RectifierParams(_Checked):
     pulses: int = count(6, 48, "6 x number of mutually shifted bridges")
     bridges: int = count(1, 16, "three-phase bridges (one per IPBC group)")
     parallel_per_bridge: int = count(1, 16, "bridges in parallel in one group")
-    form: str = choice("current-source", "paper-eq7",
-                       doc="AC/DC voltage factor: 1.2247 (consistent CS form) or 2.34 (paper eq. 7)")
+    form: str = choice("current-source-fundamental", "current-source", "paper-eq7",
+                       doc="u_dc2/U_ac: 1.2825 (U_ac = fundamental, eq. 4), 1.2247 (6-pulse RMS, "
+                           "eq. 6) or 2.34 (paper eq. 7)")
 
 
 @dataclass(frozen=True)
@@ -334,6 +335,9 @@ class SystemParams:
     control: ControlParams
     protection: ProtectionParams
     supervisor: SupervisorParams
+    optional: dict = field(default_factory=dict, repr=False, compare=False)
+    """Raw tables of the optional sections (:data:`OPTIONAL_SECTIONS`), checked by the feature
+    that uses them (e.g. :func:`swse_opt.simulation.full_params.full_fidelity_params`)."""
 
     def __post_init__(self):
         _check_consistency(self)
@@ -392,7 +396,9 @@ def _check_consistency(p: SystemParams) -> None:
          "omega_trip must exceed the speed limit turbine.omega_C"),
     ]
     # the stack must be able to take its rated power at a duty below d_max
-    u_dc2 = 1.224744871391589 * g.U_rated
+    from .components.rectifier import dc_per_ac
+
+    u_dc2 = dc_per_ac(p.rectifier.form) * g.U_rated
     if e.model == "paper":
         i_rated = (-e.E_rev + math.sqrt(e.E_rev ** 2 + 4 * e.R_int * e.P_rated)) / (2 * e.R_int)
         u_stack = e.E_rev + e.R_int * i_rated
@@ -416,7 +422,9 @@ _SUBSECTIONS: dict[tuple[str, str], type] = {
     ("turbine", "cp"): CpCoefficients,
     ("electrolyzer", "ulleberg"): UllebergParams,
 }
-_TOP_KEYS = {"extends", "description", *_SECTIONS}
+OPTIONAL_SECTIONS = ("msc", "lsc", "pll", "ac_bus")
+"""Sections only the full-fidelity electrical model needs (checked when it is built)."""
+_TOP_KEYS = {"extends", "description", *_SECTIONS, *OPTIONAL_SECTIONS}
 
 
 def _models_dir() -> Path:
@@ -577,8 +585,10 @@ def load_params(name_or_path: str | Path = "paper-1p5mw") -> SystemParams:
             raise ParameterError(f"{fname}: [{sec}]: missing section")
         sections[sec] = _build_section(cls, raw[sec], sec, fname)
     desc = raw.get("description", "")
+    optional = {k: raw[k] for k in OPTIONAL_SECTIONS if k in raw}
     try:
-        return SystemParams(name=path.stem, source=fname, description=str(desc), **sections)
+        return SystemParams(name=path.stem, source=fname, description=str(desc), **sections,
+                            optional=optional)
     except ParameterError as exc:
         msg = str(exc)
         raise ParameterError(msg if msg.startswith(fname) else f"{fname}: {msg}") from None

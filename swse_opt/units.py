@@ -8,8 +8,10 @@ Two power bases exist in this system and are kept apart:
   impedances of the MATLAB example are quoted.
 
 Voltages: the AC bus voltage ``U_ac`` is line-to-line RMS and its base is ``U_rated``; the
-rectifier-output DC voltage ``u_dc2`` has the base ``sqrt(3/2) U_rated`` (the current-source-fed
-rectifier relation U_ac = sqrt(2/3) U_dc, eq. 3), so ``u_ac_pu == u_dc2_pu`` for the default form.
+rectifier-output DC voltage ``u_dc2`` has the base ``dc_per_ac(form) U_rated``
+(:func:`swse_opt.components.rectifier.dc_per_ac`: ``pi/sqrt 6`` for the default
+``"current-source-fundamental"`` form, U_ac,1 = (sqrt 6/pi) U_dc, eq. 4), so
+``u_ac_pu == u_dc2_pu``.
 Speeds: ``omega_pu`` is generator mechanical speed over synchronous speed ``2 pi f / p``.
 """
 
@@ -68,7 +70,7 @@ class BaseValues:
 
     @classmethod
     def from_nominal(cls, P_W: float, S_VA: float, U_ll_V: float, f_Hz: float,
-                     pole_pairs: int) -> BaseValues:
+                     pole_pairs: int, dc_per_ac: float = SQRT_3_2) -> BaseValues:
         """Build the bases from nominal values.
 
         Parameters
@@ -83,6 +85,8 @@ class BaseValues:
             Frequency (Hz).
         pole_pairs : int
             Generator pole pairs.
+        dc_per_ac : float, optional
+            ``u_dc2 / U_ac`` of the rectifier form (default sqrt(3/2), eq. 3).
         """
         omega_e = 2.0 * math.pi * f_Hz
         u_pk = math.sqrt(2.0 / 3.0) * U_ll_V
@@ -90,13 +94,15 @@ class BaseValues:
         omega_m = omega_e / pole_pairs
         return cls(P=P_W, S_machine=S_VA, U_ll=U_ll_V, U_peak_ph=u_pk,
                    I_peak=2.0 * S_VA / (3.0 * u_pk), Z=z, L=z / omega_e, omega_e=omega_e,
-                   omega_m=omega_m, T=P_W / omega_m, U_dc2=SQRT_3_2 * U_ll_V)
+                   omega_m=omega_m, T=P_W / omega_m, U_dc2=dc_per_ac * U_ll_V)
 
     @classmethod
     def from_params(cls, p) -> BaseValues:
         """Bases of a :class:`swse_opt.params.SystemParams` (grid voltage and frequency)."""
+        from .components.rectifier import dc_per_ac
+
         return cls.from_nominal(p.dfig.P_n, p.dfig.S_n, p.grid.U_rated, p.grid.f,
-                                p.dfig.pole_pairs)
+                                p.dfig.pole_pairs, dc_per_ac(p.rectifier.form))
 
     def inertia_constant(self, J_kgm2: float) -> float:
         """Inertia constant H (s) of an HSS inertia on the system power base."""

@@ -1,5 +1,6 @@
 """Strict loading of parameter sets: every kind of bad input names the file and the key."""
 
+import math
 import subprocess
 import sys
 import tomllib
@@ -46,7 +47,7 @@ def test_base_values_are_derived(params):
     assert b.P == 1.5e6
     assert b.Z == pytest.approx(575.0 ** 2 / params.dfig.S_n)
     assert b.omega_m == pytest.approx(2 * 3.141592653589793 * 50 / 3)
-    assert b.U_dc2 == pytest.approx(1.2247449 * 575.0)
+    assert b.U_dc2 == pytest.approx(math.pi / math.sqrt(6.0) * 575.0)  # U_ac = fundamental, eq. 4
 
 
 def _write(tmp_path, text, name="bad.toml"):

@@ -113,7 +113,8 @@ def _currents(dfig: DfigParams, psi_qs, psi_ds, psi_qr, psi_dr):
 
 
 def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | None = None,
-               F: float | None = None, drivetrain: DrivetrainParams | None = None) -> Component:
+               F: float | None = None, drivetrain: DrivetrainParams | None = None,
+               shaft: bool = True) -> Component:
     """Fifth-order dq model of the DFIG (flux linkages + shaft speed), SI units.
 
     States ``psi_qs, psi_ds, psi_qr, psi_dr`` (V s, peak, amplitude-invariant dq) and
@@ -144,6 +145,10 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
         ``drivetrain``.
     drivetrain : DrivetrainParams, optional
         Source of the defaults of ``J`` and ``F``.
+    shaft : bool, optional
+        True (default): ``omega_m`` is a state with the shaft equation above. False: the
+        electrical model only (four flux states); ``omega_m`` (rad/s) is an input supplied by a
+        separate drive-train model, ``T_m``, ``J`` and ``F`` are not used.
 
     Returns
     -------
@@ -162,7 +167,9 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
     """
     if frame not in ("synchronous", "stationary", "rotor"):
         raise ValueError(f"frame {frame!r} is not one of 'synchronous', 'stationary', 'rotor'")
-    if J is None:
+    if not shaft:
+        J, F = 1.0, 0.0
+    elif J is None:
         if drivetrain is None:
             raise ValueError("dfig_model needs the shaft inertia: pass J (kg m^2) or drivetrain")
         J = drivetrain.J_turbine + drivetrain.J_gen
@@ -182,8 +189,12 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
     u_ds = sig("u_ds", "V", "stator d voltage")
     u_qr = sig("u_qr", "V", "rotor q voltage (stator-referred)")
     u_dr = sig("u_dr", "V", "rotor d voltage (stator-referred)")
-    T_m = sig("T_m", "N*m", "turbine driving torque on the generator shaft (> 0 generating)")
-    inputs = ["u_qs", "u_ds", "u_qr", "u_dr", "T_m"]
+    inputs = ["u_qs", "u_ds", "u_qr", "u_dr"]
+    if shaft:
+        T_m = sig("T_m", "N*m", "turbine driving torque on the generator shaft (> 0 generating)")
+        inputs.append("T_m")
+    else:
+        inputs.append("omega_m")
     if frame == "synchronous":
         omega = sig("omega", "rad/s", "frame angular speed (electrical)")
         inputs.append("omega")
@@ -200,8 +211,9 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
         "psi_ds": u_ds - d.R_s * i_ds + omega * psi_qs,
         "psi_qr": u_qr - d.R_r * i_qr - (omega - omega_r) * psi_dr,
         "psi_dr": u_dr - d.R_r * i_dr + (omega - omega_r) * psi_qr,
-        "omega_m": (T_m + T_e - F * omega_m) / J,
     }
+    if shaft:
+        ode["omega_m"] = (T_m + T_e - F * omega_m) / J
     P_s = 1.5 * (u_qs * i_qs + u_ds * i_ds)
     Q_s = 1.5 * (u_qs * i_ds - u_ds * i_qs)
     P_r = 1.5 * (u_qr * i_qr + u_dr * i_dr)
@@ -227,9 +239,8 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
         ("omega_r", "rad/s", "electrical rotor speed"),
     ]:
         sig.describe(name, unit, label)
-    return Component.build(f"dfig_{frame}", sig,
-                           x=("psi_qs", "psi_ds", "psi_qr", "psi_dr", "omega_m"),
-                           u=tuple(inputs), ode=ode, y=y)
+    x = ("psi_qs", "psi_ds", "psi_qr", "psi_dr") + (("omega_m",) if shaft else ())
+    return Component.build(f"dfig_{frame}", sig, x=x, u=tuple(inputs), ode=ode, y=y)
 
 
 # ----------------------------------------------------------------------------- SVO relations

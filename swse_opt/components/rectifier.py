@@ -40,7 +40,7 @@ K_UAC1 = math.sqrt(6.0) / math.pi
 K_PAPER_EQ7 = 3.0 * math.sqrt(6.0) / math.pi
 """U_dc / U_phase,RMS of the *voltage-source*-fed bridge (2.34), used in the paper's eq. (7)."""
 
-_FORMS = ("current-source", "paper-eq7")
+_FORMS = ("current-source-fundamental", "current-source", "paper-eq7")
 
 
 def dc_current(i_ac_rms):
@@ -112,10 +112,19 @@ def dc_per_ac(form: str) -> float:
     to the CS-fed rectifier and overstates the DC voltage by 2.34/1.2247 = 1.91. Both are offered
     so the paper's eq. (7) results can be reproduced.
 
+    Eq. (3)'s 0.8165 is the RMS of one 6-pulse bridge's block-shaped line voltage. Behind the
+    24-pulse phase-shifting transformer the bus voltage is nearly sinusoidal (RMS 0.7819 U_dc,
+    fundamental 0.7797 U_dc, :func:`ac_voltage`), and what the DFIG stator flux, the PLL and a
+    Park-based power computation see is the fundamental. ``"current-source-fundamental"`` (the
+    default of the built-in sets since the full-fidelity model) therefore defines ``U_ac`` as the
+    fundamental, ``u_dc2 = (pi / sqrt 6) U_ac,1 = 1.2825 U_ac,1`` (eq. 4): both fidelities then
+    regulate the same bus quantity.
+
     Parameters
     ----------
-    form : {"current-source", "paper-eq7"}
-        ``"current-source"``: 1/K_UAC = 1.2247 (eq. 6, default of the toolkit);
+    form : {"current-source-fundamental", "current-source", "paper-eq7"}
+        ``"current-source-fundamental"``: 1/K_UAC1 = 1.2825 (eq. 4, U_ac = fundamental);
+        ``"current-source"``: 1/K_UAC = 1.2247 (eq. 6, U_ac = 6-pulse RMS);
         ``"paper-eq7"``: K_PAPER_EQ7 = 2.3391.
 
     Returns
@@ -123,6 +132,8 @@ def dc_per_ac(form: str) -> float:
     float
         ``u_dc2 / U_ac`` (V/V).
     """
+    if form == "current-source-fundamental":
+        return 1.0 / K_UAC1
     if form == "current-source":
         return 1.0 / K_UAC
     if form == "paper-eq7":
@@ -225,7 +236,7 @@ def rectifier_model(rect_params, drive: str = "power") -> Component:
         ``i_ac``, ``i_rect`` that are not inputs, and ``i_bridge`` (A, DC current of one bridge).
     """
     k_ac = dc_per_ac(rect_params.form)
-    k_1 = K_UAC1 if rect_params.form == "current-source" else 1.0 / k_ac  # u_ac1 / u_dc2
+    k_1 = K_UAC1 if rect_params.form.startswith("current-source") else 1.0 / k_ac  # u_ac1/u_dc2
     k_i = math.sqrt(3.0) * k_1                                            # i_rect / i_ac
     sig = Signals()
     u_dc2 = sig("u_dc2", "V", "rectifier DC output voltage")

@@ -37,7 +37,7 @@ from .supervisor import (
     supervisor_function,
 )
 
-__all__ = ["simulate", "Stepper", "Trajectory", "initial_state"]
+__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "build_stepper"]
 
 _INTEGRATED = ("h2", "e_dfig")   # running integrals: not part of the steady state
 
@@ -163,6 +163,18 @@ def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
                        ["z", "t", "v", "flags", "ext"], ["z_next", "y"])
 
 
+def build_stepper(p: SystemParams, fidelity: str = "reduced", method: str | None = None,
+                  **options) -> Stepper:
+    """The per-sample stepper of ``fidelity`` for ``p`` (default method per fidelity: ``"rk"``
+    for the reduced model, the full model's own choice, see
+    :func:`swse_opt.simulation.full_run.full_stepper`)."""
+    if fidelity == "full":
+        from .full_run import full_stepper
+
+        return full_stepper(p, method, **options)
+    return Stepper.build(build_closed_loop(p), p.supervisor.sample, method or "rk", **options)
+
+
 def _inputs_vector(v_wind: float, inp: PlantInputs) -> np.ndarray:
     vals = {"v_wind": v_wind, **vars(inp)}
     return np.array([vals[k] for k in SUPERVISORY_INPUTS], dtype=float)
@@ -196,8 +208,10 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
              "x_pitch": op.beta_deg, "x_v": op.duty, "x_i": 0.0, "p_cmd": p_ael}
     for k in range(p.buck.groups):
         guess[f"i_L{k + 1}"] = i_stack / p.buck.groups
+    if hasattr(model, "electrical_guess"):      # full fidelity: machine, converters, bus
+        guess.update(model.electrical_guess(w0, p_dfig, op.u_ac_pu))
     x0 = np.array([guess.get(n, 0.0) for n in comp.x], dtype=float)
-    held = set(_INTEGRATED)
+    held = set(_INTEGRATED) | set(getattr(model, "neutral", ()))
     if overrides:
         held |= {"omega", "omega_t", "omega_g", "theta_tw", "p_dfig", "p_rl", "beta", "x_pitch"}
     free = np.array([i for i, n in enumerate(comp.x) if n not in held])
@@ -219,8 +233,11 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     x0[free] = sol.x * scale[free]
     resid = float(np.max(np.abs(fun(sol.x)[0] / scale[free])))
     if not np.isfinite(resid) or resid > 1e-6:
-        raise SimulationError(f"initial steady state at {v_wind:g} m/s not found "
-                              f"(residual {resid:.3g})", 0.0, {})
+        worst = comp.x[int(free[int(np.nanargmax(np.abs(fun(sol.x)[0] / scale[free])))])]
+        raise SimulationError(f"initial steady state at {v_wind:g} m/s in {mode}-mode not "
+                              f"found: the steady-state solver stopped with residual "
+                              f"{resid:.3g} (largest in d{worst}/dt; {sol.message.strip()})",
+                              0.0, {})
     return x0, inp
 
 
@@ -233,7 +250,7 @@ def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:
 
 
 def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = None,
-             method: str = "rk", progress: bool = False, stepper: Stepper | None = None,
+             method: str | None = None, progress: bool = False, stepper: Stepper | None = None,
              chunk: int = 500) -> SimulationResult:
     """Run a closed-loop simulation.
 
@@ -243,12 +260,14 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
         Parameter set (object, built-in name or TOML path); None: the scenario's own.
     scenario : Scenario or str
         Scenario object, built-in name (``"case1"`` ... ``"case5"``) or TOML path.
-    fidelity : {"reduced"}
-        Model fidelity; the full electromagnetic model is a later issue.
+    fidelity : {"reduced", "full"}
+        ``"reduced"``: the electromechanical closed loop (:mod:`.closed_loop`); ``"full"``: the
+        averaged electrical model of DFIG, B2B converter, PLL and bus (:mod:`.full_loop`).
     t_end : float, optional
         Run length (s); may exceed the scenario's default when its wind covers it.
-    method : {"rk", "cvodes", "idas"}
-        Integrator plugin (see module doc).
+    method : {"rk", "cvodes", "idas"}, optional
+        Integrator plugin (see module doc); default ``"rk"`` for the reduced model and the
+        measured choice of :mod:`.full_run` for the full one.
     progress : bool
         Show a tqdm progress bar.
     stepper : Stepper, optional
@@ -265,8 +284,8 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     SimulationError
         When the integrator fails; ``exc.partial`` holds the result up to that time.
     """
-    if fidelity != "reduced":
-        raise ValueError(f"fidelity {fidelity!r} is not available; use 'reduced'")
+    if fidelity not in ("reduced", "full"):
+        raise ValueError(f"fidelity {fidelity!r} is not one of 'reduced', 'full'")
     p, sc = _resolve(params, scenario)
     t_end = sc.t_end if t_end is None else float(t_end)
     if t_end <= 0:
@@ -276,7 +295,7 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
         raise ValueError(f"the wind of scenario {sc.name!r} ends at {wind.t_s[-1]:g} s, "
                          f"before t_end = {t_end:g} s")
     dt = p.supervisor.sample
-    st = stepper or Stepper.build(build_closed_loop(p), dt, method)
+    st = stepper or build_stepper(p, fidelity, method)
     n = int(round(t_end / dt))
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)

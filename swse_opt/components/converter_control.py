@@ -1,0 +1,176 @@
+"""Averaged controllers of the back-to-back converter: MSC (paper Fig. 4) and LSC.
+
+All quantities SI, dq peak in the sine-based Park convention of :mod:`.dfig`; the simulation
+frame rotates at the constant ``omega_0`` = the MSC's frequency reference ``omega_s_ref``.
+
+MSC (:func:`msc_control_model`), Fig. 4:
+
+* **block (1)**, slip-angle frequency imposition: the MSC's dq frame is the rotor angle plus
+  ``theta_sl = integral(omega_s_ref - omega_r) dt``, so it rotates at ``omega_s_ref`` whatever
+  the speed. With ``one_sample_delay`` (**block (2)**) the slip frequency uses the speed of the
+  previous MSC sample, ``omega_r(t - dt)`` (a first-order lag of time constant ``dt = 1/f_s``,
+  which delays a ramp by exactly ``dt``); the frame then rotates at
+  ``omega_s_ref + omega_r(t) - omega_r(t - dt)``, i.e. the stator frequency error is
+  ``df = dt (d omega_r/dt) / (2 pi)`` (Hz, ``omega_r`` electrical rad/s), or
+  ``df = dt f_ref d(omega_pu)/dt`` with the speed in pu of synchronous speed. The state
+  ``theta_e`` is that frame's lead over the simulation frame.
+* **block (3)**, line-side power: the line currents ``i_l = -i_s + i_g`` (stator + LSC, towards
+  the bus) and the bus voltage are Park-transformed with the PLL angle and
+  ``P_l = 1.5 (u_d i_d + u_q i_q)``, ``Q_l = 1.5 (u_q i_d - u_d i_q)`` (Akagi p-q).
+* **outer loops**: the active power ``P_l`` follows its reference by integral action on the
+  rotor d current; the q axis holds **stator-voltage orientation** in the slip-angle frame
+  (``u_sq -> 0``) with the rotor q current. The reactive power is not a free set point in this
+  island: the rectifier's fundamental voltage is in phase with its current and its magnitude is
+  fixed by ``u_dc2``, so ``Q_l`` follows from ``P_l`` and the bus voltage (filter capacitor and
+  transformer leakage); an integrator on a ``Q_l`` error would wind up. ``Q_l`` is an output.
+* **inner loops**: rotor-current d/q PI (IMC) with decoupling and back-EMF feed-forward
+  ``u_rd,ff = -omega_sl (sigma L_r i_rq + (L_m/L_s) psi_sq)``,
+  ``u_rq,ff = omega_sl (sigma L_r i_rd + (L_m/L_s) psi_sd)``, stator flux estimated from the
+  measured voltage (``psi_s = u_s / (j omega_0)``, R_s neglected).
+
+LSC (:func:`lsc_control_model`), in the PLL frame: DC-link voltage PI (symmetric optimum) ->
+d current reference; power-factor control ``i_gq,ref = -tan_phi i_gd,ref`` (``Q_g = tan_phi
+P_g``); current PI (IMC) with voltage feed-forward and ``omega L_g`` decoupling -> the LSC AC
+voltage ``u_c``. The rotor power thus flows MSC -> DC link -> LSC -> bus.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from .base import Component, Signals
+from .frames import rotate
+
+__all__ = ["msc_control_model", "lsc_control_model"]
+
+
+def _line_power(sig: Signals):
+    """Block (3): Park with the PLL angle, Akagi p-q (W, var) and the active line current."""
+    th = sig("theta_pll", "rad", "PLL angle")
+    u_d, u_q = sig("u_ds", "V", "bus d voltage"), sig("u_qs", "V", "bus q voltage")
+    i_ld = -sig("i_ds", "A", "stator d current (motor)") + sig("i_gd", "A", "LSC d current")
+    i_lq = -sig("i_qs", "A", "stator q current (motor)") + sig("i_gq", "A", "LSC q current")
+    ud, uq = rotate(u_d, u_q, th)
+    idp, iqp = rotate(i_ld, i_lq, th)
+    return 1.5 * (ud * idp + uq * iqp), 1.5 * (uq * idp - ud * iqp), idp
+
+
+def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Component:
+    """Machine-side converter control (module doc).
+
+    Parameters
+    ----------
+    dfig : swse_opt.params.DfigParams
+    gains : swse_opt.control.converter_tuning.ConverterGains
+    msc : swse_opt.simulation.full_params.MscParams
+    omega_0 : float
+        ``omega_s_ref`` = speed of the simulation frame (rad/s).
+    i_min : float
+        Floor of the active line current in the orientation loop's gain schedule (A).
+
+    Returns
+    -------
+    Component
+        States ``x_P``, ``x_th`` (A, rotor current references), ``x_rd``, ``x_rq`` (V, current
+        PI integrators) and, with the one-sample delay, ``theta_e`` (rad) and ``w_del`` (pu).
+        Inputs: rotor and stator currents and bus voltage (simulation frame), ``theta_pll``,
+        ``omega`` (pu speed), ``p_msc_ref`` (W), ``dfig_on``. Outputs ``u_dr``, ``u_qr`` (V,
+        simulation frame), ``p_l`` (W), ``q_l`` (var), ``delta_svo`` (rad).
+    """
+    sig = Signals()
+    p_l, q_l, i_ld = _line_power(sig)
+    i_qr = sig("i_qr", "A", "rotor q current (stator-referred)")
+    i_dr = sig("i_dr", "A", "rotor d current (stator-referred)")
+    w = sig("omega", "pu", "generator speed")
+    p_ref = sig("p_msc_ref", "W", "line-side active power reference")
+    on = sig("dfig_on", "-", "0 after a trip")
+    x_P = sig("x_P", "A", "power loop integrator (rotor d current reference)")
+    x_th = sig("x_th", "A", "orientation loop integrator (rotor q current reference)")
+    x_rd = sig("x_rd", "V", "rotor d current PI integrator")
+    x_rq = sig("x_rq", "V", "rotor q current PI integrator")
+    states = ["x_P", "x_th", "x_rd", "x_rq"]
+    ode = {}
+    if msc.one_sample_delay == "on":
+        th_e = sig("theta_e", "rad", "slip-angle frame lead over omega_0 t (block 2 error)")
+        w_del = sig("w_del", "pu", "generator speed one MSC sample old")
+        states += ["theta_e", "w_del"]
+        ode["theta_e"] = omega_0 * (w - w_del)
+        ode["w_del"] = (w - w_del) * msc.f_s
+        w_ctrl = w_del
+    else:
+        th_e, w_ctrl = 0.0, w
+    u_d, u_q = rotate(sig.sym["u_ds"], sig.sym["u_qs"], th_e)
+    ird, irq = rotate(i_dr, i_qr, th_e)
+    mag = ca.sqrt(u_d ** 2 + u_q ** 2 + 1.0)
+    delta = u_q / mag
+    L_s = dfig.L_ls + dfig.L_m
+    k_m = dfig.L_m / L_s
+    # outer loops; after a trip the references decay to zero
+    ode["x_P"] = on * gains.ki_P * (p_ref - p_l) - (1 - on) * x_P * 50.0
+    ode["x_th"] = (-on * gains.k_theta * ca.fmax(i_ld, i_min) * delta
+                   - (1 - on) * x_th * 50.0)
+    # inner rotor-current PI with decoupling and back-EMF feed-forward
+    w_sl = omega_0 * (1.0 - w_ctrl)
+    psi_sd, psi_sq = u_q / omega_0, -u_d / omega_0
+    e_d, e_q = on * x_P - ird, on * x_th - irq
+    ff_d = -w_sl * (gains.sigma_L_r * irq + k_m * psi_sq)
+    ff_q = w_sl * (gains.sigma_L_r * ird + k_m * psi_sd)
+    v_d = gains.kp_ir * e_d + x_rd + ff_d
+    v_q = gains.kp_ir * e_q + x_rq + ff_q
+    ode["x_rd"] = gains.ki_ir * e_d
+    ode["x_rq"] = gains.ki_ir * e_q
+    u_dr, u_qr = rotate(v_d, v_q, -th_e) if msc.one_sample_delay == "on" else (v_d, v_q)
+    y = {"u_dr": u_dr, "u_qr": u_qr, "p_l": p_l, "q_l": q_l, "delta_svo": delta}
+    for name, unit, label in (("u_dr", "V", "rotor d voltage (stator-referred)"),
+                              ("u_qr", "V", "rotor q voltage (stator-referred)"),
+                              ("p_l", "W", "line-side active power, Fig. 4 block (3)"),
+                              ("q_l", "var", "line-side reactive power, Fig. 4 block (3)"),
+                              ("delta_svo", "rad", "stator-voltage angle in the MSC frame")):
+        sig.describe(name, unit, label)
+    u = ("theta_pll", "u_ds", "u_qs", "i_ds", "i_qs", "i_gd", "i_gq", "i_qr", "i_dr", "omega",
+         "p_msc_ref", "dfig_on")
+    return Component.build("msc", sig, x=tuple(states), u=u, ode=ode, y=y)
+
+
+def lsc_control_model(converter, gains, lsc, omega_0: float) -> Component:
+    """Line-side converter control (module doc).
+
+    Parameters
+    ----------
+    converter : swse_opt.params.ConverterParams
+        ``U_dc`` (V, DC-link reference), ``L_g`` (H).
+    gains : swse_opt.control.converter_tuning.ConverterGains
+    lsc : swse_opt.simulation.full_params.LscParams
+    omega_0 : float
+        Speed of the simulation frame (rad/s).
+
+    Returns
+    -------
+    Component
+        States ``x_dc`` (A), ``x_gd``, ``x_gq`` (V). Inputs ``u_dc`` (V), LSC currents and bus
+        voltage (simulation frame), ``theta_pll``. Outputs ``u_cd``, ``u_cq`` (V, simulation
+        frame), ``i_gd_ref`` (A, PLL frame).
+    """
+    sig = Signals()
+    u_dc = sig("u_dc", "V", "DC-link voltage")
+    th = sig("theta_pll", "rad", "PLL angle")
+    u_d, u_q = rotate(sig("u_ds", "V", "bus d voltage"), sig("u_qs", "V", "bus q voltage"), th)
+    i_d, i_q = rotate(sig("i_gd", "A", "LSC d current"), sig("i_gq", "A", "LSC q current"), th)
+    x_dc = sig("x_dc", "A", "DC-voltage PI integrator")
+    x_gd = sig("x_gd", "V", "LSC d current PI integrator")
+    x_gq = sig("x_gq", "V", "LSC q current PI integrator")
+    e_v = u_dc - converter.U_dc
+    i_d_ref = gains.kp_dc * e_v + x_dc
+    i_q_ref = -lsc.tan_phi * i_d_ref
+    e_d, e_q = i_d_ref - i_d, i_q_ref - i_q
+    wl = omega_0 * converter.L_g
+    v_d = u_d - wl * i_q + gains.kp_ig * e_d + x_gd
+    v_q = u_q + wl * i_d + gains.kp_ig * e_q + x_gq
+    u_cd, u_cq = rotate(v_d, v_q, -th)
+    ode = {"x_dc": gains.ki_dc * e_v, "x_gd": gains.ki_ig * e_d, "x_gq": gains.ki_ig * e_q}
+    y = {"u_cd": u_cd, "u_cq": u_cq, "i_gd_ref": i_d_ref}
+    for name, unit, label in (("u_cd", "V", "LSC AC d voltage"), ("u_cq", "V", "LSC AC q voltage"),
+                              ("i_gd_ref", "A", "LSC d current reference (PLL frame)")):
+        sig.describe(name, unit, label)
+    return Component.build("lsc", sig, x=("x_dc", "x_gd", "x_gq"),
+                           u=("u_dc", "theta_pll", "u_ds", "u_qs", "i_gd", "i_gq"), ode=ode, y=y)

@@ -1,0 +1,143 @@
+"""Gains of the full-fidelity converter loops from documented tuning rules.
+
+Nothing here is stored in a parameter set: the bandwidth targets of the optional sections
+``[msc]``, ``[lsc]``, ``[pll]`` (:mod:`swse_opt.simulation.full_params`) go through the rules of
+:mod:`swse_opt.control.tuning` when the full model is built:
+
+* rotor-current d/q PI (MSC) on the decoupled plant ``1 / (sigma L_r s + R_r)``: IMC,
+  ``Kp = alpha sigma L_r``, ``Ki = alpha R_r`` (:func:`~swse_opt.control.tuning.imc_pi`);
+* LSC current d/q PI on ``1 / (L_g s + R_g)``: IMC;
+* DC-link voltage PI (LSC) on ``K / (C_dc s (1 + s T_eq))`` with ``K = 1.5 u_d / U_dc`` (A of
+  d current per W/V) and ``T_eq = 1 / alpha_i + 1.5 / f_s`` (closed current loop plus 1.5
+  samples of computation and PWM delay): symmetric optimum
+  (:func:`~swse_opt.control.tuning.symmetric_optimum_pi`);
+* line-side active power loop (MSC, outer): integral control on the SVO plant
+  ``P = K_P i_rd``, ``K_P = 1.5 u_sd L_m / L_s`` (W/A, at synchronous speed) behind the closed
+  current loop, ``Ki = alpha_P / K_P`` so that the loop is ``(alpha_P / s) alpha_i/(s + alpha_i)``;
+* stator-voltage orientation loop (MSC, outer, q axis): integral control of the voltage angle
+  in the slip-angle frame with the rotor q current. The static plant gain is
+  ``d(delta)/d(i_rq) = (L_m / L_s) / i_ld`` (rad/A; ``i_ld`` the active line current), so the
+  gain is scheduled on the measured ``i_ld``: ``di_rq/dt = -alpha_theta (L_s / L_m) i_ld delta``;
+* SRF-PLL: second-order placement of ``s^2 + 2 zeta w_n s + w_n^2`` on the linearised angle
+  loop (ROSCO's rule with ``A = 0``, ``B = 1``,
+  :func:`~swse_opt.control.tuning.second_order_pi`): ``Kp = 2 zeta w_n``, ``Ki = w_n^2``.
+
+:func:`converter_loops` returns every loop transfer, its :func:`loop_margins` and the
+inner/outer bandwidth ratios, which must be at least :data:`MIN_SEPARATION`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..params import SystemParams
+from .tuning import imc_pi, loop_margins, second_order_pi, symmetric_optimum_pi
+
+__all__ = ["ConverterGains", "converter_gains", "converter_loops", "MIN_SEPARATION"]
+
+MIN_SEPARATION = 5.0
+"""Smallest accepted ratio of an inner to its outer loop's bandwidth (VSC/DFIG practice)."""
+
+
+@dataclass(frozen=True)
+class ConverterGains:
+    """PI gains of the converter loops (SI).
+
+    Attributes
+    ----------
+    kp_ir, ki_ir : float
+        Rotor-current PI (V/A, V/(A s)), both axes.
+    ki_P : float
+        Power loop integral gain (A of ``i_rd`` per W per s).
+    k_theta : float
+        Orientation loop gain ``alpha_theta L_s / L_m`` (1/s; times ``i_ld`` delta gives A/s).
+    kp_ig, ki_ig : float
+        LSC current PI (V/A, V/(A s)).
+    kp_dc, ki_dc : float
+        DC-link voltage PI (A/V, A/(V s)), output the LSC d current reference.
+    kp_pll, ki_pll : float
+        PLL PI (rad/s per rad, rad/s^2 per rad) on the normalised q voltage.
+    K_P, K_dc, T_eq_dc, sigma_L_r : float
+        Plant data the rules used (W/A, A/(V)... see module doc, s, H).
+    """
+
+    kp_ir: float
+    ki_ir: float
+    ki_P: float
+    k_theta: float
+    kp_ig: float
+    ki_ig: float
+    kp_dc: float
+    ki_dc: float
+    kp_pll: float
+    ki_pll: float
+    K_P: float
+    K_dc: float
+    T_eq_dc: float
+    sigma_L_r: float
+
+
+def converter_gains(p: SystemParams) -> ConverterGains:
+    """Gains of all full-fidelity converter loops of ``p`` from the rules of the module doc.
+
+    Raises
+    ------
+    ParameterError
+        If ``p`` lacks a full-fidelity section or key.
+    """
+    from ..simulation.full_params import full_fidelity_params
+
+    fp = full_fidelity_params(p)
+    d, c = p.dfig, p.converter
+    L_s, L_r = d.L_ls + d.L_m, d.L_lr + d.L_m
+    sigma_L_r = L_r - d.L_m ** 2 / L_s
+    u_pk = math.sqrt(2.0 / 3.0) * p.grid.U_rated
+    kp_ir, ki_ir = imc_pi(sigma_L_r, d.R_r, fp.msc.alpha_i)
+    K_P = 1.5 * u_pk * d.L_m / L_s
+    kp_ig, ki_ig = imc_pi(c.L_g, c.R_g, fp.lsc.alpha_i)
+    K_dc = 1.5 * u_pk / c.U_dc
+    T_eq = 1.0 / fp.lsc.alpha_i + 1.5 / fp.lsc.f_s
+    kp_dc, ki_dc = symmetric_optimum_pi(K_dc, c.C_dc, T_eq, fp.lsc.so_a)
+    kp_pll, ki_pll = second_order_pi(0.0, 1.0, fp.pll.zeta, fp.pll.omega_n,
+                                     error="reference-minus-measured")
+    return ConverterGains(kp_ir=kp_ir, ki_ir=ki_ir, ki_P=fp.msc.alpha_P / K_P,
+                          k_theta=fp.msc.alpha_theta * L_s / d.L_m, kp_ig=kp_ig, ki_ig=ki_ig,
+                          kp_dc=kp_dc, ki_dc=ki_dc, kp_pll=kp_pll, ki_pll=ki_pll, K_P=K_P,
+                          K_dc=K_dc, T_eq_dc=T_eq, sigma_L_r=sigma_L_r)
+
+
+def converter_loops(p: SystemParams) -> dict:
+    """Loop transfers of the converter loops, their margins and the bandwidth separations.
+
+    Returns
+    -------
+    dict
+        ``loops``: name -> python-control loop transfer ``L(s)`` (broken at the controller
+        output, inner loops closed); ``margins``: name -> :func:`loop_margins`;
+        ``separation``: ``"inner/outer"`` -> ratio of crossover frequencies.
+    """
+    import control as ct
+
+    from ..simulation.full_params import full_fidelity_params
+
+    fp = full_fidelity_params(p)
+    g = converter_gains(p)
+    d, c = p.dfig, p.converter
+    s = ct.tf("s")
+    a_i = fp.msc.alpha_i
+    cl_i = a_i / (s + a_i)
+    loops = {
+        "msc_current": (g.kp_ir * s + g.ki_ir) / s / (g.sigma_L_r * s + d.R_r),
+        "msc_power": g.ki_P * g.K_P / s * cl_i,
+        "msc_orientation": fp.msc.alpha_theta / s * cl_i,
+        "lsc_current": (g.kp_ig * s + g.ki_ig) / s / (c.L_g * s + c.R_g),
+        "dc_voltage": (g.kp_dc + g.ki_dc / s) * g.K_dc / (c.C_dc * s * (1 + s * g.T_eq_dc)),
+        "pll": (g.kp_pll * s + g.ki_pll) / s ** 2,
+    }
+    margins = {k: loop_margins(L) for k, L in loops.items()}
+    wc = {k: m["wgc_rad_s"] for k, m in margins.items()}
+    pairs = (("msc_current", "msc_power"), ("msc_current", "msc_orientation"),
+             ("lsc_current", "dc_voltage"), ("lsc_current", "pll"))
+    separation = {f"{a}/{b}": wc[a] / wc[b] for a, b in pairs}
+    return {"loops": loops, "margins": margins, "separation": separation}

@@ -1,0 +1,195 @@
+"""The full-fidelity closed loop: averaged electrical model of the DFIG, B2B converter and bus.
+
+Composed by signal name (:func:`swse_opt.system.compose`) from
+
+* ``turbine``, ``drivetrain`` (one- or two-mass, as the parameter set says), ``pitch``;
+* ``dfig_synchronous`` (:func:`~swse_opt.components.dfig.dfig_model`, electrical part: four
+  flux states, the shaft belongs to the drive train) in the simulation frame rotating at
+  ``omega_0 = 2 pi f`` (``[grid] f``, the MSC's frequency reference);
+* ``b2b`` (DC link and LSC coupling inductor), ``msc`` and ``lsc`` controllers
+  (:mod:`swse_opt.components.converter_control`: Fig. 4 blocks (1)-(3), SVO, DC-voltage and
+  current loops, power-factor control), ``pll`` (SRF-PLL: its frequency is ``f_hz``);
+* ``ac_bus`` (stator-terminal filter capacitor, transformer leakage and the averaged 24-pulse
+  current-source-fed rectifier feeding the DC node ``u_dc2``);
+* ``ipbc`` and ``ael`` as in the reduced model, and ``central``: the MSC power reference
+  (ramp-limited MPPT in N-mode, the P-U droop of eqs. 17-18 on the PLL-measured bus voltage in
+  E-mode), the pitch PI and the IPBC voltage / power-current PIs of the reduced model
+  (:mod:`swse_opt.simulation.local_control`), and the chain losses as DC-node currents.
+
+The supervisory inputs are those of the reduced model (:data:`SUPERVISORY_INPUTS`, by name), so
+the same central controller, protection, events and result columns drive both fidelities.
+
+Bus quantity regulated: the IPBC holds ``u_dc2`` at ``dc_per_ac(form) U_rated``; with the
+current-source form that is the DC voltage whose rectifier fundamental is ``U_rated``
+(``U_ac,1 = (sqrt 6/pi) u_dc2``, eq. 4), and ``u_ac_pu`` is the bus fundamental measured by the
+PLL, ``|u_s| / (sqrt(2/3) U_rated)``: the voltage the stator flux, the PLL and the Park-based
+power computation see.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..components.ac_bus import ac_bus_model
+from ..components.base import Component, Signals
+from ..components.buck import ipbc_model
+from ..components.converter_control import lsc_control_model, msc_control_model
+from ..components.converters import b2b_model, b2b_steady_state
+from ..components.dfig import dfig_model, dfig_steady_state
+from ..components.drivetrain import drivetrain_model
+from ..components.electrolyzer import ael_model, stack_current_for_power
+from ..components.pll import pll_model
+from ..components.rectifier import dc_per_ac
+from ..components.turbine import pitch_actuator_model, turbine_model
+from ..params import SystemParams
+from ..system import compose
+from .closed_loop import SUPERVISORY_INPUTS
+from .full_params import FullParams, full_fidelity_params
+from .local_control import central_laws
+
+__all__ = ["FullLoopModel", "build_full_loop"]
+
+
+def central_model(p: SystemParams) -> Component:
+    """MSC power reference, pitch and IPBC control, chain losses (module doc)."""
+    sig = Signals()
+    p_l = sig("p_l", "W", "line-side active power (MSC block 3)")
+    u_meas = sig("u_ac_meas", "pu", "PLL-measured bus voltage")
+    i_rect_ac = sig("i_rect_ac", "A", "rectifier DC current")
+    laws = central_laws(p, sig, p_l / p.P_base, u_meas)
+    lo = p.losses
+    u_dc2 = sig.sym["u_dc2"]
+    on = sig.sym["dfig_on"]
+    p_out = ca.fmax(p_l / p.P_base, 0.0)
+    p_dep = lo.c1 * p_out + lo.c2 * p_out ** 2
+    i_rect = i_rect_ac - (p_dep + laws.p_noload) * p.P_base / ca.fmax(u_dc2, 1.0)
+    y = dict(laws.y)
+    y.update({"i_rect": i_rect, "p_msc_ref": laws.p_ref * p.P_base,
+              "omega_m": sig.sym["omega"] * p.base.omega_m,
+              "omega_frame": 2.0 * math.pi * p.grid.f + 0 * u_dc2,
+              "u_ac_pu": on * u_meas, "p_dfig_pu": p_l / p.P_base,
+              "p_loss_pu": on * p_dep + laws.p_noload})
+    for name, unit, label in (("i_rect", "A", "net current into the DC node"),
+                              ("p_msc_ref", "W", "MSC line-side power reference"),
+                              ("omega_m", "rad/s", "generator shaft speed"),
+                              ("omega_frame", "rad/s", "simulation frame speed"),
+                              ("u_ac_pu", "pu", "AC bus voltage fundamental (PLL)"),
+                              ("p_dfig_pu", "pu", "DFIG line-side power"),
+                              ("p_loss_pu", "pu", "chain losses")):
+        sig.describe(name, unit, label)
+    u = ("p_l", "u_ac_meas", "i_rect_ac", *laws.inputs)
+    return Component.build("central", sig, x=laws.states, u=u, ode=laws.ode, y=y)
+
+
+@dataclass(frozen=True)
+class FullLoopModel:
+    """The composed full-fidelity closed loop (same interface as the reduced
+    :class:`~swse_opt.simulation.closed_loop.ClosedLoopModel`).
+
+    Attributes
+    ----------
+    component : Component
+    f : casadi.Function
+        ``(t, x, u, z) -> (ode, alg, y)``.
+    x_nominal : dict
+        Scale of every state.
+    params : SystemParams
+    full : FullParams
+        The checked optional sections.
+    neutral : tuple of str
+        States without a restoring equation (angles): held by the steady-state solver.
+    """
+
+    component: Component
+    f: ca.Function
+    x_nominal: dict
+    params: SystemParams = field(repr=False, default=None)
+    full: FullParams = field(repr=False, default=None)
+    neutral: tuple = ()
+    fidelity: str = "full"
+
+    @property
+    def x(self):
+        return self.component.x
+
+    @property
+    def y(self):
+        return tuple(self.component.y)
+
+    def electrical_guess(self, omega_pu: float, p_l_pu: float, u_ac_pu: float) -> dict:
+        """Steady values of the electrical states for a guess (SVO, lossless estimates)."""
+        p, fp = self.params, self.full
+        w0 = 2.0 * math.pi * p.grid.f
+        u_pk = math.sqrt(2.0 / 3.0) * p.grid.U_rated * u_ac_pu
+        P_l = max(p_l_pu, 1e-3) * p.P_base
+        i_t = P_l / (1.5 * u_pk)
+        q_net = 1.5 * w0 * (fp.ac_bus.L_t * i_t ** 2 - fp.ac_bus.C_f * u_pk ** 2)
+        slip = 1.0 - omega_pu
+        ss = dfig_steady_state(p.dfig, math.sqrt(1.5) * u_pk, p.grid.f, slip,
+                               P_l / max(omega_pu, 0.3), q_net, convention="generator")
+        b2b = b2b_steady_state(p.converter, p.dfig, ss.u_rq, ss.u_rd, ss.i_rq, ss.i_rd,
+                               u_pk, 0.0, w0)
+        g = {**ss.states(), "u_ds": u_pk, "u_qs": 0.0, "i_td": i_t, "i_tq": 0.0,
+             "u_dc": p.converter.U_dc, "i_gd": b2b.i_gd, "i_gq": b2b.i_gq,
+             "x_P": ss.i_rd, "x_th": ss.i_rq, "x_dc": b2b.i_gd, "x_gd": b2b.u_cd - u_pk,
+             "x_gq": b2b.u_cq, "x_rd": ss.u_rd, "x_rq": ss.u_rq, "w_del": omega_pu}
+        g.pop("omega_m", None)
+        return g
+
+
+def build_full_loop(p: SystemParams) -> FullLoopModel:
+    """Compose the full-fidelity closed loop for ``p``.
+
+    Raises
+    ------
+    ParameterError
+        If ``p`` lacks a full-fidelity section or key (one line naming it).
+    """
+    from ..control.converter_tuning import converter_gains
+
+    fp = full_fidelity_params(p)
+    gains = converter_gains(p)
+    w0 = 2.0 * math.pi * p.grid.f
+    base = p.base
+    parts = [turbine_model(p), drivetrain_model(p.drivetrain, base),
+             pitch_actuator_model(p.turbine),
+             dfig_model(p.dfig, frame="synchronous", shaft=False), b2b_model(p.converter, p.dfig),
+             ac_bus_model(fp.ac_bus), pll_model(gains.kp_pll, gains.ki_pll, w0, base.U_peak_ph),
+             msc_control_model(p.dfig, gains, fp.msc, w0, 0.02 * base.I_peak),
+             lsc_control_model(p.converter, gains, fp.lsc, w0),
+             ipbc_model(p.buck, per_group=True, common_duty=True), ael_model(p.electrolyzer),
+             central_model(p)]
+    connect = {"drivetrain.T_e": "T_e_gen", "dfig_synchronous.omega": "omega_frame",
+               "b2b.omega": "omega_frame"}
+    if p.drivetrain.model == "two-mass":
+        connect["turbine.omega"] = "omega_t"
+    comp = compose("swse_full", parts, connect)
+    if set(comp.u) != set(SUPERVISORY_INPUTS):
+        raise RuntimeError(f"full closed loop has unexpected external inputs {comp.u}")
+    comp = Component(name=comp.name, x=comp.x, u=SUPERVISORY_INPUTS, z=comp.z, sym=comp.sym,
+                     ode=comp.ode, alg=comp.alg, y=comp.y, units=comp.units, labels=comp.labels)
+    I_g = float(stack_current_for_power(p.electrolyzer, p.electrolyzer.P_rated)) / p.buck.groups
+    U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated
+    u_pk, i_pk = base.U_peak_ph, base.I_peak
+    scale = {"u_dc2": U_b, "u_dc": p.converter.U_dc, "beta": 10.0, "x_pitch": 10.0,
+             "x_pll": 10.0, "x_rd": 0.1 * u_pk, "x_rq": 0.1 * u_pk}
+    for n in ("psi_qs", "psi_ds", "psi_qr", "psi_dr"):
+        scale[n] = u_pk / w0
+    for n in ("u_ds", "u_qs", "x_gd", "x_gq"):
+        scale[n] = u_pk
+    for n in ("i_td", "i_tq", "i_gd", "i_gq", "x_P", "x_th", "x_dc"):
+        scale[n] = i_pk
+    nominal = {n: scale.get(n, I_g if n.startswith("i_L") else 1.0) for n in comp.x}
+    return FullLoopModel(component=comp, f=comp.function("swse_full"), x_nominal=nominal,
+                         params=p, full=fp, neutral=tuple(n for n in ("theta_e",) if n in comp.x))
+
+
+def flat_run_drift(model: FullLoopModel, x0: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Scaled state derivatives ``|dx/dt| / x_nominal`` (1/s) at ``x0`` with inputs ``u``."""
+    ode, _, _ = model.f(0.0, x0, u, ca.DM(0, 1))
+    scale = np.array([model.x_nominal[n] for n in model.component.x])
+    return np.abs(np.asarray(ode).ravel()) / scale

@@ -1,0 +1,164 @@
+"""Control laws shared by both fidelities' closed loops (continuous time, CasADi).
+
+:func:`central_laws` declares, on a component's :class:`~swse_opt.components.base.Signals`, the
+MSC power reference (the eq. (8) ramp-limited MPPT power in N-mode, the P-U droop of eqs. (17)-(18)
+in E-mode), the pitch PI on overspeed with back-calculation anti-windup, the IPBC N-mode
+``u_dc2`` voltage PI (with the AEL-rating duty cap) and E-mode power-current PI with the
+selector of paper Fig. 7 and bumpless transfer, the electrolyzer power command and the hydrogen
+and DFIG-energy integrals. The fidelity supplies the DFIG power and the bus voltage the laws
+act on (reduced: the power-loop state and ``u_dc2 / U_b``; full: the line-side power of Fig. 4
+block (3) and the PLL-measured bus voltage).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..components.base import Signals
+from ..components.electrolyzer import stack_current_for_power
+from ..components.rectifier import dc_per_ac
+from ..params import SystemParams
+from ..steady.droop import droop_power_pu
+from ..steady.modes import ramp_limit_pu_s
+
+__all__ = ["CentralLaws", "central_laws", "T_AW", "TAU_RAMP", "clip"]
+
+T_AW = 0.05      # s, anti-windup back-calculation time constant of every PI
+TAU_RAMP = 0.01  # s, time constant of the ramp limiter's tracking (tanh-smoothed rate limit)
+
+
+def clip(x, lo, hi):
+    """``min(max(x, lo), hi)`` for CasADi expressions."""
+    return ca.fmin(ca.fmax(x, lo), hi)
+
+
+@dataclass(frozen=True)
+class CentralLaws:
+    """What :func:`central_laws` declared.
+
+    Attributes
+    ----------
+    states : tuple of str
+        ``p_rl, x_pitch, x_v, x_i, p_cmd, h2, e_dfig``.
+    inputs : tuple of str
+        Plant signals and supervisory inputs the laws read.
+    ode : dict
+        Derivatives of ``states``.
+    y : dict
+        ``beta_ref, d, p_ref_pu, p_ael_pu, p_mech_pu, p_mppt_pu, h2_kg, u_dc2_V, omega_pu``.
+    p_ref : casadi.SX
+        MSC power reference (pu).
+    p_noload : casadi.SX
+        No-load chain loss ``c0 (u_dc2 / U_b)^2`` (pu), a DC-node conductance.
+    """
+
+    states: tuple
+    inputs: tuple
+    ode: dict
+    y: dict
+    p_ref: ca.SX
+    p_noload: ca.SX
+
+
+def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
+    """Declare the shared control laws on ``sig`` (module doc).
+
+    Parameters
+    ----------
+    p : SystemParams
+    sig : Signals
+        The factory of the component being built (the laws' states and inputs are added).
+    p_dfig : casadi.SX
+        DFIG output power the laws see (pu).
+    u_ac : casadi.SX
+        AC bus voltage the droop acts on (pu).
+    """
+    c = p.control
+    p_rl = sig("p_rl", "pu", "ramp-limited MSC reference")
+    x_p = sig("x_pitch", "deg", "pitch PI integrator")
+    x_v = sig("x_v", "-", "IPBC voltage PI integrator (duty)")
+    x_i = sig("x_i", "-", "IPBC current PI integrator (duty)")
+    p_cmd = sig("p_cmd", "pu", "electrolyzer power command (filtered E-mode reference)")
+    h2 = sig("h2", "kg", "hydrogen produced")
+    sig("e_dfig", "pu*s", "DFIG energy")
+    w = sig("omega", "pu", "generator speed")
+    p_mppt = sig("p_mppt", "pu", "MPPT power at the measured speed")
+    P_m = sig("P_m", "W", "aerodynamic power")
+    u_dc2 = sig("u_dc2", "V", "rectifier DC voltage")
+    i_stack = sig("i_stack", "A", "electrolyzer current")
+    u_stack = sig("u_stack", "V", "electrolyzer voltage")
+    p_ael = sig("p_ael", "W", "electrolyzer power")
+    mdot = sig("mdot_h2", "kg/s", "hydrogen rate")
+    mode_e = sig("mode_e", "-", "1 in E-mode")
+    ael_on = sig("ael_on", "-", "1 when the electrolyzer is connected")
+    dfig_on = sig("dfig_on", "-", "0 after a trip")
+    ramp_on = sig("ramp_on", "-", "1 when the eq. (8) ramp limit is enforced")
+    p_ref_ael = sig("p_ael_ref", "pu", "E-mode electrolyzer power reference")
+    beta_ext = sig("beta_ext", "deg", "minimum pitch requested by a scheduler")
+
+    U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated
+    n_ph = p.buck.groups * p.buck.phases_per_group
+    R_eq = p.buck.R_L / n_ph
+    e = p.electrolyzer
+    I_rated = float(stack_current_for_power(e, e.P_rated))
+    u_rated_stack = e.P_rated / I_rated
+    u_dc_safe = ca.fmax(u_dc2, 1.0)
+
+    # --- MSC reference: ramp-limited MPPT (N) or droop (E)
+    delta = ramp_limit_pu_s(p)
+    # N-mode: the MPPT power through the eq. (8) rate limiter; E-mode: the limiter state follows
+    # the DFIG power freely, so a return to N-mode starts from the power actually delivered
+    err = p_mppt - p_rl
+    dp_n = ramp_on * delta * ca.tanh(err / (delta * TAU_RAMP)) + (1 - ramp_on) * err / TAU_RAMP
+    dp_rl = (1 - mode_e) * dp_n + mode_e * (p_dfig - p_rl) / TAU_RAMP
+    p_droop = droop_power_pu(u_ac, p, p_ref_ael * ael_on)
+    p_ref = dfig_on * clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0, p.turbine.P_track_max)
+    p_noload = p.losses.c0 * (u_dc2 / U_b) ** 2
+
+    # --- pitch PI on overspeed (speed limit omega_C), back-calculation anti-windup
+    t = p.turbine
+    e_w = w - t.omega_C
+    beta_u = c.pitch_kp * e_w + x_p
+    beta_pi = clip(beta_u, t.pitch_min, t.pitch_max)
+    beta_ref = ca.fmin(ca.fmax(beta_pi, beta_ext), t.pitch_max)
+    # back-calculation keeps beta_u just below fine pitch while omega < omega_C, so the pitch
+    # starts moving as the rotor approaches the limit: with the 10 deg/s rate limit this is what
+    # keeps a fast-accelerating (light) rotor from overshooting omega_C
+    dx_p = c.pitch_ki * e_w + (beta_pi - beta_u) / T_AW
+
+    # --- IPBC: voltage PI (N), power-current PI (E / off), selector, AEL-rating duty cap
+    e_v = u_dc2 - U_b
+    d_v = c.v_kp * e_v + x_v
+    d_cap = (u_rated_stack + R_eq * I_rated) / u_dc_safe
+    d_vc = ca.fmin(d_v, d_cap)
+    # the E-mode power command follows its reference with the MSC power-loop lag, so that a
+    # step of the reference (a start, a stop) moves electrolyzer and DFIG power together and the
+    # small DC-node storage does not absorb the mismatch
+    dp_cmd = (ael_on * p_ref_ael - p_cmd) / p.dfig.tau_P
+    i_ref = p_cmd * p.P_base / ca.fmax(u_stack, 1.0)
+    e_i = i_ref - i_stack
+    d_i = (u_stack + R_eq * i_stack) / u_dc_safe + c.i_kp * e_i + x_i
+    sel_i = ca.fmax(mode_e, 1 - ael_on)
+    d = clip(sel_i * d_i + (1 - sel_i) * d_vc, p.buck.d_min, p.buck.d_max)
+    dx_v = c.v_ki * e_v + (d - d_v) / T_AW
+    dx_i = c.i_ki * e_i + (d - d_i) / T_AW
+
+    ode = {"p_rl": dp_rl, "x_pitch": dx_p, "x_v": dx_v, "x_i": dx_i, "p_cmd": dp_cmd,
+           "h2": mdot, "e_dfig": p_dfig}
+    y = {"beta_ref": beta_ref, "d": d, "p_ref_pu": p_ref, "p_ael_pu": p_ael / p.P_base,
+         "p_mech_pu": P_m / p.P_base, "p_mppt_pu": p_mppt, "h2_kg": h2, "u_dc2_V": u_dc2,
+         "omega_pu": w}
+    for name, unit, label in (
+            ("beta_ref", "deg", "pitch reference"), ("d", "-", "IPBC duty"),
+            ("p_ael_pu", "pu", "electrolyzer power"), ("p_mech_pu", "pu", "aerodynamic power"),
+            ("p_mppt_pu", "pu", "MPPT power"), ("p_ref_pu", "pu", "MSC power reference"),
+            ("h2_kg", "kg", "hydrogen produced"), ("u_dc2_V", "V", "rectifier DC voltage"),
+            ("omega_pu", "pu", "generator speed")):
+        sig.describe(name, unit, label)
+    states = ("p_rl", "x_pitch", "x_v", "x_i", "p_cmd", "h2", "e_dfig")
+    inputs = ("omega", "p_mppt", "P_m", "u_dc2", "i_stack", "u_stack", "p_ael", "mdot_h2",
+              "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref", "beta_ext")
+    return CentralLaws(states, inputs, ode, y, p_ref, p_noload)
+
