@@ -2,7 +2,9 @@
 
 Speeds are per unit of the synchronous generator speed ``omega_m_base = 2 pi f / p`` (rad/s);
 torques are in N m on the high-speed shaft, ``T_m`` driving (aerodynamic), ``T_e`` braking
-(generator electromagnetic torque in generator convention, positive when generating).
+(generator electromagnetic torque in generator convention, positive when generating). Each mass
+follows the rotor equation of :func:`swse_opt.components.rotor.rotor_accel` (torques divided by
+the torque base ``base.T``).
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 from ..params import DrivetrainParams
 from ..units import BaseValues
 from .base import Component, Signals
+from .rotor import friction_pu, inertia_pu_s, rotor_accel
 
 __all__ = ["one_mass_model", "two_mass_model", "drivetrain_model"]
 
@@ -24,9 +27,9 @@ def one_mass_model(d: DrivetrainParams, base: BaseValues) -> Component:
     w = sig("omega", "pu", "generator speed")
     T_m = sig("T_m", "N*m", "aerodynamic torque (HSS)")
     T_e = sig("T_e", "N*m", "electromagnetic torque, generator convention")
-    J = d.J_turbine + d.J_gen
     wb = base.omega_m
-    dw = (T_m - T_e - d.F_friction * wb * w) / (J * wb)
+    dw = rotor_accel(w, T_m / base.T, T_e / base.T, inertia_pu_s(d.J_turbine + d.J_gen, wb, base.P),
+                     friction_pu(d.F_friction, wb, base.P))
     sig.describe("omega_g", "pu", "generator speed")
     sig.describe("omega_t", "pu", "turbine speed (HSS-referred)")
     return Component.build("drivetrain", sig, x=("omega",), u=("T_m", "T_e"), ode={"omega": dw},
@@ -49,9 +52,11 @@ def two_mass_model(d: DrivetrainParams, base: BaseValues) -> Component:
     T_e = sig("T_e", "N*m", "electromagnetic torque, generator convention")
     wb = base.omega_m
     T_sh = d.K_shaft * th + d.D_shaft * wb * (wt - wg)
+    Tb = base.T
     ode = {
-        "omega_t": (T_m - T_sh) / (d.J_turbine * wb),
-        "omega_g": (T_sh - T_e - d.F_friction * wb * wg) / (d.J_gen * wb),
+        "omega_t": rotor_accel(wt, T_m / Tb, T_sh / Tb, inertia_pu_s(d.J_turbine, wb, base.P), 0.0),
+        "omega_g": rotor_accel(wg, T_sh / Tb, T_e / Tb, inertia_pu_s(d.J_gen, wb, base.P),
+                               friction_pu(d.F_friction, wb, base.P)),
         "theta_tw": wb * (wt - wg),
     }
     sig.describe("T_sh", "N*m", "shaft torque")

@@ -20,9 +20,9 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..components.rotor import curtail_pitch, rotor_dynamics
 from ..errors import SwseError
 from ..params import SystemParams
-from ..scheduling.plant import curtail_pitch, rotor_dynamics
 
 __all__ = ["imc_pi", "symmetric_optimum_pi", "second_order_pi", "implied_second_order",
            "pitch_plant", "pitch_gain_schedule", "loop_margins"]
@@ -94,7 +94,7 @@ def pitch_plant(params: SystemParams, v_mps: float, p_dfig_pu: float = 1.0
     """Rotor-speed plant of the pitch loop above rated: ``(beta_op_deg, A, B)``.
 
     At ``omega_C`` with the DFIG drawing ``p_dfig_pu``, the pitch ``beta_op`` that holds the speed
-    (:func:`~swse_opt.scheduling.plant.curtail_pitch`) and the exact derivatives of the rotor
+    (:func:`~swse_opt.components.rotor.curtail_pitch`) and the exact derivatives of the rotor
     equation ``d omega/dt`` (pu/s) in the speed, ``A`` (1/s), and in the pitch, ``B``
     (pu/s/deg), with the DFIG power held (the MSC's power loop is far faster).
     """

@@ -7,13 +7,13 @@ SchedulingPlant`): state ``x_k = (K_k, p_{k-1})``, input ``u_k = (r_k / delta, c
     K_{k+1} = RK4 of dK/dt = M omega domega/dt = p_aero(omega, v_k, beta_k) - f omega^2 - d(p_k)
 
 ``K = 1/2 M omega^2`` (pu s) and ``d = dfig_power_for_ael_pu``: the DFIG power is drawn from the
-rotor, whose kinetic energy is the only buffer (:func:`.plant.rotor_dynamics`). ``K`` replaces
+rotor, whose kinetic energy is the only buffer (:func:`swse_opt.components.rotor.rotor_dynamics`). ``K`` replaces
 ``omega`` as the state (same model; the aerodynamic power is concave in ``K``, which keeps the
 Lagrangian Hessian nearly convex for the SQP path). The curtailment input ``c_k`` is, by
 ``pitch_model``:
 
 * ``"shed"`` (default): shed aerodynamic power ``c >= 0`` (pu) at fine pitch, "free disposal";
-  the setpoint's pitch is the one that sheds it (:func:`.plant.curtail_pitch`);
+  the setpoint's pitch is the one that sheds it (:func:`swse_opt.components.rotor.curtail_pitch`);
 * ``"beta"``: the pitch ``beta = 10 deg c`` through the full ``Cp(lambda, beta)``. With the
   MATLAB Cp this has several local optima (Cp *rises* with 0.5-2 deg of pitch above the optimal
   tip-speed ratio), so IPOPT and SQP may disagree.
@@ -51,10 +51,17 @@ import numpy as np
 from ..components import turbine as wt
 from ..components.electrolyzer import current_for_power_paper, faraday_efficiency, h2_rate_kg_s
 from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
+from ..components.rotor import (
+    OMEGA_FLOOR_PU,
+    curtail_pitch,
+    kinetic_energy_pu_s,
+    net_aero_pu,
+    rotor_accel_from_power,
+    rotor_constants,
+)
 from ..errors import SchedulerError
 from ..params import SystemParams
 from .base import PlantState, Scheduler, Setpoint, check_forecast
-from .plant import OMEGA_FLOOR_PU, curtail_pitch, kinetic_energy_pu_s, net_aero_pu, rotor_constants
 from .problem import Limits, availability_table, h2_rate_kg_s_of_pu
 
 __all__ = ["NMPCModel", "NMPCSolution", "NMPCScheduler", "hydrogen_rate_function",
@@ -147,9 +154,10 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
     d = dfig_power_for_ael_pu(p_k, loss)
     beta, load = (BETA_SCALE_DEG * u[1], d) if pitch_model == "beta" else (0.0, d + u[1])
 
-    def dK(K):   # = M omega rotor_dynamics(omega, v, beta, load); speed floored at 0.05 pu
+    def dK(K):   # dK/dt = M omega domega/dt of the rotor equation; speed floored at 0.05 pu
         w = ca.sqrt(ca.fmax(2.0 * K / c.M_s, OMEGA_FLOOR_PU ** 2))
-        return wt.aero_power(w, v, beta, params) / params.P_base - load - c.f_pu * w ** 2
+        p_aero = wt.aero_power(w, v, beta, params) / params.P_base
+        return c.M_s * w * rotor_accel_from_power(w, p_aero, load, c.M_s, c.f_pu)
 
     K, h = x[0], dt / n_sub
     for _ in range(n_sub):

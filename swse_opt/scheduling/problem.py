@@ -43,11 +43,12 @@ import numpy as np
 from ..components import turbine as wt
 from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
 from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
+from ..components.rotor import kinetic_energy_pu_s, net_aero_pu, rotor_constants
 from ..errors import SchedulerError
+from ..memo import cached
 from ..params import SystemParams
 from ..steady.modes import ael_limits_pu, ramp_limit_pu_s
 from ..steady.operating_point import turbine_equilibrium
-from .plant import cached, kinetic_energy_pu_s, net_aero_pu, rotor_constants
 
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
            "HydrogenMap", "hydrogen_map", "AvailabilityTable", "availability_table",
