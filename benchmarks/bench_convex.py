@@ -22,9 +22,10 @@ import numpy as np
 
 from swse_opt import load_params
 from swse_opt.scheduling import ConvexScheduler, GreedyScheduler, PlantState
-from swse_opt.scheduling.convex import CvxpyModel, OsqpBackend
-from swse_opt.scheduling.fast_lp import AvailableLPScheduler, cvxpy_peer
-from swse_opt.scheduling.ipm import IpmBackend
+from swse_opt.scheduling.available_lp import AvailableLPScheduler, cvxpy_peer
+from swse_opt.scheduling.backends.cvxpy import CvxpyModel
+from swse_opt.scheduling.backends.ipm import IpmBackend
+from swse_opt.scheduling.backends.osqp import OsqpBackend
 from swse_opt.scheduling.problem import SchedulingProblem
 from swse_opt.scheduling.transcription import Transcription
 from swse_opt.wind import stochastic_wind

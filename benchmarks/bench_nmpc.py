@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from swse_opt.params import load_params
-from swse_opt.scheduling.base import PlantState, perfect_forecast
+from swse_opt.scheduling import PlantState, perfect_forecast
 from swse_opt.scheduling.nmpc import NMPCScheduler, solver_options
 from swse_opt.scheduling.plant import SchedulingPlant, kinetic_energy_pu_s
 from swse_opt.wind import stochastic_wind

@@ -128,6 +128,29 @@ def cmd_droop_sweep(args) -> int:
     return 0
 
 
+def cmd_schedule(args) -> int:
+    """``swse-opt schedule``: print the summary, write ``--out`` / ``--plot``."""
+    from .scheduling.api import schedule, summary_lines
+
+    res = schedule(args.params, case=args.case, wind=args.wind, method=args.method,
+                   horizon_s=args.horizon, dt_s=args.dt, forecast=args.forecast,
+                   t_end=args.t_end, in_the_loop=args.in_the_loop,
+                   bound=not args.no_bound, progress=not args.quiet)
+    for line in summary_lines(res):
+        print(line)
+    if args.out:
+        if hasattr(res, "to_csv"):
+            res.to_csv(args.out)
+        else:
+            res.setpoints_to_pandas().to_csv(args.out, index=False)
+        print(f"wrote {args.out}")
+    if args.plot:
+        fig = res.plot()
+        fig.savefig(args.plot, dpi=120)
+        print(f"wrote {args.plot}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``swse-opt``."""
     ap = argparse.ArgumentParser(prog="swse-opt", description=__doc__.splitlines()[0])
@@ -162,12 +185,26 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", help="CSV file for the table")
     d.set_defaults(func=cmd_droop_sweep)
 
-    try:
-        from .scheduling.cli import add_schedule_parser
-    except ImportError:  # pragma: no cover - scheduling extras missing
-        pass
-    else:
-        add_schedule_parser(sub)
+    from .scheduling.api import METHODS
+
+    s = sub.add_parser("schedule", help="hydrogen scheduling: greedy eq. (16), convex "
+                       "rolling horizon, MILP or NMPC, against the clairvoyant bound")
+    s.add_argument("--params", default="paper-1p5mw", help="parameter set name or TOML file")
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--case", help="paper case (1..5) or scenario name/file: its wind")
+    g.add_argument("--wind", help="wind CSV with columns t_s, v_mps")
+    s.add_argument("--method", choices=METHODS, default="greedy")
+    s.add_argument("--horizon", type=float, default=None, help="look-ahead (s)")
+    s.add_argument("--dt", type=float, default=1.0, help="scheduler step (s)")
+    s.add_argument("--forecast", choices=("perfect", "persistence"), default="perfect")
+    s.add_argument("--t-end", type=float, default=None, help="run length (s)")
+    s.add_argument("--in-the-loop", action="store_true",
+                   help="drive the closed-loop simulator instead of the scheduling plant")
+    s.add_argument("--no-bound", action="store_true", help="skip the clairvoyant bound")
+    s.add_argument("--out", help="CSV of the setpoints / trajectory")
+    s.add_argument("--plot", help="PNG of the schedule")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_schedule)
     return ap
 
 

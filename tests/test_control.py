@@ -154,7 +154,7 @@ def test_linear_model_predicts_the_simulated_small_step(params60):
     step of the electrolyzer reference in the nonlinear closed loop (scheduler in the loop,
     E-mode, 12.5 m/s) against the linear model's response. The reference set at a sample takes
     effect in the next output sample, hence the one-sample shift."""
-    from swse_opt.scheduling.base import Scheduler, Setpoint
+    from swse_opt.scheduling import Scheduler, Setpoint
     from swse_opt.scheduling.in_the_loop import run_in_the_loop
     from swse_opt.wind import constant_wind
 

@@ -1,9 +1,9 @@
-"""``swse-opt schedule``: the CLI layer over :func:`swse_opt.scheduling.cli.schedule`."""
+"""``swse-opt schedule``: the CLI layer over :func:`swse_opt.scheduling.api.schedule`."""
 
 import pandas as pd
 
 from swse_opt.cli import main
-from swse_opt.scheduling.cli import schedule, summary_lines
+from swse_opt.scheduling.api import schedule, summary_lines
 
 
 def test_schedule_case_writes_setpoints_and_plot(tmp_path, capsys):

@@ -14,8 +14,9 @@ from swse_opt.scheduling import (
     Transcription,
     limits_from_params,
 )
-from swse_opt.scheduling.convex import CvxpyModel, OsqpBackend
-from swse_opt.scheduling.milp import HighsBackend
+from swse_opt.scheduling.backends.cvxpy import CvxpyModel
+from swse_opt.scheduling.backends.highs import HighsBackend
+from swse_opt.scheduling.backends.osqp import OsqpBackend
 from swse_opt.wind import stochastic_wind
 
 
@@ -227,7 +228,7 @@ def test_two_fidelity_ipm_and_cvxpy_agree(params, wind9):
                                        slack_penalty=50.0)
     tr = Transcription(pr, 36)
     peer = CvxpyModel(pr, 36, solver="CLARABEL")
-    from swse_opt.scheduling.ipm import IpmBackend
+    from swse_opt.scheduling.backends.ipm import IpmBackend
 
     d = tr.update(0.7, True, 1.1, wind9[100:136], v_tail=np.full(100, 7.0))   # a lull ahead
     assert np.isfinite(d.term_hi) and d.term_hi < 0.7

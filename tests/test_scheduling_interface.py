@@ -17,8 +17,8 @@ from swse_opt.scheduling import (
     persistence_forecast,
     project_setpoint,
 )
-from swse_opt.scheduling.base import ramp_down_is_safe
 from swse_opt.scheduling.greedy import greedy_reference
+from swse_opt.scheduling.projection import ramp_down_is_safe
 
 
 # ----------------------------------------------------------------------------- bad input

@@ -6,8 +6,9 @@ import scipy.sparse as sp
 
 from swse_opt.errors import SchedulerError
 from swse_opt.scheduling import ConvexScheduler, PlantState, SchedulingProblem, Transcription
-from swse_opt.scheduling.convex import CvxpyModel, OsqpBackend
-from swse_opt.scheduling.ipm import IpmBackend, band_width, solve_banded_qp
+from swse_opt.scheduling.backends.cvxpy import CvxpyModel
+from swse_opt.scheduling.backends.ipm import IpmBackend, band_width, solve_banded_qp
+from swse_opt.scheduling.backends.osqp import OsqpBackend
 from swse_opt.wind import stochastic_wind
 
 

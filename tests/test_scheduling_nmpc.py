@@ -7,7 +7,7 @@ import pytest
 
 from swse_opt.components.losses import dfig_power_for_ael_pu
 from swse_opt.errors import SchedulerError
-from swse_opt.scheduling.base import PlantState, perfect_forecast
+from swse_opt.scheduling import PlantState, perfect_forecast
 from swse_opt.scheduling.greedy import GreedyScheduler
 from swse_opt.scheduling.nmpc import NMPCScheduler, hydrogen_rate_function, nmpc_model
 from swse_opt.scheduling.plant import (

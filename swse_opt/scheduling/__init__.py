@@ -2,30 +2,23 @@
 
 Public API
 ----------
-Interface (:mod:`.base`): :class:`Setpoint`, :class:`PlantState`, :class:`Scheduler`,
-:func:`project_setpoint`, :func:`perfect_forecast`, :func:`persistence_forecast`,
-:func:`check_forecast`.
+Interface: :class:`Setpoint`, :class:`PlantState`, :class:`Projection` (:mod:`.types`),
+:class:`Scheduler` (:mod:`.scheduler`, the run loop in :mod:`.rollout`), :func:`project_setpoint`
+(:mod:`.projection`), :func:`perfect_forecast`, :func:`persistence_forecast`,
+:func:`check_forecast` (:mod:`.forecast`).
 Plant (:mod:`.plant`): :class:`SchedulingPlant`, :func:`rotor_dynamics`, :func:`rotor_step`,
 :func:`curtail_pitch`, :func:`kinetic_energy_J`.
 Results (:mod:`.result`): :class:`ScheduleResult`, :class:`ScheduleTotals`.
 Problem (:mod:`.problem`): :class:`SchedulingProblem`, :class:`Limits`, :func:`hydrogen_map`,
 :func:`availability_table`; its sparse form (:mod:`.transcription`): :class:`Transcription`.
 Schedulers: :class:`GreedyScheduler` (eq. 16), :class:`ConvexScheduler` (rolling LP/QP,
-OSQP / cvxpy / HiGHS), :class:`MILPScheduler` (on/off with binaries, HiGHS);
+banded IPM / OSQP / cvxpy / HiGHS, :mod:`.backends`), :class:`AvailableLPScheduler` (the
+storage-free LP, :mod:`.available_lp`), :class:`MILPScheduler` (on/off with binaries, HiGHS);
 ``swse_opt.scheduling.nmpc.NMPCScheduler`` is imported lazily.
 Bound (:mod:`.bound`): :func:`clairvoyant_bound`, :func:`envelope_schedule`.
 """
 
-from .base import (
-    PlantState,
-    Projection,
-    Scheduler,
-    Setpoint,
-    check_forecast,
-    perfect_forecast,
-    persistence_forecast,
-    project_setpoint,
-)
+from .forecast import check_forecast, perfect_forecast, persistence_forecast
 from .greedy import GreedyScheduler
 from .plant import (
     PlantSample,
@@ -43,8 +36,11 @@ from .problem import (
     hydrogen_map,
     limits_from_params,
 )
+from .projection import project_setpoint
 from .result import ScheduleResult, ScheduleTotals
+from .scheduler import Scheduler
 from .transcription import Transcription
+from .types import PlantState, Projection, Setpoint
 
 __all__ = ["PlantState", "Projection", "Scheduler", "Setpoint", "check_forecast",
            "perfect_forecast", "persistence_forecast", "project_setpoint", "GreedyScheduler",
@@ -60,7 +56,7 @@ def __getattr__(name):
         from .convex import ConvexScheduler
         return ConvexScheduler
     if name == "AvailableLPScheduler":
-        from .fast_lp import AvailableLPScheduler
+        from .available_lp import AvailableLPScheduler
         return AvailableLPScheduler
     if name == "MILPScheduler":
         from .milp import MILPScheduler

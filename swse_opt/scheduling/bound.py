@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import SchedulerError
 from ..params import SystemParams
+from .backends.highs import HighsBackend
 from .problem import (
     Limits,
     SchedulingProblem,
@@ -180,8 +181,6 @@ def clairvoyant_bound(params: SystemParams, wind, dt_s: float = 1.0, *, method: 
         omega0_pu = float(pr.table.omega_mppt(v[0]))
     tr = Transcription(pr, v.size)
     tr.update(p0_pu, on0, omega0_pu, v)
-    from .milp import HighsBackend
-
     x, status, obj = HighsBackend(tr, time_limit_s=time_limit_s, mip_rel_gap=1e-6).solve()
     if status != "optimal":
         raise SchedulerError(f"clairvoyant bound ({method}): HiGHS returned {status}")

@@ -2,7 +2,7 @@
 
 Every scheduler step (``scheduler.dt_s``) the runner measures the simulated plant (rotor speed,
 electrolyzer power and connection, wind), asks ``scheduler.step(state, forecast)`` for a
-:class:`~swse_opt.scheduling.base.Setpoint` and holds it over the next step as external
+:class:`~swse_opt.scheduling.types.Setpoint` and holds it over the next step as external
 references of the closed loop (:data:`swse_opt.simulation.supervisor.EXTERNAL`): the IPBC runs
 its power-current controller on ``p_ael_ref_pu`` and the DFIG holds the bus on the
 load-following droop, i.e. it delivers ``p_dfig_ref_pu`` (the electrolyzer power plus the chain
@@ -24,7 +24,8 @@ from ..simulation import SimulationResult, build_closed_loop, initial_state, sim
 from ..simulation.run import Stepper, Trajectory
 from ..simulation.scenario import Scenario
 from ..steady.operating_point import operating_point
-from .base import PlantState, Setpoint, perfect_forecast, persistence_forecast
+from .forecast import perfect_forecast, persistence_forecast
+from .types import PlantState, Setpoint
 
 __all__ = ["InTheLoopResult", "run_in_the_loop", "compare_in_the_loop"]
 
@@ -103,7 +104,7 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     wind : WindSeries
         True wind (m/s) seen by the simulated turbine.
     scheduler : Scheduler
-        Any :class:`swse_opt.scheduling.base.Scheduler`; its ``dt_s`` must be a multiple of the
+        Any :class:`swse_opt.scheduling.scheduler.Scheduler`; its ``dt_s`` must be a multiple of the
         supervisory sample.
     t_end : float, optional
         Run length (s); default the end of the wind series.

@@ -61,8 +61,10 @@ from ..components.rotor import (
 )
 from ..errors import SchedulerError
 from ..params import SystemParams
-from .base import PlantState, Scheduler, Setpoint, check_forecast
+from .forecast import check_forecast
 from .problem import Limits, availability_table, h2_rate_kg_s_of_pu
+from .scheduler import Scheduler
+from .types import PlantState, Setpoint
 
 __all__ = ["NMPCModel", "NMPCSolution", "NMPCScheduler", "hydrogen_rate_function",
            "nmpc_model", "solver_options"]

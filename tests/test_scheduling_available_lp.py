@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swse_opt.scheduling import AvailableLPScheduler, PlantState, project_setpoint
+from swse_opt.scheduling.available_lp import AvailableLP, cvxpy_peer
 from swse_opt.scheduling.bound import envelope_schedule
-from swse_opt.scheduling.fast_lp import AvailableLP, cvxpy_peer
 from swse_opt.wind import stochastic_wind
 
 

@@ -1,42 +1,17 @@
-"""``swse-opt schedule``: run a hydrogen scheduler on a case or a wind CSV and summarise it.
+"""Run a hydrogen scheduler on a case or a wind series and summarise it (behind ``swse-opt schedule``).
 
-The subcommand parses its arguments and calls :func:`schedule` (the library function); errors
-are :class:`swse_opt.errors.SwseError` subclasses, which ``swse_opt.cli.main`` prints as one line
-with exit status 2.
+:func:`schedule` is the library function the ``schedule`` subcommand of :mod:`swse_opt.cli`
+calls; :func:`make_scheduler` maps a method name to a scheduler, :func:`summary_lines` formats
+the result. Errors are :class:`swse_opt.errors.SwseError` subclasses.
 """
 
 from __future__ import annotations
 
-import argparse
-
 from ..errors import SchedulerError
 
-__all__ = ["add_schedule_parser", "cmd_schedule", "schedule", "make_scheduler", "summary_lines"]
+__all__ = ["METHODS", "schedule", "make_scheduler", "summary_lines"]
 
 METHODS = ("greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc")
-
-
-def add_schedule_parser(subparsers) -> argparse.ArgumentParser:
-    """Register the ``schedule`` subcommand on an argparse ``subparsers`` object."""
-    s = subparsers.add_parser("schedule", help="hydrogen scheduling: greedy eq. (16), convex "
-                              "rolling horizon, MILP or NMPC, against the clairvoyant bound")
-    s.add_argument("--params", default="paper-1p5mw", help="parameter set name or TOML file")
-    g = s.add_mutually_exclusive_group(required=True)
-    g.add_argument("--case", help="paper case (1..5) or scenario name/file: its wind")
-    g.add_argument("--wind", help="wind CSV with columns t_s, v_mps")
-    s.add_argument("--method", choices=METHODS, default="greedy")
-    s.add_argument("--horizon", type=float, default=None, help="look-ahead (s)")
-    s.add_argument("--dt", type=float, default=1.0, help="scheduler step (s)")
-    s.add_argument("--forecast", choices=("perfect", "persistence"), default="perfect")
-    s.add_argument("--t-end", type=float, default=None, help="run length (s)")
-    s.add_argument("--in-the-loop", action="store_true",
-                   help="drive the closed-loop simulator instead of the scheduling plant")
-    s.add_argument("--no-bound", action="store_true", help="skip the clairvoyant bound")
-    s.add_argument("--out", help="CSV of the setpoints / trajectory")
-    s.add_argument("--plot", help="PNG of the schedule")
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
-    s.set_defaults(func=cmd_schedule)
-    return s
 
 
 def make_scheduler(method: str, params, dt_s: float = 1.0, horizon_s: float | None = None):
@@ -51,7 +26,7 @@ def make_scheduler(method: str, params, dt_s: float = 1.0, horizon_s: float | No
 
         return ConvexScheduler(params, dt_s, horizon_s)
     if method == "convex-lp":
-        from .fast_lp import AvailableLPScheduler
+        from .available_lp import AvailableLPScheduler
 
         return AvailableLPScheduler(params, dt_s, horizon_s)
     if method == "milp":
@@ -146,24 +121,3 @@ def summary_lines(result) -> list[str]:
             f"fallbacks {t.fallbacks}",
             f"solve time     median {t.solve_time_median_s * 1e3:.3f} ms, "
             f"p95 {t.solve_time_p95_s * 1e3:.3f} ms"]
-
-
-def cmd_schedule(args) -> int:
-    """Handler of ``swse-opt schedule``: print the summary, write ``--out`` / ``--plot``."""
-    res = schedule(args.params, case=args.case, wind=args.wind, method=args.method,
-                   horizon_s=args.horizon, dt_s=args.dt, forecast=args.forecast,
-                   t_end=args.t_end, in_the_loop=args.in_the_loop,
-                   bound=not args.no_bound, progress=not args.quiet)
-    for line in summary_lines(res):
-        print(line)
-    if args.out:
-        if hasattr(res, "to_csv"):
-            res.to_csv(args.out)
-        else:
-            res.setpoints_to_pandas().to_csv(args.out, index=False)
-        print(f"wrote {args.out}")
-    if args.plot:
-        fig = res.plot()
-        fig.savefig(args.plot, dpi=120)
-        print(f"wrote {args.plot}")
-    return 0

@@ -28,9 +28,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..params import SystemParams
-from .base import PlantState, Scheduler, Setpoint
-from .milp import quiet_highs
-from .problem import availability_table, h2_rate_kg_s_of_pu
+from .backends.highs import quiet_highs
+from .problem import availability_table, h2_rate_kg_s_of_pu, limits_from_params
+from .scheduler import Scheduler
+from .types import PlantState, Setpoint
 
 __all__ = ["AvailableLP", "AvailableLPScheduler", "cvxpy_peer"]
 
@@ -118,8 +119,6 @@ class AvailableLPScheduler(Scheduler):
     name = "convex-lp"
 
     def _default_horizon_steps(self, params: SystemParams, dt_s: float) -> int:
-        from .problem import limits_from_params
-
         lim = limits_from_params(params, dt_s)
         return max(2, int(np.ceil(lim.p_max_pu / lim.ramp_step_pu - 1e-9)))
 

@@ -1,6 +1,6 @@
 """A banded interior-point QP solver for the scheduling transcription (numba-compiled).
 
-The rolling-horizon problem of :mod:`.transcription` is a QP with a diagonal Hessian whose
+The rolling-horizon problem of :mod:`..transcription` is a QP with a diagonal Hessian whose
 constraints couple only neighbouring steps: ordered step by step, the Newton matrix
 ``P + G' diag(lambda / z) G`` of an interior-point method is *banded* (half-bandwidth 3 for the
 default problem: power, kinetic energy and slack per step). :func:`solve_banded_qp` runs
@@ -12,7 +12,7 @@ with a banded Cholesky factorisation per iteration (``O(N kd^2)``, about 12 us a
 one call into compiled code: 9-14 iterations of about 190 us each at N = 300 (the sparse
 products and the per-row updates dominate, not the factorisation). Rows with ``h_i = +inf`` are absent for that solve (their
 multipliers are 0), so one ``G`` serves every forecast. :class:`IpmBackend` puts a
-:class:`~.transcription.Transcription` (``l <= A x <= u``, bounds) into that form once, reorders
+:class:`~..transcription.Transcription` (``l <= A x <= u``, bounds) into that form once, reorders
 the variables by step and warm-starts from the previous solution shifted by one step.
 
 This is the structure HPIPM exploits with its Riccati recursion; through CasADi's ``conic``
@@ -29,7 +29,7 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import SchedulerError
+from ...errors import SchedulerError
 
 __all__ = ["solve_banded_qp", "IpmBackend", "band_width"]
 
@@ -335,7 +335,7 @@ def _call(*args):
 
 
 class IpmBackend:
-    """:func:`solve_banded_qp`'s interior point on a :class:`~.transcription.Transcription`.
+    """:func:`solve_banded_qp`'s interior point on a :class:`~..transcription.Transcription`.
 
     Each side of ``l <= A x <= u`` that an update may make finite (``Transcription.lo_used``,
     ``hi_used``) becomes a row of ``G x <= h`` (a side that is ``+-inf`` in an update, such as a

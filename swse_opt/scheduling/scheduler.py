@@ -1,0 +1,217 @@
+"""The scheduler base class: solve, fall back, project.
+
+Every scheduler is a :class:`Scheduler` subclass implementing ``_solve(state, forecast)``;
+:meth:`Scheduler.step` wraps it so that a solver exception, a non-optimal status or a time
+overrun never stops the loop (the fallback reference, by default the greedy rule of
+:mod:`.greedy_rule`, is used instead, and where even that cannot be met the safest one: the
+electrolyzer is switched off), and the result is always projected onto the ramp, range and
+rotor-energy limits by :func:`~.projection.project_setpoint`. :meth:`Scheduler.run` steps the
+scheduling plant forward (:func:`~.rollout.rollout`).
+
+Powers in pu of the system base ``P_base`` (the DFIG rating), speeds in pu, times in s.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from types import MappingProxyType
+
+import numpy as np
+
+from ..components.losses import dfig_power_for_ael_pu
+from ..errors import SchedulerError
+from ..params import SystemParams
+from .forecast import check_forecast
+from .greedy_rule import greedy_reference
+from .problem import available_at_speed_pu, limits_from_params
+from .projection import project_setpoint
+from .rollout import rollout
+from .types import ACCEPTED_STATUS, PlantState, Setpoint
+
+__all__ = ["Scheduler"]
+
+
+class Scheduler:
+    """Base class of the hydrogen schedulers.
+
+    Parameters
+    ----------
+    params : SystemParams
+    dt_s : float
+        Scheduler step (s), > 0.
+    horizon_s : float, optional
+        Look-ahead (s); a positive multiple of ``dt_s``. Default per scheduler.
+    fallback : callable, optional
+        ``fallback(params, state, dt_s, limits) -> (p_ref_pu, want_on)``: the reference used
+        (then projected) when ``_solve`` fails, overruns or returns a status outside
+        :data:`~.types.ACCEPTED_STATUS`. Default :func:`~.greedy_rule.greedy_reference`.
+    **options
+        ``max_solve_time_s`` (s, None: no limit), ``startup_frac`` / ``shutdown_frac`` (start-up
+        and shut-down allowances as fractions of P_rated; defaults ``electrolyzer.startup_frac``),
+        ``delta_wind_pu_s`` (DFIG ramp limit of eq. 8, pu/s) and the subclass's own options
+        (``cls.default_options()``). Unknown names raise :class:`SchedulerError`.
+
+    Raises
+    ------
+    SchedulerError
+        For a step or horizon that is not positive and finite, a horizon that is not a multiple
+        of the step, or an unknown option, naming the value.
+    """
+
+    name = "scheduler"
+    _options = {"max_solve_time_s": None, "startup_frac": None, "shutdown_frac": None,
+                "delta_wind_pu_s": float("inf")}
+    project = True
+
+    def __init__(self, params: SystemParams, dt_s: float = 1.0, horizon_s: float | None = None,
+                 fallback=None, **options):
+        dt = _positive("dt_s", dt_s)
+        if horizon_s is None:
+            n = self._default_horizon_steps(params, dt)
+        else:
+            h = _positive("horizon_s", horizon_s)
+            n = round(h / dt)
+            if n < 1 or abs(n * dt - h) > 1e-9 * max(1.0, h):
+                raise SchedulerError(f"horizon_s = {horizon_s!r} s is not a multiple of "
+                                     f"dt_s = {dt_s!r} s")
+        allowed = self.default_options()
+        unknown = sorted(set(options) - set(allowed))
+        if unknown:
+            raise SchedulerError(f"{type(self).__name__}: unknown option(s) {unknown}; allowed: "
+                                 f"{sorted(allowed)}")
+        allowed.update(options)
+        mst = allowed["max_solve_time_s"]
+        if mst is not None:
+            _positive("max_solve_time_s", mst)
+        self.params = params
+        self.fallback = greedy_reference if fallback is None else fallback
+        self.dt_s = dt
+        self.n_horizon = int(n)
+        self.options = MappingProxyType(allowed)
+        self.limits = limits_from_params(params, dt, startup_frac=allowed["startup_frac"],
+                                         shutdown_frac=allowed["shutdown_frac"],
+                                         delta_wind_pu_s=allowed["delta_wind_pu_s"])
+        self._setup()
+
+    @classmethod
+    def default_options(cls) -> dict:
+        """Every option this scheduler accepts, with its default."""
+        out: dict = {}
+        for klass in reversed(cls.__mro__):
+            out.update(getattr(klass, "_options", {}))
+        return out
+
+    @property
+    def horizon_s(self) -> float:
+        """Look-ahead (s)."""
+        return self.n_horizon * self.dt_s
+
+    def _default_horizon_steps(self, params: SystemParams, dt_s: float) -> int:
+        return 1
+
+    def _setup(self) -> None:
+        """Subclass hook: build solver objects once."""
+
+    def reset(self) -> None:
+        """Forget warm starts and internal memory (called at the start of :meth:`run`)."""
+
+    def _solve(self, state: PlantState, forecast: np.ndarray) -> Setpoint:
+        raise NotImplementedError
+
+    def step(self, state: PlantState, forecast) -> Setpoint:
+        """One scheduling decision: solve, fall back if needed, project.
+
+        Parameters
+        ----------
+        state : PlantState
+            Measured state.
+        forecast : array_like
+            Wind speeds (m/s) at the scheduler step, first entry = the current step; at least
+            ``n_horizon`` entries.
+
+        Returns
+        -------
+        Setpoint
+            Always satisfies the ramp, range and on/off limits of :func:`project_setpoint`
+            (except the literal ``GreedyScheduler(variant="paper")``, which is not projected).
+        """
+        fc = check_forecast(forecast, self.n_horizon)
+        t0 = time.perf_counter()
+        raw, why = None, ""
+        try:
+            raw = self._solve(state, fc)
+        except Exception as exc:  # noqa: BLE001 - any solver failure must not stop the loop
+            why = f"{self.name} failed: {type(exc).__name__}: {exc}"
+        elapsed = time.perf_counter() - t0
+        mst = self.options["max_solve_time_s"]
+        if raw is not None and raw.status not in ACCEPTED_STATUS:
+            why = f"{self.name} returned status {raw.status!r}: {raw.message}"
+        elif raw is not None and mst is not None and elapsed > mst:
+            why = f"{self.name} overran: {elapsed * 1e3:.3g} ms > {mst * 1e3:.3g} ms"
+        status, message = (raw.status, raw.message) if raw is not None else ("", "")
+        if why:
+            p_ref, on_ref = self.fallback(self.params, state, self.dt_s, self.limits)
+            raw = Setpoint(p_ref, 0.0, 0.0, on_ref, "E", "fallback", why, elapsed)
+            status, message = "fallback", why
+        if not self.project:
+            p, on = raw.p_ael_ref_pu, raw.ael_on
+        else:
+            pr = project_setpoint(self.params, state, raw.p_ael_ref_pu, self.dt_s,
+                                  want_on=raw.ael_on, limits=self.limits)
+            p, on = pr.p_ael_pu, pr.ael_on
+            if not pr.feasible:
+                status = "infeasible-safe"
+            if pr.reason:
+                message = f"{message}; {pr.reason}" if message else pr.reason
+        p_dfig = float(dfig_power_for_ael_pu(p, self.params.losses)) if on else 0.0
+        return replace(raw, p_ael_ref_pu=float(p), p_dfig_ref_pu=p_dfig, ael_on=bool(on),
+                       mode=self._mode(state, p, on), status=status, message=message,
+                       solve_time_s=elapsed)
+
+    def _mode(self, state: PlantState, p: float, on: bool) -> str:
+        avail = min(available_at_speed_pu(self.params, state.omega_pu), np.inf)
+        lim = self.limits
+        tol = self.params.supervisor.hysteresis
+        tracking = on and lim.p_min_pu <= avail <= lim.p_max_pu and abs(p - avail) <= tol
+        return "N" if tracking else "E"
+
+    def run(self, wind, forecast="perfect", t_end=None, omega0=None, progress=False,
+            bound=True, ael_on0=False):
+        """Step the scheduling plant forward with this scheduler's setpoints.
+
+        Parameters
+        ----------
+        wind : WindSeries or array_like
+            True wind (m/s); an array is taken as sampled at ``dt_s`` from t = 0.
+        forecast : {"perfect", "persistence"} or array_like
+            Forecast source. An array of shape (T,) is a forecast *series* at ``dt_s`` (entry k
+            forecasts step k); shape (T, n_horizon) gives every forecast explicitly.
+        t_end : float, optional
+            End time (s); default the end of the wind series.
+        omega0 : float, optional
+            Initial speed (pu); default the MPPT equilibrium at the first wind sample.
+        progress : bool
+            Show a tqdm progress bar.
+        bound : bool
+            Compute the clairvoyant bound (:func:`swse_opt.scheduling.bound.clairvoyant_bound`)
+            for ``ScheduleResult.totals.bound_pct``.
+        ael_on0 : bool
+            Electrolyzer on at t = 0 at the power available at ``omega0`` (default off, p = 0).
+
+        Returns
+        -------
+        ScheduleResult
+        """
+        return rollout(self, wind, forecast, t_end, omega0, progress, bound, ael_on0)
+
+
+def _positive(name: str, value) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise SchedulerError(f"{name} = {value!r} is not a number") from None
+    if not math.isfinite(x) or x <= 0.0:
+        raise SchedulerError(f"{name} = {value!r} must be a positive, finite number of seconds")
+    return x
