@@ -181,7 +181,8 @@ def test_linear_model_predicts_the_simulated_small_step(params60):
     u = np.zeros((lm.ss.ninputs, tt.size))
     u[lm.ss.input_labels.index("p_ael_ref")] = dp
     lin = ct.forced_response(lm.ss, tt, u)
-    for name, tol in (("u_ac_pu", 0.02), ("p_dfig_pu", 0.005), ("p_ael_pu", 0.005)):
+    # measured 0.36 % (U_ac), 0.011 % and 0.007 % of the peak (the README says 0.4 % / 0.01 %)
+    for name, tol in (("u_ac_pu", 0.005), ("p_dfig_pu", 2e-4), ("p_ael_pu", 2e-4)):
         y_lin = lin.outputs[lm.ss.output_labels.index(name)]
         y_sim = df[name].to_numpy()[sel] - lm.y0[name]
         assert np.max(np.abs(y_sim - y_lin)) <= tol * np.max(np.abs(y_lin)), name

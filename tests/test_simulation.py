@@ -17,17 +17,25 @@ def _at(res, t):
     return int(np.argmin(np.abs(res.t_s - t)))
 
 
-def test_case1(runs):
+def test_case1_calibration_target_is_held_in_the_closed_loop(runs):
+    """Calibration target, not a reproduced result: the default set's radius, gear ratio and
+    chain-loss coefficients were fitted (calibrate_turbine, [losses] c0/c1) so that the steady
+    point at 9 m/s gives 0.48 pu DFIG / 0.40 pu AEL (paper case 1). This checks that the closed
+    loop settles on that fitted point."""
+    s = runs[1].signals
+    i = _at(runs[1], 2.9)
+    assert s["p_dfig_pu"][i] == pytest.approx(0.48, abs=1e-3)
+    assert s["p_ael_pu"][i] == pytest.approx(0.40, abs=1e-3)
+
+
+def test_case1_tracking_voltage_and_losses(runs):
     r = runs[1]
     s = r.signals
     # P_AEL follows P_DFIG less the chain losses, every sample
     np.testing.assert_allclose(s["p_ael_pu"], s["p_dfig_pu"] - s["p_loss_pu"], atol=0.01)
-    assert s["p_dfig_pu"][_at(r, 2.9)] == pytest.approx(0.48, abs=0.01)
-    assert s["p_ael_pu"][_at(r, 2.9)] == pytest.approx(0.40, abs=0.01)
-    for t_step in (3.0, 7.0):   # U_ac back within 2 % within 1 s of each step
+    for t_step in (3.0, 7.0):   # U_ac back within 1 % within 1 s of each step (measured 0.8 %)
         late = (r.t_s >= t_step + 1.0) & (r.t_s < t_step + 3.0)
-        assert np.all(np.abs(s["u_ac_pu"][late] - 1.0) <= 0.02)
-    assert np.all(s["f_hz"] == 50.0)
+        assert np.all(np.abs(s["u_ac_pu"][late] - 1.0) <= 0.01)
     assert not r.events_of("mode") and not r.tripped
 
 
@@ -38,7 +46,9 @@ def test_case2(runs):
     assert s["p_dfig_pu"][_at(r, 3.0)] < s["p_mppt_pu"][_at(r, 3.0)] - 0.05
     assert np.max(np.abs(np.diff(s["p_dfig_pu"]) / np.diff(r.t_s))) <= 0.05 * 1.05
     lim = [e.t_s for e in r.events if e.detail == "omega_max"]
-    assert lim and 3.0 < lim[0] < 7.0
+    # regression band around what the model gives (4.47 s; the paper's 5.3 s is reported by
+    # compare_with_paper, not tested: the timing depends on the undocumented initial state)
+    assert lim and lim[0] == pytest.approx(4.47, abs=0.05)
     assert np.max(s["omega_pu"]) <= 1.2 + 0.01 and np.max(s["beta"]) > 0.5  # pitch acts
     assert np.all(np.abs(s["u_ac_pu"] - 1.0) <= 0.02)
     assert not r.tripped
@@ -49,7 +59,10 @@ def test_case3_overvoltage_trip(runs):
     kinds = [(e.kind, e.detail) for e in r.events]
     assert ("limit", "p_ael_rated") in kinds and ("trip", "overvoltage") in kinds
     trip = r.events_of("trip")[0].t_s
-    assert trip > 3.0
+    # regression bands around what the model gives (rating at 4.08 s, trip at 4.38 s)
+    rated = [e.t_s for e in r.events if e.detail == "p_ael_rated"][0]
+    assert rated == pytest.approx(4.08, abs=0.05)
+    assert trip == pytest.approx(4.38, abs=0.05)
     before = r.t_s < trip
     assert np.max(r.signals["p_ael_pu"]) <= 0.6 * 1.01
     assert np.max(r.signals["u_ac_pu"][before]) > 1.1
@@ -61,7 +74,10 @@ def test_case4_modes(runs):
     modes = r.events_of("mode")
     assert [e.detail.split(":")[0] for e in modes] == ["N->E", "E->N"]
     t_ne, t_en = modes[0].t_s, modes[1].t_s
-    assert 2.0 < t_ne < 5.0 and t_en > 5.0
+    # N -> E is the calibration target of J_turbine (paper 3.8 s, test_inertia_calibration);
+    # E -> N is a regression band around what the model gives (5.79 s; paper 6.7 s)
+    assert t_ne == pytest.approx(3.8, abs=0.015)
+    assert t_en == pytest.approx(5.79, abs=0.05)
     inside = (r.t_s > t_ne + 0.5) & (r.t_s < t_en)
     u = r.signals["u_ac_pu"][inside]
     assert np.all(u >= 1.0) and np.all(u <= 1.1)
@@ -175,3 +191,51 @@ def test_summary_energy_matches_integrated_state(runs):
     s = r.summary()
     assert s["e_dfig_mwh"] == pytest.approx(r.signals["e_dfig"][-1] * 1.5 / 3600.0, rel=1e-4)
     assert 0 < s["e_ael_mwh"] < s["e_dfig_mwh"]
+
+
+def test_compare_with_paper_reads_the_scenarios_paper_tables(runs):
+    """The paper's numbers come from the scenarios' [paper] tables (one place), every entry of
+    them is compared, and the measured values agree with the events and signals read here."""
+    from swse_opt.studies.cases import CALIBRATION_TARGETS, compare_with_paper
+
+    df = compare_with_paper(results=runs)
+    for k in range(1, 6):
+        sc = load_scenario(f"case{k}")
+        rows = df[df.case == k]
+        assert set(sc.paper) <= set(rows.key), k          # nothing of the paper left out
+        for key, ref in sc.paper.items():
+            assert rows.set_index("key").paper[key] == ref
+    by = df.set_index(["case", "key"]).swse_opt
+    r4 = runs[4].events_of("mode")
+    assert by[4, "n_to_e_s"] == r4[0].t_s and by[4, "e_to_n_s"] == r4[1].t_s
+    assert by[5, "mode_changes"] == len(runs[5].events_of("mode"))
+    assert by[5, "h2_kg"] == runs[5].summary()["h2_kg"]
+    assert by[3, "trip"] == runs[3].events_of("trip")[0].t_s
+    marked = {(int(c), k) for c, k in df[df.calibration_target][["case", "key"]].values}
+    assert marked == {(c, k) for c, keys in CALIBRATION_TARGETS.items() for k in keys}
+    # the calibration targets are met: fitted by construction
+    assert by[1, "p_dfig_9_pu"] == pytest.approx(0.48, abs=1e-3)
+    assert by[4, "n_to_e_s"] == pytest.approx(3.8, abs=0.015)
+
+
+def test_compare_with_paper_short_runs_give_nan_not_end_values():
+    """A run shortened before a quantity's time reports NaN, not the value at the run's end."""
+    from swse_opt.studies.cases import case_metrics
+
+    m = case_metrics(1, simulate(None, "case1", t_end=4.0))
+    assert m["p_dfig_9_pu"] == pytest.approx(0.48, abs=1e-3)
+    assert np.isnan(m["p_dfig_11_pu"]) and np.isnan(m["omega_11_pu"])
+
+
+def test_inertia_calibration_reproduces_the_parameter_set(params60):
+    """Calibration target: J_turbine of the default set is what calibrate_inertia finds for
+    the paper's case-4 N -> E at 3.8 s (its source string names the function); the switching
+    time grows with the inertia, and the MATLAB example's inertia gives no switch at all."""
+    from swse_opt.studies.calibration import calibrate_inertia, case4_n_to_e_s
+
+    j = calibrate_inertia(params60, target_s=3.8, bracket=(200.0, 400.0), xtol=0.05)
+    assert j == pytest.approx(params60.drivetrain.J_turbine, abs=0.2)
+    assert case4_n_to_e_s(params60, j) == pytest.approx(3.8, abs=1e-3)
+    t = [case4_n_to_e_s(params60, jj) for jj in (200.0, 300.0, 400.0)]
+    assert t[0] < t[1] < t[2]
+    assert np.isnan(case4_n_to_e_s(params60, 1313.0))

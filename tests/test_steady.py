@@ -91,7 +91,10 @@ def test_table_columns(params):
     for c in ["v_wind_mps", "omega_pu", "p_mppt_pu", "p_dfig_pu", "p_ael_pu", "u_ac_pu", "duty",
               "beta_deg", "mode", "h2_kg_per_h", "exists", "reason"]:
         assert c in df.columns
-    # hydrogen rate from Faraday's law: kg/h = eta_F n_c I M / (2F) * 3600
-    row = df.iloc[0]
-    assert row.h2_kg_per_h == pytest.approx(
-        160 * row.i_stack_A * 2.01588e-3 / (2 * 96485.33212) * 3600, rel=0.1)
+    # hydrogen rate from Faraday's law: kg/h = eta_F n_c I M / (2F) * 3600, with Ulleberg's
+    # eta_F = j^2 / (f1 + j^2) f2 (j in mA/cm^2, f1 = 250, f2 = 0.98 at 80 degC) written out here
+    for row in df.itertuples():
+        j = row.i_stack_A / 1.2 / 10.0
+        eta = j ** 2 / (250.0 + j ** 2) * 0.98
+        assert row.h2_kg_per_h == pytest.approx(
+            eta * 160 * row.i_stack_A * 2.01588e-3 / (2 * 96485.33212) * 3600, rel=1e-9)

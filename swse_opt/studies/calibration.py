@@ -1,18 +1,26 @@
-"""Calibration of the turbine to the paper's case-1 operating point.
+"""Calibration of the default parameter set to the numbers the paper gives.
 
-The paper gives no turbine data; it reports 0.48 pu DFIG power at 9 m/s (case 1). With the
-MATLAB Cp surface the blade radius ``R`` and the gear ratio are chosen so that the steady MPPT
-point at ``v`` (friction included) delivers ``p_target`` with the generator at ``omega_target``.
+The paper gives no turbine or drive-train data. Two of its case-study numbers are therefore
+*calibration targets*, not results:
+
+* **case 1**: 0.48 pu DFIG power at 9 m/s. With the MATLAB Cp surface the blade radius ``R`` and
+  the gear ratio are chosen (:func:`calibrate_turbine`) so that the steady MPPT point at ``v``
+  (friction included) delivers ``p_target`` with the generator at ``omega_target``;
+* **case 4**: N -> E at 3.8 s. The rotor inertia ``[drivetrain] J_turbine`` is chosen
+  (:func:`calibrate_inertia`) so that the simulated N -> E comes at that time.
 """
 
 from __future__ import annotations
 
-from scipy.optimize import fsolve
+import numpy as np
+from scipy.optimize import brentq, fsolve
 
-from ..params import SystemParams
+from ..components.losses import ael_power_from_dfig_pu
+from ..params import SystemParams, load_params
+from ..steady.modes import ael_limits_pu
 from ..steady.operating_point import turbine_equilibrium
 
-__all__ = ["calibrate_turbine"]
+__all__ = ["calibrate_turbine", "case4_n_to_e_s", "calibrate_inertia"]
 
 
 def calibrate_turbine(p: SystemParams, v_mps: float = 9.0, p_target_pu: float = 0.48,
@@ -32,3 +40,70 @@ def calibrate_turbine(p: SystemParams, v_mps: float = 9.0, p_target_pu: float = 
 
     R, N = fsolve(residual, [t.R, t.gear_ratio], xtol=1e-12)
     return float(R), float(N)
+
+
+def case4_n_to_e_s(p: SystemParams, j_turbine: float | None = None) -> float:
+    """Time (s) at which the case-4 run switches N -> E, between supervisory samples.
+
+    The switch fires at the first sample where the power the chain would deliver from the
+    measured MPPT power exceeds the electrolyzer rating (eq. 10, "above_rated"); the crossing is
+    interpolated linearly between that sample and the one before, so the result is continuous
+    in the parameters (the event itself is on the 10 ms sample grid).
+
+    Parameters
+    ----------
+    p : SystemParams
+        Parameter set (the case-4 plant: electrolyzer at 60 % of the DFIG).
+    j_turbine : float, optional
+        Rotor inertia referred to the high-speed shaft (kg m^2) replacing
+        ``p.drivetrain.J_turbine``.
+
+    Returns
+    -------
+    float
+        Crossing time (s); NaN when the run does not switch to E-mode.
+    """
+    from ..simulation import simulate
+
+    if j_turbine is not None:
+        p = p.replace(drivetrain__J_turbine=float(j_turbine))
+    res = simulate(p, "case4")
+    ev = [e.t_s for e in res.events_of("mode") if e.detail.startswith("N->E")]
+    if not ev:
+        return float("nan")
+    g = ael_power_from_dfig_pu(res.signals["p_mppt_pu"], p.losses) - ael_limits_pu(p)[1]
+    i = int(np.argmin(np.abs(res.t_s - ev[0])))
+    if i == 0 or not (g[i - 1] <= 0.0 < g[i]):
+        return float(ev[0])
+    t0, t1 = res.t_s[i - 1], res.t_s[i]
+    return float(t0 + (t1 - t0) * (-g[i - 1]) / (g[i] - g[i - 1]))
+
+
+def calibrate_inertia(p: SystemParams | str = "paper-1p5mw-ael60", target_s: float = 3.8,
+                      bracket: tuple[float, float] = (150.0, 500.0),
+                      xtol: float = 0.05) -> float:
+    """Rotor inertia ``J_turbine`` (kg m^2, HSS) whose case-4 N -> E comes at ``target_s``.
+
+    Solves ``case4_n_to_e_s(p, J) = target_s`` by Brent's method in ``bracket`` (the
+    switching time grows with the inertia: a heavier rotor accelerates more slowly after the
+    2 s wind step).
+
+    Parameters
+    ----------
+    p : SystemParams or str
+        The case-4 plant (default: the built-in ``paper-1p5mw-ael60``).
+    target_s : float
+        Paper Fig. 12: the electrolyzer reaches 0.6 pu and N -> E at 3.8 s.
+    bracket : (float, float)
+        Inertias (kg m^2) between which the time crosses ``target_s``.
+    xtol : float
+        Absolute tolerance on J (kg m^2).
+
+    Returns
+    -------
+    float
+        The calibrated inertia (kg m^2).
+    """
+    if isinstance(p, str):
+        p = load_params(p)
+    return float(brentq(lambda j: case4_n_to_e_s(p, j) - target_s, *bracket, xtol=xtol))

@@ -9,9 +9,20 @@ from ..wind import stochastic_wind
 __all__ = ["in_the_loop_table"]
 
 
-def in_the_loop_table(t_long_s: float = 600.0, seed: int = 3, mean_mps: float = 10.5):
+def in_the_loop_table(t_long_s: float = 600.0, seed: int = 3, mean_mps: float = 10.5,
+                      plants: tuple[str, ...] = ("paper-1p5mw", "paper-1p5mw-ael60"),
+                      with_case5: bool = True):
     """Greedy, convex and NMPC in the loop vs the built-in logic, for the paper's case-5 wind
     and a ``t_long_s`` seeded class-A turbulent wind, with the electrolyzer at 100 % and 60 %.
+
+    Parameters
+    ----------
+    t_long_s : float
+        Length (s) of the turbulent wind (mean ``mean_mps`` m/s, seed ``seed``).
+    plants : tuple of str
+        Parameter sets to run (default: the README's two plants).
+    with_case5 : bool
+        Include the paper's 30-s case-5 wind.
 
     Returns
     -------
@@ -24,11 +35,10 @@ def in_the_loop_table(t_long_s: float = 600.0, seed: int = 3, mean_mps: float = 
     from ..scheduling import ConvexScheduler, GreedyScheduler, NMPCScheduler
     from ..scheduling.in_the_loop import compare_in_the_loop
 
-    winds = {"case 5 (30 s)": load_scenario("case5").wind,
-             f"turbulent {t_long_s:g} s": stochastic_wind(t_long_s, mean_mps=mean_mps,
-                                                          seed=seed)}
+    winds = {"case 5 (30 s)": load_scenario("case5").wind} if with_case5 else {}
+    winds[f"turbulent {t_long_s:g} s"] = stochastic_wind(t_long_s, mean_mps=mean_mps, seed=seed)
     frames = []
-    for pset in ("paper-1p5mw", "paper-1p5mw-ael60"):
+    for pset in plants:
         p = load_params(pset)
         for wname, w in winds.items():
             scheds = [GreedyScheduler(p), ConvexScheduler(p, horizon_s=30.0),
