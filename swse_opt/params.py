@@ -227,7 +227,7 @@ class UllebergParams(_Checked):
     r1: float = q("ohm*m^2", -1.0, 1.0)
     r2: float = q("ohm*m^2/degC", -1.0, 1.0)
     s: float = q("V", 0.0, 2.0)
-    t1: float = q("m^2/A", -10.0, 10.0, "sign ambiguous in the literature, see reference-facts 5.1")
+    t1: float = q("m^2/A", -10.0, 10.0, "sign ambiguous in transcriptions of Ulleberg (2003)")
     t2: float = q("m^2*degC/A", -1e4, 1e4)
     t3: float = q("m^2*degC^2/A", -1e6, 1e6)
     f1: float = q("mA^2/cm^4", 0.0, 1e4, lo_open=True)

@@ -1,7 +1,7 @@
 """Wind input: validated time series, test profiles, Weibull means and Kaimal turbulence.
 
 Speeds are hub-height longitudinal wind speeds (m/s), times (s). Formulas follow
-reference-facts §7 (Weibull §7.1; IEC 61400-1 ed. 3 NTM and Kaimal spectrum §7.2).
+the Weibull distribution and IEC 61400-1 ed. 3 (normal turbulence model, Kaimal spectrum).
 """
 
 from __future__ import annotations
@@ -211,7 +211,7 @@ def kaimal_spectrum(f_Hz, sigma_mps: float, V_hub_mps: float, hub_height_m: floa
     """One-sided longitudinal Kaimal spectrum S_u(f) ((m/s)^2/Hz), IEC 61400-1 ed. 3 annex.
 
     S(f) = 4 σ² (L/V) / (1 + 6 f L/V)^(5/3) with L = 8.1 Λ1, Λ1 = 0.7 z for z <= 60 m else 42 m
-    (reference-facts §7.2). It integrates over 0..∞ to σ².
+    (IEC 61400-1 ed. 3, Annex B). It integrates over 0..∞ to σ².
 
     Parameters
     ----------
@@ -241,8 +241,8 @@ def kaimal_spectrum(f_Hz, sigma_mps: float, V_hub_mps: float, hub_height_m: floa
 def ntm_sigma(V_hub_mps, turbulence_class: str = "A"):
     """NTM longitudinal turbulence σ1 (m/s) = I_ref (0.75 V_hub + 5.6 m/s), IEC 61400-1 ed. 3.
 
-    The formula is marked [R] (from the literature, not checked against the standard) in
-    reference-facts §7.2. I_ref = 0.18 / 0.16 / 0.14 / 0.12 for class "A+" / "A" / "B" / "C".
+    The formula is the IEC 61400-1 ed. 3 NTM as quoted in the literature (not checked
+    against the standard text). I_ref = 0.18 / 0.16 / 0.14 / 0.12 for class "A+" / "A" / "B" / "C".
 
     Parameters
     ----------

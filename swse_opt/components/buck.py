@@ -1,6 +1,6 @@
 """Interleaved parallel buck converter (the paper's 16-IPBC), averaged CCM model.
 
-Per phase k (reference-facts §4): ``L di_k/dt = d_k u_in - u_o - R_L i_k``; input node (the paper's
+Per phase k (averaged model, Erickson & Maksimovic, Fundamentals of Power Electronics): ``L di_k/dt = d_k u_in - u_o - R_L i_k``; input node (the paper's
 ``u_dc2``): ``C_in du_in/dt = i_rect - sum_k d_k i_k``. The 16-IPBC is ``groups`` x
 ``phases_per_group`` phases (4 x 4). The phases of one group share one duty, so the group is lumped
 into one inductor of ``L_phase / n`` and ``R_L / n`` (n = phases per group) carrying the group
@@ -11,7 +11,7 @@ The load is taken as an input voltage ``u_stack`` (the electrolyzer terminal vol
 internal ``E + R i``: the output current is a state, so the electrolyzer component (current in,
 voltage out, :func:`swse_opt.components.electrolyzer.ael_model`) closes the loop without an
 algebraic loop and works with both U-I models. A fixed linear load ``E + R i`` can be requested
-with ``load=(E, R)`` for stand-alone use (plant for tuning, reference-facts §4 ``G_id``).
+with ``load=(E, R)`` for stand-alone use (plant for tuning, ``G_id``).
 Averaged over a switching period, CCM assumed (the averaged current may become negative; a real
 diode-freewheeling buck would enter DCM instead).
 """
@@ -104,7 +104,7 @@ def clip_duty(d, d_min: float, d_max: float, smooth: float = 0.0):
 def phase_ripple(u_o, d, L, f_sw):
     """Peak-to-peak inductor current ripple of one buck phase in CCM.
 
-    ``Delta i_L = u_o (1 - d) / (L f_sw)`` (reference-facts §4).
+    ``Delta i_L = u_o (1 - d) / (L f_sw)`` (textbook buck ripple).
 
     Parameters
     ----------

@@ -10,8 +10,8 @@ Conventions (all SI; rotor quantities referred to the stator)
   Under stator-voltage orientation (SVO, ``u_sq = 0``) the Park angle is the angle of the
   *sine* of phase a (``u_a = |u| sin(theta)``): that is a 90 deg shift of the PLL angle with
   respect to a cosine-based Park, not a sign change of the dq relations.
-* **Machine equations**: MATLAB Asynchronous Machine, **motor convention** (reference-facts
-  section 2.1). Currents flow *into* the windings; ``P_s``, ``Q_s``, ``P_r``, ``Q_r`` are powers
+* **Machine equations**: MATLAB Asynchronous Machine, **motor convention** (MathWorks
+  Asynchronous Machine block documentation). Currents flow *into* the windings; ``P_s``, ``Q_s``, ``P_r``, ``Q_r`` are powers
   *absorbed* by the stator/rotor windings; ``T_e > 0`` is motoring. In generator operation
   ``P_s < 0`` and ``T_e < 0``. Outputs ``P_s_gen = -P_s``, ``Q_s_gen = -Q_s``,
   ``P_r_gen = -P_r`` and ``T_e_gen = -T_e`` give the generator convention (power delivered).
@@ -117,7 +117,7 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
     """Fifth-order dq model of the DFIG (flux linkages + shaft speed), SI units.
 
     States ``psi_qs, psi_ds, psi_qr, psi_dr`` (V s, peak, amplitude-invariant dq) and
-    ``omega_m`` (rad/s, mechanical). Equations (reference-facts section 2.1, motor convention)::
+    ``omega_m`` (rad/s, mechanical). Equations (MATLAB Asynchronous Machine block, motor convention)::
 
         dpsi_qs/dt = u_qs - R_s i_qs - w psi_ds
         dpsi_ds/dt = u_ds - R_s i_ds + w psi_qs
@@ -234,7 +234,7 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
 
 # ----------------------------------------------------------------------------- SVO relations
 # Synchronous frame, d-axis on the stator voltage (u_sq = 0), R_s neglected, steady stator flux
-# (reference-facts 2.2): psi_sd = 0, psi_sq = -u_sd/w_s, i_sd = -(L_m/L_s) i_rd,
+# (stator-voltage orientation, e.g. Abad et al., Doubly Fed Induction Machine, Wiley-IEEE 2011): psi_sd = 0, psi_sq = -u_sd/w_s, i_sd = -(L_m/L_s) i_rd,
 # i_sq = -u_sd/(w_s L_s) - (L_m/L_s) i_rq. All arguments may be floats, arrays or CasADi
 # expressions; powers are absorbed (motor convention: generation has P_s < 0).
 
@@ -319,7 +319,7 @@ class SvoRelations:
 
 
 def svo_relations(dfig: DfigParams, u_sd, omega_s) -> SvoRelations:
-    """Gains of the SVO power relations (control facts 3.2: ``|K_P| = 1.5 u_sd L_m/L_s``).
+    """Gains of the SVO power relations (SVO, amplitude-invariant Park: ``|K_P| = 1.5 u_sd L_m/L_s``).
 
     Parameters
     ----------

@@ -4,7 +4,7 @@ Two U-I models (``ElectrolyzerParams.model``):
 
 * ``"paper"``: reverse voltage source plus internal resistance, ``u = E_rev + R_int i`` (paper
   sec. II-F);
-* ``"ulleberg"``: the empirical cell voltage of Ulleberg (2003), reference-facts §5.1, times the
+* ``"ulleberg"``: the empirical cell voltage of Ulleberg (2003, Int. J. Hydrogen Energy 28, 21-33), times the
   number of series cells.
 
 Hydrogen: ``ndot_H2 = eta_F n_cells I / (2 F)`` (two electrons per molecule), with the Ulleberg
@@ -104,7 +104,7 @@ def cell_voltage_ulleberg(i_A_per_m2, T_C, coeffs):
 
     ``U = U_rev + (r1 + r2 T) i + s log10(1 + (t1 + t2/T + t3/T^2) i)``, T in degC, i in A/m^2.
 
-    The sign and magnitude of ``t1`` are ambiguous in the literature (reference-facts §5.1): the
+    The sign and magnitude of ``t1`` are ambiguous in the literature (transcriptions of Ulleberg 2003): the
     paper's table value -1.002 m^2/A makes the log argument negative above about 20 degC, public
     implementations use +1.002 or -0.1002. The toolkit's default parameter set uses -0.1002 for
     its plausible temperature trend (80 degC: 1.51 V at 0.05 A/cm^2, 1.89 V at 0.4 A/cm^2); this
@@ -146,7 +146,7 @@ def cell_voltage_ulleberg(i_A_per_m2, T_C, coeffs):
         raise ValueError(
             f"Ulleberg log argument 1 + (t1 + t2/T + t3/T^2) i = {float(arg[k]):.6g} <= 0 at "
             f"i = {float(i_k):.6g} A/m^2, T = {float(T_k):.6g} degC with t1 = {c.t1} m^2/A "
-            "(the sign of t1 is ambiguous in the literature, see reference-facts 5.1)")
+            "(the sign of t1 is ambiguous in transcriptions of Ulleberg 2003)")
     return _out(c.U_rev + (c.r1 + c.r2 * T) * i + c.s * np.log10(arg))
 
 
@@ -261,7 +261,7 @@ def ael_model(ael_params, faraday: bool = True) -> Component:
             raise ValueError(
                 f"Ulleberg activation coefficient t1 + t2/T + t3/T^2 = {k:.6g} m^2/A < 0 at "
                 f"T = {e.T} degC (t1 = {c.t1} m^2/A): the log argument reaches 0 at "
-                f"{-1.0 / k:.6g} A/m^2 (see reference-facts 5.1)")
+                f"{-1.0 / k:.6g} A/m^2 (the sign of t1 is ambiguous in transcriptions of Ulleberg 2003)")
         u_cell = c.U_rev + (c.r1 + c.r2 * e.T) * j + c.s * ca.log10(1.0 + k * ca.fmax(j, 0.0))
         u = e.n_cells * u_cell
     eta = faraday_efficiency(j, e.ulleberg) if faraday else ca.SX(1.0)
@@ -324,7 +324,7 @@ def linearise_ulleberg(coeffs, T, i_range, n_cells=1, A_cell=1.0, n=241):
     T : float
         Temperature (degC).
     i_range : (float, float)
-        Current-density range of the fit (A/m^2), e.g. ``(600, 3000)`` (reference-facts §5.2).
+        Current-density range of the fit (A/m^2), e.g. ``(600, 3000)``.
     n_cells : int, optional
         Series cells of the stack (1: per-cell result).
     A_cell : float, optional

@@ -3,7 +3,7 @@
 The AC side of the rectifier is fed by the DFIG acting as a *current source* (paper sec. II-D):
 the line currents are sinusoidal, the DC voltage ``u_dc2`` is held by the input capacitor of the
 buck converter, and the AC line voltage is made of 120-degree blocks of ``+-u_dc`` (one bridge).
-For ideal diodes and no commutation overlap (reference-facts §3, eqs. 2-4 of the paper):
+For ideal diodes and no commutation overlap (eqs. 2-4 of the paper):
 
 * ``I_dc = (3 sqrt 2 / pi) I_ac = 1.3505 I_ac``         (:data:`K_IDC`, eq. 2)
 * ``U_ac = sqrt(2/3) U_dc = 0.8165 U_dc``               (:data:`K_UAC`, eq. 3, line RMS)
@@ -13,8 +13,8 @@ For ideal diodes and no commutation overlap (reference-facts §3, eqs. 2-4 of th
 A p-pulse arrangement (p = 6 x mutually shifted bridges; 24-pulse = 4 bridges 15 degrees apart)
 leaves only the characteristic harmonics ``h = k p +- 1`` in the AC voltage, see
 :func:`characteristic_harmonics`. The averaged relations above are per bridge and hold for the
-aggregate of all bridges when they carry equal DC currents at one DC voltage (reference-facts §3,
-last bullet: a control requirement of the paper's topology).
+aggregate of all bridges when they carry equal DC currents at one DC voltage (a control
+requirement of the paper's topology).
 """
 
 from __future__ import annotations
@@ -105,7 +105,7 @@ def ac_fundamental(u_dc):
 def dc_per_ac(form: str) -> float:
     """DC voltage per volt of AC line RMS voltage, ``u_dc2 / U_ac``.
 
-    The paper is inconsistent here (reference-facts §8.1). Its eq. (6), ``U_AEL = 1.225 d U_ac``,
+    The paper is inconsistent here. Its eq. (6), ``U_AEL = 1.225 d U_ac``,
     is the inverse of eq. (3) for the current-source-fed bridge (``1/sqrt(2/3) = 1.2247``) and is
     the consistent form. Its eq. (7), ``P_AEL = (2.34 d u_ac)^2 / R_AEL``, uses 2.34 = ``3 sqrt 6 /
     pi``, the factor ``U_dc / U_phase,RMS`` of a *voltage-source*-fed bridge, which does not apply

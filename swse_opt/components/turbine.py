@@ -123,7 +123,7 @@ def mppt_power_pu(omega_pu, p: SystemParams, K: float | None = None):
 
     Zero below ``omega_A``, linear A-B, the eq. (1) cubic ``K omega^3`` between ``omega_B`` and
     ``omega_C`` (the speed limit), linear C-D up to ``P_track_max`` and flat above ``omega_D``
-    (the MATLAB DFIG tracking-characteristic construction, reference-facts 1.3).
+    (the tracking-characteristic construction of the MATLAB DFIG (Phasor Type) block).
     """
     t = p.turbine
     K = mppt_gain_pu(p) if K is None else K

@@ -4,7 +4,7 @@ For each ``x`` (the droop line runs from the rated electrolyzer power at the tar
 ``x`` times it at ``U_max``; a smaller ``x`` is a steeper droop) the E-mode steady state at the
 given wind is found and the closed loop linearized (:func:`.linear.linearize`): bus voltage,
 DFIG power, the least-damped pole and whether every pole is in the left half plane.
-Control-scheduling-facts §4.3: a steep droop against a constant-power electrolyzer is limited
+A steep droop against a constant-power electrolyzer is limited
 by the DC-node energy storage and the MSC power-loop lag; the sweep shows where, on the full
 model instead of the second-order sketch.
 """

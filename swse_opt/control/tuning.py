@@ -1,4 +1,4 @@
-"""PI tuning rules and loop margins (control-scheduling-facts §1.3, §2).
+"""PI tuning rules and loop margins.
 
 * :func:`imc_pi`: internal-model (bandwidth) tuning of a first-order plant ``k / (L s + R)``
   (Harnefors & Nee 1998): the PI zero cancels the plant pole, ``L(s) = alpha / s``.
@@ -8,7 +8,7 @@
   ``s^2 + 2 zeta w_n s + w_n^2``; with :func:`pitch_plant` it gives the pitch gain schedule of
   :func:`pitch_gain_schedule`, and :func:`implied_second_order` reads ``(w_n, zeta)`` back off a
   parameter set's fixed gains.
-* :func:`loop_margins`: python-control's ``stability_margins`` with the two traps of facts §1.3
+* :func:`loop_margins`: python-control's ``stability_margins`` with its two traps
   handled: a closed-loop stability check (margins are computed blindly on L(jw)) and ``epsw``
   against the spurious zero gain margin at w = 0 of a cancelled integrator.
 """

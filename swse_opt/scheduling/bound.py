@@ -8,12 +8,12 @@ series as one problem (HiGHS):
   schedule that meets the ramp, range, start-up/shut-down and rotor-energy limits on the
   scheduling plant (:class:`SchedulingPlant`; wind held over each step);
 * ``method="milp"``: the same with binary on/off (tighter; time-limited);
-* ``method="envelope"``: the O(T) two-pass envelope of control-scheduling-facts §5.2, the
+* ``method="envelope"``: the O(T) two-pass envelope, the
   unique component-wise maximal trajectory of ``0 <= p_t <= A_t``, ``|p_t - p_{t-1}| <= r``
   (no storage, no on/off) -- the independent check of ``method="lp", storage=False,
   on_off="none"``, which it equals to solver precision because the hydrogen map is increasing.
 
-Ordering (facts §5.2): MILP optimum <= its LP relaxation; without storage the relaxation is
+Ordering: MILP optimum <= its LP relaxation; without storage the relaxation is
 <= the no-on/off envelope <= ``sum A_t dt``.
 """
 
@@ -83,7 +83,7 @@ def envelope_schedule(avail_pu, ramp_step_pu: float, first_lo: float = 0.0,
     """Two-pass envelope: component-wise largest ``p`` with ``0 <= p_t <= A_t`` and ramp ``r``.
 
     Forward ``f_t = min(A_t, f_{t-1} + r)`` (``f_1 <= first_hi``), backward
-    ``b_t = min(f_t, b_{t+1} + r)``: O(T), exact (control-scheduling-facts §5.2).
+    ``b_t = min(f_t, b_{t+1} + r)``: O(T), exact.
 
     Parameters
     ----------

@@ -27,7 +27,7 @@ Feasibility
 With storage off (``storage=False``: ``p_k <= P_avail(v_k)``, the facts' LP) and a perfect
 in-horizon forecast, a horizon of at least ``N >= P_max / (delta dt)`` steps keeps every solve
 feasible: a level constraint ``s`` steps ahead binds the current move only through
-``P_avail(s) + r s``, which cannot bind for ``r s >= P_max`` (control-scheduling-facts §5.3).
+``P_avail(s) + r s``, which cannot bind for ``r s >= P_max``.
 Below that, or with imperfect forecasts, a later solve can find the wind fallen faster than the
 ramp-down limit allows: the soft constraints (slack, penalty ``slack_penalty``) keep every solve
 solvable; a slack at the first step is an infeasible instant (status ``"infeasible-soft"``: the

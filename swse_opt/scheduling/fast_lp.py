@@ -11,7 +11,7 @@ with ``r = min(delta_AEL, delta_wind) dt`` and ``c`` the hydrogen per unit energ
 maximum, so the optimum is the component-wise maximal trajectory, which maximises *every*
 increasing objective: the LP's first move is hydrogen-optimal for the exact (concave) hydrogen
 map too, and with a perfect forecast and ``N >= P_max / r`` it equals the clairvoyant envelope
-(control facts 5.3). The zero plan is always feasible, so a solve never fails: the ramp-down of
+(receding-horizon feasibility). The zero plan is always feasible, so a solve never fails: the ramp-down of
 the first move, the minimum load and the start/stop allowances are applied by the base class's
 projection, which also reports an infeasible instant (a forecast drop faster than the
 electrolyzer may ramp down). No rotor storage: that is

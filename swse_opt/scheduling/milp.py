@@ -1,6 +1,6 @@
 """HiGHS backend and the on/off MILP scheduler (minutes-scale planning).
 
-The on/off logic uses explicit binaries (control-scheduling-facts §5.2, Rajan-Takriti form):
+The on/off logic uses explicit binaries (the minimum up/down form of Rajan & Takriti, IBM research report, 2005):
 on ``u``, start ``v``, stop ``w`` with ``P_min u <= p <= P_max u``,
 ``p_k - p_{k-1} <= r u_{k-1} + SU v_k``, ``p_{k-1} - p_k <= r u_k + SD w_k``,
 ``u_k - u_{k-1} = v_k - w_k``, minimum up ``sum_{last MU} v <= u_k`` and down

@@ -19,7 +19,7 @@ plant it holds the speed at ``omega_C`` exactly with the steady pitch of :func:`
 integrating and reports the balance violation.
 
 Kinetic energy ``E = 1/2 J (omega omega_b)^2`` (J), or ``K = E / P_base = 1/2 M omega^2`` (pu s):
-the storage the schedulers may use (control-scheduling-facts §5.4).
+the storage the schedulers may use.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ Two references are offered (``[control] droop_reference``):
 
 * ``"paper"`` - eq. (17) as written. With chain losses the electrolyzer at its rating needs more
   than ``P_AEL^rated`` from the DFIG, so the E-mode equilibrium falls *below* U_rated
-  (control facts 4.2);
+  (the DFIG must then supply the chain losses on top);
 * ``"load-following"`` (default) - the same slope, offset so the line passes through the power
   the chain needs (``P_AEL^ref`` plus losses) at the design voltage
   ``U_target = U_rated + U_target_frac (U_max - U_rated)``; the equilibrium then sits at
