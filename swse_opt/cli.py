@@ -68,7 +68,8 @@ def cmd_simulate(args) -> int:
     if args.t_end is not None and args.t_end <= 0:
         raise SwseError(f"--t-end must be positive, got {args.t_end}")
     try:
-        res = simulate(args.params, sc, t_end=args.t_end, progress=not args.quiet)
+        res = simulate(args.params, sc, fidelity=args.fidelity, t_end=args.t_end,
+                       progress=not args.quiet)
     except ValueError as exc:
         raise SwseError(str(exc)) from None
     s = res.summary()
@@ -135,7 +136,7 @@ def cmd_schedule(args) -> int:
     res = schedule(args.params, case=args.case, wind=args.wind, method=args.method,
                    horizon_s=args.horizon, dt_s=args.dt, forecast=args.forecast,
                    t_end=args.t_end, in_the_loop=args.in_the_loop,
-                   bound=not args.no_bound, progress=not args.quiet)
+                   bound=not args.no_bound, progress=not args.quiet, fidelity=args.fidelity)
     for line in summary_lines(res):
         print(line)
     if args.out:
@@ -149,6 +150,12 @@ def cmd_schedule(args) -> int:
         fig.savefig(args.plot, dpi=120)
         print(f"wrote {args.plot}")
     return 0
+
+
+def _add_fidelity(parser) -> None:
+    parser.add_argument("--fidelity", choices=("reduced", "full"), default="reduced",
+                        help="closed-loop model: reduced (electromechanical) or full (averaged "
+                             "electrical: DFIG dq, B2B, PLL, bus)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -175,6 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--events", help="CSV of the events (t_s, kind, detail)")
     s.add_argument("--plot", help="PNG of the paper-style panel")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_fidelity(s)
     s.set_defaults(func=cmd_simulate)
 
     d = sub.add_parser("droop-sweep", help="E-mode damping over the droop parameter x (eq. 18)")
@@ -204,6 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="CSV of the setpoints / trajectory")
     s.add_argument("--plot", help="PNG of the schedule")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_fidelity(s)
     s.set_defaults(func=cmd_schedule)
     return ap
 

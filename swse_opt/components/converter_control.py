@@ -17,8 +17,11 @@ MSC (:func:`msc_control_model`), Fig. 4:
 * **block (3)**, line-side power: the line currents ``i_l = -i_s + i_g`` (stator + LSC, towards
   the bus) and the bus voltage are Park-transformed with the PLL angle and
   ``P_l = 1.5 (u_d i_d + u_q i_q)``, ``Q_l = 1.5 (u_q i_d - u_d i_q)`` (Akagi p-q).
-* **outer loops**: the active power ``P_l`` follows its reference by integral action on the
-  rotor d current; the q axis holds **stator-voltage orientation** in the slip-angle frame
+* **outer loops**: the active power ``P_l`` follows its reference through the SVO feed-forward
+  ``i_rd = P_ref / (1.5 |u_s| (L_m/L_s) omega_r/omega_s)`` on the measured voltage and speed
+  (so that within the current-loop bandwidth the DFIG acts as a *power* source at the bus: a
+  current source in front of the electrolyzer's constant-power load would make the DC node
+  unstable in E-mode, growth rate ``P / (C U^2)``) plus integral action on the error; the q axis holds **stator-voltage orientation** in the slip-angle frame
   (``u_sq -> 0``) with the rotor q current. The reactive power is not a free set point in this
   island: the rectifier's fundamental voltage is in phase with its current and its magnitude is
   fixed by ``u_dc2``, so ``Q_l`` follows from ``P_l`` and the bus voltage (filter capacitor and
@@ -109,10 +112,14 @@ def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Compone
     ode["x_P"] = on * gains.ki_P * (p_ref - p_l) - (1 - on) * x_P * 50.0
     ode["x_th"] = (-on * gains.k_theta * ca.fmax(i_ld, i_min) * delta
                    - (1 - on) * x_th * 50.0)
+    # power -> current feed-forward on the measured voltage and speed (P_l = 1.5 |u| (L_m/L_s)
+    # i_rd omega_r/omega_s under SVO): within the current-loop bandwidth the DFIG is a power
+    # source, not a current source, at the bus; the integrator trims the losses
+    i_ff = p_ref / (1.5 * mag * k_m * ca.fmax(w, 0.3))
     # inner rotor-current PI with decoupling and back-EMF feed-forward
     w_sl = omega_0 * (1.0 - w_ctrl)
     psi_sd, psi_sq = u_q / omega_0, -u_d / omega_0
-    e_d, e_q = on * x_P - ird, on * x_th - irq
+    e_d, e_q = on * (i_ff + x_P) - ird, on * x_th - irq
     ff_d = -w_sl * (gains.sigma_L_r * irq + k_m * psi_sq)
     ff_q = w_sl * (gains.sigma_L_r * ird + k_m * psi_sd)
     v_d = gains.kp_ir * e_d + x_rd + ff_d

@@ -56,7 +56,7 @@ def _load_wind(case: str | None, wind_csv: str | None):
 
 def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", horizon_s=None,
              dt_s=1.0, forecast="perfect", t_end=None, in_the_loop=False, bound=True,
-             progress=False):
+             progress=False, fidelity="reduced"):
     """Run one scheduler; the library function behind ``swse-opt schedule``.
 
     Parameters
@@ -78,6 +78,8 @@ def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", hor
     bound : bool
         Compute the clairvoyant bound (scheduling-plant runs).
     progress : bool
+    fidelity : {"reduced", "full"}
+        Closed-loop model of an in-the-loop run.
 
     Returns
     -------
@@ -95,12 +97,15 @@ def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", hor
                                 None if wind is None else str(wind))
     if t_end is None and sc is not None:
         t_end = sc.t_end
+    if fidelity != "reduced" and not in_the_loop:
+        raise SchedulerError(f"fidelity {fidelity!r} applies to the closed-loop simulator: "
+                             "add --in-the-loop")
     sched = make_scheduler(method, p, dt_s, horizon_s)
     if in_the_loop:
         from .in_the_loop import run_in_the_loop
 
         return run_in_the_loop(p, series, sched, t_end=t_end, forecast=forecast,
-                               progress=progress)
+                               progress=progress, fidelity=fidelity)
     return sched.run(series, forecast=forecast, t_end=t_end, progress=progress, bound=bound)
 
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..params import SystemParams, load_params
 from ..simulation import SimulationResult, build_closed_loop, initial_state, simulate
-from ..simulation.run import Stepper, Trajectory
+from ..simulation.run import Stepper, Trajectory, build_stepper
 from ..simulation.scenario import Scenario
 from ..steady.operating_point import operating_point
 from .forecast import perfect_forecast, persistence_forecast
@@ -95,7 +95,7 @@ def _forecast(kind, v_sched: np.ndarray, j: int, n: int) -> np.ndarray:
 
 def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | None = None,
                     forecast: str = "perfect", progress: bool = False,
-                    stepper: Stepper | None = None) -> InTheLoopResult:
+                    stepper: Stepper | None = None, fidelity: str = "reduced") -> InTheLoopResult:
     """Drive the closed-loop simulator with ``scheduler``'s setpoints.
 
     Parameters
@@ -114,6 +114,8 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
         tqdm progress bar over the scheduler steps.
     stepper : Stepper, optional
         Prebuilt stepper for ``params``.
+    fidelity : {"reduced", "full"}
+        Closed-loop model (ignored when ``stepper`` is given).
 
     Returns
     -------
@@ -128,7 +130,7 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     t_end = float(wind.t_s[-1]) if t_end is None else float(t_end)
     n_sched = int(np.floor(t_end / scheduler.dt_s + 1e-9))
     n = n_sched * per
-    st = stepper or Stepper.build(build_closed_loop(p), dt)
+    st = stepper or build_stepper(p, fidelity)
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
     v_sched = np.asarray(wind.at(np.arange(n_sched + scheduler.n_horizon) * scheduler.dt_s))

@@ -51,7 +51,10 @@ from .closed_loop import SUPERVISORY_INPUTS
 from .full_params import FullParams, full_fidelity_params
 from .local_control import central_laws
 
-__all__ = ["FullLoopModel", "build_full_loop"]
+__all__ = ["FullLoopModel", "build_full_loop", "TAU_TRIP"]
+
+TAU_TRIP = 0.01  # s, relaxation of the electrical states after a trip (blackout)
+_ELECTRICAL = ("dfig_synchronous", "b2b", "ac_bus", "pll", "msc", "lsc")
 
 
 def central_model(p: SystemParams) -> Component:
@@ -135,7 +138,7 @@ class FullLoopModel:
                                u_pk, 0.0, w0)
         g = {**ss.states(), "u_ds": u_pk, "u_qs": 0.0, "i_td": i_t, "i_tq": 0.0,
              "u_dc": p.converter.U_dc, "i_gd": b2b.i_gd, "i_gq": b2b.i_gq,
-             "x_P": ss.i_rd, "x_th": ss.i_rq, "x_dc": b2b.i_gd, "x_gd": b2b.u_cd - u_pk,
+             "x_P": 0.0, "x_th": ss.i_rq, "x_dc": b2b.i_gd, "x_gd": b2b.u_cd - u_pk,
              "x_gq": b2b.u_cq, "x_rd": ss.u_rd, "x_rq": ss.u_rq, "w_del": omega_pu}
         g.pop("omega_m", None)
         return g
@@ -170,8 +173,14 @@ def build_full_loop(p: SystemParams) -> FullLoopModel:
     comp = compose("swse_full", parts, connect)
     if set(comp.u) != set(SUPERVISORY_INPUTS):
         raise RuntimeError(f"full closed loop has unexpected external inputs {comp.u}")
+    # after a protection trip (dfig_on = 0) the breaker has opened: the machine, converter and
+    # bus states relax to zero within TAU_TRIP, the DC link holds its charge
+    on = comp.sym["dfig_on"]
+    elec = {n for part in parts if part.name in _ELECTRICAL for n in part.x} - {"u_dc"}
+    ode = {n: (on * e - (1 - on) * comp.sym[n] / TAU_TRIP if n in elec else e)
+           for n, e in comp.ode.items()}
     comp = Component(name=comp.name, x=comp.x, u=SUPERVISORY_INPUTS, z=comp.z, sym=comp.sym,
-                     ode=comp.ode, alg=comp.alg, y=comp.y, units=comp.units, labels=comp.labels)
+                     ode=ode, alg=comp.alg, y=comp.y, units=comp.units, labels=comp.labels)
     I_g = float(stack_current_for_power(p.electrolyzer, p.electrolyzer.P_rated)) / p.buck.groups
     U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated
     u_pk, i_pk = base.U_peak_ph, base.I_peak

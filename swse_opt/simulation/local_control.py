@@ -72,8 +72,8 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
         The factory of the component being built (the laws' states and inputs are added).
     p_dfig : casadi.SX
         DFIG output power the laws see (pu).
-    u_ac : casadi.SX
-        AC bus voltage the droop acts on (pu).
+    u_ac : casadi.SX or None
+        AC bus voltage the droop acts on (pu); None: ``u_dc2 / U_b``.
     """
     c = p.control
     p_rl = sig("p_rl", "pu", "ramp-limited MSC reference")
@@ -113,6 +113,8 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
     err = p_mppt - p_rl
     dp_n = ramp_on * delta * ca.tanh(err / (delta * TAU_RAMP)) + (1 - ramp_on) * err / TAU_RAMP
     dp_rl = (1 - mode_e) * dp_n + mode_e * (p_dfig - p_rl) / TAU_RAMP
+    if u_ac is None:
+        u_ac = u_dc2 / U_b
     p_droop = droop_power_pu(u_ac, p, p_ref_ael * ael_on)
     p_ref = dfig_on * clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0, p.turbine.P_track_max)
     p_noload = p.losses.c0 * (u_dc2 / U_b) ** 2

@@ -360,10 +360,18 @@ class Trajectory:
         return float(self.Y[k, self.st.model.component.y.index(name)])
 
     def advance(self, m: int, flags, ext=(0.0, 0.0, 0.0, 0.0)) -> bool:
-        """Run ``m`` samples; False (and ``error`` set) when a state turned non-finite."""
+        """Run ``m`` samples; False (and ``error`` set) when a state turned non-finite or the
+        integrator failed (the chunk is then retried in halves down to the failing sample)."""
         nx, k = len(self.st.model.component.x), self.k
-        Zc, Yc = self.st.run(np.concatenate([self.X[k], self.S[k]]), self.t[k + 1:k + 1 + m],
-                             self.v[k:k + m], flags, ext)
+        try:
+            Zc, Yc = self.st.run(np.concatenate([self.X[k], self.S[k]]),
+                                 self.t[k + 1:k + 1 + m], self.v[k:k + m], flags, ext)
+        except RuntimeError as exc:
+            if m > 1:
+                return self.advance(m // 2, flags, ext) and self.advance(m - m // 2, flags, ext)
+            why = str(exc).strip().splitlines()[-1][-120:]
+            self.error = (float(self.t[k + 1]), {"integrator": why})
+            return False
         bad = np.flatnonzero(~np.all(np.isfinite(Zc[:, :nx]), axis=1))
         good = m if bad.size == 0 else int(bad[0])
         self.X[k + 1:k + 1 + good] = Zc[:good, :nx]
@@ -404,7 +412,12 @@ class Trajectory:
                                message="" if err is None else f"integrator failed at "
                                f"t = {err[0]:.4f} s")
         if err is not None:
-            names = ", ".join(f"{k} = {val}" for k, val in err[1].items())
-            raise SimulationError(f"integration failed at t = {err[0]:.4f} s: non-finite "
-                                  f"states {names}", err[0], err[1], partial=res)
+            if "integrator" in err[1]:
+                what = f"the integrator stopped ({err[1]['integrator']})"
+            else:
+                what = "non-finite states " + ", ".join(f"{k} = {val}"
+                                                        for k, val in err[1].items())
+            raise SimulationError(f"integration failed at t = {err[0]:.4f} s: {what}; the "
+                                  "partial result up to there is attached", err[0], err[1],
+                                  partial=res)
         return res
