@@ -17,7 +17,10 @@ Composed by signal name (:func:`swse_opt.system.compose`) from
   (:mod:`swse_opt.simulation.local_control`), and the chain losses as DC-node currents.
 
 The supervisory inputs are those of the reduced model (:data:`SUPERVISORY_INPUTS`, by name), so
-the same central controller, protection, events and result columns drive both fidelities.
+the same central controller, protection, events and result columns drive both fidelities. The
+supervisor's ``p_dfig_pu`` is the line-side power through a first-order transducer of time
+constant ``[dfig] tau_P`` (the eq. (10) ramp test differentiates it over one 10 ms sample; the
+raw block-(3) power is ``p_l_pu``).
 
 Bus quantity regulated: the IPBC holds ``u_dc2`` at ``dc_per_ac(form) U_rated``; with the
 current-source form that is the DC voltage whose rectifier fundamental is ``U_rated``
@@ -63,6 +66,7 @@ def central_model(p: SystemParams) -> Component:
     p_l = sig("p_l", "W", "line-side active power (MSC block 3)")
     u_meas = sig("u_ac_meas", "pu", "PLL-measured bus voltage")
     i_rect_ac = sig("i_rect_ac", "A", "rectifier DC current")
+    p_f = sig("p_meas", "pu", "DFIG power measurement (first-order transducer, tau_P)")
     laws = central_laws(p, sig, p_l / p.P_base, u_meas)
     lo = p.losses
     u_dc2 = sig.sym["u_dc2"]
@@ -74,18 +78,20 @@ def central_model(p: SystemParams) -> Component:
     y.update({"i_rect": i_rect, "p_msc_ref": laws.p_ref * p.P_base,
               "omega_m": sig.sym["omega"] * p.base.omega_m,
               "omega_frame": 2.0 * math.pi * p.grid.f + 0 * u_dc2,
-              "u_ac_pu": on * u_meas, "p_dfig_pu": p_l / p.P_base,
+              "u_ac_pu": on * u_meas, "p_dfig_pu": p_f, "p_l_pu": p_l / p.P_base,
               "p_loss_pu": on * p_dep + laws.p_noload})
     for name, unit, label in (("i_rect", "A", "net current into the DC node"),
                               ("p_msc_ref", "W", "MSC line-side power reference"),
                               ("omega_m", "rad/s", "generator shaft speed"),
                               ("omega_frame", "rad/s", "simulation frame speed"),
                               ("u_ac_pu", "pu", "AC bus voltage fundamental (PLL)"),
-                              ("p_dfig_pu", "pu", "DFIG line-side power"),
+                              ("p_dfig_pu", "pu", "DFIG power as measured (tau_P filter)"),
+                              ("p_l_pu", "pu", "DFIG line-side power, block (3)"),
                               ("p_loss_pu", "pu", "chain losses")):
         sig.describe(name, unit, label)
     u = ("p_l", "u_ac_meas", "i_rect_ac", *laws.inputs)
-    return Component.build("central", sig, x=laws.states, u=u, ode=laws.ode, y=y)
+    ode = dict(laws.ode, p_meas=(p_l / p.P_base - p_f) / p.dfig.tau_P)
+    return Component.build("central", sig, x=(*laws.states, "p_meas"), u=u, ode=ode, y=y)
 
 
 @dataclass(frozen=True)

@@ -205,6 +205,7 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     i_stack, _, _ = stack_state(p, p_ael)
     guess = {"omega": w0, "omega_t": w0, "omega_g": w0, "theta_tw": 0.0, "beta": op.beta_deg,
              "u_dc2": model.x_nominal["u_dc2"] * op.u_ac_pu, "p_dfig": p_dfig, "p_rl": p_dfig,
+             "p_meas": p_dfig,
              "x_pitch": op.beta_deg, "x_v": op.duty, "x_i": 0.0, "p_cmd": p_ael}
     for k in range(p.buck.groups):
         guess[f"i_L{k + 1}"] = i_stack / p.buck.groups

@@ -1,0 +1,91 @@
+"""Cross-validation of the full-fidelity electrical model against the reduced one (cases 1-5).
+
+:func:`cross_validate` runs both fidelities on the same scenario and reports the differences
+the README quotes: supervisory event times, hydrogen, speed and, once the electrical
+transients have settled (:data:`SETTLE_S` after every mode change, trip or wind step), the bus
+voltage. :func:`without_machine_losses` removes the machine, converter and transformer
+resistances the reduced model does not have (it takes the DFIG as lossless), so that the
+structural difference of the two models can be told from the physical losses.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+
+from ..params import SystemParams, load_params
+from ..simulation import load_scenario, simulate
+
+__all__ = ["SETTLE_S", "cross_validate", "without_machine_losses", "with_full_options"]
+
+SETTLE_S = 0.5
+"""s after a mode change, trip or wind step before U_ac is compared."""
+
+
+def with_full_options(p: SystemParams, **values) -> SystemParams:
+    """Copy of ``p`` with full-fidelity options replaced, ``section__key=value``
+    (e.g. ``msc__one_sample_delay="on"``, ``msc__f_s=50.0``)."""
+    opt = copy.deepcopy(p.optional)
+    for k, v in values.items():
+        sec, key = k.split("__", 1)
+        entry = opt[sec][key]
+        if isinstance(entry, dict):
+            entry["value"] = v
+        else:
+            opt[sec][key] = v
+    return dataclasses.replace(p, optional=opt)
+
+
+def without_machine_losses(p: SystemParams, factor: float = 0.01) -> SystemParams:
+    """``p`` with the DFIG, converter and rectifier-transformer resistances scaled by ``factor``
+    (not zero: the IMC integral gains ``alpha R`` would vanish)."""
+    d, c = p.dfig, p.converter
+    q = p.replace(dfig__R_s=d.R_s * factor, dfig__R_r=d.R_r * factor,
+                  converter__R_on=c.R_on * factor, converter__R_g=c.R_g * factor)
+    return with_full_options(q, ac_bus__R_t=p.optional["ac_bus"]["R_t"]["value"] * factor)
+
+
+def _switch_times(res) -> list:
+    return [e.t_s for e in res.events if e.kind in ("mode", "trip")]
+
+
+def _quiet_mask(t, times, v):
+    quiet = np.ones(len(t), bool)
+    steps = t[1:][np.abs(np.diff(v)) > 0.05]
+    for t0 in (*times, *steps):
+        quiet &= ~((t >= t0) & (t < t0 + SETTLE_S))
+    return quiet
+
+
+def cross_validate(case: str, params=None, **sim) -> dict:
+    """Differences full - reduced on scenario ``case``.
+
+    Returns
+    -------
+    dict
+        ``case``, ``switches`` (count, full / reduced), ``dt_switch_s`` (largest event-time
+        difference, inf if the counts differ), ``h2_rel`` (relative hydrogen difference),
+        ``d_omega_pu`` (largest speed difference), ``d_u_ac_pu`` (largest bus-voltage
+        difference outside the settling windows), ``f_dev_hz`` (largest PLL frequency
+        deviation from the reference), and the two results ``full``, ``reduced``.
+    """
+    sc = load_scenario(case)
+    p = params if params is not None else load_params(sc.params)
+    red = simulate(p, sc)
+    full = simulate(p, sc, fidelity="full", **sim)
+    ta, tb = _switch_times(full), _switch_times(red)
+    dt = (max((abs(a - b) for a, b in zip(ta, tb, strict=True)), default=0.0)
+          if len(ta) == len(tb) else float("inf"))
+    n = min(len(full.t_s), len(red.t_s))
+    t = red.t_s[:n]
+    live = (red["u_ac_pu"][:n] > 0) & (full["u_ac_pu"][:n] > 0)
+    quiet = _quiet_mask(t, ta + tb, red["v_wind_mps"][:n]) & live
+    du = np.abs(full["u_ac_pu"][:n] - red["u_ac_pu"][:n])[quiet]
+    f = full["f_hz"][live[:len(full.t_s)]] - p.grid.f
+    return {"case": case, "switches": f"{len(ta)} / {len(tb)}", "dt_switch_s": float(dt),
+            "h2_rel": float(full["h2_kg"][-1] / red["h2_kg"][-1] - 1.0),
+            "d_omega_pu": float(np.max(np.abs(full["omega_pu"][:n] - red["omega_pu"][:n]))),
+            "d_u_ac_pu": float(np.max(du)) if du.size else float("nan"),
+            "f_dev_hz": float(np.max(np.abs(f))), "full": full, "reduced": red}
