@@ -1,0 +1,197 @@
+"""The full-fidelity electrical model: tuning rules, flat run, bad input, the paper's two claims
+and the cross-validation against the reduced model."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from swse_opt import ParameterError, SimulationError, load_params, load_scenario, simulate
+from swse_opt.components.losses import ael_power_from_dfig_pu
+from swse_opt.control.converter_tuning import MIN_SEPARATION, converter_gains, converter_loops
+from swse_opt.simulation.full_loop import build_full_loop
+from swse_opt.simulation.full_run import full_stepper
+from swse_opt.simulation.run import _inputs_vector, initial_state
+from swse_opt.steady.curves import ael_power_pu
+from swse_opt.studies.fidelity import cross_validate, with_full_options, without_machine_losses
+from swse_opt.wind import constant_wind, step_wind
+
+P = load_params("paper-1p5mw")
+
+
+def test_gains_follow_the_documented_rules():
+    """IMC, symmetric optimum and second-order PLL gains recomputed by hand."""
+    g = converter_gains(P)
+    d, c = P.dfig, P.converter
+    L_s, L_r = d.L_ls + d.L_m, d.L_lr + d.L_m
+    sl = L_r - d.L_m ** 2 / L_s
+    assert sl / (L_r * 0.3295 / 3.06) == pytest.approx(1.0, rel=1e-3)   # sigma L_r = 0.3295 pu
+    assert g.kp_ir == pytest.approx(686.5 * sl) and g.ki_ir == pytest.approx(686.5 * d.R_r)
+    assert g.kp_ig == pytest.approx(1043.0 * c.L_g) and g.ki_ig == pytest.approx(1043.0 * c.R_g)
+    T = 1 / 1043.0 + 1.5 / 2000.0
+    K = 1.5 * math.sqrt(2 / 3) * 575.0 / c.U_dc
+    assert g.kp_dc == pytest.approx(c.C_dc / (K * 3 * T))
+    assert g.ki_dc == pytest.approx(g.kp_dc / (9 * T))
+    assert g.kp_pll == pytest.approx(2 * 0.7071 * 94.25) and g.ki_pll == pytest.approx(94.25 ** 2)
+
+
+def test_loop_margins_and_bandwidth_separation():
+    r = converter_loops(P)
+    for name, m in r["margins"].items():
+        assert m["closed_loop_stable"], name
+        assert m["pm_deg"] > 45.0, name
+    assert r["margins"]["dc_voltage"]["pm_deg"] == pytest.approx(53.13, abs=0.05)  # SO, a = 3
+    assert r["margins"]["msc_current"]["pm_deg"] == pytest.approx(90.0, abs=0.1)   # IMC
+    for pair, ratio in r["separation"].items():
+        assert ratio >= MIN_SEPARATION, pair
+
+
+def _without(p, section, key=None):
+    opt = {k: dict(v) for k, v in p.optional.items()}
+    if key is None:
+        del opt[section]
+    else:
+        del opt[section][key]
+    return dataclasses.replace(p, optional=opt)
+
+
+def test_missing_full_fidelity_data_names_the_key():
+    with pytest.raises(ParameterError, match=r"\[msc\]: missing section.*alpha_i = \{ value"):
+        build_full_loop(_without(P, "msc"))
+    with pytest.raises(ParameterError, match=r"\[pll\] zeta: missing key.*fidelity='full'"):
+        build_full_loop(_without(P, "pll", "zeta"))
+    # the reduced model does not need them
+    assert simulate(_without(P, "msc"), "case1", t_end=0.1).success
+
+
+def test_no_initial_state_says_where_and_why():
+    m = build_full_loop(P)
+    with pytest.raises(SimulationError, match=r"12 m/s in E-mode not found.*residual"):
+        initial_state(m, P, 12.0, "E")     # droop clipped at P_track_max: no equilibrium
+    with pytest.raises(SimulationError, match=r"3 m/s.*cannot drive the rotor"):
+        initial_state(m, P, 3.0, "N")
+
+
+@pytest.mark.slow
+def test_flat_run_from_the_full_equilibrium():
+    """1 s at constant wind and inputs from the computed equilibrium: every state stays within
+    1e-6 of its nominal value (cvodes at 1e-10, 100 supervisory samples)."""
+    st = full_stepper(P, tol=1e-10)
+    x0, inp = initial_state(st.model, P, 9.0, "N")
+    u = _inputs_vector(9.0, inp)
+    x = x0
+    for _ in range(100):
+        x = np.asarray(st.step(x, u)[0]).ravel()
+    scale = np.array([st.model.x_nominal[k] for k in st.model.x])
+    drift = np.abs(x - x0) / scale
+    for k, dx in zip(st.model.x, drift, strict=True):
+        if k not in ("h2", "e_dfig"):          # running integrals
+            assert dx < 1e-6, k
+
+
+def test_integrator_failure_returns_the_partial_result(monkeypatch):
+    st = full_stepper(P)
+    real = st.run
+
+    def failing(z0, t_next, *a, **kw):
+        if t_next[-1] > 0.305:
+            raise RuntimeError("CVode returned \"CV_TOO_MUCH_WORK\"")
+        return real(z0, t_next, *a, **kw)
+
+    object.__setattr__(st, "run", failing)
+    with pytest.raises(SimulationError, match=r"failed at t = 0\.3100 s.*CV_TOO_MUCH_WORK") as e:
+        simulate(None, "case1", fidelity="full", t_end=1.0, stepper=st)
+    part = e.value.partial
+    assert not part.success and part.t_s[-1] == pytest.approx(0.30)
+
+
+@pytest.fixture(scope="module")
+def xval():
+    """Cross-validation, cases 1-5, physical and with the machine losses removed."""
+    out = {}
+    for k in range(1, 6):
+        p = load_params(load_scenario(f"case{k}").params)
+        out[k] = (cross_validate(f"case{k}", p),
+                  cross_validate(f"case{k}", without_machine_losses(p)))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", [1, 2, 3, 4, 5])
+def test_full_agrees_with_reduced_without_machine_losses(xval, case):
+    """With the DFIG, converter and transformer resistances at 1 % (the reduced model takes the
+    DFIG as lossless) the two fidelities agree within the issue's tolerances."""
+    r = xval[case][1]
+    assert r["dt_switch_s"] <= 0.2
+    assert abs(r["h2_rel"]) <= 0.01
+    assert r["d_omega_pu"] <= 0.01
+    assert r["d_u_ac_pu"] <= 0.01
+
+
+@pytest.mark.slow
+def test_machine_losses_are_what_separates_the_fidelities(xval):
+    """With the physical resistances the full model converts 1-3 % less and runs its rotor up to
+    0.035 pu away (its MPPT balance includes copper and converter losses); case 4's switches
+    move by a quarter second. Measured, not tuned: see README."""
+    h2 = [xval[k][0]["h2_rel"] for k in (1, 2, 4, 5)]
+    assert all(-0.04 < v < 0.0 for v in h2)
+    assert max(xval[k][0]["d_omega_pu"] for k in range(1, 6)) < 0.04
+
+
+@pytest.mark.slow
+def test_frequency_is_the_pll_output_and_holds_50hz(xval):
+    """Claim (i): f_hz is measured by the PLL (it moves), and stays within 0.05 Hz of 50 Hz in
+    case 1 while the DFIG power moves by more than 0.3 pu. In cases 4 and 5 it does so except
+    within 0.3 s of a mode change (the electrolyzer's power steps swing the bus-voltage angle;
+    measured peak about 0.44 Hz)."""
+    full = xval[1][0]["full"]
+    assert np.ptp(full["p_l_pu"]) > 0.3
+    assert np.max(np.abs(full["f_hz"] - 50.0)) < 0.05
+    assert np.ptp(full["f_hz"]) > 1e-4
+    for k, moved in ((4, 0.25), (5, 0.3)):      # case 4's power moves 0.27 pu
+        res = xval[k][0]["full"]
+        quiet = np.ones(len(res.t_s), bool)
+        for e in res.events_of("mode"):
+            quiet &= ~((res.t_s >= e.t_s - 0.05) & (res.t_s < e.t_s + 0.3))
+        assert np.ptp(res["p_l_pu"]) > moved
+        assert np.max(np.abs(res["f_hz"][quiet] - 50.0)) < 0.05
+
+
+@pytest.mark.slow
+def test_one_sample_delay_frequency_error_follows_block_2():
+    """Block (2): with the slip frequency from omega_r one MSC sample dt old the stator frequency
+    is off by df = dt f_ref d(omega_pu)/dt. Checked with dt = 20 ms on case 1's acceleration
+    against the same run without the delay."""
+    p_on = with_full_options(P, msc__one_sample_delay="on", msc__f_s=50.0)
+    off = simulate(P, "case1", fidelity="full", t_end=6.0)
+    on = simulate(p_on, "case1", fidelity="full", t_end=6.0)
+    w = on["omega_pu"]
+    pred = 0.02 * 50.0 * np.gradient(w, on.t_s)
+    sel = (on.t_s > 3.5) & (on.t_s < 5.5)
+    df = on["f_hz"] - off["f_hz"]
+    assert np.max(pred[sel]) > 0.02
+    np.testing.assert_allclose(df[sel], pred[sel], atol=0.1 * np.max(pred[sel]))
+
+
+@pytest.mark.slow
+def test_frozen_ipbc_power_step_lands_on_the_steady_pu_curve():
+    """Claim (ii): with the IPBC voltage loop frozen (fixed duty) a DFIG power step (wind 9 ->
+    9.5 m/s) moves U_ac onto the steady P-U curve of swse_opt.steady within 2 %."""
+    p = P.replace(control__v_kp=0.0, control__v_ki=0.0)
+    sc = load_scenario("case1").with_wind(step_wind([9.0, 9.5], [0.5], 8.0))
+    res = simulate(p, sc, fidelity="full", t_end=8.0)
+    d = float(res["d"][-1])
+    assert d == pytest.approx(float(res["d"][0]), rel=1e-6)
+    p_ael = float(ael_power_from_dfig_pu(res["p_l_pu"][-1], p.losses))
+    u_curve = brentq(lambda u: float(ael_power_pu(u, d, p, cap=False)) - p_ael, 0.5, 1.5)
+    assert abs(res["u_ac_pu"][-1] - res["u_ac_pu"][0]) > 0.01
+    assert res["u_ac_pu"][-1] == pytest.approx(u_curve, rel=0.02)
+
+
+def test_two_mass_drive_train_runs():
+    p = P.replace(drivetrain__model="two-mass")
+    sc = load_scenario("case1").with_wind(constant_wind(9.0, 0.5))
+    res = simulate(p, sc, fidelity="full", t_end=0.5)
+    assert res.success and abs(res["omega_pu"][-1] - res["omega_pu"][0]) < 1e-3
