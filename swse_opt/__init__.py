@@ -7,6 +7,8 @@ the same declaration (``steady``, ``simulation``, ``scheduling``).
 """
 
 from .errors import (
+                     InputError,
+                     OutputError,
                      ParameterError,
                      ScenarioError,
                      SchedulerError,
@@ -20,6 +22,6 @@ from .units import BaseValues
 
 __version__ = "0.1.0"
 
-__all__ = ["ParameterError", "ScenarioError", "SchedulerError", "SimulationError", "SwseError",
+__all__ = ["InputError", "OutputError", "ParameterError", "ScenarioError", "SchedulerError", "SimulationError", "SwseError",
            "WindDataError", "SystemParams", "list_param_sets", "load_params", "SimulationResult",
            "list_scenarios", "load_scenario", "simulate", "BaseValues"]

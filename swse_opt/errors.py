@@ -44,4 +44,14 @@ class SimulationError(SwseError, RuntimeError):
 
 
 class SchedulerError(SwseError, ValueError):
-    """A scheduler was configured with an impossible horizon, step or forecast."""
+    """A scheduler was configured with an impossible horizon, step, run length or forecast."""
+
+
+class InputError(SwseError, ValueError):
+    """An argument of a library function is outside its allowed range (e.g. a negative or NaN
+    wind speed, a non-positive run length, an unknown method name)."""
+
+
+class OutputError(SwseError, OSError):
+    """An output file cannot be written: its folder is missing or not writable, the path is a
+    directory, its suffix is not one the writer knows, or the optional writer is not installed."""

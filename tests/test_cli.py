@@ -24,10 +24,10 @@ def test_curves_case3_reason(capsys):
 @pytest.mark.parametrize("argv, text", [
     (["curves", "--params", "nope", "--wind", "9"], "unknown parameter set 'nope'"),
     (["curves", "--wind", "9,x"], "malformed wind list"),
-    (["simulate", "--case", "7"], "--case must be 1..5"),
+    (["simulate", "--case", "7"], "--case must be one of 1, 2, 3, 4, 5"),
     (["simulate", "--scenario", "nope"], "unknown scenario"),
-    (["simulate", "--case", "1", "--t-end", "-1"], "--t-end must be positive"),
-    (["simulate", "--case", "1", "--wind", "/no/such.csv"], "such.csv"),
+    (["simulate", "--case", "1", "--t-end", "-1"], "--t-end: must be a positive number"),
+    (["simulate", "--case", "1", "--wind-file", "/no/such.csv"], "such.csv"),
 ])
 def test_errors_are_one_line(argv, text, capsys):
     assert main(argv) == 2
@@ -48,4 +48,4 @@ def test_simulate_files(tmp_path, capsys):
 def test_simulate_measured_wind(tmp_path, capsys):
     w = tmp_path / "w.csv"
     w.write_text("t_s,v_mps\n0,9\n2,10\n4,9.5\n")
-    assert main(["simulate", "--case", "1", "--wind", str(w), "--t-end", "4", "--quiet"]) == 0
+    assert main(["simulate", "--case", "1", "--wind-file", str(w), "--t-end", "4", "--quiet"]) == 0

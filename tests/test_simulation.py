@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from swse_opt import ScenarioError, SimulationError, load_scenario, simulate
+from swse_opt.errors import InputError
 from swse_opt.simulation import Stepper, build_closed_loop
 from swse_opt.wind import constant_wind
 
@@ -133,7 +134,7 @@ def test_measured_wind_must_cover(tmp_path):
     f = tmp_path / "w.csv"
     f.write_text("t_s,v_mps\n0,9\n5,10\n")
     sc = load_scenario("case1").with_wind(load_wind_csv(f))
-    with pytest.raises(ValueError, match="ends at 5 s"):
+    with pytest.raises(InputError, match="ends at t = 5 s"):
         simulate(None, sc, t_end=8.0)
 
 

@@ -474,6 +474,8 @@ class Scheduler:
 
 def _wind_samples(wind, dt: float, t_end, n_extra: int):
     """True wind at t_k = t0 + k dt (k < T + n_extra, end value held) and the step count T."""
+    if t_end is not None and not float(t_end) > 0:   # also refuses NaN
+        raise SchedulerError(f"t_end must be a positive number of seconds, got {t_end!r}")
     if hasattr(wind, "t_s") and hasattr(wind, "at"):
         t0 = float(wind.t_s[0])
         span = (float(wind.t_s[-1]) if t_end is None else float(t_end)) - t0

@@ -1,42 +1,19 @@
-"""``swse-opt schedule``: run a hydrogen scheduler on a case or a wind CSV and summarise it.
+"""The library behind ``swse-opt schedule`` (whose argparse lives in :mod:`swse_opt.cli`):
+run a hydrogen scheduler on a case, scenario or wind CSV and summarise it.
 
-The subcommand parses its arguments and calls :func:`schedule` (the library function); errors
-are :class:`swse_opt.errors.SwseError` subclasses, which ``swse_opt.cli.main`` prints as one line
-with exit status 2.
+Errors are :class:`swse_opt.errors.SwseError` subclasses, which ``swse_opt.cli.main`` prints as
+one line with exit status 2.
 """
 
 from __future__ import annotations
 
-import argparse
+import math
 
 from ..errors import SchedulerError
 
-__all__ = ["add_schedule_parser", "cmd_schedule", "schedule", "make_scheduler", "summary_lines"]
+__all__ = ["schedule", "make_scheduler", "summary_lines", "METHODS"]
 
 METHODS = ("greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc")
-
-
-def add_schedule_parser(subparsers) -> argparse.ArgumentParser:
-    """Register the ``schedule`` subcommand on an argparse ``subparsers`` object."""
-    s = subparsers.add_parser("schedule", help="hydrogen scheduling: greedy eq. (16), convex "
-                              "rolling horizon, MILP or NMPC, against the clairvoyant bound")
-    s.add_argument("--params", default="paper-1p5mw", help="parameter set name or TOML file")
-    g = s.add_mutually_exclusive_group(required=True)
-    g.add_argument("--case", help="paper case (1..5) or scenario name/file: its wind")
-    g.add_argument("--wind", help="wind CSV with columns t_s, v_mps")
-    s.add_argument("--method", choices=METHODS, default="greedy")
-    s.add_argument("--horizon", type=float, default=None, help="look-ahead (s)")
-    s.add_argument("--dt", type=float, default=1.0, help="scheduler step (s)")
-    s.add_argument("--forecast", choices=("perfect", "persistence"), default="perfect")
-    s.add_argument("--t-end", type=float, default=None, help="run length (s)")
-    s.add_argument("--in-the-loop", action="store_true",
-                   help="drive the closed-loop simulator instead of the scheduling plant")
-    s.add_argument("--no-bound", action="store_true", help="skip the clairvoyant bound")
-    s.add_argument("--out", help="CSV of the setpoints / trajectory")
-    s.add_argument("--plot", help="PNG of the schedule")
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
-    s.set_defaults(func=cmd_schedule)
-    return s
 
 
 def make_scheduler(method: str, params, dt_s: float = 1.0, horizon_s: float | None = None):
@@ -79,19 +56,31 @@ def _load_wind(case: str | None, wind_csv: str | None):
     return sc.wind, sc
 
 
-def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", horizon_s=None,
-             dt_s=1.0, forecast="perfect", t_end=None, in_the_loop=False, bound=True,
-             progress=False):
+def _check_t_end(t_end) -> None:
+    try:
+        ok = math.isfinite(float(t_end)) and float(t_end) > 0
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise SchedulerError(f"t_end must be a positive number of seconds, got {t_end!r}")
+
+
+def schedule(params=None, *, case=None, wind=None, scenario=None, method="greedy",
+             horizon_s=None, dt_s=1.0, forecast="perfect", t_end=None, in_the_loop=False,
+             bound=True, progress=False):
     """Run one scheduler; the library function behind ``swse-opt schedule``.
 
     Parameters
     ----------
-    params : str or SystemParams
-        Parameter set (name or TOML file).
+    params : str, SystemParams or None
+        Parameter set (name or TOML file); None: the scenario's own, else ``paper-1p5mw``.
     case : str or int, optional
         Paper case number or scenario name/file (its wind and default duration).
     wind : str, path or WindSeries, optional
-        Wind CSV (``t_s, v_mps``) or series; exactly one of ``case`` and ``wind``.
+        Wind CSV (``t_s, v_mps``) or series.
+    scenario : Scenario, optional
+        A loaded scenario (its wind, parameter set and default duration); exactly one of
+        ``case``, ``scenario`` and ``wind``.
     method : {"greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc"}
     horizon_s, dt_s : float
         Look-ahead and step (s).
@@ -110,14 +99,20 @@ def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", hor
     """
     from ..params import SystemParams, load_params
 
-    p = params if isinstance(params, SystemParams) else load_params(params)
-    if (case is None) == (wind is None):
-        raise SchedulerError("give exactly one of a case and a wind CSV")
-    if wind is not None and hasattr(wind, "at"):
+    if sum(x is not None for x in (case, wind, scenario)) != 1:
+        raise SchedulerError("give exactly one of a case, a scenario and a wind CSV")
+    if t_end is not None:
+        _check_t_end(t_end)
+    if scenario is not None:
+        series, sc = scenario.wind, scenario
+    elif wind is not None and hasattr(wind, "at"):
         series, sc = wind, None
     else:
         series, sc = _load_wind(None if case is None else str(case),
                                 None if wind is None else str(wind))
+    if params is None:
+        params = sc.params if sc is not None else "paper-1p5mw"
+    p = params if isinstance(params, SystemParams) else load_params(params)
     if t_end is None and sc is not None:
         t_end = sc.t_end
     sched = make_scheduler(method, p, dt_s, horizon_s)
@@ -146,24 +141,3 @@ def summary_lines(result) -> list[str]:
             f"fallbacks {t.fallbacks}",
             f"solve time     median {t.solve_time_median_s * 1e3:.3f} ms, "
             f"p95 {t.solve_time_p95_s * 1e3:.3f} ms"]
-
-
-def cmd_schedule(args) -> int:
-    """Handler of ``swse-opt schedule``: print the summary, write ``--out`` / ``--plot``."""
-    res = schedule(args.params, case=args.case, wind=args.wind, method=args.method,
-                   horizon_s=args.horizon, dt_s=args.dt, forecast=args.forecast,
-                   t_end=args.t_end, in_the_loop=args.in_the_loop,
-                   bound=not args.no_bound, progress=not args.quiet)
-    for line in summary_lines(res):
-        print(line)
-    if args.out:
-        if hasattr(res, "to_csv"):
-            res.to_csv(args.out)
-        else:
-            res.setpoints_to_pandas().to_csv(args.out, index=False)
-        print(f"wrote {args.out}")
-    if args.plot:
-        fig = res.plot()
-        fig.savefig(args.plot, dpi=120)
-        print(f"wrote {args.plot}")
-    return 0

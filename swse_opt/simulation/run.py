@@ -21,11 +21,11 @@ import numpy as np
 from scipy.optimize import root
 
 from ..components.losses import ael_power_from_dfig_pu
-from ..errors import SimulationError
+from ..errors import InputError, SimulationError
 from ..params import SystemParams, load_params
 from ..steady.operating_point import operating_point, stack_state
 from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, PlantInputs, build_closed_loop
-from .result import SimulationResult
+from .result import Event, SimulationResult
 from .scenario import Scenario, load_scenario
 from .supervisor import (
     EXTERNAL,
@@ -98,7 +98,7 @@ class Stepper:
             integ = ca.integrator("F", method, dae, 0.0, dt,
                                   {"abstol": tol, "reltol": tol, "max_num_steps": 100000})
         else:
-            raise ValueError(f"method must be 'rk', 'cvodes' or 'idas', got {method!r}")
+            raise InputError(f"method must be 'rk', 'cvodes' or 'idas', got {method!r}")
         xk = ca.MX.sym("x", len(comp.x))
         uk = ca.MX.sym("u", len(comp.u))
         xf = integ(x0=xk / scale, p=uk)["xf"] * scale
@@ -109,7 +109,7 @@ class Stepper:
         loop = _loop_function(model, step)
         if jit:
             if method != "rk":
-                raise ValueError("jit=True needs method='rk'")
+                raise InputError("jit=True needs method='rk'")
             loop = ca.Function("loop_jit", loop.sx_in(), loop.call(loop.sx_in()),
                                loop.name_in(), loop.name_out(),
                                {"jit": True, "compiler": "shell",
@@ -249,8 +249,9 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
         Run length (s); may exceed the scenario's default when its wind covers it.
     method : {"rk", "cvodes", "idas"}
         Integrator plugin (see module doc).
-    progress : bool
-        Show a tqdm progress bar.
+    progress : bool or callable
+        Show a tqdm progress bar; or a function ``progress(k, n)`` called after each chunk
+        with the samples done and the total.
     stepper : Stepper, optional
         A prebuilt stepper for this parameter set (reuse across runs to skip the build).
     chunk : int
@@ -259,22 +260,23 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     Returns
     -------
     SimulationResult
+        On Ctrl-C (KeyboardInterrupt) during the run: what was simulated, with
+        ``complete=False`` and an ``interrupted`` event.
 
     Raises
     ------
+    InputError
+        On a non-positive ``t_end``, a wind that does not span ``[0, t_end]``, an unknown
+        ``fidelity`` or ``method``.
     SimulationError
         When the integrator fails; ``exc.partial`` holds the result up to that time.
     """
     if fidelity != "reduced":
-        raise ValueError(f"fidelity {fidelity!r} is not available; use 'reduced'")
+        raise InputError(f"fidelity {fidelity!r} is not available; use 'reduced'")
     p, sc = _resolve(params, scenario)
-    t_end = sc.t_end if t_end is None else float(t_end)
-    if t_end <= 0:
-        raise ValueError(f"t_end must be positive, got {t_end}")
+    t_end = sc.t_end if t_end is None else _check_t_end(t_end)
     wind = sc.wind_for(t_end)
-    if not wind.covers(t_end):
-        raise ValueError(f"the wind of scenario {sc.name!r} ends at {wind.t_s[-1]:g} s, "
-                         f"before t_end = {t_end:g} s")
+    _check_wind_span(wind, sc.name, t_end)
     dt = p.supervisor.sample
     st = stepper or Stepper.build(build_closed_loop(p), dt, method)
     n = int(round(t_end / dt))
@@ -284,21 +286,63 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
     tr = Trajectory.start(st, t, v, x, inp0, op0.mode)
     flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n, unit="sample", desc=f"simulate {sc.name}", leave=False)
+    report = _progress_reporter(progress, n, sc.name)
     t0 = time.perf_counter()
-    while tr.k < n:
-        m_chunk = min(chunk, n - tr.k)
-        if not tr.advance(m_chunk, flags):
-            break
-        if bar is not None:
-            bar.update(m_chunk)
-    if bar is not None:
-        bar.close()
-    return tr.result(sc.name, time.perf_counter() - t0)
+    complete = True
+    try:
+        while tr.k < n:
+            m_chunk = min(chunk, n - tr.k)
+            if not tr.advance(m_chunk, flags):
+                break
+            report(tr.k)
+    except KeyboardInterrupt:   # keep what was simulated (tr.k marks the last good sample)
+        complete = False
+    finally:
+        report(None)
+    return tr.result(sc.name, time.perf_counter() - t0, complete=complete)
+
+
+def _check_t_end(t_end) -> float:
+    """``t_end`` (s) as a float, or InputError when it is not a positive finite number."""
+    try:
+        val = float(t_end)
+    except (TypeError, ValueError):
+        raise InputError(f"t_end must be a positive number of seconds, got {t_end!r}") from None
+    if not (np.isfinite(val) and val > 0):
+        raise InputError(f"t_end must be a positive number of seconds, got {t_end!r}")
+    return val
+
+
+def _check_wind_span(wind, scenario_name: str, t_end: float) -> None:
+    """The wind must start at t = 0 s and reach ``t_end`` (s); say which end is missing."""
+    what = f"the wind of scenario {scenario_name!r} ({wind.source or wind.name})"
+    if not wind.covers(0.0, 0.0):
+        raise InputError(f"{what} starts at t = {wind.t_s[0]:g} s; a run starts at t = 0 s "
+                         "(shift its t_s column to start at 0)")
+    if not wind.covers(t_end):
+        raise InputError(f"{what} ends at t = {wind.t_s[-1]:g} s, before t_end = {t_end:g} s; "
+                         f"give a t_end (--t-end) up to {wind.t_s[-1]:g} s")
+
+
+def _progress_reporter(progress, n: int, name: str):
+    """``report(k)`` after each chunk (``k`` samples done) and ``report(None)`` at the end.
+
+    ``progress`` is False (nothing), True (a tqdm bar) or a callable ``progress(k, n)``.
+    """
+    if callable(progress):
+        return lambda k: None if k is None else progress(k, n)
+    if not progress:
+        return lambda k: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=n, unit="sample", desc=f"simulate {name}", leave=False)
+
+    def report(k):
+        if k is None:
+            bar.close()
+        else:
+            bar.update(k - bar.n)
+    return report
 
 
 @dataclass
@@ -359,8 +403,12 @@ class Trajectory:
             return False
         return True
 
-    def result(self, scenario_name: str, wall_s: float) -> SimulationResult:
+    def result(self, scenario_name: str, wall_s: float, complete: bool = True) -> SimulationResult:
         """The :class:`SimulationResult` up to the last good sample.
+
+        ``complete=False`` marks a run stopped early (Ctrl-C): an ``interrupted`` event is added
+        at the last sample. The pitch angle is clipped to the actuator range (the integrator
+        leaves it up to ~1e-30 deg outside).
 
         Raises
         ------
@@ -373,13 +421,20 @@ class Trajectory:
         signals.update({name: self.Y[:m, i] for i, name in enumerate(comp.y)})
         signals.update({f"sup_{name}": self.S[:m, i] for i, name in enumerate(SUP_STATES)})
         signals["v_wind_mps"] = self.v[:m]
+        for key in ("beta", "beta_out", "beta_ref"):
+            if key in signals:
+                signals[key] = np.clip(signals[key], p.turbine.pitch_min, p.turbine.pitch_max)
         units = dict(comp.units)
         units["v_wind_mps"] = "m/s"
         mode_e = self.S[:m, SUP_STATES.index("mode_e")] > 0.5
         err = self.error
+        events = decode_events(self.t[:m], self.S[:m])
+        if not complete:
+            events.append(Event(float(self.t[m - 1]), "interrupted",
+                                f"Ctrl-C at t = {self.t[m - 1]:.4f} s of {self.t[-1]:g} s"))
         res = SimulationResult(t_s=self.t[:m], signals=signals, units=units,
-                               mode=np.where(mode_e, "E", "N"),
-                               events=decode_events(self.t[:m], self.S[:m]), params_name=p.name,
+                               mode=np.where(mode_e, "E", "N"), complete=complete,
+                               events=events, params_name=p.name,
                                scenario_name=scenario_name, success=err is None,
                                wall_time_s=wall_s, p_base_w=p.P_base,
                                message="" if err is None else f"integrator failed at "

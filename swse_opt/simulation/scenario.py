@@ -3,11 +3,13 @@
 A scenario file (``models/scenarios/case1.toml`` ...) holds::
 
     description = "..."
-    params = "paper-1p5mw"       # parameter set it runs on
+    params = "paper-1p5mw"       # parameter set it runs on: a built-in name, or a TOML file
+                                 # (a relative path is relative to this scenario file)
     t_end = 10.0                 # s
     ramp_limit = false           # enforce eq. (8) on the MSC reference
     mode_switching = true        # false blocks the central controller (case 3)
     [wind]                       # kind = "steps" | "ramps" | "constant" | "stochastic" | "csv"
+                                 # (kind = "csv": file = "wind.csv", relative to this file)
     kind = "steps"
     levels = [9.0, 11.0, 9.0]    # m/s
     times = [3.0, 7.0]           # s
@@ -49,7 +51,8 @@ class Scenario:
     ----------
     name, description : str
     params : str
-        Name or path of the parameter set it runs on.
+        Built-in name of the parameter set it runs on, or the path of its TOML file (a relative
+        path in the scenario file is resolved against the scenario's folder).
     t_end : float
         Default duration (s).
     ramp_limit, mode_switching : bool
@@ -135,6 +138,16 @@ def _build_wind(w: dict, fname: str, t_end: float, base_dir: Path) -> WindSeries
         raise _err(fname, "[wind]", str(exc)) from None
 
 
+def _params_ref(value, fname: str, base_dir: Path) -> str:
+    """A built-in parameter-set name as is; a file path made relative to the scenario folder."""
+    if not isinstance(value, str) or not value.strip():
+        raise _err(fname, "params", f"must be a parameter-set name or TOML file, got {value!r}")
+    looks_like_file = value.endswith(".toml") or "/" in value or "\\" in value
+    if not looks_like_file or Path(value).is_absolute():
+        return value
+    return str(base_dir / value)
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a scenario by built-in name (``"case1"`` ... ``"case5"``) or TOML path.
 
@@ -178,6 +191,6 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         raise _err(fname, "[wind]", "must be a table")
     wind = _build_wind(raw["wind"], fname, float(t_end), path.parent)
     return Scenario(name=path.stem, description=str(raw.get("description", "")),
-                    params=str(raw["params"]), t_end=float(t_end), wind=wind,
+                    params=_params_ref(raw["params"], fname, path.parent), t_end=float(t_end), wind=wind,
                     initial=dict(initial), paper=dict(raw.get("paper", {})), source=str(path),
                     wind_spec=dict(raw["wind"]), **flags)

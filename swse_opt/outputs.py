@@ -1,0 +1,115 @@
+"""Output files: path checks made before a run, and the table writers (CSV, Parquet).
+
+A table goes to CSV (``.csv``) or Parquet (``.parquet``, needs the optional ``parquet`` extra:
+``pip install 'swse_opt[parquet]'``, i.e. pyarrow); a figure to ``.png``, ``.pdf`` or ``.svg``.
+Any other suffix, a path that is a directory, or a folder that does not exist or is not
+writable is refused with an :class:`~swse_opt.errors.OutputError` naming the path and what is
+allowed, so the command line can check every output before it starts a long run.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .errors import OutputError
+
+__all__ = ["TABLE_SUFFIXES", "FIGURE_SUFFIXES", "check_output_path", "write_table"]
+
+TABLE_SUFFIXES = (".csv", ".parquet")
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+#: Key of the Parquet schema metadata that holds the comment line of an incomplete result.
+PARQUET_COMMENT_KEY = b"swse_opt.comment"
+
+
+def _require_pyarrow(what: str, path) -> None:
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise OutputError(f"{what} {str(path)!r}: writing Parquet needs pyarrow; install the "
+                          "extra: pip install 'swse_opt[parquet]'") from None
+
+
+def check_output_path(path, suffixes=TABLE_SUFFIXES, what: str = "output") -> Path:
+    """Check that ``path`` can be written as one of ``suffixes``, without writing anything.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    suffixes : sequence of str
+        Allowed suffixes (lower case, with the dot).
+    what : str
+        How the path is named in messages (e.g. the option ``--out``).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    OutputError
+        The path is a directory, has another suffix, its folder is missing or not writable, an
+        existing file is not writable, or Parquet is asked for without pyarrow.
+    """
+    p = Path(path)
+    allowed = ", ".join(suffixes)
+    if p.is_dir():
+        raise OutputError(f"{what} {str(path)!r} is a directory; give a file name ending in "
+                          f"{allowed}")
+    suffix = p.suffix.lower()
+    if suffix not in suffixes:
+        raise OutputError(f"{what} {str(path)!r}: suffix {suffix or '(none)'!r} is not "
+                          f"supported; use {allowed}")
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputError(f"{what} {str(path)!r}: folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise OutputError(f"{what} {str(path)!r}: not writable")
+    if suffix == ".parquet":
+        _require_pyarrow(what, path)
+    return p
+
+
+def write_table(df, path, comment: str | None = None, what: str = "output") -> Path:
+    """Write a DataFrame as CSV or Parquet, chosen by the suffix of ``path``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+    path : str or os.PathLike
+        ``*.csv`` or ``*.parquet``.
+    comment : str, optional
+        One line stored with the table: a first line ``# <comment>`` in CSV (read it back with
+        ``pandas.read_csv(path, comment="#")``), the schema metadata key ``swse_opt.comment`` in
+        Parquet.
+    what : str
+        How the path is named in messages.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    OutputError
+        As :func:`check_output_path`.
+    """
+    p = check_output_path(path, TABLE_SUFFIXES, what)
+    if p.suffix.lower() == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.Table.from_pandas(df, preserve_index=False)
+        if comment:
+            meta = dict(table.schema.metadata or {})
+            meta[PARQUET_COMMENT_KEY] = comment.encode()
+            table = table.replace_schema_metadata(meta)
+        pq.write_table(table, p)
+        return p
+    with open(p, "w", newline="") as fh:
+        if comment:
+            fh.write(f"# {comment}\n")
+        df.to_csv(fh, index=False)
+    return p
