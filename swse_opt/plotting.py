@@ -11,10 +11,29 @@ import numpy as np  # noqa: E402
 __all__ = ["plot_simulation", "plot_pu_curves"]
 
 
+#: Smallest y span of each panel of :func:`plot_simulation` (in the panel's unit): a flat signal
+#: is drawn on a readable axis instead of one scaled to its rounding noise.
+MIN_SPAN = {"v": 1.0, "P": 0.1, "omega": 0.05, "beta": 1.0, "U_ac": 0.02, "f": 0.2}
+
+
+def _readable_limits(ax, values, min_span: float) -> None:
+    """No offset/scale factor on the y axis; widen it to ``min_span`` around a flat signal."""
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+    vals = np.asarray(values, float)
+    vals = vals[np.isfinite(vals)]
+    if vals.size == 0:
+        return
+    lo, hi = float(vals.min()), float(vals.max())
+    if hi - lo < min_span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - 0.5 * min_span, mid + 0.5 * min_span)
+
+
 def plot_simulation(res, fig=None):
     """Paper-style panel of a :class:`SimulationResult`.
 
-    Rows: wind; P_m, P_MPPT, P_DFIG, P_AEL; omega; beta; U_ac; f; mode. Returns the figure.
+    Rows: wind; P_m, P_MPPT, P_DFIG, P_AEL; omega; beta; U_ac; f; mode. A panel whose signal
+    varies less than :data:`MIN_SPAN` is drawn over that span. Returns the figure.
     """
     s, t = res.signals, res.t_s
     fig = fig or plt.figure(figsize=(8, 12))
@@ -34,6 +53,11 @@ def plot_simulation(res, fig=None):
     axes[4].set_ylabel("U_ac (pu)")
     axes[5].plot(t, s["f_hz"])
     axes[5].set_ylabel("f (Hz)")
+    powers = np.concatenate([s[k] for k in ("p_mech_pu", "p_mppt_pu", "p_dfig_pu", "p_ael_pu")])
+    for ax, vals, key in ((axes[0], s["v_wind_mps"], "v"), (axes[1], powers, "P"),
+                          (axes[2], s["omega_pu"], "omega"), (axes[3], s["beta"], "beta"),
+                          (axes[4], s["u_ac_pu"], "U_ac"), (axes[5], s["f_hz"], "f")):
+        _readable_limits(ax, vals, MIN_SPAN[key])
     axes[6].step(t, (res.mode == "E").astype(float), where="post")
     axes[6].set_yticks([0, 1], ["N", "E"])
     axes[6].set_ylabel("mode")
@@ -57,10 +81,11 @@ def plot_pu_curves(curves, fig=None):
     fig = fig or plt.figure(figsize=(10, 4))
     ax_n, ax_e = fig.subplots(1, 2, sharey=True)
     u = curves["u_pu"]
-    for v, p_mppt, duty in zip(curves["wind"], curves["p_mppt"], curves["duty_n"], strict=True):
+    for v, p_mppt, duty, p_ael in zip(curves["wind"], curves["p_mppt"], curves["duty_n"],
+                                      curves["p_ael_n"], strict=True):
         ax_n.axhline(p_mppt, color="k", ls="--", lw=0.8)
-        ax_n.plot(u, curves["ael_n"][v], label=f"AEL d={duty:.3f} ({v:g} m/s)")
-        ax_n.plot([1.0], [min(p_mppt, curves["ael_cap"])], "o", color="C3")
+        ax_n.plot(u, curves["ael_n"][v], label=f"AEL d={duty:.4f} ({v:g} m/s)")
+        ax_n.plot([1.0], [p_ael], "o", color="C3")
     ax_n.set_title("(a) N-mode")
     ax_n.set_xlabel("U_ac (pu)")
     ax_n.set_ylabel("P (pu of DFIG rating)")

@@ -21,6 +21,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from .base import Component, Signals
 
 __all__ = ["output_voltage", "input_current", "clip_duty", "phase_ripple", "ipbc_model"]
@@ -87,9 +88,9 @@ def clip_duty(d, d_min: float, d_max: float, smooth: float = 0.0):
         The limited duty cycle (-).
     """
     if not d_min < d_max:
-        raise ValueError(f"d_min = {d_min} must be below d_max = {d_max}")
+        raise InputError(f"d_min = {d_min} must be below d_max = {d_max}")
     if smooth < 0:
-        raise ValueError(f"smooth must be >= 0, got {smooth}")
+        raise InputError(f"smooth must be >= 0, got {smooth}")
     sym = isinstance(d, _SYMBOLIC)
     if smooth == 0.0:
         return ca.fmax(ca.fmin(d, d_max), d_min) if sym else np.clip(d, d_min, d_max)

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from ..errors import InputError
 from ..params import ConverterParams, DfigParams
 from .base import Component, Signals
 
@@ -205,7 +206,7 @@ def b2b_steady_state(converter_params: ConverterParams, dfig_params: DfigParams,
     cc = r * i_gq ** 2 + 1.5 * u_gq * i_gq - P_avail
     disc = b * b - 4.0 * r * cc
     if disc < 0.0 or b <= 0.0:
-        raise ValueError(f"no balanced LSC current for P_avail = {P_avail:.6g} W at "
+        raise InputError(f"no balanced LSC current for P_avail = {P_avail:.6g} W at "
                          f"u_gd = {u_gd:.6g} V")
     i_gd = -2.0 * cc / (b + math.sqrt(disc))  # small root, stable form
     u_cd = u_gd + c.R_g * i_gd - omega * c.L_g * i_gq

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from ..params import DfigParams, DrivetrainParams
 from .base import Component, Signals
 
@@ -161,15 +162,15 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
         Unknown ``frame``, or neither ``J`` nor ``drivetrain`` given, or ``J <= 0``.
     """
     if frame not in ("synchronous", "stationary", "rotor"):
-        raise ValueError(f"frame {frame!r} is not one of 'synchronous', 'stationary', 'rotor'")
+        raise InputError(f"frame {frame!r} is not one of 'synchronous', 'stationary', 'rotor'")
     if J is None:
         if drivetrain is None:
-            raise ValueError("dfig_model needs the shaft inertia: pass J (kg m^2) or drivetrain")
+            raise InputError("dfig_model needs the shaft inertia: pass J (kg m^2) or drivetrain")
         J = drivetrain.J_turbine + drivetrain.J_gen
     if F is None:
         F = drivetrain.F_friction if drivetrain is not None else 0.0
     if not J > 0.0:
-        raise ValueError(f"inertia J = {J!r} kg m^2 must be positive")
+        raise InputError(f"inertia J = {J!r} kg m^2 must be positive")
     d = dfig_params
     p = d.pole_pairs
     sig = Signals()
@@ -469,9 +470,9 @@ def dfig_steady_state(dfig_params: DfigParams, U_s_ll: float, f: float, slip: fl
         ``U_s_ll <= 0``, ``f <= 0`` or an unknown ``convention``.
     """
     if not U_s_ll > 0.0 or not f > 0.0:
-        raise ValueError(f"U_s_ll = {U_s_ll!r} V and f = {f!r} Hz must be positive")
+        raise InputError(f"U_s_ll = {U_s_ll!r} V and f = {f!r} Hz must be positive")
     if convention not in ("motor", "generator"):
-        raise ValueError(f"convention {convention!r} is not 'motor' or 'generator'")
+        raise InputError(f"convention {convention!r} is not 'motor' or 'generator'")
     if convention == "generator":
         P_s, Q_s = -P_s, -Q_s
     d = dfig_params

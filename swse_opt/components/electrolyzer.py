@@ -16,6 +16,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError, ParameterError
 from .base import Component, Signals
 
 __all__ = [
@@ -137,13 +138,13 @@ def cell_voltage_ulleberg(i_A_per_m2, T_C, coeffs):
         return c.U_rev + (c.r1 + c.r2 * T_C) * i_A_per_m2 + c.s * ca.log10(arg)
     i, T = _num(i_A_per_m2), _num(T_C)
     if np.any(T <= 0):
-        raise ValueError(f"Ulleberg cell voltage needs T > 0 degC (t2/T, t3/T^2), got T = {T}")
+        raise ParameterError(f"Ulleberg cell voltage needs T > 0 degC (t2/T, t3/T^2), got T = {T}")
     arg = 1.0 + _activation(c, T) * i
     if np.any(arg <= 0):
         k = np.argmin(arg) if arg.ndim else ()
         i_k = np.broadcast_to(i, arg.shape)[k]
         T_k = np.broadcast_to(T, arg.shape)[k]
-        raise ValueError(
+        raise ParameterError(
             f"Ulleberg log argument 1 + (t1 + t2/T + t3/T^2) i = {float(arg[k]):.6g} <= 0 at "
             f"i = {float(i_k):.6g} A/m^2, T = {float(T_k):.6g} degC with t1 = {c.t1} m^2/A "
             "(the sign of t1 is ambiguous in the literature, see reference-facts 5.1)")
@@ -258,7 +259,7 @@ def ael_model(ael_params, faraday: bool = True) -> Component:
         c = e.ulleberg
         k = _activation(c, e.T)
         if k < 0:
-            raise ValueError(
+            raise ParameterError(
                 f"Ulleberg activation coefficient t1 + t2/T + t3/T^2 = {k:.6g} m^2/A < 0 at "
                 f"T = {e.T} degC (t1 = {c.t1} m^2/A): the log argument reaches 0 at "
                 f"{-1.0 / k:.6g} A/m^2 (see reference-facts 5.1)")
@@ -296,7 +297,7 @@ def stack_current_for_power(ael_params, P_W):
     e = ael_params
     P = _num(P_W)
     if np.any(P < 0) or not np.all(np.isfinite(P)):
-        raise ValueError(f"stack power must be finite and >= 0 W, got {P_W!r}")
+        raise InputError(f"stack power must be finite and >= 0 W, got {P_W!r}")
     if e.model == "paper":
         return _out(current_for_power_paper(P, e.E_rev, e.R_int))
 
@@ -341,7 +342,7 @@ def linearise_ulleberg(coeffs, T, i_range, n_cells=1, A_cell=1.0, n=241):
     """
     lo, hi = i_range
     if not 0 <= lo < hi:
-        raise ValueError(f"i_range must satisfy 0 <= lo < hi, got {i_range!r}")
+        raise InputError(f"i_range must satisfy 0 <= lo < hi, got {i_range!r}")
     j = np.linspace(lo, hi, n)
     u = cell_voltage_ulleberg(j, T, coeffs)
     r, E = np.polyfit(j, u, 1)

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
 from .base import Component, Signals
 
 __all__ = [
@@ -80,7 +81,7 @@ def ac_voltage(u_dc, pulses: int = 6):
         Line-to-line RMS AC voltage (V).
     """
     if pulses < 6 or pulses % 6:
-        raise ValueError(f"pulses must be a positive multiple of 6, got {pulses!r}")
+        raise InputError(f"pulses must be a positive multiple of 6, got {pulses!r}")
     x = math.pi / pulses
     return K_UAC1 * (x / math.sin(x)) * u_dc
 
@@ -127,7 +128,7 @@ def dc_per_ac(form: str) -> float:
         return 1.0 / K_UAC
     if form == "paper-eq7":
         return K_PAPER_EQ7
-    raise ValueError(f"rectifier form {form!r} is not one of {', '.join(map(repr, _FORMS))}")
+    raise InputError(f"rectifier form {form!r} is not one of {', '.join(map(repr, _FORMS))}")
 
 
 def characteristic_harmonics(pulses: int, h_max: int) -> list[int]:
@@ -146,7 +147,7 @@ def characteristic_harmonics(pulses: int, h_max: int) -> list[int]:
         Sorted orders up to ``h_max`` (24-pulse: 23, 25, 47, 49, ...).
     """
     if pulses < 6 or pulses % 6:
-        raise ValueError(f"pulses must be a positive multiple of 6, got {pulses!r}")
+        raise InputError(f"pulses must be a positive multiple of 6, got {pulses!r}")
     out = []
     k = 1
     while k * pulses - 1 <= h_max:
@@ -182,7 +183,7 @@ def ideal_waveforms(kind: str, n: int = 36000):
         The waveform at ``theta``.
     """
     if n < 12 or n % 12:
-        raise ValueError(f"n must be a positive multiple of 12, got {n!r}")
+        raise InputError(f"n must be a positive multiple of 12, got {n!r}")
     theta = (np.arange(n) + 0.5) * (2.0 * np.pi / n)
     i = [math.sqrt(2.0) * np.sin(theta - 2.0 * np.pi * k / 3.0) for k in range(3)]
     if kind == "line_current":
@@ -193,7 +194,7 @@ def ideal_waveforms(kind: str, n: int = 36000):
         return theta, 0.5 * (np.sign(i[0]) - np.sign(i[1]))
     if kind == "dc_current":
         return theta, 0.5 * (np.abs(i[0]) + np.abs(i[1]) + np.abs(i[2]))
-    raise ValueError(f"unknown waveform kind {kind!r}; one of 'line_current', 'phase_voltage', "
+    raise InputError(f"unknown waveform kind {kind!r}; one of 'line_current', 'phase_voltage', "
                      "'line_voltage', 'dc_current'")
 
 
@@ -234,7 +235,7 @@ def rectifier_model(rect_params, drive: str = "power") -> Component:
             "i_rect": ("A", "rectifier DC output current (all bridges)")}
     names = {"power": "p_ac", "ac_current": "i_ac", "dc_current": "i_rect"}
     if drive not in names:
-        raise ValueError(f"drive must be one of {', '.join(map(repr, names))}, got {drive!r}")
+        raise InputError(f"drive must be one of {', '.join(map(repr, names))}, got {drive!r}")
     src = sig(names[drive], *desc[names[drive]])
     if drive == "power":
         i_rect = src / u_dc2

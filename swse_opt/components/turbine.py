@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from ..errors import InputError
 from ..params import CpCoefficients, SystemParams, TurbineParams
 from .base import Component, Signals
 
@@ -172,7 +173,7 @@ def cp_table_interpolant(c: CpCoefficients, lam_grid=None, beta_grid=None,
         values = cp(L, B, c)
     values = np.asarray(values, float)
     if values.shape != (lam_grid.size, beta_grid.size):
-        raise ValueError(f"Cp table has shape {values.shape}, expected "
+        raise InputError(f"Cp table has shape {values.shape}, expected "
                          f"({lam_grid.size}, {beta_grid.size})")
     interp = ca.interpolant("cp_table", "bspline", [lam_grid, beta_grid],
                             values.ravel(order="F"))
@@ -191,7 +192,7 @@ def turbine_model(p: SystemParams, cp_source: str = "analytic",
     sampled from the coefficient set, or ``cp_table`` if given) instead of the formula.
     """
     if cp_source not in ("analytic", "table"):
-        raise ValueError(f"cp_source must be 'analytic' or 'table', got {cp_source!r}")
+        raise InputError(f"cp_source must be 'analytic' or 'table', got {cp_source!r}")
     sig = Signals()
     v = sig("v_wind", "m/s", "wind speed at hub")
     beta = sig("beta", "deg", "pitch angle")

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import SchedulerError
 from ..params import SystemParams, load_params
 from ..simulation import SimulationResult, build_closed_loop, initial_state, simulate
 from ..simulation.run import Stepper, Trajectory
@@ -89,7 +90,7 @@ def _forecast(kind, v_sched: np.ndarray, j: int, n: int) -> np.ndarray:
         return perfect_forecast(v_sched, j, n)
     if isinstance(kind, str) and kind == "persistence":
         return persistence_forecast(v_sched, j, n)
-    raise ValueError(f"forecast must be 'perfect' or 'persistence', got {kind!r}")
+    raise SchedulerError(f"forecast must be 'perfect' or 'persistence', got {kind!r}")
 
 
 def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | None = None,
@@ -122,7 +123,7 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     dt = p.supervisor.sample
     per = int(round(scheduler.dt_s / dt))
     if per < 1 or abs(per * dt - scheduler.dt_s) > 1e-9:
-        raise ValueError(f"scheduler step {scheduler.dt_s} s is not a multiple of the "
+        raise SchedulerError(f"scheduler step {scheduler.dt_s} s is not a multiple of the "
                          f"supervisory sample {dt} s")
     t_end = float(wind.t_s[-1]) if t_end is None else float(t_end)
     n_sched = int(np.floor(t_end / scheduler.dt_s + 1e-9))

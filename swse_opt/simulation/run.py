@@ -193,7 +193,8 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     i_stack, _, _ = stack_state(p, p_ael)
     guess = {"omega": w0, "omega_t": w0, "omega_g": w0, "theta_tw": 0.0, "beta": op.beta_deg,
              "u_dc2": model.x_nominal["u_dc2"] * op.u_ac_pu, "p_dfig": p_dfig, "p_rl": p_dfig,
-             "x_pitch": op.beta_deg, "x_v": op.duty, "x_i": 0.0, "p_cmd": p_ael}
+             "x_pitch": _pitch_integrator_guess(p, w0, op.beta_deg), "x_v": op.duty, "x_i": 0.0,
+             "p_cmd": p_ael}
     for k in range(p.buck.groups):
         guess[f"i_L{k + 1}"] = i_stack / p.buck.groups
     x0 = np.array([guess.get(n, 0.0) for n in comp.x], dtype=float)
@@ -215,13 +216,56 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
         return (np.asarray(r).ravel()[free],
                 np.asarray(J)[np.ix_(free, free)] * scale[free])
 
-    sol = root(fun, x0[free] / scale[free], jac=True, method="hybr", options={"xtol": 1e-14})
-    x0[free] = sol.x * scale[free]
-    resid = float(np.max(np.abs(fun(sol.x)[0] / scale[free])))
-    if not np.isfinite(resid) or resid > 1e-6:
+    z, resid = _solve_steady(fun, x0[free] / scale[free], scale[free])
+    x0[free] = z * scale[free]
+    if not np.isfinite(resid) or resid > _STEADY_TOL:
         raise SimulationError(f"initial steady state at {v_wind:g} m/s not found "
                               f"(residual {resid:.3g})", 0.0, {})
     return x0, inp
+
+
+def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
+    """Root of ``fun`` (residual, Jacobian) from ``z0``: Powell's hybrid method, polished by
+    Levenberg-Marquardt when it stalls short of the tolerance (the clipped PI outputs make the
+    Jacobian ill-conditioned, ~1e9, and hybr can stop at a scaled residual of ~1e-5).
+
+    Returns the solution and its largest residual scaled by the state nominals.
+    """
+    def resid_of(z):
+        return float(np.max(np.abs(fun(z)[0] / scale)))
+
+    sol = root(fun, z0, jac=True, method="hybr", options={"xtol": 1e-14})
+    z, resid = sol.x, resid_of(sol.x)
+    if not (np.isfinite(resid) and resid <= _STEADY_TOL):
+        for start in (z, z0):
+            lm = root(fun, start if np.all(np.isfinite(start)) else z0, jac=True, method="lm",
+                      options={"xtol": 1e-14, "ftol": 1e-14})
+            r = resid_of(lm.x)
+            if np.isfinite(r) and (not np.isfinite(resid) or r < resid):
+                z, resid = lm.x, r
+            if resid <= _STEADY_TOL:
+                break
+    return z, resid
+
+
+_STEADY_TOL = 1e-6   # largest scaled residual of an accepted initial steady state
+
+
+def _pitch_integrator_guess(p: SystemParams, omega_pu: float, beta_deg: float) -> float:
+    """Steady pitch-PI integrator (deg): the angle when pitching, else the back-calculated value
+    that holds the PI output below fine pitch (``dx = ki e + (beta_min - kp e - x) / T_AW = 0``).
+
+    Starting the root solve there matters: from 0 the anti-windup residual is ~1e3 times the
+    others and the solver stalls (a rotor far below its speed limit, e.g. the Slootweg surface's
+    0.77 pu MPPT speed at 9 m/s).
+    """
+    from .closed_loop import T_AW
+
+    t, c = p.turbine, p.control
+    if beta_deg > t.pitch_min + 1e-9:
+        return beta_deg
+    e_w = omega_pu - t.omega_C
+    return t.pitch_min - c.pitch_kp * e_w + T_AW * c.pitch_ki * e_w
 
 
 def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:

@@ -37,7 +37,9 @@ def pu_curves(p: SystemParams, wind_speeds, x_values=(0.2, 0.5, 0.8), u_grid=Non
 
     Returns
     -------
-    dict with ``u_pu`` grid, per-wind ``p_mppt`` and N-mode duty ``duty_n``, AEL curves
+    dict with ``u_pu`` grid, per-wind ``p_mppt``, N-mode duty ``duty_n`` and electrolyzer power
+    ``p_ael_n`` at 1 pu (those of :func:`operating_point` for an N-mode wind, after the chain
+    losses; the AEL rating for an E-mode wind), AEL curves
     ``ael_n[v]`` at that duty (uncapped), the capped E-mode curve ``ael_e``, droop lines
     ``droop[x]``, ``ael_cap`` and ``u_max`` (pu).
     """
@@ -46,12 +48,17 @@ def pu_curves(p: SystemParams, wind_speeds, x_values=(0.2, 0.5, 0.8), u_grid=Non
            "droop": {}, "ael_cap": ael_limits_pu(p)[1], "u_max": p.grid.U_max / p.grid.U_rated}
     e = p.electrolyzer
     k = dc_per_ac(p.rectifier.form)
+    out["p_ael_n"] = []
     for v in wind_speeds:
         op = operating_point(p, v, mode="auto")
         out["p_mppt"].append(op.p_mppt_pu)
-        p_ael = min(op.p_mppt_pu, out["ael_cap"]) if op.exists else out["ael_cap"]
-        i = current_for_power_paper(p_ael * p.P_base, e.E_rev, e.R_int)
-        duty = (e.E_rev + e.R_int * i) / (k * p.grid.U_rated)
+        if op.exists and op.mode == "N":   # the operating point's own duty (after chain losses)
+            p_ael, duty = op.p_ael_pu, op.duty
+        else:                              # E-mode wind: the N-mode curve at the AEL rating
+            p_ael = out["ael_cap"]
+            i = current_for_power_paper(p_ael * p.P_base, e.E_rev, e.R_int)
+            duty = (e.E_rev + e.R_int * i) / (k * p.grid.U_rated)
+        out["p_ael_n"].append(float(p_ael))
         out["duty_n"].append(float(duty))
         out["ael_n"][v] = ael_power_pu(u, duty, p, cap=False)
     out["ael_e"] = np.minimum(ael_power_pu(u, max(out["duty_n"]) * 1.05, p, cap=False),

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 from ..components.losses import dfig_power_for_ael_pu
+from ..errors import InputError
 from ..params import SystemParams
 
 __all__ = ["droop_slope_si", "droop_slope_pu", "droop_anchor_pu", "droop_power_pu",
@@ -54,7 +55,7 @@ def droop_anchor_pu(p: SystemParams, p_ael_ref_pu=None, reference: str | None = 
     if ref == "paper":
         return ael_rated_pu(p), 1.0
     if ref != "load-following":
-        raise ValueError(f"droop reference must be 'paper' or 'load-following', got {ref!r}")
+        raise InputError(f"droop reference must be 'paper' or 'load-following', got {ref!r}")
     p_ael = ael_rated_pu(p) if p_ael_ref_pu is None else p_ael_ref_pu
     u_max = p.grid.U_max / p.grid.U_rated
     return dfig_power_for_ael_pu(p_ael, p.losses), 1.0 + p.control.U_target_frac * (u_max - 1.0)

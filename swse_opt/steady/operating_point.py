@@ -16,6 +16,7 @@ from ..components import turbine as wt
 from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
 from ..components.losses import ael_power_from_dfig_pu, chain_loss_pu, dfig_power_for_ael_pu
 from ..components.rectifier import dc_per_ac
+from ..errors import InputError
 from ..params import SystemParams
 from .droop import droop_voltage_pu
 from .modes import ael_limits_pu
@@ -172,10 +173,10 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
     OperatingPoint
     """
     if mode not in ("auto", "N", "E"):
-        raise ValueError(f"mode must be 'auto', 'N' or 'E', got {mode!r}")
+        raise InputError(f"mode must be 'auto', 'N' or 'E', got {mode!r}")
     v = float(wind_speed)
     if not np.isfinite(v) or v < 0.0:
-        raise ValueError(f"wind speed must be a finite number >= 0 m/s, got {wind_speed!r}")
+        raise InputError(f"wind speed must be a finite number >= 0 m/s, got {wind_speed!r}")
     nan = float("nan")
     p_min, p_rated = ael_limits_pu(p)
     mp = turbine_equilibrium(p, v)
