@@ -438,7 +438,7 @@ def register_droop_sweep(sub) -> None:
 
 def cmd_schedule(args) -> int:
     """``swse-opt schedule``: print the scheduler's summary, write ``--out`` / ``--plot``."""
-    from .scheduling.cli import schedule, summary_lines
+    from .scheduling.api import schedule, summary_lines
 
     outs = check_outputs(args)
     sc, wind = _scenario_from_args(args)
@@ -461,7 +461,7 @@ def cmd_schedule(args) -> int:
 
 
 def register_schedule(sub) -> None:
-    from .scheduling.cli import METHODS
+    from .scheduling.api import METHODS
 
     s = _add_subcommand(
         sub, "schedule", "hydrogen scheduling: greedy eq. (16), convex rolling horizon, MILP or "

@@ -103,7 +103,7 @@ def test_wind_starting_late_says_so(tmp_path):
 @pytest.mark.parametrize("t_end", [-5, 0, float("nan")])
 def test_schedule_non_positive_t_end_is_named(t_end):
     """(h) ``schedule(t_end=-5)`` names t_end, not "wind series shorter than one step"."""
-    from swse_opt.scheduling.cli import schedule
+    from swse_opt.scheduling.api import schedule
 
     with pytest.raises(SchedulerError, match="t_end must be a positive number"):
         schedule(case=5, t_end=t_end, bound=False)

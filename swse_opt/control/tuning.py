@@ -1,4 +1,4 @@
-"""PI tuning rules and loop margins (control-scheduling-facts §1.3, §2).
+"""PI tuning rules and loop margins.
 
 * :func:`imc_pi`: internal-model (bandwidth) tuning of a first-order plant ``k / (L s + R)``
   (Harnefors & Nee 1998): the PI zero cancels the plant pole, ``L(s) = alpha / s``.
@@ -8,7 +8,7 @@
   ``s^2 + 2 zeta w_n s + w_n^2``; with :func:`pitch_plant` it gives the pitch gain schedule of
   :func:`pitch_gain_schedule`, and :func:`implied_second_order` reads ``(w_n, zeta)`` back off a
   parameter set's fixed gains.
-* :func:`loop_margins`: python-control's ``stability_margins`` with the two traps of facts §1.3
+* :func:`loop_margins`: python-control's ``stability_margins`` with its two traps
   handled: a closed-loop stability check (margins are computed blindly on L(jw)) and ``epsw``
   against the spurious zero gain margin at w = 0 of a cancelled integrator.
 """
@@ -20,9 +20,9 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..components.rotor import curtail_pitch, rotor_dynamics
 from ..errors import SwseError
 from ..params import SystemParams
-from ..scheduling.plant import curtail_pitch, rotor_dynamics
 
 __all__ = ["imc_pi", "symmetric_optimum_pi", "second_order_pi", "implied_second_order",
            "pitch_plant", "pitch_gain_schedule", "loop_margins"]
@@ -94,7 +94,7 @@ def pitch_plant(params: SystemParams, v_mps: float, p_dfig_pu: float = 1.0
     """Rotor-speed plant of the pitch loop above rated: ``(beta_op_deg, A, B)``.
 
     At ``omega_C`` with the DFIG drawing ``p_dfig_pu``, the pitch ``beta_op`` that holds the speed
-    (:func:`~swse_opt.scheduling.plant.curtail_pitch`) and the exact derivatives of the rotor
+    (:func:`~swse_opt.components.rotor.curtail_pitch`) and the exact derivatives of the rotor
     equation ``d omega/dt`` (pu/s) in the speed, ``A`` (1/s), and in the pitch, ``B``
     (pu/s/deg), with the DFIG power held (the MSC's power loop is far faster).
     """

@@ -1,8 +1,8 @@
-"""The library behind ``swse-opt schedule`` (whose argparse lives in :mod:`swse_opt.cli`):
-run a hydrogen scheduler on a case, scenario or wind CSV and summarise it.
+"""Run a hydrogen scheduler on a case or a wind series and summarise it (behind ``swse-opt schedule``).
 
-Errors are :class:`swse_opt.errors.SwseError` subclasses, which ``swse_opt.cli.main`` prints as
-one line with exit status 2.
+:func:`schedule` is the library function the ``schedule`` subcommand of :mod:`swse_opt.cli`
+calls; :func:`make_scheduler` maps a method name to a scheduler, :func:`summary_lines` formats
+the result. Errors are :class:`swse_opt.errors.SwseError` subclasses.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import math
 
 from ..errors import SchedulerError
 
-__all__ = ["schedule", "make_scheduler", "summary_lines", "METHODS"]
+__all__ = ["METHODS", "schedule", "make_scheduler", "summary_lines"]
 
 METHODS = ("greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc")
 
@@ -28,7 +28,7 @@ def make_scheduler(method: str, params, dt_s: float = 1.0, horizon_s: float | No
 
         return ConvexScheduler(params, dt_s, horizon_s)
     if method == "convex-lp":
-        from .fast_lp import AvailableLPScheduler
+        from .available_lp import AvailableLPScheduler
 
         return AvailableLPScheduler(params, dt_s, horizon_s)
     if method == "milp":
