@@ -214,10 +214,10 @@ class SimulationResult:
         import pandas as pd
 
         cols = self._default_columns()
-        if columns == "all" or not (columns == "default" or isinstance(columns, str)):
-            cols.update(self._internal_columns())
         if isinstance(columns, str) and columns not in ("default", "all"):
             columns = [c.strip() for c in columns.split(",") if c.strip()]
+        if columns != "default":
+            cols.update(self._internal_columns())
         if not isinstance(columns, str):
             unknown = [c for c in columns if c not in cols]
             if unknown:
