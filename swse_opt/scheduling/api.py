@@ -1,15 +1,17 @@
-"""Run a hydrogen scheduler on a case or a wind series and summarise it (behind ``swse-opt schedule``).
+"""The library behind ``swse-opt schedule`` (whose argparse lives in :mod:`swse_opt.cli`):
+run a hydrogen scheduler on a case, scenario or wind CSV and summarise it.
 
-:func:`schedule` is the library function the ``schedule`` subcommand of :mod:`swse_opt.cli`
-calls; :func:`make_scheduler` maps a method name to a scheduler, :func:`summary_lines` formats
-the result. Errors are :class:`swse_opt.errors.SwseError` subclasses.
+Errors are :class:`swse_opt.errors.SwseError` subclasses, which ``swse_opt.cli.main`` prints as
+one line with exit status 2.
 """
 
 from __future__ import annotations
 
+import math
+
 from ..errors import SchedulerError
 
-__all__ = ["METHODS", "schedule", "make_scheduler", "summary_lines"]
+__all__ = ["schedule", "make_scheduler", "summary_lines", "METHODS"]
 
 METHODS = ("greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc")
 
@@ -54,19 +56,31 @@ def _load_wind(case: str | None, wind_csv: str | None):
     return sc.wind, sc
 
 
-def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", horizon_s=None,
-             dt_s=1.0, forecast="perfect", t_end=None, in_the_loop=False, bound=True,
-             progress=False):
+def _check_t_end(t_end) -> None:
+    try:
+        ok = math.isfinite(float(t_end)) and float(t_end) > 0
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise SchedulerError(f"t_end must be a positive number of seconds, got {t_end!r}")
+
+
+def schedule(params=None, *, case=None, wind=None, scenario=None, method="greedy",
+             horizon_s=None, dt_s=1.0, forecast="perfect", t_end=None, in_the_loop=False,
+             bound=True, progress=False):
     """Run one scheduler; the library function behind ``swse-opt schedule``.
 
     Parameters
     ----------
-    params : str or SystemParams
-        Parameter set (name or TOML file).
+    params : str, SystemParams or None
+        Parameter set (name or TOML file); None: the scenario's own, else ``paper-1p5mw``.
     case : str or int, optional
         Paper case number or scenario name/file (its wind and default duration).
     wind : str, path or WindSeries, optional
-        Wind CSV (``t_s, v_mps``) or series; exactly one of ``case`` and ``wind``.
+        Wind CSV (``t_s, v_mps``) or series.
+    scenario : Scenario, optional
+        A loaded scenario (its wind, parameter set and default duration); exactly one of
+        ``case``, ``scenario`` and ``wind``.
     method : {"greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc"}
     horizon_s, dt_s : float
         Look-ahead and step (s).
@@ -85,14 +99,20 @@ def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", hor
     """
     from ..params import SystemParams, load_params
 
-    p = params if isinstance(params, SystemParams) else load_params(params)
-    if (case is None) == (wind is None):
-        raise SchedulerError("give exactly one of a case and a wind CSV")
-    if wind is not None and hasattr(wind, "at"):
+    if sum(x is not None for x in (case, wind, scenario)) != 1:
+        raise SchedulerError("give exactly one of a case, a scenario and a wind CSV")
+    if t_end is not None:
+        _check_t_end(t_end)
+    if scenario is not None:
+        series, sc = scenario.wind, scenario
+    elif wind is not None and hasattr(wind, "at"):
         series, sc = wind, None
     else:
         series, sc = _load_wind(None if case is None else str(case),
                                 None if wind is None else str(wind))
+    if params is None:
+        params = sc.params if sc is not None else "paper-1p5mw"
+    p = params if isinstance(params, SystemParams) else load_params(params)
     if t_end is None and sc is not None:
         t_end = sc.t_end
     sched = make_scheduler(method, p, dt_s, horizon_s)
