@@ -1,8 +1,8 @@
-"""Run a hydrogen scheduler on a case or a wind series and summarise it (behind ``swse-opt schedule``).
+"""The library behind ``swse-opt schedule`` (whose argparse lives in :mod:`swse_opt.cli`):
+run a hydrogen scheduler on a case, scenario or wind CSV and summarise it.
 
-:func:`schedule` is the library function the ``schedule`` subcommand of :mod:`swse_opt.cli`
-calls; :func:`make_scheduler` maps a method name to a scheduler, :func:`summary_lines` formats
-the result. Errors are :class:`swse_opt.errors.SwseError` subclasses.
+Errors are :class:`swse_opt.errors.SwseError` subclasses, which ``swse_opt.cli.main`` prints as
+one line with exit status 2.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import math
 
 from ..errors import SchedulerError
 
-__all__ = ["METHODS", "schedule", "make_scheduler", "summary_lines"]
+__all__ = ["schedule", "make_scheduler", "summary_lines", "METHODS"]
 
 METHODS = ("greedy", "greedy-paper", "convex", "convex-lp", "milp", "nmpc")
 
