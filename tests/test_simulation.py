@@ -144,14 +144,19 @@ def test_params_override_and_t_end(params60):
     np.testing.assert_allclose(longer.at(short5.t_s), short5.v_mps, atol=1e-12)
 
 
-def test_measured_wind_must_cover(tmp_path):
+@pytest.mark.parametrize("rows, t_end, text", [
+    ("0,9\n5,10\n", 8.0, "ends at t = 5 s, before t_end = 8 s"),
+    ("100,9\n101,9.5\n103,10\n", 3.0, "starts at t = 100 s"),   # issue 11 (h)
+])
+def test_measured_wind_must_cover(rows, t_end, text, tmp_path):
+    """A measured wind must span [0, t_end]; the message says which end is missing."""
     from swse_opt.wind import load_wind_csv
 
     f = tmp_path / "w.csv"
-    f.write_text("t_s,v_mps\n0,9\n5,10\n")
+    f.write_text("t_s,v_mps\n" + rows)
     sc = load_scenario("case1").with_wind(load_wind_csv(f))
-    with pytest.raises(InputError, match="ends at t = 5 s"):
-        simulate(None, sc, t_end=8.0)
+    with pytest.raises(InputError, match=text):
+        simulate(None, sc, t_end=t_end)
 
 
 def test_integrator_failure_keeps_partial(params):

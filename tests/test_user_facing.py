@@ -1,6 +1,7 @@
 """What a new user meets: every shipped set runs every shipped case, paths, messages, errors.
 
-Regression tests of issue 11's bugs (b), (c), (d), (h), (i), (k); the output and CLI bugs
+Regression tests of issue 11's bugs (b), (c), (d), (h), (i), (k) (the late-starting wind of (h) is in
+``test_simulation.py``); the output and CLI bugs
 (e), (f), (g) are in ``test_cli_outputs.py``.
 """
 
@@ -89,17 +90,6 @@ def test_pu_curves_legend_duty_is_the_table_duty():
         assert curves["ael_n"][v][1] == pytest.approx(p_ael, rel=1e-9)
 
 
-def test_wind_starting_late_says_so(tmp_path):
-    """(h) A wind CSV that starts at 100 s is reported as starting late, not ending early."""
-    from swse_opt.wind import load_wind_csv
-
-    f = tmp_path / "late.csv"
-    f.write_text("t_s,v_mps\n100,9\n101,9.5\n103,10\n")
-    sc = load_scenario("case4").with_wind(load_wind_csv(f))
-    with pytest.raises(InputError, match="starts at t = 100 s"):
-        simulate(None, sc, t_end=3)
-
-
 @pytest.mark.parametrize("t_end", [-5, 0, float("nan")])
 def test_schedule_non_positive_t_end_is_named(t_end):
     """(h) ``schedule(t_end=-5)`` names t_end, not "wind series shorter than one step"."""
@@ -123,6 +113,7 @@ def test_operating_point_bad_wind_is_a_swse_error(v):
     ({"t_end": float("nan")}, "t_end must be a positive"),
     ({"fidelity": "exact"}, "fidelity"),
     ({"method": "euler"}, "method"),
+    ({"chunk": 0}, "chunk"),
 ])
 def test_simulate_bad_arguments_are_swse_errors(kwargs, text):
     with pytest.raises(SwseError, match=text):

@@ -317,6 +317,8 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     """
     if fidelity != "reduced":
         raise InputError(f"fidelity {fidelity!r} is not available; use 'reduced'")
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InputError(f"chunk must be a positive number of samples, got {chunk!r}")
     p, sc = _resolve(params, scenario)
     t_end = sc.t_end if t_end is None else _check_t_end(t_end)
     wind = sc.wind_for(t_end)
