@@ -178,7 +178,7 @@ def write_outputs(outputs) -> int:
             continue
         try:
             o.write(o.path)
-        except (SwseError, OSError, ValueError) as exc:
+        except Exception as exc:   # noqa: BLE001 - whatever fails, the other outputs are written
             failed.append(o.option)
             print_error(f"--{o.option} {str(o.path)!r} not written: {exc}")
         else:
@@ -299,8 +299,7 @@ def cmd_simulate(args) -> int:
     try:
         res = simulate(p, sc, t_end=args.t_end, progress=not args.quiet)
     except SimulationError as exc:
-        if exc.partial is not None and outs:
-            print_error(exc)
+        if exc.partial is not None and outs:   # keep what was computed, then the one error
             write_outputs(_simulation_outputs(exc.partial, outs, args))
         raise
     s = res.summary()

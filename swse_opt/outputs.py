@@ -38,8 +38,8 @@ def check_output_path(path, suffixes=TABLE_SUFFIXES, what: str = "output") -> Pa
     ----------
     path : str or os.PathLike
         The output file.
-    suffixes : sequence of str
-        Allowed suffixes (lower case, with the dot).
+    suffixes : sequence of str or None
+        Allowed suffixes (lower case, with the dot); None: any (the caller fixes the format).
     what : str
         How the path is named in messages (e.g. the option ``--out``).
 
@@ -54,12 +54,12 @@ def check_output_path(path, suffixes=TABLE_SUFFIXES, what: str = "output") -> Pa
         existing file is not writable, or Parquet is asked for without pyarrow.
     """
     p = Path(path)
-    allowed = ", ".join(suffixes)
+    allowed = ", ".join(suffixes or ("a file name",))
     if p.is_dir():
         raise OutputError(f"{what} {str(path)!r} is a directory; give a file name ending in "
                           f"{allowed}")
     suffix = p.suffix.lower()
-    if suffix not in suffixes:
+    if suffixes is not None and suffix not in suffixes:
         raise OutputError(f"{what} {str(path)!r}: suffix {suffix or '(none)'!r} is not "
                           f"supported; use {allowed}")
     folder = p.parent if str(p.parent) else Path(".")
@@ -67,12 +67,13 @@ def check_output_path(path, suffixes=TABLE_SUFFIXES, what: str = "output") -> Pa
         raise OutputError(f"{what} {str(path)!r}: folder {str(folder)!r} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         raise OutputError(f"{what} {str(path)!r}: not writable")
-    if suffix == ".parquet":
+    if suffix == ".parquet" and suffixes is not None:
         _require_pyarrow(what, path)
     return p
 
 
-def write_table(df, path, comment: str | None = None, what: str = "output") -> Path:
+def write_table(df, path, comment: str | None = None, what: str = "output",
+                fmt: str | None = None) -> Path:
     """Write a DataFrame as CSV or Parquet, chosen by the suffix of ``path``.
 
     Parameters
@@ -86,6 +87,8 @@ def write_table(df, path, comment: str | None = None, what: str = "output") -> P
         Parquet.
     what : str
         How the path is named in messages.
+    fmt : {"csv", "parquet"}, optional
+        The format whatever the suffix; default: chosen by the suffix.
 
     Returns
     -------
@@ -96,8 +99,10 @@ def write_table(df, path, comment: str | None = None, what: str = "output") -> P
     OutputError
         As :func:`check_output_path`.
     """
-    p = check_output_path(path, TABLE_SUFFIXES, what)
-    if p.suffix.lower() == ".parquet":
+    p = check_output_path(path, None if fmt else TABLE_SUFFIXES, what)
+    if fmt == "parquet":
+        _require_pyarrow(what, path)
+    if (fmt or p.suffix.lower().lstrip(".")) == "parquet":
         import pyarrow as pa
         import pyarrow.parquet as pq
 

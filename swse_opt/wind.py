@@ -344,6 +344,9 @@ def load_wind_csv(path) -> WindSeries:
         Named after the file stem; ``source`` is the path.
     """
     path = Path(path)
+    if not path.is_file():
+        raise WindDataError(f"wind CSV {str(path)!r} "
+                            + ("is a directory" if path.is_dir() else "does not exist"))
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
             reader = csv.reader(fh)

@@ -256,3 +256,32 @@ def test_ctrl_c_in_the_cli_writes_the_outputs_marked_incomplete(tmp_path, capsys
     df = pd.read_csv(out, comment="#")
     assert df["t_s"].iloc[-1] == pytest.approx(5.0) and list(df.columns) == PANDAS_COLUMNS
     assert pd.read_csv(ev, comment="#")["kind"].iloc[-1] == "interrupted"
+
+
+def test_integrator_failure_still_writes_the_partial_run(tmp_path, capsys, monkeypatch):
+    """An integrator failure prints one error line (exit 2) after writing the run up to it."""
+    import swse_opt.simulation as simulation
+    from swse_opt.errors import SimulationError
+
+    partial = simulate(None, "case1", t_end=2.0)
+    failed = SimulationResult(**{**partial.__dict__, "success": False,
+                                 "message": "integrator failed at t = 2.0000 s"})
+
+    def failing(*args, **kwargs):
+        raise SimulationError("integration failed at t = 2.0000 s: non-finite states omega = nan",
+                              2.0, {"omega": float("nan")}, partial=failed)
+    monkeypatch.setattr(simulation, "simulate", failing)
+    out = tmp_path / "r.csv"
+    assert main(["simulate", "--case", "1", "--quiet", "--out", str(out)]) == 2
+    text = capsys.readouterr()
+    assert text.err.strip().splitlines() == [
+        "swse-opt: error: integration failed at t = 2.0000 s: non-finite states omega = nan"]
+    assert f"wrote {out}" in text.out
+    assert out.read_text().splitlines()[0] == "# incomplete: integrator failed at t = 2.0000 s"
+    assert pd.read_csv(out, comment="#")["t_s"].iloc[-1] == pytest.approx(2.0)
+
+
+def test_library_to_csv_writes_csv_whatever_the_suffix(tmp_path):
+    res = simulate(None, "case1", t_end=1.0)
+    path = res.to_csv(tmp_path / "run.txt")
+    assert list(pd.read_csv(path).columns) == PANDAS_COLUMNS

@@ -237,23 +237,22 @@ class SimulationResult:
             return f"incomplete: interrupted at t = {t_end:.4f} s"
         return f"incomplete: {self.message or f'integrator failed at t = {t_end:.4f} s'}"
 
-    def to_file(self, path, columns="default", every: float | None = None):
+    def to_file(self, path, columns="default", every: float | None = None,
+                fmt: str | None = None):
         """Write :meth:`to_pandas` as CSV or Parquet (by suffix, :func:`swse_opt.outputs.write_table`).
 
         An incomplete result (:attr:`complete` or :attr:`success` False) is marked by a first
         line ``# incomplete: ...`` in CSV (read with ``pandas.read_csv(path, comment="#")``) or
-        the Parquet metadata key ``swse_opt.comment``. Returns the path.
+        the Parquet metadata key ``swse_opt.comment``. ``fmt`` (``"csv"``, ``"parquet"``) forces
+        the format whatever the suffix. Returns the path.
         """
         from ..outputs import write_table
 
-        return write_table(self.to_pandas(columns, every), path, self.incomplete_note)
+        return write_table(self.to_pandas(columns, every), path, self.incomplete_note, fmt=fmt)
 
     def to_csv(self, path, columns="default", every: float | None = None):
-        """Write :meth:`to_pandas` as CSV (see :meth:`to_file`)."""
-        from ..outputs import check_output_path
-
-        check_output_path(path, (".csv",))
-        return self.to_file(path, columns, every)
+        """Write :meth:`to_pandas` as CSV whatever the suffix of ``path`` (see :meth:`to_file`)."""
+        return self.to_file(path, columns, every, fmt="csv")
 
     def events_to_pandas(self):
         """Events as a DataFrame with columns ``t_s, kind, detail``."""
