@@ -8,8 +8,20 @@ that fails does not lose the others (the failures are listed, exit status 1). Ct
 
 Structure: one ``cmd_<name>(args)`` and one ``register_<name>(subparsers)`` per subcommand,
 listed in :data:`SUBCOMMANDS`; shared option groups (:func:`add_params_option`,
-:func:`add_scenario_options`, :func:`add_output_options`) and helpers
-(:func:`check_outputs`, :func:`write_outputs`, :func:`print_error`).
+:func:`add_scenario_options`, :func:`add_output_options`) and helpers. A new subcommand::
+
+    def cmd_tune(args) -> int:
+        outs = check_outputs(args)                 # every output path, before the work
+        result = library_function(...)             # SwseError -> one line, exit 2
+        return write_outputs([Output("out", outs.get("out"), lambda path: ...)])
+
+    def register_tune(sub) -> None:
+        t = _add_subcommand(sub, "tune", "one-line help", "description", ["swse-opt tune ..."])
+        add_params_option(t, "paper-1p5mw")
+        add_output_options(t, out="table (.csv or .parquet)", plot=None)
+        t.set_defaults(func=cmd_tune)
+
+and add ``register_tune`` to :data:`SUBCOMMANDS`.
 """
 
 from __future__ import annotations
@@ -137,14 +149,21 @@ def add_output_options(p, out: str | None = "table (.csv or .parquet)",
 OUTPUT_KINDS = {"out": TABLE_SUFFIXES, "events": TABLE_SUFFIXES, "plot": FIGURE_SUFFIXES}
 
 
-def check_outputs(args) -> dict:
+def check_outputs(args, kinds: dict | None = None) -> dict:
     """Check every output option of ``args`` (``--out``, ``--events``, ``--plot``) before a run.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    kinds : dict, optional
+        ``{dest: allowed suffixes}`` replacing or adding to :data:`OUTPUT_KINDS` (e.g.
+        ``{"out": (".toml",)}`` for a subcommand that writes a parameter set).
 
     Returns ``{option: Path}`` of the ones given; raises OutputError (one line) on the first
     that cannot be written. Two options naming the same file are refused too.
     """
     paths = {}
-    for key, suffixes in OUTPUT_KINDS.items():
+    for key, suffixes in {**OUTPUT_KINDS, **(kinds or {})}.items():
         val = getattr(args, key, None)
         if val:
             paths[key] = check_output_path(val, suffixes, f"--{key}")
