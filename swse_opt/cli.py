@@ -108,7 +108,7 @@ def _case_number(text: str) -> int:
     cases = sorted(int(n[4:]) for n in list_scenarios() if n.startswith("case") and n[4:].isdigit())
     if not text.isdigit() or int(text) not in cases:
         raise argparse.ArgumentTypeError(
-            f"--case must be one of {', '.join(map(str, cases))} (a built-in case), got {text!r}; "
+            f"must be one of {', '.join(map(str, cases))} (a built-in case), got {text!r}; "
             "a scenario name or file is --scenario")
     return int(text)
 

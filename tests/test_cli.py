@@ -24,7 +24,7 @@ def test_curves_case3_reason(capsys):
 @pytest.mark.parametrize("argv, text", [
     (["curves", "--params", "nope", "--wind", "9"], "unknown parameter set 'nope'"),
     (["curves", "--wind", "9,x"], "malformed wind list"),
-    (["simulate", "--case", "7"], "--case must be one of 1, 2, 3, 4, 5"),
+    (["simulate", "--case", "7"], "argument --case: must be one of 1, 2, 3, 4, 5"),
     (["simulate", "--scenario", "nope"], "unknown scenario"),
     (["simulate", "--case", "1", "--t-end", "-1"], "--t-end: must be a positive number"),
     (["simulate", "--case", "1", "--wind-file", "/no/such.csv"], "such.csv"),
