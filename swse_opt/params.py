@@ -112,17 +112,17 @@ class CpCoefficients(_Checked):
 
     _section = "turbine.cp"
     name: str = choice("matlab", "slootweg", "heier", "custom", doc="coefficient set label")
-    c1: float = q("-", 0.0, 10.0)
-    c2: float = q("-", 0.0, 1000.0)
-    c3: float = q("-", -10.0, 10.0)
-    c4: float = q("-", -10.0, 10.0)
-    c5: float = q("-", -10.0, 10.0)
-    x: float = q("-", 0.0, 5.0)
-    c6: float = q("-", -100.0, 100.0)
-    c7: float = q("-", 0.0, 100.0)
-    c8: float = q("-", -1.0, 1.0)
-    c9: float = q("-", -1.0, 1.0)
-    c10: float = q("-", -1.0, 1.0)
+    c1: float = q("-", 0.0, 10.0, doc="c1 of the Cp formula above")
+    c2: float = q("-", 0.0, 1000.0, doc="c2 of the Cp formula above")
+    c3: float = q("-", -10.0, 10.0, doc="c3 (pitch term) of the Cp formula")
+    c4: float = q("-", -10.0, 10.0, doc="c4 (lambda_i x beta term) of the Cp formula")
+    c5: float = q("-", -10.0, 10.0, doc="c5 (beta^x term) of the Cp formula")
+    x: float = q("-", 0.0, 5.0, doc="exponent x of the beta^x term")
+    c6: float = q("-", -100.0, 100.0, doc="c6 (constant) of the Cp formula")
+    c7: float = q("-", 0.0, 100.0, doc="c7 (exponential decay) of the Cp formula")
+    c8: float = q("-", -1.0, 1.0, doc="c8 (linear lambda term) of the Cp formula")
+    c9: float = q("-", -1.0, 1.0, doc="c9 (pitch term in 1/li)")
+    c10: float = q("-", -1.0, 1.0, doc="c10 (the b^3 + 1 term of 1/li)")
 
 
 @dataclass(frozen=True)
@@ -139,9 +139,10 @@ class TurbineParams(_Checked):
     omega_D: float = q("pu", 0.0, 2.5, "tracking curve: speed at P_track_max")
     P_track_max: float = q("pu", 0.0, 1.5, "tracking curve power at omega_D (DFIG base)",
                            lo_open=True)
-    pitch_min: float = q("deg", -10.0, 10.0)
-    pitch_max: float = q("deg", 0.0, 90.0, lo_open=True)
-    pitch_rate_max: float = q("deg/s", 0.0, 50.0, lo_open=True)
+    pitch_min: float = q("deg", -10.0, 10.0, doc="fine-pitch (minimum) blade angle")
+    pitch_max: float = q("deg", 0.0, 90.0, lo_open=True, doc="maximum blade pitch angle")
+    pitch_rate_max: float = q("deg/s", 0.0, 50.0, lo_open=True,
+                              doc="maximum pitch rate of the servo")
     pitch_tau: float = q("s", 0.0, 5.0, "pitch servo time constant", lo_open=True)
     cp: CpCoefficients = None  # type: ignore[assignment]
 
@@ -151,7 +152,8 @@ class DrivetrainParams(_Checked):
     """Drive train, all quantities referred to the high-speed (generator) shaft."""
 
     _section = "drivetrain"
-    model: str = choice("one-mass", "two-mass")
+    model: str = choice("one-mass", "two-mass",
+                        doc="one-mass (rigid shaft) or two-mass (shaft stiffness and damping)")
     J_turbine: float = q("kg*m^2", 0.0, 1e9, "rotor inertia referred to the HSS", lo_open=True)
     J_gen: float = q("kg*m^2", 0.0, 1e8, "generator rotor inertia", lo_open=True)
     K_shaft: float = q("N*m/rad", 0.0, 1e12, "shaft stiffness (HSS)", lo_open=True)
@@ -168,12 +170,12 @@ class DfigParams(_Checked):
     P_n: float = q("W", 1e3, 1e8, "rated active power = system power base (1 pu)")
     U_s: float = q("V", 1.0, 1e5, "rated stator voltage, line-to-line RMS", lo_open=True)
     f_n: float = q("Hz", 1.0, 1000.0, "rated stator frequency")
-    pole_pairs: int = count(1, 50)
-    R_s: float = q("ohm", 0.0, 10.0, lo_open=True)
-    L_ls: float = q("H", 0.0, 1.0, lo_open=True)
+    pole_pairs: int = count(1, 50, doc="pole pairs (synchronous speed 60 f_n / pole_pairs rpm)")
+    R_s: float = q("ohm", 0.0, 10.0, lo_open=True, doc="stator resistance")
+    L_ls: float = q("H", 0.0, 1.0, lo_open=True, doc="stator leakage inductance")
     R_r: float = q("ohm", 0.0, 10.0, "stator-referred", lo_open=True)
     L_lr: float = q("H", 0.0, 1.0, "stator-referred", lo_open=True)
-    L_m: float = q("H", 0.0, 10.0, lo_open=True)
+    L_m: float = q("H", 0.0, 10.0, lo_open=True, doc="magnetising inductance")
     turns_ratio: float = q("-", 0.01, 100.0, "stator/rotor turns ratio")
     tau_P: float = q("s", 1e-4, 1.0, "closed MSC power-loop time constant (reduced fidelity)")
 
@@ -208,14 +210,14 @@ class BuckParams(_Checked):
     """Interleaved parallel buck converter (16-IPBC = groups x phases)."""
 
     _section = "buck"
-    groups: int = count(1, 16)
-    phases_per_group: int = count(1, 16)
+    groups: int = count(1, 16, doc="IPBC groups (one per rectifier bridge group)")
+    phases_per_group: int = count(1, 16, doc="interleaved phases per group")
     L_phase: float = q("H", 0.0, 1.0, "inductance per phase", lo_open=True)
     R_L: float = q("ohm", 0.0, 1.0, "winding + switch resistance per phase")
     C_in: float = q("F", 0.0, 10.0, "total input (u_dc2) capacitance", lo_open=True)
-    f_sw: float = q("Hz", 1.0, 1e6)
-    d_min: float = q("-", 0.0, 1.0)
-    d_max: float = q("-", 0.0, 1.0)
+    f_sw: float = q("Hz", 1.0, 1e6, doc="switching frequency (ripple estimates)")
+    d_min: float = q("-", 0.0, 1.0, doc="minimum duty ratio")
+    d_max: float = q("-", 0.0, 1.0, doc="maximum duty ratio")
 
 
 @dataclass(frozen=True)
@@ -224,14 +226,15 @@ class UllebergParams(_Checked):
 
     _section = "electrolyzer.ulleberg"
     U_rev: float = q("V", 0.5, 2.0, "reversible cell voltage")
-    r1: float = q("ohm*m^2", -1.0, 1.0)
-    r2: float = q("ohm*m^2/degC", -1.0, 1.0)
-    s: float = q("V", 0.0, 2.0)
+    r1: float = q("ohm*m^2", -1.0, 1.0, doc="ohmic coefficient r1 (cell voltage)")
+    r2: float = q("ohm*m^2/degC", -1.0, 1.0, doc="ohmic temperature coefficient r2")
+    s: float = q("V", 0.0, 2.0, doc="overvoltage coefficient s (log10 term)")
     t1: float = q("m^2/A", -10.0, 10.0, "sign ambiguous in transcriptions of Ulleberg (2003)")
-    t2: float = q("m^2*degC/A", -1e4, 1e4)
-    t3: float = q("m^2*degC^2/A", -1e6, 1e6)
-    f1: float = q("mA^2/cm^4", 0.0, 1e4, lo_open=True)
-    f2: float = q("-", 0.0, 1.0, lo_open=True)
+    t2: float = q("m^2*degC/A", -1e4, 1e4, doc="overvoltage coefficient t2 (t2/T term)")
+    t3: float = q("m^2*degC^2/A", -1e6, 1e6, doc="overvoltage coefficient t3 (t3/T^2 term)")
+    f1: float = q("mA^2/cm^4", 0.0, 1e4, lo_open=True, doc="Faraday efficiency parameter f1")
+    f2: float = q("-", 0.0, 1.0, lo_open=True,
+                  doc="Faraday efficiency parameter f2 (high-current limit)")
 
 
 @dataclass(frozen=True)
@@ -248,8 +251,8 @@ class ElectrolyzerParams(_Checked):
     E_rev: float = q("V", 0.0, 1e4, "reverse voltage of the stack (paper model)")
     R_int: float = q("ohm", 0.0, 10.0, "internal resistance of the stack (paper model)",
                      lo_open=True)
-    n_cells: int = count(1, 2000)
-    A_cell: float = q("m^2", 0.0, 100.0, lo_open=True)
+    n_cells: int = count(1, 2000, doc="series cells in the stack")
+    A_cell: float = q("m^2", 0.0, 100.0, lo_open=True, doc="active area of one cell")
     T: float = q("degC", 0.0, 120.0, "stack temperature")
     ulleberg: UllebergParams = None  # type: ignore[assignment]
 
@@ -262,9 +265,9 @@ class LossParams(_Checked):
     """
 
     _section = "losses"
-    c0: float = q("pu", 0.0, 0.5)
-    c1: float = q("-", 0.0, 0.9)
-    c2: float = q("1/pu", 0.0, 0.9)
+    c0: float = q("pu", 0.0, 0.5, doc="constant chain loss (while the AEL is on)")
+    c1: float = q("-", 0.0, 0.9, doc="loss proportional to the DFIG power")
+    c2: float = q("1/pu", 0.0, 0.9, doc="loss quadratic in the DFIG power")
 
 
 @dataclass(frozen=True)
