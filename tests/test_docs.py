@@ -4,6 +4,8 @@ import importlib
 import re
 from pathlib import Path
 
+import pytest
+
 from swse_opt import params as sp
 from swse_opt.docs import parameters_markdown
 
@@ -74,3 +76,33 @@ def test_shipped_files_cite_only_what_a_user_can_find():
            for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
            if _FORBIDDEN.search(line)]
     assert not bad, "\n".join(bad)
+
+
+def test_example_wind_csv_is_what_its_script_makes(tmp_path):
+    """examples/measured.csv is reproducible: its script writes it again byte for byte, and the
+    CSV reader takes its irregular steps and dropouts."""
+    import runpy
+
+    from swse_opt.wind import load_wind_csv
+
+    script = runpy.run_path(str(REPO / "examples" / "make_wind_csv.py"))
+    out = script["main"](tmp_path / "measured.csv")
+    assert out.read_bytes() == (REPO / "examples" / "measured.csv").read_bytes()
+    w = load_wind_csv(out)
+    dt = w.t_s[1:] - w.t_s[:-1]
+    assert w.t_s[0] == 0.0 and w.t_s[-1] == 120.0
+    assert dt.min() < 0.25 < dt.max() and dt.max() > 1.0      # jitter and the two dropouts
+    assert 10.0 < w.v_mps.mean() < 12.0
+
+
+def test_example_plant_and_scenario_load():
+    """The examples are valid files: the plant overrides only what it says, the scenario's paths
+    resolve from its own folder."""
+    import swse_opt
+
+    base = swse_opt.load_params("paper-1p5mw")
+    mine = swse_opt.load_params(REPO / "examples" / "my_plant.toml")
+    assert mine.electrolyzer.P_rated == 1.2e6 and mine.turbine.rho == pytest.approx(1.1673)
+    assert mine.dfig == base.dfig and mine.drivetrain == base.drivetrain
+    sc = swse_opt.load_scenario(REPO / "examples" / "my_scenario.toml")
+    assert sc.ramp_limit and sc.wind.t_s[-1] == 120.0
