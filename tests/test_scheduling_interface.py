@@ -154,6 +154,24 @@ def test_non_optimal_status_and_overrun_fall_back(params, monkeypatch):
     assert sp2.status == "fallback" and "overran" in sp2.message
 
 
+def test_an_injected_fallback_is_used_and_projected(params, monkeypatch):
+    """The base class takes its fallback as an argument (the greedy rule only by default)."""
+    calls = []
+
+    def hold_previous(p, state, dt_s, limits):
+        calls.append((state.t_s, dt_s, limits))
+        return state.p_ael_pu + 1.0, True          # far above the ramp: must be projected
+
+    s = ConvexScheduler(params, horizon_s=20.0, fallback=hold_previous)
+    monkeypatch.setattr(s.backend, "solve", lambda: (None, "OSQP: primal infeasible", np.nan))
+    state = PlantState(3.0, 0.95, 0.35, True, 9.5)
+    sp = s.step(state, np.full(20, 9.5))
+    expected = project_setpoint(params, state, 1.35, 1.0, want_on=True, limits=s.limits)
+    assert calls == [(3.0, 1.0, s.limits)]
+    assert sp.status == "fallback" and sp.p_ael_ref_pu == pytest.approx(expected.p_ael_pu)
+    assert sp.p_ael_ref_pu <= 0.35 + s.limits.ramp_step_pu + 1e-12
+
+
 def test_setpoint_is_a_frozen_result_object(params):
     sp = GreedyScheduler(params).step(_state(0.3, True, 0.95, 9.5), [9.5])
     assert isinstance(sp, Setpoint)
