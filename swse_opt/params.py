@@ -25,9 +25,9 @@ from typing import Any
 from .errors import ParameterError
 
 __all__ = [
-    "GridParams", "CpCoefficients", "TurbineParams", "DrivetrainParams", "DfigParams",
+    "GridParams", "CpCoefficients", "CpTable", "TurbineParams", "DrivetrainParams", "DfigParams",
     "ConverterParams", "RectifierParams", "BuckParams", "ElectrolyzerParams", "UllebergParams",
-    "LossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "SystemParams",
+    "LossParams", "ComponentLossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "SystemParams",
     "load_params", "list_param_sets", "resolve_model_file",
 ]
 
@@ -47,6 +47,13 @@ def choice(*allowed: str, doc: str = ""):
 def count(lo: int, hi: int, doc: str = ""):
     """Declare an integer field with an inclusive range."""
     return field(metadata={"lo": lo, "hi": hi, "doc": doc, "kind": "count"})
+
+
+def array(unit: str, ndim: int = 1, lo: float | None = None, hi: float | None = None,
+          doc: str = ""):
+    """Declare a numeric array field (a TOML list, or a list of lists for ``ndim=2``)."""
+    return field(metadata={"unit": unit, "ndim": ndim, "lo": lo, "hi": hi, "doc": doc,
+                           "kind": "array"})
 
 
 def _range_text(md: dict) -> str:
@@ -79,6 +86,8 @@ class _Checked:
                     raise ParameterError(
                         f"{where} = {v!r} {md['unit']} is outside its allowed range "
                         f"{_range_text(md)} {md['unit']}")
+            elif kind == "array":
+                _check_array(v, md, where)
             elif kind == "choice":
                 if v not in md["allowed"]:
                     raise ParameterError(
@@ -89,6 +98,21 @@ class _Checked:
                 if not md["lo"] <= v <= md["hi"]:
                     raise ParameterError(
                         f"{where} = {v} is outside its allowed range [{md['lo']}, {md['hi']}]")
+
+
+def _check_array(v, md: dict, where: str) -> None:
+    rows = v if md["ndim"] == 2 else (v,)
+    if not isinstance(v, tuple) or not v or any(not isinstance(r, tuple) or not r for r in rows):
+        raise ParameterError(f"{where}: expected a non-empty {md['ndim']}-D list of numbers")
+    for r in rows:
+        for x in r:
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise ParameterError(f"{where}: {x!r} is not a finite number")
+            if (md["lo"] is not None and x < md["lo"]) or (md["hi"] is not None and x > md["hi"]):
+                raise ParameterError(f"{where}: {x!r} {md['unit']} is outside its allowed "
+                                     f"range {_range_text(md)} {md['unit']}")
+    if md["ndim"] == 2 and len({len(r) for r in rows}) != 1:
+        raise ParameterError(f"{where}: rows of different length")
 
 
 @dataclass(frozen=True)
@@ -123,6 +147,33 @@ class CpCoefficients(_Checked):
     c8: float = q("-", -1.0, 1.0)
     c9: float = q("-", -1.0, 1.0)
     c10: float = q("-", -1.0, 1.0)
+    table: CpTable | None = None  # optional [turbine.cp.table]: Cp is then read from it
+
+
+@dataclass(frozen=True)
+class CpTable(_Checked):
+    """Tabulated Cp(lambda, beta) on a rectangular grid (``[turbine.cp.table]``, optional).
+
+    When present, every Cp evaluation of the set (steady solver, closed loop, schedulers) uses
+    a cubic B-spline through this table instead of the coefficient formula.
+    """
+
+    _section = "turbine.cp.table"
+    lam: tuple = array("-", 1, 0.0, 30.0, "tip-speed-ratio grid, strictly increasing")
+    beta: tuple = array("deg", 1, -10.0, 90.0, "pitch grid, strictly increasing")
+    cp: tuple = array("-", 2, -2.0, 0.593, "Cp values, one row per lam, one column per beta")
+
+    def __post_init__(self):
+        super().__post_init__()
+        for name in ("lam", "beta"):
+            g = getattr(self, name)
+            if len(g) < 4 or any(b <= a for a, b in zip(g, g[1:], strict=False)):
+                raise ParameterError(f"[turbine.cp.table] {name}: needs at least 4 strictly "
+                                     "increasing values")
+        if len(self.cp) != len(self.lam) or len(self.cp[0]) != len(self.beta):
+            raise ParameterError(
+                f"[turbine.cp.table] cp: shape ({len(self.cp)}, {len(self.cp[0])}) does not "
+                f"match (len(lam), len(beta)) = ({len(self.lam)}, {len(self.beta)})")
 
 
 @dataclass(frozen=True)
@@ -265,6 +316,37 @@ class LossParams(_Checked):
     c0: float = q("pu", 0.0, 0.5)
     c1: float = q("-", 0.0, 0.9)
     c2: float = q("1/pu", 0.0, 0.9)
+    model: str = choice("paper-fit", "components",
+                        doc="paper-fit: c0..c2 as given; components: c0..c2 derived from "
+                            "[losses.components] (swse_opt.components.loss_models)")
+    components: ComponentLossParams | None = None  # required when model = "components"
+
+
+@dataclass(frozen=True)
+class ComponentLossParams(_Checked):
+    """Component loss data (``[losses.components]``, used with ``losses.model = "components"``).
+
+    The DFIG's copper and core losses come from its equivalent circuit (``[dfig]``); the
+    numbers here are the semiconductor, transformer and buck data.
+    """
+
+    _section = "losses.components"
+    P_core: float = q("W", 0.0, 1e6, "DFIG iron (core) loss at rated voltage and frequency")
+    igbt_V0: float = q("V", 0.0, 5.0, "B2B IGBT/diode threshold voltage")
+    igbt_r: float = q("ohm", 0.0, 1.0, "B2B IGBT/diode slope resistance (one device)")
+    E_sw: float = q("J", 0.0, 10.0, "B2B switching energy (on + off + diode recovery) per "
+                    "device and pulse at the reference current and voltage")
+    I_sw_ref: float = q("A", 0.0, 1e5, "reference current of E_sw", lo_open=True)
+    U_sw_ref: float = q("V", 0.0, 1e5, "reference voltage of E_sw", lo_open=True)
+    f_sw_b2b: float = q("Hz", 0.0, 1e5, "B2B switching frequency")
+    diode_V0: float = q("V", 0.0, 5.0, "rectifier diode threshold voltage")
+    diode_r: float = q("ohm", 0.0, 1.0, "rectifier diode slope resistance")
+    tr_P0: float = q("W", 0.0, 1e6, "transformer no-load loss")
+    tr_Pk: float = q("W", 0.0, 1e6, "transformer load (copper) loss at rated current")
+    tr_S_n: float = q("VA", 1e3, 1e9, "transformer rating", lo_open=True)
+    buck_V0: float = q("V", 0.0, 5.0, "buck switch + freewheeling diode threshold voltage")
+    buck_E_sw: float = q("J", 0.0, 10.0, "buck switching energy per phase and pulse at the "
+                         "rated phase current and rated DC voltage")
 
 
 @dataclass(frozen=True)
@@ -336,6 +418,16 @@ class SystemParams:
     supervisor: SupervisorParams
 
     def __post_init__(self):
+        if self.losses.model == "components":
+            if self.losses.components is None:
+                raise ParameterError(
+                    f"{self.source}: [losses.components]: missing section (needed by losses.model"
+                    " = \"components\"; see models/realistic-1p5mw.toml for its keys)")
+            from .components.loss_models import chain_loss_coefficients
+
+            c0, c1, c2 = chain_loss_coefficients(self)
+            object.__setattr__(self, "losses",
+                               dataclasses.replace(self.losses, c0=c0, c1=c1, c2=c2))
         _check_consistency(self)
 
     @property
@@ -415,6 +507,8 @@ _SECTIONS: dict[str, type] = {
 _SUBSECTIONS: dict[tuple[str, str], type] = {
     ("turbine", "cp"): CpCoefficients,
     ("electrolyzer", "ulleberg"): UllebergParams,
+    ("turbine.cp", "table"): CpTable,
+    ("losses", "components"): ComponentLossParams,
 }
 _TOP_KEYS = {"extends", "description", *_SECTIONS}
 
@@ -506,6 +600,9 @@ def _build_section(cls, raw: Any, where: str, fname: str):
         raise ParameterError(f"{fname}: [{where}] {k}: unknown key; allowed keys: {allowed}")
     kwargs = {}
     for name, f in flds.items():
+        if name in subs and name not in raw and f.default is None:
+            kwargs[name] = None          # optional subsection
+            continue
         if name not in raw:
             raise ParameterError(f"{fname}: [{where}] {name}: missing key"
                                  + (f" ({f.metadata['unit']})" if "unit" in f.metadata else ""))
@@ -515,6 +612,20 @@ def _build_section(cls, raw: Any, where: str, fname: str):
             kwargs[name] = _build_section(_SUBSECTIONS[(where, name)], v, f"{where}.{name}", fname)
             continue
         kind = md.get("kind")
+        if kind == "array":
+            if not isinstance(v, dict) or set(v) != {"value", "unit", "source"}:
+                raise ParameterError(f"{fname}: [{where}] {name}: needs exactly the keys value, "
+                                     "unit and source")
+            if v["unit"] != md["unit"]:
+                raise ParameterError(
+                    f"{fname}: [{where}] {name}: unit {v['unit']!r} given, {md['unit']!r} expected")
+            val = v["value"]
+            ok = isinstance(val, list) and (md["ndim"] == 1 or all(isinstance(r, list) for r in val))
+            if not ok:
+                raise ParameterError(f"{fname}: [{where}] {name}: value must be a "
+                                     f"{md['ndim']}-D list of numbers")
+            kwargs[name] = (tuple(tuple(r) for r in val) if md["ndim"] == 2 else tuple(val))
+            continue
         if kind == "quantity":
             if not isinstance(v, dict):
                 raise ParameterError(

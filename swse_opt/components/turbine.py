@@ -7,6 +7,10 @@ the parameter set (``[turbine.cp]``; the MATLAB Wind Turbine block and Slootweg 
     Cp = c1 (c2/li - c3 b - c4 li b - c5 b^x - c6) exp(-c7/li) + c8 lam
     1/li = 1/(lam + c9 b) - c10/(b^3 + 1)                     (b = pitch in degrees)
 
+A set whose ``[turbine.cp]`` carries a ``table`` (``[turbine.cp.table]``) evaluates Cp through a
+cubic B-spline of that table everywhere (:func:`cp` dispatches), so the steady solver, the
+closed loop and the schedulers all see the same tabulated surface.
+
 Speeds are per unit of the generator synchronous speed ``2 pi f / p`` (``omega_pu``); the rotor
 speed is ``omega_pu * omega_m_base / gear_ratio``. Powers returned in W unless the name ends in
 ``_pu`` (system base, the DFIG rating). Every function accepts numpy arrays or CasADi SX/MX.
@@ -15,6 +19,7 @@ speed is ``omega_pu * omega_m_base / gear_ratio``. Powers returned in W unless t
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -24,7 +29,7 @@ from ..params import CpCoefficients, SystemParams, TurbineParams
 from .base import Component, Signals
 
 __all__ = [
-    "cp", "cp_optimum", "tip_speed_ratio", "aero_power", "aero_torque", "mppt_gain_pu",
+    "cp", "cp_formula", "cp_optimum", "tip_speed_ratio", "aero_power", "aero_torque", "mppt_gain_pu",
     "mppt_power_pu", "mppt_speed_pu", "cp_table_interpolant", "turbine_model",
     "pitch_actuator_model",
 ]
@@ -49,6 +54,25 @@ def _fmax(a, b):
 
 
 def cp(lam, beta_deg, c: CpCoefficients):
+    """Power coefficient Cp(lambda, beta) of a coefficient set: its table if it has one,
+    else the generic Heier formula (:func:`cp_formula`). numpy or CasADi inputs."""
+    if c.table is None:
+        return cp_formula(lam, beta_deg, c)
+    f = _table_function(c.table)
+    if _is_sym(lam, beta_deg):
+        return f(lam, beta_deg)
+    lam_a, beta_a = np.broadcast_arrays(np.asarray(lam, float), np.asarray(beta_deg, float))
+    out = np.asarray(f(lam_a.reshape(1, -1), beta_a.reshape(1, -1)), dtype=float)
+    return out.reshape(lam_a.shape) if lam_a.ndim else float(out.ravel()[0])
+
+
+@lru_cache(maxsize=32)
+def _table_function(table) -> ca.Function:
+    return _interpolant(np.asarray(table.lam, float), np.asarray(table.beta, float),
+                        np.asarray(table.cp, float))
+
+
+def cp_formula(lam, beta_deg, c: CpCoefficients):
     """Power coefficient Cp(lambda, beta) of the generic Heier form.
 
     Parameters
@@ -72,6 +96,7 @@ def cp(lam, beta_deg, c: CpCoefficients):
             * _exp(-c.c7 * inv_li) + c.c8 * lam)
 
 
+@lru_cache(maxsize=64)
 def cp_optimum(c: CpCoefficients, beta_deg: float = 0.0) -> tuple[float, float]:
     """Optimal tip-speed ratio and Cp_max at a fixed pitch, found by bounded optimisation.
 
@@ -165,31 +190,44 @@ def cp_table_interpolant(c: CpCoefficients, lam_grid=None, beta_grid=None,
     -------
     casadi.Function ``cp(lam, beta) -> Cp``
     """
+    if c.table is not None and lam_grid is None and beta_grid is None and values is None:
+        return _table_function(c.table)
     lam_grid = np.linspace(1.0, 16.0, 61) if lam_grid is None else np.asarray(lam_grid, float)
     beta_grid = np.linspace(0.0, 30.0, 31) if beta_grid is None else np.asarray(beta_grid, float)
     if values is None:
         L, B = np.meshgrid(lam_grid, beta_grid, indexing="ij")
-        values = cp(L, B, c)
-    values = np.asarray(values, float)
+        values = cp_formula(L, B, c)
+    return _interpolant(lam_grid, beta_grid, np.asarray(values, float))
+
+
+def _interpolant(lam_grid, beta_grid, values) -> ca.Function:
     if values.shape != (lam_grid.size, beta_grid.size):
         raise ValueError(f"Cp table has shape {values.shape}, expected "
                          f"({lam_grid.size}, {beta_grid.size})")
     interp = ca.interpolant("cp_table", "bspline", [lam_grid, beta_grid],
                             values.ravel(order="F"))
     lam, beta = ca.SX.sym("lam"), ca.SX.sym("beta")
-    return ca.Function("cp", [lam, beta], [interp(ca.vertcat(lam, beta))], ["lam", "beta"], ["cp"])
+    # clamped to the grid: a B-spline extrapolates without bound
+    lam_c = ca.fmin(ca.fmax(lam, lam_grid[0]), lam_grid[-1])
+    beta_c = ca.fmin(ca.fmax(beta, beta_grid[0]), beta_grid[-1])
+    return ca.Function("cp", [lam, beta], [interp(ca.vertcat(lam_c, beta_c))], ["lam", "beta"],
+                       ["cp"])
 
 
-def turbine_model(p: SystemParams, cp_source: str = "analytic",
+def turbine_model(p: SystemParams, cp_source: str | None = None,
                   cp_table: ca.Function | None = None) -> Component:
     """Aerodynamic rotor as a component (algebraic: no states).
 
     Inputs ``v_wind`` (m/s), ``beta`` (deg), ``omega`` (pu). Outputs ``P_m`` (W), ``T_m`` (N m,
     HSS), ``lam`` (-), ``cp`` (-), ``p_mppt`` (pu, eq. 1 tracking characteristic at ``omega``).
 
-    ``cp_source="table"`` evaluates Cp through :func:`cp_table_interpolant` (a B-spline table
-    sampled from the coefficient set, or ``cp_table`` if given) instead of the formula.
+    ``cp_source="table"`` evaluates Cp through :func:`cp_table_interpolant` (the set's own
+    ``[turbine.cp.table]``, a B-spline table sampled from the coefficient formula, or
+    ``cp_table`` if given); ``"analytic"`` uses the formula; None (default): the table when the
+    set has one, else the formula.
     """
+    if cp_source is None:
+        cp_source = "table" if p.turbine.cp.table is not None else "analytic"
     if cp_source not in ("analytic", "table"):
         raise ValueError(f"cp_source must be 'analytic' or 'table', got {cp_source!r}")
     sig = Signals()
@@ -201,7 +239,7 @@ def turbine_model(p: SystemParams, cp_source: str = "analytic",
         table = cp_table if cp_table is not None else cp_table_interpolant(p.turbine.cp)
         c_p = table(lam, beta)
     else:
-        c_p = cp(lam, beta, p.turbine.cp)
+        c_p = cp_formula(lam, beta, p.turbine.cp)
     P_m = 0.5 * p.turbine.rho * math.pi * p.turbine.R ** 2 * v ** 3 * c_p
     T_m = P_m / (ca.fmax(w, 1e-3) * p.base.omega_m)
     y = {"P_m": P_m, "T_m": T_m, "lam": lam, "cp": c_p, "p_mppt": mppt_power_pu(w, p)}

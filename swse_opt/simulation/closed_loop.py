@@ -208,9 +208,13 @@ class ClosedLoopModel:
         return tuple(self.component.y)
 
 
-def build_closed_loop(p: SystemParams) -> ClosedLoopModel:
-    """Compose the reduced-fidelity closed loop for parameter set ``p``."""
-    parts = [turbine_model(p), drivetrain_model(p.drivetrain, p.base),
+def build_closed_loop(p: SystemParams, cp_source: str | None = None) -> ClosedLoopModel:
+    """Compose the reduced-fidelity closed loop for parameter set ``p``.
+
+    ``cp_source`` ("analytic" or "table"; default: the set's ``[turbine.cp.table]`` when it has
+    one, else the formula) is passed to :func:`swse_opt.components.turbine.turbine_model`.
+    """
+    parts = [turbine_model(p, cp_source), drivetrain_model(p.drivetrain, p.base),
              pitch_actuator_model(p.turbine),
              ipbc_model(p.buck, per_group=True, common_duty=True), ael_model(p.electrolyzer),
              control_model(p)]
