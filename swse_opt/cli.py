@@ -128,6 +128,28 @@ def cmd_droop_sweep(args) -> int:
     return 0
 
 
+def cmd_fit_turbine(args) -> int:
+    """``swse-opt fit-turbine``: fit the turbine to a power curve, write an extends override."""
+    from .turbine import fit_power_curve, load_power_curve_csv, oedb_power_curve, write_override
+
+    if args.oedb:
+        curve = oedb_power_curve(args.oedb)
+    else:
+        curve = load_power_curve_csv(args.power_curve, rated_w=args.rated_kw and args.rated_kw * 1e3,
+                                     rotor_diameter_m=args.diameter)
+    fit = fit_power_curve(curve, base=args.params, cp_source=args.cp,
+                          turbulence_intensity=args.ti, efficiency=args.efficiency)
+    v = fit.values
+    print(f"{curve.name}: RMSE {fit.rmse_pct:.2f} % of rated (TI {args.ti:g}), "
+          f"{fit.rmse_steady_pct:.2f} % steady, {fit.v_mps[0]:g}-{fit.v_mps[-1]:g} m/s")
+    print(f"  R {v['R_m']:.2f} m, gear ratio {v['gear_ratio']:.3f}, rotor "
+          f"{v['rotor_rpm_min']:.1f}-{v['rotor_rpm_max']:.1f} rpm, tip speed "
+          f"{v['tip_speed_mps']:.1f} m/s, Cp scale {v['cp_scale']:.3f}")
+    write_override(fit, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``swse-opt``."""
     ap = argparse.ArgumentParser(prog="swse-opt", description=__doc__.splitlines()[0])
@@ -161,6 +183,21 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--wind", type=float, default=12.5, help="wind speed (m/s), E-mode")
     d.add_argument("--out", help="CSV file for the table")
     d.set_defaults(func=cmd_droop_sweep)
+
+    ft = sub.add_parser("fit-turbine", help="fit the turbine to a manufacturer's power curve")
+    src = ft.add_mutually_exclusive_group(required=True)
+    src.add_argument("--power-curve", help="CSV: wind_speed_mps,power_kw (or power_w/power_mw)")
+    src.add_argument("--oedb", help="turbine type in windpowerlib's OpenEnergy database, "
+                                    "e.g. E-82/2000 (pip install \"swse_opt[data]\")")
+    ft.add_argument("--out", required=True, help="TOML file for the extends override")
+    ft.add_argument("--params", default="paper-1p5mw", help="base parameter set name or TOML file")
+    ft.add_argument("--cp", choices=("scale", "table"), default="scale", help="Cp scale or table")
+    ft.add_argument("--diameter", type=float, help="rotor diameter (m) of a CSV curve")
+    ft.add_argument("--rated-kw", type=float, help="rated power (kW) of a CSV curve")
+    ft.add_argument("--ti", type=float, default=0.10, help="turbulence intensity of the curve")
+    ft.add_argument("--efficiency", type=float, default=1.0,
+                    help="drive-train x generator efficiency multiplying Cp")
+    ft.set_defaults(func=cmd_fit_turbine)
 
     try:
         from .scheduling.cli import add_schedule_parser

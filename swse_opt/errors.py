@@ -45,3 +45,7 @@ class SimulationError(SwseError, RuntimeError):
 
 class SchedulerError(SwseError, ValueError):
     """A scheduler was configured with an impossible horizon, step or forecast."""
+
+
+class PowerCurveError(SwseError, ValueError):
+    """A power curve (CSV or database entry) is missing, malformed or cannot be fitted."""

@@ -161,7 +161,7 @@ class CpTable(_Checked):
     _section = "turbine.cp.table"
     lam: tuple = array("-", 1, 0.0, 30.0, "tip-speed-ratio grid, strictly increasing")
     beta: tuple = array("deg", 1, -10.0, 90.0, "pitch grid, strictly increasing")
-    cp: tuple = array("-", 2, -2.0, 0.593, "Cp values, one row per lam, one column per beta")
+    cp: tuple = array("-", 2, -10.0, 0.593, "Cp values, one row per lam, one column per beta")
 
     def __post_init__(self):
         super().__post_init__()

@@ -1,0 +1,164 @@
+"""Power-curve fitting (swse_opt.turbine) and the tabulated-Cp path through every consumer."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from swse_opt import load_params
+from swse_opt.cli import main
+from swse_opt.components import turbine as wt
+from swse_opt.errors import PowerCurveError
+from swse_opt.params import CpTable
+from swse_opt.scheduling import ConvexScheduler, GreedyScheduler
+from swse_opt.simulation import simulate
+from swse_opt.steady import operating_point
+from swse_opt.turbine import (
+    PowerCurve,
+    fit_power_curve,
+    fitted_set,
+    load_power_curve_csv,
+    model_power_curve,
+    oedb_power_curve,
+    turbulent_average,
+    write_override,
+)
+from swse_opt.wind import stochastic_wind
+
+
+def _table_set(p):
+    """``p`` with its Cp formula sampled into a [turbine.cp.table] (fine grid)."""
+    lam = np.arange(1.0, 20.01, 0.25)
+    beta = np.arange(0.0, 30.01, 1.0)
+    L, B = np.meshgrid(lam, beta, indexing="ij")
+    vals = wt.cp_formula(L, B, p.turbine.cp)
+    tab = CpTable(lam=tuple(lam), beta=tuple(beta), cp=tuple(tuple(r) for r in vals))
+    return p.replace(turbine__cp=dataclasses.replace(p.turbine.cp, table=tab))
+
+
+@pytest.fixture(scope="module")
+def tparams(params):
+    return _table_set(params)
+
+
+def test_turbulent_average_of_a_straight_line_is_the_line():
+    v = np.linspace(0.0, 60.0, 2401)
+    out = turbulent_average(v, 2.0 * v + 1.0, [8.0, 12.0], 0.1)
+    assert out == pytest.approx([17.0, 25.0], abs=1e-9)
+
+
+def test_fit_recovers_a_known_turbine(params):
+    """A curve computed from known R, gear ratio, omega_B and Cp scale (steady, TI = 0) is
+    fitted back to those values."""
+    truth = fitted_set(params, 2.0e6, 1.0, 45.0, 70.0, 0.68, 0.93)
+    v = np.arange(3.0, 25.01, 0.5)
+    curve = PowerCurve(v, model_power_curve(truth, v) * 2.0e6, 2.0e6, 90.0, "synthetic", "test")
+    f = fit_power_curve(curve, params, turbulence_intensity=0.0, dv_mps=0.5)
+    assert f.rmse_pct < 0.05
+    assert f.values["cp_scale"] == pytest.approx(0.93, rel=2e-3)
+    assert f.values["gear_ratio"] == pytest.approx(70.0, rel=5e-3)
+    assert f.values["omega_B_pu"] == pytest.approx(0.68, abs=5e-3)
+
+
+def test_written_override_is_read_by_load_params(params, tmp_path):
+    f = fit_power_curve(oedb_power_curve("V100/1800"), params, dv_mps=0.5)
+    out = write_override(f, tmp_path / "v100.toml")
+    q = load_params(out)
+    assert q.dfig.P_n == 1.8e6 and q.turbine.R == 50.0
+    assert q.turbine.gear_ratio == pytest.approx(f.values["gear_ratio"])
+    # the set read back has the fitted steady curve, and the inertia constant of its base
+    assert model_power_curve(q, f.v_mps) == pytest.approx(f.p_steady_pu, abs=1e-9)
+    assert q.base.inertia_constant(q.drivetrain.J_turbine) == pytest.approx(
+        params.base.inertia_constant(params.drivetrain.J_turbine))
+    assert operating_point(q, 10.0).exists
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["E-82/2000", "V90/2000", "V100/1800"])
+def test_oedb_curves_fitted_within_1p5_pct(name, params):
+    f = fit_power_curve(oedb_power_curve(name), params)
+    assert f.rmse_pct <= 1.5
+    assert 55.0 <= f.values["tip_speed_mps"] <= 95.0
+
+
+def test_csv_errors_name_file_and_row(tmp_path):
+    bad = tmp_path / "c.csv"
+    bad.write_text("wind_speed_mps,power_kw\n3,10\n4,x\n")
+    with pytest.raises(PowerCurveError, match="c.csv: row 3"):
+        load_power_curve_csv(bad)
+    bad.write_text("v,P\n3,10\n")
+    with pytest.raises(PowerCurveError, match="header"):
+        load_power_curve_csv(bad)
+
+
+def test_cli_fit_turbine(tmp_path, capsys):
+    csv = tmp_path / "curve.csv"
+    rows = [(3, 20), (4, 70), (5, 150), (6, 270), (7, 440), (8, 660), (9, 930), (10, 1200),
+            (11, 1400), (12, 1480), (13, 1500), (14, 1500), (20, 1500), (25, 1500)]
+    csv.write_text("wind_speed_mps,power_kw\n" + "".join(f"{a},{b}\n" for a, b in rows))
+    out = tmp_path / "t.toml"
+    assert main(["fit-turbine", "--power-curve", str(csv), "--diameter", "77",
+                 "--out", str(out)]) == 0
+    q = load_params(out)
+    assert q.turbine.R == 38.5 and q.dfig.P_n == 1.5e6
+    assert main(["fit-turbine", "--oedb", "NOPE/1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["swse-opt: error: unknown OpenEnergy database turbine 'NOPE/1'"]
+
+
+def test_missing_windpowerlib_is_one_line(monkeypatch, tmp_path, capsys):
+    import builtins
+
+    real = builtins.__import__
+
+    def fake(name, *a, **k):
+        if name.startswith("windpowerlib"):
+            raise ImportError(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", fake)
+    assert main(["fit-turbine", "--oedb", "E-82/2000", "--out", str(tmp_path / "x.toml")]) == 2
+    assert 'pip install "swse_opt[data]"' in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ tabulated Cp everywhere
+
+def test_table_steady_solver_matches_formula(params, tparams):
+    assert wt.cp_optimum(tparams.turbine.cp) == pytest.approx(wt.cp_optimum(params.turbine.cp),
+                                                              rel=1e-3)
+    for v in (7.0, 9.0, 12.5):
+        a, b = operating_point(params, v), operating_point(tparams, v)
+        assert b.p_dfig_pu == pytest.approx(a.p_dfig_pu, abs=2e-3)
+        assert b.omega_pu == pytest.approx(a.omega_pu, abs=2e-3)
+
+
+def test_table_closed_loop_uses_the_table_and_matches_formula(params, tparams):
+    from swse_opt.simulation.closed_loop import build_closed_loop
+
+    # the table set's closed loop evaluates the table: a doubled table doubles P_m
+    dbl = tparams.replace(turbine__cp=dataclasses.replace(
+        tparams.turbine.cp, table=dataclasses.replace(
+            tparams.turbine.cp.table,
+            cp=tuple(tuple(0.5 * x for x in r) for r in tparams.turbine.cp.table.cp))))
+    m1, m2 = build_closed_loop(tparams), build_closed_loop(dbl)
+    assert m1.component.y["P_m"] is not None
+    ra, rb = simulate(params, "case1", t_end=3.0), simulate(tparams, "case1", t_end=3.0)
+    da, db = ra.to_pandas(), rb.to_pandas()
+    assert db.p_dfig_pu.iloc[-1] == pytest.approx(da.p_dfig_pu.iloc[-1], abs=3e-3)
+    assert db.omega_pu.iloc[-1] == pytest.approx(da.omega_pu.iloc[-1], abs=3e-3)
+    import casadi as ca
+
+    def pm(model):
+        c = model.component
+        f = ca.Function("pm", [c.sym["omega"], c.sym["v_wind"], c.sym["beta"]], [c.y["P_m"]])
+        return float(f(0.9, 9.0, 0.0))
+
+    assert pm(m2) == pytest.approx(0.5 * pm(m1), rel=1e-9)
+
+
+@pytest.mark.parametrize("cls", [GreedyScheduler, ConvexScheduler])
+def test_table_schedulers_match_formula(params, tparams, cls):
+    wind = stochastic_wind(120, dt_s=1.0, mean_mps=9.0, seed=2)
+    a = cls(params).run(wind, bound=False).totals.h2_kg
+    b = cls(tparams).run(wind, bound=False).totals.h2_kg
+    assert b == pytest.approx(a, rel=5e-3)
