@@ -317,8 +317,9 @@ class LossParams(_Checked):
     c1: float = q("-", 0.0, 0.9)
     c2: float = q("1/pu", 0.0, 0.9)
     model: str = choice("paper-fit", "components",
-                        doc="paper-fit: c0..c2 as given; components: c0..c2 derived from "
-                            "[losses.components] (swse_opt.components.loss_models)")
+                        doc="paper-fit: c0..c2 fitted to the paper; components: c0..c2 are "
+                            "swse_opt.components.loss_models.chain_loss_coefficients of "
+                            "[losses.components] (a test keeps the shipped sets consistent)")
     components: ComponentLossParams | None = None  # required when model = "components"
 
 
@@ -418,16 +419,10 @@ class SystemParams:
     supervisor: SupervisorParams
 
     def __post_init__(self):
-        if self.losses.model == "components":
-            if self.losses.components is None:
-                raise ParameterError(
-                    f"{self.source}: [losses.components]: missing section (needed by losses.model"
-                    " = \"components\"; see models/realistic-1p5mw.toml for its keys)")
-            from .components.loss_models import chain_loss_coefficients
-
-            c0, c1, c2 = chain_loss_coefficients(self)
-            object.__setattr__(self, "losses",
-                               dataclasses.replace(self.losses, c0=c0, c1=c1, c2=c2))
+        if self.losses.model == "components" and self.losses.components is None:
+            raise ParameterError(
+                f"{self.source}: [losses.components]: missing section (needed by losses.model = "
+                "\"components\"; see models/realistic-1p5mw.toml for its keys)")
         _check_consistency(self)
 
     @property
