@@ -537,6 +537,51 @@ def cmd_list(args) -> int:
     return 0
 
 
+def cmd_fit_turbine(args) -> int:
+    """``swse-opt fit-turbine``: fit the turbine to a power curve, write an extends override."""
+    from .turbine import fit_power_curve, load_power_curve_csv, oedb_power_curve, write_override
+
+    if args.oedb:
+        curve = oedb_power_curve(args.oedb)
+    else:
+        curve = load_power_curve_csv(args.power_curve, rated_w=args.rated_kw and args.rated_kw * 1e3,
+                                     rotor_diameter_m=args.diameter)
+    fit = fit_power_curve(curve, base=args.params, cp_source=args.cp,
+                          turbulence_intensity=args.ti, efficiency=args.efficiency)
+    v = fit.values
+    print(f"{curve.name}: RMSE {fit.rmse_pct:.2f} % of rated (TI {args.ti:g}), "
+          f"{fit.rmse_steady_pct:.2f} % steady, {fit.v_mps[0]:g}-{fit.v_mps[-1]:g} m/s")
+    print(f"  R {v['R_m']:.2f} m, gear ratio {v['gear_ratio']:.3f}, rotor "
+          f"{v['rotor_rpm_min']:.1f}-{v['rotor_rpm_max']:.1f} rpm, tip speed "
+          f"{v['tip_speed_mps']:.1f} m/s, Cp scale {v['cp_scale']:.3f}")
+    write_override(fit, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def register_fit_turbine(sub) -> None:
+    ft = _add_subcommand(
+        sub, "fit-turbine", "fit the turbine to a manufacturer's power curve",
+        "Fit radius, gear ratio, speed range and Cp (scale or table) of the model's turbine to "
+        "a power curve and write an 'extends' override that --params accepts.",
+        ["swse-opt fit-turbine --oedb V100/1800 --out v100.toml",
+         "swse-opt fit-turbine --power-curve curve.csv --diameter 77 --out my_turbine.toml"])
+    src = ft.add_mutually_exclusive_group(required=True)
+    src.add_argument("--power-curve", metavar="FILE",
+                     help="CSV: wind_speed_mps,power_kw (or power_w / power_mw)")
+    src.add_argument("--oedb", metavar="NAME", help="turbine type in windpowerlib's OpenEnergy "
+                     "database, e.g. E-82/2000 (pip install \"swse_opt[data]\")")
+    ft.add_argument("--out", required=True, metavar="FILE", help="TOML file for the override")
+    ft.add_argument("--params", default="paper-1p5mw", metavar="NAME|FILE",
+                    help="base parameter set")
+    ft.add_argument("--cp", choices=("scale", "table"), default="scale", help="Cp scale or table")
+    ft.add_argument("--diameter", type=float, help="rotor diameter (m) of a CSV curve")
+    ft.add_argument("--rated-kw", type=float, help="rated power (kW) of a CSV curve")
+    ft.add_argument("--ti", type=float, default=0.10, help="turbulence intensity of the curve")
+    ft.add_argument("--efficiency", type=float, default=1.0,
+                    help="drive-train x generator efficiency multiplying Cp")
+    ft.set_defaults(func=cmd_fit_turbine)
+
 def register_list(sub) -> None:
     s = _add_subcommand(sub, "list", "list the built-in parameter sets or cases",
                         "List the built-in parameter sets (for --params) or the cases and "
@@ -550,7 +595,7 @@ def register_list(sub) -> None:
 
 #: Registration functions of the subcommands, in the order ``--help`` lists them.
 SUBCOMMANDS = [register_curves, register_simulate, register_schedule, register_droop_sweep,
-               register_list]
+               register_list, register_fit_turbine]
 
 
 def _version() -> str:
