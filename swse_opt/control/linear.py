@@ -3,7 +3,8 @@
 The reduced closed loop of :mod:`swse_opt.simulation.closed_loop` is one CasADi ODE, so its
 Jacobians are exact (no finite differences, which python-control's ``linearize`` would take with
 an absolute step of 1e-6 on states of 1e3 V and 1e3 A). The running integrals (hydrogen, DFIG
-energy) are outputs, not dynamics, and are dropped; states keep their names and units
+energy) and states that do not move (a PI integrator with zero integral gain) are not dynamics
+and are dropped; states keep their names and units
 (``u_dc2`` in V, ``i_L*`` in A, powers in pu, pitch in deg).
 """
 
@@ -113,7 +114,10 @@ def linearize(params: SystemParams, v_wind: float, mode: str = "N",
                    for n in SUPERVISORY_INPUTS])
     X, U = ca.SX.sym("x", len(comp.x)), ca.SX.sym("u", len(SUPERVISORY_INPUTS))
     ode, _, y = model.f(0.0, X, U, ca.SX(0, 1))
-    keep = [i for i, n in enumerate(comp.x) if n not in _RUNNING]
+    from .loops import constant_states_dropped
+
+    kept = constant_states_dropped(comp, [n for n in comp.x if n not in _RUNNING], x0, u0)
+    keep = [comp.x.index(n) for n in kept]
     iu = [SUPERVISORY_INPUTS.index(n) for n in inputs]
     y_names = list(comp.y)
     iy = [y_names.index(n) for n in outputs]

@@ -1,0 +1,322 @@
+"""The PI loops of each fidelity, and each loop's plant from the exact linearization.
+
+A loop is a :class:`LoopSpec` in :data:`LOOPS` (``fidelity -> name -> spec``; a new fidelity
+registers its loops with :func:`register_loop`). Its plant is what the PI sees, taken from the
+closed-loop CasADi model itself (:func:`loop_plant`): with the loop's two gains set to zero the
+PI's output is its integrator state, constant and free, so that state *is* the plant input; the
+Jacobians at the closed-loop operating point (which does not depend on the gains: the error is
+zero there) give ``P(s)`` from the PI output to the PI's error signal, with every other loop
+closed at its own gains. Nothing is hand-derived, so the plant includes the constant-power
+source at the DC node, the stack's incremental resistance, the current controller's
+feed-forward, the MSC tracking curve and the pitch servo.
+
+Sign convention: the PI computes ``u = kp e + ki int(e)``; the loop transfer with negative
+feedback is ``L(s) = -P(s) K(s)``, so a stable loop has positive gains when more output lowers
+the error (every loop here).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..components.rectifier import dc_per_ac
+from ..errors import SwseError
+from ..params import SystemParams
+
+__all__ = ["LoopSpec", "LoopPlant", "LOOPS", "FIDELITIES", "register_loop", "loops_of",
+           "loop_plant", "register_fidelity"]
+
+
+@dataclass(frozen=True)
+class LoopSpec:
+    """One PI loop of a fidelity.
+
+    Attributes
+    ----------
+    name : str
+        Loop name used in targets (``--target NAME.KEY=VALUE``).
+    fidelity : str
+        ``"reduced"`` or ``"full"``.
+    description : str
+        One line.
+    kp, ki : str
+        Parameter keys of the gains, ``"section.key"`` (e.g. ``"control.v_kp"``).
+    gain_units : (str, str)
+        Units of ``kp`` and ``ki``.
+    integrator : str
+        State name of the PI integrator in the closed-loop model.
+    error : callable
+        ``error(params, signals) -> casadi.SX``: the PI's error signal from the model's named
+        states and outputs.
+    mode : str
+        Operating mode of the design point: ``"N"``, ``"E"`` or ``"auto"`` (the mode the
+        steady state takes at that wind).
+    design_wind : float
+        Wind speed (m/s) of the design point.
+    schedule_winds : tuple of float
+        Non-empty for a gain-scheduled loop: the winds (m/s) of the schedule; the gains written
+        to the parameter set are those at ``design_wind``.
+    default_target : dict
+        Target used when the caller gives none (see :func:`swse_opt.control.tune`).
+    outer : tuple of str
+        Loops (or fixed loops of :data:`FIDELITIES`) this loop must be faster than.
+    max_crossover : callable or None
+        ``max_crossover(params) -> (rad/s, reason)``: an absolute upper limit (switching, an
+        actuator lag).
+    """
+
+    name: str
+    fidelity: str
+    description: str
+    kp: str
+    ki: str
+    gain_units: tuple
+    integrator: str
+    error: Callable
+    mode: str
+    design_wind: float
+    default_target: dict
+    schedule_winds: tuple = ()
+    outer: tuple = ()
+    max_crossover: Callable | None = None
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """How a fidelity builds its closed loop and steady state, and its fixed (untuned) loops.
+
+    Attributes
+    ----------
+    build : callable
+        ``build(params) -> model`` with ``model.component`` (a :class:`Component` whose inputs
+        are supervisory) and ``model.x_nominal``.
+    steady : callable
+        ``steady(model, params, v_wind, mode) -> (x0, u0)``: state and input vectors.
+    fixed_bandwidths : callable
+        ``fixed_bandwidths(params) -> {name: rad/s}``: closed loops of the model that are not
+        tuned here but set the time-scale separation (e.g. the reduced model's MSC power lag).
+    """
+
+    build: Callable
+    steady: Callable
+    fixed_bandwidths: Callable = field(default=lambda p: {})
+
+
+LOOPS: dict[str, dict[str, LoopSpec]] = {}
+FIDELITIES: dict[str, Fidelity] = {}
+
+
+def register_fidelity(name: str, fid: Fidelity) -> None:
+    """Make a fidelity's model available to :func:`loop_plant`."""
+    FIDELITIES[name] = fid
+    LOOPS.setdefault(name, {})
+
+
+def register_loop(spec: LoopSpec) -> None:
+    """Add a loop to :data:`LOOPS` (a loop of the same name and fidelity is replaced)."""
+    LOOPS.setdefault(spec.fidelity, {})[spec.name] = spec
+
+
+def loops_of(fidelity: str) -> dict[str, LoopSpec]:
+    """The loops of ``fidelity``, inner (fast) first.
+
+    Raises
+    ------
+    SwseError
+        Unknown fidelity, or one whose model is not available.
+    """
+    if fidelity not in ("reduced", "full"):
+        raise SwseError(f"fidelity = {fidelity!r} is not 'reduced' or 'full'")
+    if fidelity not in FIDELITIES or not LOOPS.get(fidelity):
+        raise SwseError(f"fidelity {fidelity!r}: the full-fidelity electromagnetic model is not "
+                        "available in this version; use --fidelity reduced")
+    return LOOPS[fidelity]
+
+
+@dataclass(frozen=True)
+class LoopPlant:
+    """The plant one PI sees at one operating point.
+
+    Attributes
+    ----------
+    spec : LoopSpec
+    ss : control.StateSpace
+        From the PI output (units of the PI output) to its error signal.
+    v_wind : float
+        Wind speed of the operating point (m/s).
+    mode : str
+        ``"N"`` or ``"E"``.
+    u0 : float
+        PI output at the operating point.
+    """
+
+    spec: LoopSpec
+    ss: object
+    v_wind: float
+    mode: str
+    u0: float
+
+    def freqresp(self, w) -> np.ndarray:
+        """``P(j w)`` on the angular frequencies ``w`` (rad/s)."""
+        return _freq(self.ss, 1j * np.atleast_1d(np.asarray(w, dtype=float)))
+
+    def at(self, s: complex) -> complex:
+        """``P(s)`` at one complex frequency (1/s)."""
+        return complex(_freq(self.ss, np.array([s], dtype=complex))[0])
+
+
+def _freq(ss, s: np.ndarray) -> np.ndarray:
+    """SISO ``C (s I - A)^-1 B + D`` at the complex frequencies ``s`` (vectorised solve)."""
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
+    n = A.shape[0]
+    M = s[:, None, None] * np.eye(n)[None] - A[None]
+    X = np.linalg.solve(M, np.broadcast_to(B[None], (s.size, n, 1)))
+    return (C[None] @ X)[:, 0, 0] + D[0, 0]
+
+
+def _set_gain(params: SystemParams, key: str, value: float) -> SystemParams:
+    sec, fld = key.split(".", 1)
+    return params.replace(**{f"{sec}__{fld}": float(value)})
+
+
+def gain_of(params: SystemParams, key: str) -> float:
+    """Value of a ``"section.key"`` gain."""
+    sec, fld = key.split(".", 1)
+    return float(getattr(getattr(params, sec), fld))
+
+
+def with_gains(params: SystemParams, spec: LoopSpec, kp: float, ki: float) -> SystemParams:
+    """``params`` with the loop's gains replaced."""
+    return _set_gain(_set_gain(params, spec.kp, kp), spec.ki, ki)
+
+
+def loop_plant(params: SystemParams, spec: LoopSpec, v_wind: float | None = None,
+               mode: str | None = None) -> LoopPlant:
+    """Exact linear plant of ``spec``'s PI at the steady state at ``v_wind`` (m/s).
+
+    Raises
+    ------
+    SwseError
+        No steady state there, or the PI is saturated (no small-signal plant).
+    """
+    import control as ct
+
+    from ..steady import operating_point
+
+    fid = FIDELITIES[spec.fidelity]
+    v = float(spec.design_wind if v_wind is None else v_wind)
+    mode = mode or spec.mode
+    if mode == "auto":
+        mode = operating_point(params, v, mode="auto").mode
+    model = fid.build(params)
+    try:
+        x0, u0 = fid.steady(model, params, v, mode)
+    except SwseError as exc:
+        raise SwseError(f"loop {spec.name}: no steady {mode}-mode point at {v:g} m/s: "
+                        f"{str(exc).splitlines()[0]}") from None
+    open_model = fid.build(with_gains(params, spec, 0.0, 0.0))
+    comp = open_model.component
+    xs = [comp.sym[n] for n in comp.x]
+    us = [comp.sym[n] for n in comp.u]
+    X, U = ca.vertcat(*xs), ca.vertcat(*us)
+    signals = {**{n: comp.sym[n] for n in comp.x}, **comp.y}
+    err = spec.error(params, signals)
+    keep = [n for n in comp.x if n != spec.integrator and n not in _RUNNING]
+    keep = constant_states_dropped(comp, keep, x0, u0)
+    xk = ca.vertcat(*[comp.sym[n] for n in keep])
+    fk = ca.vertcat(*[comp.ode[n] for n in keep])
+    xi = comp.sym[spec.integrator]
+    fun = ca.Function("loop_plant", [X, U], [ca.jacobian(fk, xk), ca.jacobian(fk, xi),
+                                             ca.jacobian(err, xk), ca.jacobian(err, xi), err,
+                                             ca.jacobian(comp.ode[spec.integrator], X)])
+    A, B, C, D, e0, dxi = (np.asarray(m, dtype=float) for m in fun(x0, u0))
+    e0 = float(e0.ravel()[0])
+    if not np.all(np.isfinite(A)) or abs(e0) > 1e-3:
+        raise SwseError(f"loop {spec.name}: error signal {e0:.3g} at {v:g} m/s is not "
+                        "zero: the loop does not regulate at this point")
+    if np.max(np.abs(dxi)) > 1e-9:
+        raise SwseError(f"loop {spec.name}: the PI is saturated at {v:g} m/s ({mode}-mode): no "
+                        "small-signal plant")
+    ss = ct.ss(A, B, C, D, states=keep, inputs=["u_pi"], outputs=["e_pi"],
+               name=f"{spec.name}_{v:g}".replace(".", "p"))
+    return LoopPlant(spec, ss, v, mode, float(x0[comp.x.index(spec.integrator)]))
+
+
+_RUNNING = ("h2", "e_dfig")
+
+
+def constant_states_dropped(comp, names, x0, u0) -> list:
+    """``names`` without the states whose derivative has a zero Jacobian row at ``(x0, u0)``
+    (a PI integrator with zero integral gain; rounding below 1e-10): constants, not dynamics."""
+    X = ca.vertcat(*[comp.sym[n] for n in comp.x])
+    U = ca.vertcat(*[comp.sym[n] for n in comp.u])
+    f = ca.vertcat(*[comp.ode[n] for n in names])
+    J = np.asarray(ca.Function("rows", [X, U], [ca.jacobian(f, ca.vertcat(X, U))])(x0, u0))
+    return [n for n, row in zip(names, J, strict=True) if np.max(np.abs(row)) > 1e-10]
+
+
+# ----------------------------------------------------------------------------- reduced fidelity
+
+def _reduced_steady(model, params, v_wind, mode):
+    from ..simulation import initial_state
+    from ..simulation.closed_loop import SUPERVISORY_INPUTS
+
+    x0, inp = initial_state(model, params, v_wind, mode)
+    u0 = np.array([float(v_wind) if n == "v_wind" else float(getattr(inp, n))
+                   for n in SUPERVISORY_INPUTS])
+    return x0, u0
+
+
+def _reduced_build(params):
+    from ..simulation import build_closed_loop
+
+    return build_closed_loop(params)
+
+
+def _u_dc_base(p: SystemParams) -> float:
+    return dc_per_ac(p.rectifier.form) * p.grid.U_rated
+
+
+def _switching_limit(p: SystemParams):
+    f = p.buck.f_sw
+    return 2 * math.pi * f / 10.0, f"crossover at most f_sw/10 with f_sw = {f:g} Hz"
+
+
+def _pitch_limit(p: SystemParams):
+    w = 1.0 / (5.0 * p.turbine.pitch_tau)
+    return w, f"crossover at most 1/(5 tau) of the pitch servo (tau = {p.turbine.pitch_tau:g} s)"
+
+
+register_fidelity("reduced", Fidelity(
+    build=_reduced_build, steady=_reduced_steady,
+    fixed_bandwidths=lambda p: {"msc_power": 1.0 / p.dfig.tau_P}))
+
+register_loop(LoopSpec(
+    name="ipbc_current", fidelity="reduced",
+    description="IPBC power-current PI (E-mode): duty to electrolyzer current",
+    kp="control.i_kp", ki="control.i_ki", gain_units=("1/A", "1/(A*s)"), integrator="x_i",
+    error=lambda p, s: s["p_cmd"] * p.P_base / ca.fmax(s["u_stack"], 1.0) - s["i_stack"],
+    mode="E", design_wind=12.5, default_target={"bandwidth_rad_s": 2 * math.pi * 50.0},
+    outer=("msc_power",), max_crossover=_switching_limit))
+
+register_loop(LoopSpec(
+    name="ipbc_voltage", fidelity="reduced",
+    description="IPBC input-voltage PI (N-mode): duty to u_dc2 (the AC bus voltage)",
+    kp="control.v_kp", ki="control.v_ki", gain_units=("1/V", "1/(V*s)"), integrator="x_v",
+    error=lambda p, s: s["u_dc2"] - _u_dc_base(p),
+    mode="N", design_wind=9.0, default_target={"bandwidth_rad_s": 50.0},
+    outer=("pitch",), max_crossover=_switching_limit))
+
+register_loop(LoopSpec(
+    name="pitch", fidelity="reduced",
+    description="pitch PI on overspeed, gain-scheduled over above-rated wind",
+    kp="control.pitch_kp", ki="control.pitch_ki", gain_units=("deg/pu", "deg/(pu*s)"),
+    integrator="x_pitch", error=lambda p, s: s["omega_pu"] - p.turbine.omega_C,
+    mode="auto", design_wind=13.0, schedule_winds=(13.0, 14.0, 16.0, 18.0, 20.0),
+    default_target={"zeta": 0.7, "omega_n_rad_s": 4.0}, outer=(),
+    max_crossover=_pitch_limit))

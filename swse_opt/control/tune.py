@@ -1,0 +1,487 @@
+"""Tune every PI loop of a fidelity from the exact linearization: :func:`tune` -> :class:`TuningResult`.
+
+Each loop's plant is :func:`~swse_opt.control.loops.loop_plant` (the closed-loop CasADi model with
+that loop's gains at zero, every other loop closed). The rule follows the target keys:
+
+========================================  ===============================================
+target keys                               rule (:mod:`swse_opt.control.rules`)
+========================================  ===============================================
+``bandwidth_rad_s``                       internal model: crossover = bandwidth, PM 90 deg
+``crossover_rad_s`` [, ``pm_deg``]        crossover with phase margin (default 60 deg)
+``pm_deg`` [, ``gm_min``]                 pidtune-like: largest crossover meeting PM, GM
+``a``                                     symmetric optimum with symmetry factor ``a``
+``zeta``, ``omega_n_rad_s``               closed-loop pole pair (ROSCO second-order rule)
+========================================  ===============================================
+
+plus ``wind_mps`` (design point). Loops are tuned inner (fast) first and each tuned loop's gains
+are used in the plants of the loops after it. Every loop reports python-control's GM, PM and
+crossover of ``L = -P K``, the closed-loop -3 dB bandwidth, and closed-loop stability (the poles
+of ``feedback(L)`` are those of the whole linearized closed loop with the new gains), and each
+inner/outer pair its bandwidth ratio against the required separation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SwseError
+from ..params import SystemParams, list_param_sets, load_params
+from .loops import FIDELITIES, LoopPlant, LoopSpec, gain_of, loop_plant, loops_of, with_gains
+from .rules import (
+    pi_crossover_pm,
+    pi_pidtune,
+    pi_pole_placement,
+    pi_symmetric_optimum,
+    quick_margins,
+)
+from .tuning import loop_margins
+
+__all__ = ["tune", "TuningResult", "LoopTuning", "parse_targets", "RULES"]
+
+RULES = {"bandwidth_rad_s": "imc", "crossover_rad_s": "crossover-pm", "a": "symmetric-optimum",
+         "zeta": "pole-placement", "omega_n_rad_s": "pole-placement", "pm_deg": "pidtune",
+         "gm_min": "pidtune"}
+_KEYS = {**dict.fromkeys(RULES), "wind_mps": None}
+SEPARATION = 5.0
+"""Default required bandwidth ratio of an inner loop to its outer loop (5-10 is common
+practice; MathWorks' cascade examples use 10)."""
+
+
+@dataclass
+class LoopTuning:
+    """The tuning of one loop.
+
+    Attributes
+    ----------
+    loop : str
+    rule : str
+        ``imc``, ``crossover-pm``, ``pidtune``, ``symmetric-optimum`` or ``pole-placement``.
+    target : dict
+        The target keys used.
+    kp, ki : float
+        New gains (units ``units``).
+    kp_before, ki_before : float
+        Gains of the input parameter set.
+    units : (str, str)
+    gm, gm_db, pm_deg, wgc_rad_s, wpc_rad_s : float
+        Margins of ``L = -P K`` (python-control ``stability_margins``).
+    bandwidth_rad_s : float
+        -3 dB bandwidth of ``T = L / (1 + L)``.
+    closed_loop_stable : bool
+        All poles of ``feedback(L)`` in the left half plane.
+    v_wind, mode :
+        Design point (m/s, ``"N"``/``"E"``).
+    plant : LoopPlant
+    schedule : pandas.DataFrame or None
+        For a gain-scheduled loop: gains and margins per wind.
+    notes : list of str
+    """
+
+    loop: str
+    rule: str
+    target: dict
+    kp: float
+    ki: float
+    kp_before: float
+    ki_before: float
+    units: tuple
+    gm: float
+    gm_db: float
+    pm_deg: float
+    wgc_rad_s: float
+    wpc_rad_s: float
+    bandwidth_rad_s: float
+    closed_loop_stable: bool
+    v_wind: float
+    mode: str
+    plant: LoopPlant = field(repr=False)
+    schedule: object = None
+    notes: list = field(default_factory=list)
+
+    def loop_transfer(self):
+        """``L(s) = -P(s) (kp + ki/s)`` as a python-control system."""
+        return _loop_tf(self.plant, self.kp, self.ki)
+
+    def describe(self) -> str:
+        """One line: rule, target and what was achieved (used as the TOML ``source``)."""
+        tgt = ", ".join(f"{k}={v:g}" for k, v in self.target.items())
+        return (f"swse_opt.control.tune: {self.rule}, {tgt} (at {self.v_wind:g} m/s "
+                f"{self.mode}-mode: crossover {self.wgc_rad_s:.4g} rad/s, PM "
+                f"{self.pm_deg:.1f} deg, GM {self.gm_db:.1f} dB)")
+
+
+@dataclass
+class TuningResult:
+    """Result of :func:`tune`.
+
+    Attributes
+    ----------
+    params : SystemParams
+        The parameter set with the tuned gains.
+    base : SystemParams
+        The input parameter set.
+    base_ref : str or None
+        Name or path the input set was loaded from (the ``extends`` of :meth:`to_toml`).
+    fidelity : str
+    loops : dict
+        Loop name -> :class:`LoopTuning`, in tuning order (inner first).
+    separation : pandas.DataFrame
+        ``inner, outer, inner_rad_s, outer_rad_s, ratio, required, ok``.
+    """
+
+    params: SystemParams
+    base: SystemParams
+    base_ref: str | None
+    fidelity: str
+    loops: dict
+    separation: object
+
+    def table(self):
+        """One row per loop: gains before/after, margins, bandwidth, stability."""
+        import pandas as pd
+
+        rows = []
+        for t in self.loops.values():
+            rows.append({"loop": t.loop, "rule": t.rule, "v_wind_mps": t.v_wind, "mode": t.mode,
+                         "kp": t.kp, "ki": t.ki, "kp_before": t.kp_before,
+                         "ki_before": t.ki_before, "gain_units": " / ".join(t.units),
+                         "wgc_rad_s": t.wgc_rad_s, "pm_deg": t.pm_deg, "gm_db": t.gm_db,
+                         "bandwidth_rad_s": t.bandwidth_rad_s,
+                         "closed_loop_stable": t.closed_loop_stable,
+                         "notes": "; ".join(t.notes)})
+        return pd.DataFrame(rows)
+
+    @property
+    def ok(self) -> bool:
+        """Every loop closed-loop stable and every separation met."""
+        return (all(t.closed_loop_stable for t in self.loops.values())
+                and bool(self.separation["ok"].all() if len(self.separation) else True))
+
+    def to_toml(self, path: str | Path | None = None, base: str | None = None) -> str:
+        """An ``extends`` override holding only the changed gains; written to ``path`` if given.
+
+        Parameters
+        ----------
+        base : str, optional
+            Parameter-set name or path to extend; default the set :func:`tune` was given.
+
+        Raises
+        ------
+        SwseError
+            When the base set is not known (tuned from an object not loaded by name).
+        """
+        ref = base or self.base_ref
+        if ref is None:
+            raise SwseError(f"to_toml: parameter set {self.base.name!r} was not loaded by name "
+                            "or path; pass base=NAME_OR_PATH")
+        if Path(str(ref)).suffix == ".toml":
+            ref = str(Path(ref).resolve())
+        lines = [f"# PI gains tuned by swse_opt.control.tune ({self.fidelity} fidelity) on "
+                 f"{self.base.name}", f"extends = {_toml_str(str(ref))}", ""]
+        by_section: dict[str, list[str]] = {}
+        for t in self.loops.values():
+            spec = t.plant.spec
+            for key, new, old, unit in ((spec.kp, t.kp, t.kp_before, t.units[0]),
+                                        (spec.ki, t.ki, t.ki_before, t.units[1])):
+                if new == old:
+                    continue
+                sec, fld = key.split(".", 1)
+                by_section.setdefault(sec, []).append(
+                    f"{fld} = {{ value = {new!r}, unit = {_toml_str(unit)}, "
+                    f"source = {_toml_str(t.describe())} }}")
+        for sec, entries in by_section.items():
+            lines += [f"[{sec}]", *entries, ""]
+        text = "\n".join(lines)
+        if path is not None:
+            Path(path).write_text(text)
+        return text
+
+    def plot_bode(self, path: str | Path | None = None):
+        """Bode plot of every loop transfer ``L(jw)`` with its crossover; saved if ``path``."""
+        import matplotlib.pyplot as plt
+
+        n = len(self.loops)
+        fig, ax = plt.subplots(2, n, figsize=(4.2 * n, 5.5), squeeze=False, sharex="col")
+        for j, t in enumerate(self.loops.values()):
+            wc = t.wgc_rad_s if math.isfinite(t.wgc_rad_s) else 1.0
+            w = np.logspace(math.log10(wc) - 3, math.log10(wc) + 3, 600)
+            L = -t.plant.freqresp(w) * (t.kp + t.ki / (1j * w))
+            ax[0, j].loglog(w, np.abs(L))
+            ax[0, j].axhline(1.0, color="0.6", lw=0.8)
+            ax[0, j].axvline(wc, color="C3", lw=0.8, ls="--")
+            ax[0, j].set(title=f"{t.loop} ({t.rule})", ylabel="|L|")
+            ax[1, j].semilogx(w, np.degrees(np.unwrap(np.angle(L))))
+            ax[1, j].axhline(-180.0, color="0.6", lw=0.8)
+            ax[1, j].axvline(wc, color="C3", lw=0.8, ls="--")
+            ax[1, j].set(xlabel="w (rad/s)", ylabel="arg L (deg)",
+                         title=f"PM {t.pm_deg:.1f} deg at {wc:.3g} rad/s")
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=110)
+        return fig
+
+
+def _toml_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _loop_tf(plant: LoopPlant, kp: float, ki: float):
+    import control as ct
+
+    K = ct.ss([[0.0]], [[1.0]], [[ki]], [[kp]]) if ki != 0.0 else ct.ss([], [], [], [[kp]])
+    return ct.series(K, -1.0 * plant.ss)
+
+
+def parse_targets(items) -> dict:
+    """``["pitch.zeta=0.7", ...]`` -> ``{"pitch": {"zeta": 0.7}}``.
+
+    Raises
+    ------
+    SwseError
+        Malformed item or non-numeric value.
+    """
+    out: dict[str, dict] = {}
+    for item in items or ():
+        head, sep, val = str(item).partition("=")
+        loop, dot, key = head.strip().partition(".")
+        if not (sep and dot and loop and key):
+            raise SwseError(f"--target {item!r}: expected LOOP.KEY=VALUE, e.g. "
+                            "ipbc_current.bandwidth_rad_s=314")
+        try:
+            out.setdefault(loop, {})[key.strip()] = float(val)
+        except ValueError:
+            raise SwseError(f"--target {item!r}: value {val!r} is not a number") from None
+    return out
+
+
+def _rule_of(loop: str, target: dict) -> str:
+    unknown = [k for k in target if k not in _KEYS]
+    if unknown:
+        raise SwseError(f"loop {loop}: unknown target key {unknown[0]!r}; allowed: "
+                        f"{', '.join(_KEYS)}")
+    keys = set(target) - {"wind_mps"}
+    if "bandwidth_rad_s" in keys:
+        rule = "imc"
+    elif "crossover_rad_s" in keys:
+        rule = "crossover-pm"
+    elif "a" in keys:
+        rule = "symmetric-optimum"
+    elif keys & {"zeta", "omega_n_rad_s"}:
+        rule = "pole-placement"
+    elif keys & {"pm_deg", "gm_min"}:
+        rule = "pidtune"
+    else:
+        raise SwseError(f"loop {loop}: target {target} names no rule; give one of "
+                        f"{', '.join(RULES)}")
+    allowed = {"imc": {"bandwidth_rad_s"}, "crossover-pm": {"crossover_rad_s", "pm_deg"},
+               "symmetric-optimum": {"a"}, "pole-placement": {"zeta", "omega_n_rad_s"},
+               "pidtune": {"pm_deg", "gm_min"}}[rule]
+    if keys - allowed:
+        raise SwseError(f"loop {loop}: target keys {sorted(keys)} mix rules; {rule} takes "
+                        f"{sorted(allowed)}")
+    return rule
+
+
+def _limits(params: SystemParams, spec: LoopSpec, achieved: dict, sep: float):
+    """``(lo, hi, why_lo, why_hi)`` crossover range (rad/s) allowed for ``spec``."""
+    hi, why_hi = (spec.max_crossover(params) if spec.max_crossover else (math.inf, ""))
+    lo, why_lo = 0.0, ""
+    fixed = FIDELITIES[spec.fidelity].fixed_bandwidths(params)
+    for o in spec.outer:
+        w = fixed.get(o, achieved.get(o))
+        if w is not None and sep * w > lo:
+            lo, why_lo = sep * w, f"{sep:g} x the {o} loop's {w:.4g} rad/s"
+    return lo, hi, why_lo, why_hi
+
+
+def _range_text(lo, hi):
+    return f"achievable range {lo:.4g} .. {hi:.4g} rad/s"
+
+
+def _check_range(loop, key, value, lo, hi, why_lo, why_hi):
+    if value > hi:
+        raise SwseError(f"loop {loop}: target {key} = {value:g} rad/s is above what the plant "
+                        f"allows ({why_hi}); {_range_text(lo, hi)}")
+    if value < lo:
+        raise SwseError(f"loop {loop}: target {key} = {value:g} rad/s is below its outer "
+                        f"loop ({why_lo}); {_range_text(lo, hi)}")
+
+
+def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float) -> tuple[float, float]:
+    P = plant.freqresp
+    if rule == "imc":
+        kp, ki, _ = pi_crossover_pm(P, tgt["bandwidth_rad_s"], 90.0)
+    elif rule == "crossover-pm":
+        kp, ki, _ = pi_crossover_pm(P, tgt["crossover_rad_s"], tgt.get("pm_deg", 60.0))
+    elif rule == "symmetric-optimum":
+        kp, ki, _ = pi_symmetric_optimum(P, tgt["a"], w_hi=min(hi, 1e6))
+    elif rule == "pole-placement":
+        kp, ki = pi_pole_placement(plant.at, tgt.get("zeta", 0.7), tgt.get("omega_n_rad_s", 1.0))
+    else:
+        def stable(kp, ki):
+            return _cl_stable(plant, kp, ki)
+
+        kp, ki, _ = pi_pidtune(P, tgt.get("pm_deg", 60.0), w_max=min(hi, 1e6),
+                               w_min=max(lo, 1e-2), gm_min=10 ** (tgt.get("gm_min", 6.0) / 20),
+                               stable=stable)
+    return kp, ki
+
+
+def _cl_stable(plant: LoopPlant, kp: float, ki: float) -> bool:
+    ss = plant.ss
+    A, B, C = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C))
+    # u = kp e + z, z' = ki e, e = C x: closed loop in (x, z); z is a constant when ki = 0
+    Acl = (np.block([[A + kp * B @ C, B], [ki * C, np.zeros((1, 1))]]) if ki != 0.0
+           else A + kp * B @ C)
+    return bool(np.all(np.linalg.eigvals(Acl).real < -1e-9))
+
+
+def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
+    import control as ct
+
+    L = _loop_tf(plant, kp, ki)
+    m = loop_margins(L)
+    m["closed_loop_stable"] = _cl_stable(plant, kp, ki)
+    try:
+        bw = float(ct.bandwidth(ct.feedback(L)))
+    except Exception:  # noqa: BLE001 - python-control raises on a non-finite DC gain
+        bw = float("nan")
+    m["bandwidth_rad_s"] = bw
+    return m
+
+
+def _schedule(params, spec, rule, tgt, lo, hi):
+    import pandas as pd
+
+    rows = []
+    for v in spec.schedule_winds:
+        row = {"v_mps": float(v)}
+        try:
+            pl = loop_plant(params, spec, v)
+            kp, ki = _gains(pl, rule, tgt, lo, hi)
+        except SwseError as exc:
+            row["note"] = str(exc).splitlines()[0]
+            rows.append(row)
+            continue
+        w = np.logspace(-3, 5, 1600)
+        q = quick_margins(-pl.freqresp(w) * (kp + ki / (1j * w)), w)
+        row.update(mode=pl.mode, pi_output_op=pl.u0, kp=kp, ki=ki, wgc_rad_s=q["wc"],
+                   pm_deg=q["pm"], gm_db=20 * math.log10(q["gm"]) if math.isfinite(q["gm"])
+                   else math.inf, closed_loop_stable=_cl_stable(pl, kp, ki), note="")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _resolve_params(params):
+    if isinstance(params, SystemParams):
+        return params, (params.name if params.name in list_param_sets() else None)
+    ref = str(params)
+    return load_params(ref), ref
+
+
+def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=None,
+         separation: float = SEPARATION) -> TuningResult:
+    """Tune the PI loops of ``fidelity`` from the exact linearization.
+
+    Parameters
+    ----------
+    params : SystemParams, str or Path
+        Parameter set (object, built-in name or TOML path).
+    fidelity : {"reduced", "full"}
+    targets : dict, optional
+        ``{loop: {key: value}}`` (keys in the module table, SI units: rad/s, deg, m/s); a loop
+        without a target uses its default (:data:`swse_opt.control.loops.LOOPS`).
+    loops : sequence of str, optional
+        Tune only these loops (default all of the fidelity).
+    separation : float
+        Required ratio of an inner loop's crossover to its outer loop's.
+
+    Returns
+    -------
+    TuningResult
+
+    Raises
+    ------
+    SwseError
+        Unknown loop or key, a target no rule can meet (naming the loop, the target and the
+        achievable range), or no operating point.
+    """
+    import pandas as pd
+
+    p0, ref = _resolve_params(params)
+    specs = loops_of(fidelity)
+    targets = {k: dict(v) for k, v in (targets or {}).items()}
+    unknown = [k for k in targets if k not in specs]
+    if unknown:
+        raise SwseError(f"unknown loop {unknown[0]!r} for fidelity {fidelity!r}; loops: "
+                        f"{', '.join(specs)}")
+    names = [n for n in specs if loops is None or n in loops]
+    bad = [n for n in (loops or ()) if n not in specs]
+    if bad:
+        raise SwseError(f"unknown loop {bad[0]!r}; loops: {', '.join(specs)}")
+    p = p0
+    done: dict[str, LoopTuning] = {}
+    achieved: dict[str, float] = {}
+    for name in names:
+        spec = specs[name]
+        tgt = {**(targets.get(name) or spec.default_target)}
+        rule = _rule_of(name, tgt)
+        lo, hi, why_lo, why_hi = _limits(p, spec, achieved, separation)
+        for key in ("bandwidth_rad_s", "crossover_rad_s", "omega_n_rad_s"):
+            if key in tgt:
+                _check_range(name, key, tgt[key], lo, hi, why_lo, why_hi)
+        wind = tgt.get("wind_mps", spec.design_wind)
+        plant = loop_plant(p, spec, wind)
+        try:
+            kp, ki = _gains(plant, rule, tgt, lo, hi)
+        except SwseError as exc:
+            raise SwseError(f"loop {name}: {exc}; {_range_text(lo, hi)}") from None
+        notes = []
+        if kp < 0 or ki < 0:
+            raise SwseError(f"loop {name}: target {tgt} needs negative gains (kp = {kp:.3g}, "
+                            f"ki = {ki:.3g}); {_range_text(lo, hi)}")
+        if ki == 0.0:
+            notes.append("integral gain 0: the plant already integrates")
+        m = _metrics(plant, kp, ki)
+        sched = _schedule(p, spec, rule, tgt, lo, hi) if spec.schedule_winds else None
+        if sched is not None and "closed_loop_stable" in sched:
+            unstable = sched.loc[sched.closed_loop_stable.eq(False), "v_mps"].tolist()
+            if unstable:
+                notes.append(f"schedule unstable at {unstable} m/s")
+        t = LoopTuning(loop=name, rule=rule, target=tgt, kp=kp, ki=ki,
+                       kp_before=gain_of(p0, spec.kp), ki_before=gain_of(p0, spec.ki),
+                       units=spec.gain_units, gm=m["gm"], gm_db=m["gm_db"], pm_deg=m["pm_deg"],
+                       wgc_rad_s=m["wgc_rad_s"], wpc_rad_s=m["wpc_rad_s"],
+                       bandwidth_rad_s=m["bandwidth_rad_s"],
+                       closed_loop_stable=m["closed_loop_stable"], v_wind=plant.v_wind,
+                       mode=plant.mode, plant=plant, schedule=sched, notes=notes)
+        if not t.closed_loop_stable:
+            t.notes.append("closed loop UNSTABLE at the design point")
+        done[name] = t
+        achieved[name] = t.wgc_rad_s
+        p = with_gains(p, spec, kp, ki)
+    rows = []
+    fixed = FIDELITIES[fidelity].fixed_bandwidths(p)
+    for name in names:
+        for o in specs[name].outer:
+            w_o = fixed.get(o, achieved.get(o))
+            if w_o is None:
+                continue
+            w_i = achieved[name]
+            ratio = w_i / w_o
+            rows.append({"inner": name, "outer": o, "inner_rad_s": w_i, "outer_rad_s": w_o,
+                         "ratio": ratio, "required": separation, "ok": ratio >= separation})
+            if ratio < separation and (name in targets or o in targets):
+                lo = separation * w_o
+                hi = specs[name].max_crossover(p)[0] if specs[name].max_crossover else math.inf
+                raise SwseError(f"loop {name}: crossover {w_i:.4g} rad/s is only {ratio:.2f} x "
+                                f"its outer loop {o} ({w_o:.4g} rad/s), {separation:g} x "
+                                f"required; for {name} the {_range_text(lo, hi)}")
+    sep_df = pd.DataFrame(rows, columns=["inner", "outer", "inner_rad_s", "outer_rad_s",
+                                         "ratio", "required", "ok"])
+    return TuningResult(params=p, base=p0, base_ref=ref, fidelity=fidelity, loops=done,
+                        separation=sep_df)
