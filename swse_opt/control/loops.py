@@ -68,6 +68,13 @@ class LoopSpec:
     max_crossover : callable or None
         ``max_crossover(params) -> (rad/s, reason)``: an absolute upper limit (switching, an
         actuator lag).
+    error_sign : int
+        +1 if the error is measured minus reference, -1 if reference minus measured.
+    reference : callable or None
+        ``reference(params, signals) -> value`` of the controlled variable at the operating
+        point (scale of the verification step; default the error's own scale 1).
+    step_frac : float
+        Default verification step as a fraction of the controlled variable.
     """
 
     name: str
@@ -84,6 +91,9 @@ class LoopSpec:
     schedule_winds: tuple = ()
     outer: tuple = ()
     max_crossover: Callable | None = None
+    error_sign: int = 1
+    reference: Callable | None = None
+    step_frac: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -153,6 +163,8 @@ class LoopPlant:
         ``"N"`` or ``"E"``.
     u0 : float
         PI output at the operating point.
+    x_op, inputs_op : numpy.ndarray
+        Full closed-loop state and supervisory inputs of the operating point.
     """
 
     spec: LoopSpec
@@ -160,6 +172,8 @@ class LoopPlant:
     v_wind: float
     mode: str
     u0: float
+    x_op: np.ndarray = field(default=None, repr=False)
+    inputs_op: np.ndarray = field(default=None, repr=False)
 
     def freqresp(self, w) -> np.ndarray:
         """``P(j w)`` on the angular frequencies ``w`` (rad/s)."""
@@ -244,7 +258,8 @@ def loop_plant(params: SystemParams, spec: LoopSpec, v_wind: float | None = None
                         "small-signal plant")
     ss = ct.ss(A, B, C, D, states=keep, inputs=["u_pi"], outputs=["e_pi"],
                name=f"{spec.name}_{v:g}".replace(".", "p"))
-    return LoopPlant(spec, ss, v, mode, float(x0[comp.x.index(spec.integrator)]))
+    return LoopPlant(spec, ss, v, mode, float(x0[comp.x.index(spec.integrator)]),
+                     np.asarray(x0, dtype=float), np.asarray(u0, dtype=float))
 
 
 _RUNNING = ("h2", "e_dfig")
@@ -302,7 +317,8 @@ register_loop(LoopSpec(
     kp="control.i_kp", ki="control.i_ki", gain_units=("1/A", "1/(A*s)"), integrator="x_i",
     error=lambda p, s: s["p_cmd"] * p.P_base / ca.fmax(s["u_stack"], 1.0) - s["i_stack"],
     mode="E", design_wind=12.5, default_target={"bandwidth_rad_s": 2 * math.pi * 50.0},
-    outer=("msc_power",), max_crossover=_switching_limit))
+    outer=("msc_power",), max_crossover=_switching_limit, error_sign=-1,
+    reference=lambda p, s: s["i_stack"]))
 
 register_loop(LoopSpec(
     name="ipbc_voltage", fidelity="reduced",
@@ -310,7 +326,7 @@ register_loop(LoopSpec(
     kp="control.v_kp", ki="control.v_ki", gain_units=("1/V", "1/(V*s)"), integrator="x_v",
     error=lambda p, s: s["u_dc2"] - _u_dc_base(p),
     mode="N", design_wind=9.0, default_target={"bandwidth_rad_s": 50.0},
-    outer=("pitch",), max_crossover=_switching_limit))
+    outer=("pitch",), max_crossover=_switching_limit, reference=lambda p, s: _u_dc_base(p)))
 
 register_loop(LoopSpec(
     name="pitch", fidelity="reduced",
@@ -319,4 +335,7 @@ register_loop(LoopSpec(
     integrator="x_pitch", error=lambda p, s: s["omega_pu"] - p.turbine.omega_C,
     mode="auto", design_wind=13.0, schedule_winds=(13.0, 14.0, 16.0, 18.0, 20.0),
     default_target={"zeta": 0.7, "omega_n_rad_s": 4.0}, outer=(),
-    max_crossover=_pitch_limit))
+    max_crossover=_pitch_limit, reference=lambda p, s: p.turbine.omega_C,
+    # the proportional kick kp * step through the 10 ms servo must stay under the 10 deg/s
+    # rate limit for the response to be linear: 1e-4 pu with kp ~ 700 deg/pu
+    step_frac=1e-4))

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import SwseError
 
-__all__ = ["pi_crossover_pm", "pi_pole_placement", "pi_symmetric_optimum", "pi_pidtune",
+__all__ = ["pi_crossover_pm", "pi_imc", "pi_pole_placement", "pi_symmetric_optimum", "pi_pidtune",
            "loop_response", "quick_margins"]
 
 Freq = Callable[[np.ndarray], np.ndarray]    # w (rad/s) -> P(j w)
@@ -55,6 +55,24 @@ def pi_crossover_pm(P: Freq, wc: float, pm_deg: float, clamp: bool = False
     kp, ki = (0.0 if abs(kp) < tiny else kp), (0.0 if abs(ki) < tiny * wc else ki)
     pm = math.degrees(math.pi + np.angle(-Pw * (kp + ki / (1j * wc))))
     return kp, ki, (pm + 180.0) % 360.0 - 180.0
+
+
+def pi_imc(P: Freq, alpha: float) -> tuple[float, float, str]:
+    """``(kp, ki, note)``: internal-model (bandwidth) tuning, crossover ``alpha`` with PM 90 deg.
+
+    On ``k/(L s + R)`` this is Harnefors & Nee's ``kp = alpha L/k``, ``ki = alpha R/k``. A plant
+    that already integrates (the PI zero would fall below ``alpha/1000``, e.g. a current loop
+    whose feed-forward cancels the resistance) would get no integral action at all; it gets
+    Skogestad's SIMC zero for integrating plants at ``alpha/4`` instead (S. Skogestad,
+    J. Process Control 13, 2003: ``tau_I = 4 tau_c``), crossover kept at ``alpha``, PM
+    76 deg, so model error still leaves no steady-state error.
+    """
+    kp, ki, _ = pi_crossover_pm(P, alpha, 90.0)
+    if kp > 0 and ki < 1e-3 * alpha * kp:
+        pm = 90.0 - math.degrees(math.atan(0.25)) + math.degrees(math.atan2(ki, alpha * kp))
+        kp, ki, _ = pi_crossover_pm(P, alpha, pm)
+        return kp, ki, "plant integrates: SIMC integral zero at alpha/4"
+    return kp, ki, ""
 
 
 def pi_pole_placement(P_at: Callable[[complex], complex], zeta: float, omega_n: float

@@ -33,6 +33,7 @@ from ..params import SystemParams, list_param_sets, load_params
 from .loops import FIDELITIES, LoopPlant, LoopSpec, gain_of, loop_plant, loops_of, with_gains
 from .rules import (
     pi_crossover_pm,
+    pi_imc,
     pi_pidtune,
     pi_pole_placement,
     pi_symmetric_optimum,
@@ -314,7 +315,7 @@ def _check_range(loop, key, value, lo, hi, why_lo, why_hi):
 def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float) -> tuple[float, float]:
     P = plant.freqresp
     if rule == "imc":
-        kp, ki, _ = pi_crossover_pm(P, tgt["bandwidth_rad_s"], 90.0)
+        kp, ki, _ = pi_imc(P, tgt["bandwidth_rad_s"])
     elif rule == "crossover-pm":
         kp, ki, _ = pi_crossover_pm(P, tgt["crossover_rad_s"], tgt.get("pm_deg", 60.0))
     elif rule == "symmetric-optimum":
@@ -446,6 +447,8 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
                             f"ki = {ki:.3g}); {_range_text(lo, hi)}")
         if ki == 0.0:
             notes.append("integral gain 0: the plant already integrates")
+        elif rule == "imc" and pi_imc(plant.freqresp, tgt["bandwidth_rad_s"])[2]:
+            notes.append(pi_imc(plant.freqresp, tgt["bandwidth_rad_s"])[2])
         m = _metrics(plant, kp, ki)
         sched = _schedule(p, spec, rule, tgt, lo, hi) if spec.schedule_winds else None
         if sched is not None and "closed_loop_stable" in sched:
