@@ -20,7 +20,7 @@ from ..params import SystemParams
 from ..simulation import build_closed_loop, initial_state
 from ..simulation.closed_loop import SUPERVISORY_INPUTS
 
-__all__ = ["LinearModel", "linearize", "DEFAULT_INPUTS", "DEFAULT_OUTPUTS"]
+__all__ = ["LinearModel", "linearize", "linearize_at", "DEFAULT_INPUTS", "DEFAULT_OUTPUTS"]
 
 DEFAULT_INPUTS = ("v_wind", "p_ael_ref", "beta_ext")
 """Continuous supervisory inputs kept by default (m/s, pu, deg)."""
@@ -72,6 +72,14 @@ class LinearModel:
         return float(z[i]), complex(p[i])
 
 
+def _check_names(comp, inputs, outputs):
+    bad_u = [n for n in inputs if n not in SUPERVISORY_INPUTS]
+    bad_y = [n for n in outputs if n not in comp.y]
+    if bad_u or bad_y:
+        raise SwseError(f"unknown input(s) {bad_u} / output(s) {bad_y}; inputs are "
+                        f"{list(SUPERVISORY_INPUTS)}, outputs {list(comp.y)}")
+
+
 def linearize(params: SystemParams, v_wind: float, mode: str = "N",
               inputs=DEFAULT_INPUTS, outputs=DEFAULT_OUTPUTS) -> LinearModel:
     """Linearize the closed loop at its steady state at ``v_wind`` (m/s) in ``mode``.
@@ -98,20 +106,31 @@ def linearize(params: SystemParams, v_wind: float, mode: str = "N",
     SwseError
         No steady state at that wind and mode, or an unknown input/output name.
     """
-    import control as ct
-
     if mode not in ("N", "E"):
         raise SwseError(f"mode = {mode!r} is not 'N' or 'E'")
     model = build_closed_loop(params)
-    comp = model.component
-    bad_u = [n for n in inputs if n not in SUPERVISORY_INPUTS]
-    bad_y = [n for n in outputs if n not in comp.y]
-    if bad_u or bad_y:
-        raise SwseError(f"unknown input(s) {bad_u} / output(s) {bad_y}; inputs are "
-                        f"{list(SUPERVISORY_INPUTS)}, outputs {list(comp.y)}")
+    _check_names(model.component, inputs, outputs)
     x0, inp = initial_state(model, params, float(v_wind), mode)
     u0 = np.array([float(v_wind) if n == "v_wind" else float(getattr(inp, n))
                    for n in SUPERVISORY_INPUTS])
+    return linearize_at(model, x0, u0, mode, inputs, outputs)
+
+
+def linearize_at(model, x0, u0, mode: str, inputs=DEFAULT_INPUTS, outputs=DEFAULT_OUTPUTS
+                 ) -> LinearModel:
+    """Linearize ``model`` (a :class:`~swse_opt.simulation.ClosedLoopModel`) at the steady state
+    ``x0`` with supervisory inputs ``u0`` (:data:`SUPERVISORY_INPUTS` order).
+
+    Raises
+    ------
+    SwseError
+        ``x0`` is not steady.
+    """
+    import control as ct
+
+    comp = model.component
+    _check_names(comp, inputs, outputs)
+    v_wind = float(u0[SUPERVISORY_INPUTS.index("v_wind")])
     X, U = ca.SX.sym("x", len(comp.x)), ca.SX.sym("u", len(SUPERVISORY_INPUTS))
     ode, _, y = model.f(0.0, X, U, ca.SX(0, 1))
     from .loops import constant_states_dropped

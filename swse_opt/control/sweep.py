@@ -1,0 +1,276 @@
+"""Droop-design sweeps on any ``concurrent.futures.Executor``, written row by row, resumable.
+
+:func:`droop_sweep_grid` runs :func:`~swse_opt.control.droop_design.droop_rows` once per droop
+parameter ``x`` (one closed-loop model and one simulation stepper serve every wind and reference
+of that ``x``) on an executor: ``None`` runs in this process, a
+``concurrent.futures.ProcessPoolExecutor`` on local cores, ``distributed.Client.get_executor()``
+on a Dask cluster (:func:`make_executor` builds any of the three). Rows are appended to the CSV
+file as tasks finish; with ``resume`` the rows already in the file are skipped. A failed task
+becomes rows that carry the reason; the sweep goes on. An interrupt (Ctrl-C) cancels what is
+pending, keeps the rows written and leaves a marker file ``<out>.incomplete``; a completed
+sweep removes it.
+
+The workers rebuild the CasADi functions from the parameter set rather than receiving them
+serialized: measured in ``benchmarks/bench_control.py`` (README).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SwseError
+from .droop_design import COLUMNS, check_x, droop_rows
+
+__all__ = ["droop_sweep_grid", "SweepResult", "make_executor", "read_rows", "EXECUTORS"]
+
+EXECUTORS = ("local", "processes", "dask")
+
+
+@dataclass
+class SweepResult:
+    """Result of :func:`droop_sweep_grid`.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        Every row of the grid known after the run (written earlier and new), sorted by
+        ``x, v_wind_mps, ael_ref``.
+    complete : bool
+        False after an interrupt (the output file then has a ``.incomplete`` marker).
+    n_new, n_skipped : int
+        Rows computed now and rows taken from the output file (``resume``).
+    wall_s : float
+        Wall time (s).
+    """
+
+    table: object
+    complete: bool
+    n_new: int
+    n_skipped: int
+    wall_s: float
+
+
+def _key(x, v, ref) -> tuple:
+    return (round(float(x), 9), round(float(v), 9), round(float(ref), 9))
+
+
+def _fmt(v) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return "True" if v else "False"
+    if isinstance(v, float | np.floating):
+        return "" if math.isnan(v) else repr(float(v))
+    return str(v)
+
+
+def read_rows(path) -> "object":
+    """The rows of a sweep CSV as a DataFrame (empty if the file does not exist)."""
+    import pandas as pd
+
+    path = Path(path)
+    if not path.exists() or path.stat().st_size == 0:
+        return pd.DataFrame(columns=COLUMNS)
+    df = pd.read_csv(path, keep_default_na=True)
+    missing = [c for c in COLUMNS if c not in df]
+    if missing:
+        raise SwseError(f"{path}: not a droop-sweep file (missing column {missing[0]!r}); "
+                        "use another --out or drop --resume")
+    df["reason"] = df["reason"].fillna("").astype(str)
+    for c in ("certified", "stable", "tripped", "feasible"):
+        df[c] = df[c].astype(str).str.lower().eq("true")
+    return df
+
+
+def _failed_rows(x, winds, refs, exc) -> list[dict]:
+    rows = []
+    for v in winds:
+        for ref in refs:
+            row = dict.fromkeys(COLUMNS, math.nan)
+            row.update(x=float(x), v_wind_mps=float(v), ael_ref=float(ref), certified=False,
+                       stable=False, tripped=False, feasible=False,
+                       reason=f"task failed: {type(exc).__name__}: {str(exc).splitlines()[0]}")
+            rows.append(row)
+    return rows
+
+
+def make_executor(kind: str = "local", jobs: int = 1, scheduler: str | None = None):
+    """``(executor, close)`` for ``kind`` in :data:`EXECUTORS`.
+
+    ``local`` -> ``(None, noop)`` (this process); ``processes`` -> a process pool of ``jobs``;
+    ``dask`` -> a ``distributed.Client`` on ``scheduler`` (``tcp://HOST:PORT``) or, without
+    one, on a local cluster of ``jobs`` single-threaded workers. ``close()`` shuts it down.
+
+    Raises
+    ------
+    SwseError
+        Unknown kind, bad ``jobs``, or Dask not installed (``pip install "swse_opt[dask]"``).
+    """
+    if kind not in EXECUTORS:
+        raise SwseError(f"executor {kind!r} is not one of {', '.join(EXECUTORS)}")
+    if int(jobs) < 1:
+        raise SwseError(f"--jobs must be at least 1, got {jobs}")
+    if kind == "local":
+        return None, lambda: None
+    if kind == "processes":
+        from concurrent.futures import ProcessPoolExecutor
+
+        ex = ProcessPoolExecutor(max_workers=int(jobs))
+        return ex, lambda: ex.shutdown(wait=False, cancel_futures=True)
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise SwseError('executor dask needs Dask distributed: pip install "swse_opt[dask]"'
+                        ) from None
+    if scheduler:
+        client = Client(scheduler, timeout="10s")
+        cluster = None
+    else:
+        cluster = LocalCluster(n_workers=int(jobs), threads_per_worker=1, processes=True,
+                               dashboard_address=None, host="127.0.0.1")
+        client = Client(cluster)
+
+    def close():
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+    return client.get_executor(), close
+
+
+def droop_sweep_grid(params, x_values, winds, ael_refs=(1.0,), simulate: bool = True,
+                     executor: Executor | None = None, out=None, resume: bool = False,
+                     progress: bool = False, on_rows=None, **row_kw) -> SweepResult:
+    """Droop design over ``x_values`` x ``winds`` x ``ael_refs``.
+
+    Parameters
+    ----------
+    params : SystemParams, str or Path
+    x_values : sequence of float
+        Eq. (18) droop parameters, each in ``[0, 1)``.
+    winds : sequence of float
+        Wind speeds (m/s), non-empty.
+    ael_refs : sequence of float
+        Electrolyzer references (fraction of its rating), each in ``(0, 1]``.
+    simulate : bool
+        Simulate the N->E transition of each row.
+    executor : concurrent.futures.Executor, optional
+        Where tasks run; None: in this process, in order.
+    out : path, optional
+        CSV file the rows are appended to as they finish.
+    resume : bool
+        Skip the rows already in ``out``.
+    progress : bool
+        tqdm progress bar (rows).
+    on_rows : callable, optional
+        ``on_rows(rows)`` after each task's rows are written (a hook; an exception it raises,
+        e.g. ``KeyboardInterrupt``, stops the sweep as Ctrl-C would).
+    **row_kw
+        Passed to :func:`droop_rows` (``v_start``, ``t_end``).
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    SwseError
+        Bad grid values.
+    KeyboardInterrupt
+        Re-raised after the rows written are kept and the output is marked incomplete.
+    """
+    import pandas as pd
+
+    from .tune import _resolve_params
+
+    p, _ = _resolve_params(params)
+    xs = check_x(x_values)
+    winds = [float(v) for v in np.atleast_1d(np.asarray(winds, dtype=float))]
+    if not winds:
+        raise SwseError("wind list is empty: give at least one speed in m/s")
+    if any(not (v > 0 and math.isfinite(v)) for v in winds):
+        raise SwseError(f"wind speeds must be positive m/s, got {winds}")
+    refs = [float(r) for r in np.atleast_1d(np.asarray(ael_refs, dtype=float))]
+    if not refs or any(not (0.0 < r <= 1.0) for r in refs):
+        raise SwseError(f"electrolyzer references must be in (0, 1] of its rating, got {refs}")
+    t0 = time.perf_counter()
+    out = Path(out) if out is not None else None
+    marker = out.with_name(out.name + ".incomplete") if out is not None else None
+    old = read_rows(out) if (out is not None and resume) else pd.DataFrame(columns=COLUMNS)
+    done = {_key(r.x, r.v_wind_mps, r.ael_ref) for r in old.itertuples()}
+    want = {_key(x, v, r) for x in xs for v in winds for r in refs}
+    tasks = [float(x) for x in xs
+             if any(_key(x, v, r) not in done for v in winds for r in refs)]
+    n_skipped = len(want & done)
+    fh = writer = None
+    if out is not None:
+        fresh = not (resume and out.exists() and out.stat().st_size > 0)
+        fh = open(out, "w" if fresh else "a", newline="")  # noqa: SIM115 - closed below
+        writer = csv.writer(fh)
+        if fresh:
+            writer.writerow(COLUMNS)
+            fh.flush()
+        marker.write_text("sweep running or interrupted: rows so far are in "
+                          f"{out.name}; rerun with --resume to finish\n")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(want), initial=n_skipped, unit="row", desc="droop sweep")
+    new_rows: list[dict] = []
+
+    def take(x, rows):
+        rows = [r for r in rows if _key(r["x"], r["v_wind_mps"], r["ael_ref"]) not in done]
+        for r in rows:
+            done.add(_key(r["x"], r["v_wind_mps"], r["ael_ref"]))
+        if writer is not None:
+            writer.writerows([[_fmt(r[c]) for c in COLUMNS] for r in rows])
+            fh.flush()
+        new_rows.extend(rows)
+        if bar is not None:
+            bar.update(len(rows))
+        if on_rows is not None:
+            on_rows(rows)
+
+    complete = False
+    futures = {}
+    try:
+        if executor is None:
+            for x in tasks:
+                try:
+                    rows = droop_rows(p, x, winds, refs, simulate, **row_kw)
+                except Exception as exc:  # noqa: BLE001 - the row carries the reason
+                    rows = _failed_rows(x, winds, refs, exc)
+                take(x, rows)
+        else:
+            futures = {executor.submit(droop_rows, p, x, winds, refs, simulate, **row_kw): x
+                       for x in tasks}
+            for fut in as_completed(futures):
+                x = futures[fut]
+                try:
+                    rows = fut.result()
+                except Exception as exc:  # noqa: BLE001 - the row carries the reason
+                    rows = _failed_rows(x, winds, refs, exc)
+                take(x, rows)
+        complete = True
+    finally:
+        for fut in futures:
+            fut.cancel()
+        if bar is not None:
+            bar.close()
+        if fh is not None:
+            fh.close()
+        if marker is not None and complete:
+            marker.unlink(missing_ok=True)
+    table = pd.concat([old, pd.DataFrame(new_rows, columns=COLUMNS)], ignore_index=True) \
+        if len(old) else pd.DataFrame(new_rows, columns=COLUMNS)
+    keep = table.apply(lambda r: _key(r.x, r.v_wind_mps, r.ael_ref) in want, axis=1) \
+        if len(table) else []
+    table = table[keep] if len(table) else table
+    table = table.sort_values(["x", "v_wind_mps", "ael_ref"]).reset_index(drop=True)
+    return SweepResult(table, complete, len(new_rows), n_skipped, time.perf_counter() - t0)
