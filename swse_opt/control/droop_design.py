@@ -38,7 +38,7 @@ from ..steady.droop import droop_voltage_pu
 from ..steady.operating_point import stack_state, turbine_equilibrium
 from .linear import linearize_at
 
-__all__ = ["droop_rows", "feasible_band", "e_mode_state", "check_x", "COLUMNS"]
+__all__ = ["droop_rows", "feasible_band", "e_mode_state", "check_x", "plot_sweep", "COLUMNS"]
 
 COLUMNS = ["x", "v_wind_mps", "ael_ref", "u_ac_pu", "p_dfig_pu", "p_ael_pu", "certified",
            "zeta_min", "wn_least_damped_rad_s", "stable", "t_ne_s", "u_ac_peak_pu",
@@ -258,3 +258,34 @@ def feasible_band(df):
                     "x_max": float(ok.x.max()) if len(ok) else math.nan,
                     "n_feasible": int(len(ok)), "n_rows": int(len(g))})
     return pd.DataFrame(out)
+
+
+def plot_sweep(df, u_max_pu: float | None = None, path=None):
+    """Droop-design panels over ``x``, one line per wind (``ael_ref = 1`` rows; others dashed):
+    steady ``U_ac`` with the ``[U_rated, U_max]`` certificate band, least damping ratio,
+    simulated peak ``U_ac`` and settling time; infeasible rows marked with x. ``u_max_pu``
+    shades the certificate band ``[1, U_max]``."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 2, figsize=(9.5, 6.5), sharex=True)
+    panels = (("u_ac_pu", "steady U_ac (pu)"), ("zeta_min", "least damping ratio"),
+              ("u_ac_peak_pu", "N->E peak U_ac (pu)"), ("settling_s", "U_ac settling (s)"))
+    for i, ((v, ref), g) in enumerate(df.groupby(["v_wind_mps", "ael_ref"], sort=True)):
+        g = g.sort_values("x")
+        style = "-" if ref == 1.0 else "--"
+        for a, (col, label) in zip(ax.ravel(), panels, strict=True):
+            a.plot(g.x, g[col], style, marker="o", ms=3, color=f"C{i % 10}",
+                   label=f"{v:g} m/s" + ("" if ref == 1.0 else f", ref {ref:g}"))
+            bad = g[~g.feasible.astype(bool)]
+            a.plot(bad.x, bad[col], "x", color="k", ms=6)
+            a.set_ylabel(label)
+    if u_max_pu is not None:
+        ax[0, 0].axhspan(1.0, u_max_pu, color="0.92", zorder=0, label="certificate band")
+    ax[0, 0].legend(fontsize=7)
+    for a in ax[1]:
+        a.set_xlabel("droop parameter x (eq. 18)")
+    fig.suptitle("droop design (x: infeasible)")
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig

@@ -69,7 +69,7 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def read_rows(path) -> "object":
+def read_rows(path) -> object:
     """The rows of a sweep CSV as a DataFrame (empty if the file does not exist)."""
     import pandas as pd
 
