@@ -11,7 +11,7 @@ with ``r = min(delta_AEL, delta_wind) dt`` and ``c`` the hydrogen per unit energ
 maximum, so the optimum is the component-wise maximal trajectory, which maximises *every*
 increasing objective: the LP's first move is hydrogen-optimal for the exact (concave) hydrogen
 map too, and with a perfect forecast and ``N >= P_max / r`` it equals the clairvoyant envelope
-(control facts 5.3). The zero plan is always feasible, so a solve never fails: the ramp-down of
+(receding-horizon feasibility). The zero plan is always feasible, so a solve never fails: the ramp-down of
 the first move, the minimum load and the start/stop allowances are applied by the base class's
 projection, which also reports an infeasible instant (a forecast drop faster than the
 electrolyzer may ramp down). No rotor storage: that is
@@ -28,9 +28,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..params import SystemParams
-from .base import PlantState, Scheduler, Setpoint
-from .milp import quiet_highs
-from .problem import availability_table, h2_rate_kg_s_of_pu
+from .backends.highs import quiet_highs
+from .problem import availability_table, h2_rate_kg_s_of_pu, limits_from_params
+from .scheduler import Scheduler
+from .types import PlantState, Setpoint
 
 __all__ = ["AvailableLP", "AvailableLPScheduler", "cvxpy_peer"]
 
@@ -118,8 +119,6 @@ class AvailableLPScheduler(Scheduler):
     name = "convex-lp"
 
     def _default_horizon_steps(self, params: SystemParams, dt_s: float) -> int:
-        from .problem import limits_from_params
-
         lim = limits_from_params(params, dt_s)
         return max(2, int(np.ceil(lim.p_max_pu / lim.ramp_step_pu - 1e-9)))
 
