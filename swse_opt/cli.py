@@ -224,6 +224,11 @@ def _float_table(df) -> str:
     return df.to_string(index=False, float_format=lambda x: f"{x:.4f}")
 
 
+def _g_table(df) -> str:
+    """Like :func:`_float_table` with 4 significant digits (gains span 1e-5 .. 1e3)."""
+    return df.to_string(index=False, float_format=lambda x: f"{x:.4g}")
+
+
 # --------------------------------------------------------------------------- curves
 
 def cmd_curves(args) -> int:
@@ -397,41 +402,153 @@ def _x_list(text: str) -> list[float]:
     return vals
 
 
-def cmd_droop_sweep(args) -> int:
-    """``swse-opt droop-sweep``: E-mode damping over the eq. (18) droop parameter."""
-    import pandas as pd
+def _x_droop_list(text: str) -> list[float]:
+    """argparse type of ``--x``: droop parameters, each in [0, 1) (eq. 18)."""
+    vals = _x_list(text)
+    bad = [v for v in vals if not (0.0 <= v < 1.0)]
+    if bad:
+        raise argparse.ArgumentTypeError(f"droop x = {bad[0]:g} is outside [0, 1) (eq. 18)")
+    return vals
 
-    from .control import droop_sweep
+
+def cmd_droop_sweep(args) -> int:
+    """``swse-opt droop-sweep``: droop design over x x wind x electrolyzer reference."""
+    from .control import droop_sweep_grid, feasible_band, make_executor, plot_sweep
     from .params import load_params
 
-    outs = check_outputs(args)
+    out = check_output_path(args.out, (".csv",), "--out") if args.out else None
+    plot = check_output_path(args.plot, FIGURE_SUFFIXES, "--plot") if args.plot else None
+    if args.resume and out is None:
+        raise SwseError("--resume needs --out FILE.csv (the rows to skip are read from it)")
     p = load_params(args.params)
-    frames = []
-    for v in args.wind:
-        df = droop_sweep(p, args.x, v)
-        if "u_ac_pu" not in df:
-            raise SwseError(f"no E-mode operating point at {v:g} m/s: {df.note.iloc[0]}")
-        print(f"E-mode droop sweep of {p.name} at {v:g} m/s (linearized closed loop)")
-        print(_float_table(df))
-        frames.append(df.assign(v_wind_mps=v))
-    table = pd.concat(frames, ignore_index=True)
-    return write_outputs([Output("out", outs.get("out"), lambda path: _write_df(table, path))])
+    kind = args.executor or ("local" if args.jobs == 1 else "processes")
+    ex, close = make_executor(kind, args.jobs, args.scheduler)
+    try:
+        res = droop_sweep_grid(p, args.x, args.wind, args.ael_ref, simulate=args.verify,
+                               executor=ex, out=out, resume=args.resume,
+                               progress=not args.quiet)
+    except KeyboardInterrupt:
+        if out is not None:
+            print(f"{PROG}: interrupted: the rows done are in {out}; rerun with --resume",
+                  file=sys.stderr)
+        raise
+    finally:
+        close()
+    df = res.table
+    cols = ["x", "v_wind_mps", "ael_ref", "u_ac_pu", "certified", "zeta_min", "stable"]
+    if args.verify:
+        cols += ["u_ac_peak_pu", "settling_s", "curtailed_kwh", "tripped"]
+    print(f"droop design of {p.name}: {len(df)} rows ({res.n_new} computed, {res.n_skipped} "
+          f"from {out}) in {res.wall_s:.2f} s" if res.n_skipped else
+          f"droop design of {p.name}: {len(df)} rows in {res.wall_s:.2f} s")
+    print(_float_table(df[cols]))
+    for r in df.itertuples():
+        if r.reason and r.reason != "transition simulated for ael_ref = 1 only":
+            print(f"  x = {r.x:g}, {r.v_wind_mps:g} m/s, ref {r.ael_ref:g}: {r.reason}")
+    print("feasible x per wind:")
+    print(_float_table(feasible_band(df)))
+    outs = [Output("plot", plot, lambda path: plot_sweep(
+        df, p.grid.U_max / p.grid.U_rated).savefig(path, dpi=110))]
+    if out is not None:
+        print(f"wrote {out}")
+    return write_outputs(outs)
 
 
 def register_droop_sweep(sub) -> None:
     d = _add_subcommand(
-        sub, "droop-sweep", "E-mode damping over the droop parameter x (eq. 18)",
-        "Operating point and damping of the linearized E-mode closed loop for each droop "
-        "parameter x (eq. 18), at each wind speed.",
-        ["swse-opt droop-sweep --params paper-1p5mw-ael60 --wind 12.5 --x 0:0.95:8 "
-         "--out sweep.csv"])
+        sub, "droop-sweep", "droop design over x, wind and electrolyzer reference (eq. 18)",
+        "For each droop parameter x (eq. 18), wind speed and electrolyzer reference: the "
+        "steady E-mode point with a certificate that U_ac lies in [U_rated, U_max] (or the "
+        "reason not), the damping of the linearized closed loop and, with --verify, a "
+        "simulated N->E transition (peak U_ac, settling, curtailed energy, trip). Rows are "
+        "appended to --out as they finish; --resume skips those already there; Ctrl-C keeps "
+        "them.",
+        ["swse-opt droop-sweep --params paper-1p5mw-ael60 --x 0:0.95:21 --wind 11,12,14 "
+         "--verify --jobs 2 --out sweep.csv --plot sweep.png",
+         "swse-opt droop-sweep --x 0:0.95:21 --wind 11,12,14 --verify --executor dask "
+         "--scheduler tcp://127.0.0.1:8786 --out sweep.csv --resume"])
     add_params_option(d, "paper-1p5mw-ael60")
-    d.add_argument("--x", type=_x_list, default=[0.0, 0.25, 0.5, 0.75, 0.95],
-                   metavar="LIST|A:B:N", help="droop parameters, e.g. 0.2,0.5,0.8 or 0:0.9:10")
+    d.add_argument("--x", type=_x_droop_list, default=[0.0, 0.25, 0.5, 0.75, 0.95],
+                   metavar="LIST|A:B:N", help="droop parameters in [0, 1), e.g. 0.2,0.5,0.8 "
+                   "or 0:0.95:21")
     d.add_argument("--wind", type=wind_speeds, default=[12.5], metavar="V1,V2,...",
                    help="wind speeds (m/s), high enough for E-mode")
-    add_output_options(d, out="table (.csv or .parquet)", plot=None)
+    d.add_argument("--ael-ref", type=_x_list, default=[1.0], metavar="LIST",
+                   help="E-mode electrolyzer references, fractions of its rating in (0, 1]")
+    d.add_argument("--verify", action="store_true",
+                   help="simulate the N->E transition of each row (nonlinear closed loop)")
+    d.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel workers")
+    d.add_argument("--executor", choices=("local", "processes", "dask"), default=None,
+                   help="where rows run (default: local for --jobs 1, else processes)")
+    d.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="Dask scheduler address (--executor dask; default: a local cluster)")
+    d.add_argument("--resume", action="store_true", help="skip rows already in --out")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_output_options(d, out="table (.csv, appended row by row)",
+                       plot="figure (.png, .pdf or .svg)")
     d.set_defaults(func=cmd_droop_sweep)
+
+
+# --------------------------------------------------------------------------- tune
+
+def cmd_tune(args) -> int:
+    """``swse-opt tune``: tune every PI loop, optionally verify, write the gains."""
+    from .control import parse_targets, tune, verify
+
+    out = check_output_path(args.out, (".toml",), "--out") if args.out else None
+    plot = check_output_path(args.plot, FIGURE_SUFFIXES, "--plot") if args.plot else None
+    vplot = (check_output_path(args.verify_plot, FIGURE_SUFFIXES, "--verify-plot")
+             if args.verify_plot else None)
+    res = tune(args.params, fidelity=args.fidelity, targets=parse_targets(args.target),
+               schedule_winds=args.wind)
+    print(f"PI tuning of {res.base.name} ({args.fidelity} fidelity, exact linearization)")
+    print(_g_table(res.table().drop(columns=["notes"])))
+    for t in res.loops.values():
+        if t.notes:
+            print(f"  {t.loop}: {'; '.join(t.notes)}")
+        if t.schedule is not None:
+            print(f"  {t.loop} gain schedule:")
+            print(_g_table(t.schedule))
+    if len(res.separation):
+        print("loop separation:")
+        print(_g_table(res.separation))
+    status = 0
+    if args.verify:
+        rep = verify(res.params, fidelity=args.fidelity)
+        print(f"verification on the nonlinear closed loop (tolerance {rep.tol:g} of the step):")
+        print(_g_table(rep.table.drop(columns=["kp", "ki"])))
+        if not rep.ok:
+            status = 1
+    outs = [Output("out", out, lambda path: res.to_toml(path)),
+            Output("plot", plot, lambda path: res.plot_bode(path))]
+    if args.verify:
+        outs.append(Output("verify-plot", vplot, lambda path: rep.plot(path)))
+    return write_outputs(outs) or status
+
+
+def register_tune(sub) -> None:
+    t = _add_subcommand(
+        sub, "tune", "tune every PI loop from the exact linearization",
+        "Tune the PI loops of a fidelity (reduced: IPBC current, IPBC voltage, pitch with its "
+        "gain schedule) on each loop's plant from the exact linearization of the closed loop; "
+        "print margins, bandwidth, stability and loop separation; --verify puts small steps "
+        "on the nonlinear closed loop; --out writes the gains as an 'extends' parameter set.",
+        ["swse-opt tune --params paper-1p5mw --out tuned.toml --plot bode.png --verify",
+         "swse-opt tune --target ipbc_current.bandwidth_rad_s=628 --target pitch.zeta=0.8 "
+         "--target pitch.omega_n_rad_s=3"])
+    add_params_option(t, "paper-1p5mw")
+    t.add_argument("--fidelity", choices=("reduced", "full"), default="reduced")
+    t.add_argument("--target", action="append", default=[], metavar="LOOP.KEY=VALUE",
+                   help="a loop target, e.g. ipbc_voltage.bandwidth_rad_s=50, "
+                        "pitch.zeta=0.7, ipbc_voltage.pm_deg=60 (repeatable)")
+    t.add_argument("--wind", type=wind_speeds, default=None, metavar="V1,V2,...",
+                   help="wind speeds (m/s) of the pitch gain schedule")
+    t.add_argument("--verify", action="store_true",
+                   help="small-step check of each loop on the nonlinear closed loop")
+    t.add_argument("--verify-plot", metavar="FILE", help="figure of the verification steps")
+    add_output_options(t, out="tuned gains (.toml, an 'extends' override)",
+                       plot="Bode plot of the loops (.png, .pdf or .svg)")
+    t.set_defaults(func=cmd_tune)
 
 
 # --------------------------------------------------------------------------- schedule
@@ -532,7 +649,7 @@ def register_list(sub) -> None:
 
 #: Registration functions of the subcommands, in the order ``--help`` lists them.
 SUBCOMMANDS = [register_curves, register_simulate, register_schedule, register_droop_sweep,
-               register_list]
+               register_tune, register_list]
 
 
 def _version() -> str:

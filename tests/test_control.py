@@ -141,12 +141,12 @@ def test_steeper_droop_is_less_damped(params60):
 
 def test_droop_sweep_cli(tmp_path, capsys):
     out = tmp_path / "sweep.csv"
-    assert main(["droop-sweep", "--x", "0.3,0.7", "--out", str(out)]) == 0
-    assert out.read_text().splitlines()[0].startswith("x,u_ac_pu")
+    assert main(["droop-sweep", "--x", "0.3,0.7", "--out", str(out), "--quiet"]) == 0
+    assert out.read_text().splitlines()[0].startswith("x,v_wind_mps,ael_ref,u_ac_pu")
     assert main(["droop-sweep", "--x", "1.5"]) == 2
-    assert main(["droop-sweep", "--wind", "4"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err[-1].startswith("swse-opt: error: no E-mode operating point")
+    # no E-mode point at 4 m/s: the row says why, the sweep does not fail
+    assert main(["droop-sweep", "--wind", "4", "--x", "0.5", "--quiet"]) == 0
+    assert "cannot supply" in capsys.readouterr().out
 
 
 def test_linear_model_predicts_the_simulated_small_step(params60):

@@ -95,7 +95,7 @@ def pi_pole_placement(P_at: Callable[[complex], complex], zeta: float, omega_n: 
 
 
 def _phase_slope(P: Freq, w: np.ndarray) -> np.ndarray:
-    """``d arg P(j w) / d ln w`` by central differences of the unwrapped phase."""
+    """``d arg P(j w) / d ln w`` by a central difference (phase of the ratio, no unwrapping)."""
     h = 1e-4
     return np.angle(P(w * math.exp(h)) / P(w * math.exp(-h))) / (2 * h)
 
@@ -118,7 +118,7 @@ def pi_symmetric_optimum(P: Freq, a: float = 3.0, w_lo: float = 1e-2, w_hi: floa
     idx = np.flatnonzero((g[:-1] > 0) & (g[1:] <= 0))
     if idx.size == 0:
         raise SwseError(f"symmetric optimum (a = {a:g}) needs a plant phase slope of "
-                        f"{target:.3f} rad per decade-e in [{w_lo:g}, {w_hi:g}] rad/s; this "
+                        f"{target:.3f} rad per unit of ln w in [{w_lo:g}, {w_hi:g}] rad/s; this "
                         "plant has none (use a crossover/phase-margin target)")
     i = int(idx[-1])
     lo, hi = math.log(w[i]), math.log(w[i + 1])
@@ -131,7 +131,16 @@ def pi_symmetric_optimum(P: Freq, a: float = 3.0, w_lo: float = 1e-2, w_hi: floa
     wc = math.exp(0.5 * (lo + hi))
     Pw = complex(P(np.array([wc]))[0])
     kp = 1.0 / (abs(Pw) * math.sqrt(1.0 + 1.0 / (a * a)))
-    return float(kp), float(kp * wc / a), float(wc)
+    ki = kp * wc / a
+    wd = np.logspace(math.log10(w_lo) - 2, math.log10(w_hi) + 2, 2000)
+    m = quick_margins(loop_response(P, kp, ki, wd), wd)
+    pm_so = math.degrees(math.asin((a * a - 1) / (a * a + 1)))
+    if m["n_cross"] != 1 or abs(m["wc"] / wc - 1) > 0.05 or abs(m["pm"] - pm_so) > 10.0:
+        raise SwseError(f"symmetric optimum (a = {a:g}) does not fit this plant: it puts the "
+                        f"crossover at {m['wc']:.4g} rad/s with PM {m['pm']:.1f} deg instead of "
+                        f"{wc:.4g} rad/s and {pm_so:.1f} deg (the plant is not integrator plus "
+                        "lag there; use a crossover/phase-margin target)")
+    return float(kp), float(ki), float(wc)
 
 
 def loop_response(P: Freq, kp: float, ki: float, w: np.ndarray) -> np.ndarray:
@@ -146,7 +155,8 @@ def quick_margins(Lw: np.ndarray, w: np.ndarray) -> dict:
     ph = np.unwrap(np.angle(Lw))
     cross = np.flatnonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0))
     wc = float(w[cross[-1]]) if cross.size else float("nan")
-    pm = float(np.degrees(math.pi + ph[cross[-1]])) if cross.size else float("inf")
+    pm = (float((np.degrees(math.pi + ph[cross[-1]]) + 180.0) % 360.0 - 180.0) if cross.size
+          else float("inf"))
     pc = np.flatnonzero(np.diff(np.floor((ph + math.pi) / (2 * math.pi))) != 0)
     gm = float(np.min(1.0 / mag[pc])) if pc.size else float("inf")
     return {"wc": wc, "pm": pm, "gm": gm, "n_cross": int(cross.size)}

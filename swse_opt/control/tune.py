@@ -22,6 +22,7 @@ inner/outer pair its bandwidth ratio against the required separation.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -215,7 +216,10 @@ class TuningResult:
             ax[0, j].axhline(1.0, color="0.6", lw=0.8)
             ax[0, j].axvline(wc, color="C3", lw=0.8, ls="--")
             ax[0, j].set(title=f"{t.loop} ({t.rule})", ylabel="|L|")
-            ax[1, j].semilogx(w, np.degrees(np.unwrap(np.angle(L))))
+            ph = np.degrees(np.unwrap(np.angle(L)))
+            k = int(np.argmin(np.abs(w - wc)))
+            ph -= 360.0 * np.round((ph[k] - (t.pm_deg - 180.0)) / 360.0)
+            ax[1, j].semilogx(w, ph)
             ax[1, j].axhline(-180.0, color="0.6", lw=0.8)
             ax[1, j].axvline(wc, color="C3", lw=0.8, ls="--")
             ax[1, j].set(xlabel="w (rad/s)", ylabel="arg L (deg)",
@@ -385,7 +389,7 @@ def _resolve_params(params):
 
 
 def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=None,
-         separation: float = SEPARATION) -> TuningResult:
+         separation: float = SEPARATION, schedule_winds=None) -> TuningResult:
     """Tune the PI loops of ``fidelity`` from the exact linearization.
 
     Parameters
@@ -400,6 +404,8 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
         Tune only these loops (default all of the fidelity).
     separation : float
         Required ratio of an inner loop's crossover to its outer loop's.
+    schedule_winds : sequence of float, optional
+        Wind speeds (m/s) of the gain-scheduled loops' schedules (default each loop's own).
 
     Returns
     -------
@@ -450,6 +456,9 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
         elif rule == "imc" and pi_imc(plant.freqresp, tgt["bandwidth_rad_s"])[2]:
             notes.append(pi_imc(plant.freqresp, tgt["bandwidth_rad_s"])[2])
         m = _metrics(plant, kp, ki)
+        if spec.schedule_winds and schedule_winds is not None:
+            spec = dataclasses.replace(spec, schedule_winds=tuple(float(v) for v in
+                                                                  schedule_winds))
         sched = _schedule(p, spec, rule, tgt, lo, hi) if spec.schedule_winds else None
         if sched is not None and "closed_loop_stable" in sched:
             unstable = sched.loc[sched.closed_loop_stable.eq(False), "v_mps"].tolist()
