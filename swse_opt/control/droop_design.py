@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import root
 
-from ..components.losses import dfig_power_for_ael_pu
+from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from ..errors import SwseError
 from ..params import SystemParams
 from ..steady.droop import droop_voltage_pu
@@ -59,7 +59,8 @@ def check_x(x_values) -> np.ndarray:
 
 def e_mode_state(model, p: SystemParams, v: float, ael_ref: float = 1.0):
     """Steady E-mode state of ``model`` at wind ``v`` (m/s) with the electrolyzer at
-    ``ael_ref`` of its rating.
+    ``ael_ref`` of its rating, or at what the wind makes available if that is less (as the
+    central controller sets it).
 
     Returns
     -------
@@ -68,7 +69,12 @@ def e_mode_state(model, p: SystemParams, v: float, ael_ref: float = 1.0):
     from ..simulation.closed_loop import SUPERVISORY_INPUTS
 
     comp = model.component
-    p_ael = float(ael_ref) * p.electrolyzer.P_rated / p.P_base
+    mp = turbine_equilibrium(p, v)
+    if mp is None:
+        raise SwseError(f"wind {v:g} m/s cannot drive the rotor up to the tracking curve")
+    # as the central controller: the reference, or what the wind makes available if less
+    p_avail = float(ael_power_from_dfig_pu(min(mp[2], p.turbine.P_track_max), p.losses))
+    p_ael = min(float(ael_ref) * p.electrolyzer.P_rated / p.P_base, p_avail)
     p_dfig = float(dfig_power_for_ael_pu(p_ael, p.losses))
     eq = turbine_equilibrium(p, v, p_dfig)
     if eq is None:

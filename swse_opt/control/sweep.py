@@ -76,7 +76,7 @@ def read_rows(path) -> object:
     path = Path(path)
     if not path.exists() or path.stat().st_size == 0:
         return pd.DataFrame(columns=COLUMNS)
-    df = pd.read_csv(path, keep_default_na=True)
+    df = pd.read_csv(path, dtype={"reason": object})
     missing = [c for c in COLUMNS if c not in df]
     if missing:
         raise SwseError(f"{path}: not a droop-sweep file (missing column {missing[0]!r}); "
