@@ -26,7 +26,7 @@ from .errors import ParameterError
 
 __all__ = [
     "GridParams", "CpCoefficients", "TurbineParams", "DrivetrainParams", "DfigParams",
-    "ConverterParams", "RectifierParams", "BuckParams", "ElectrolyzerParams", "UllebergParams",
+    "ConverterParams", "RectifierParams", "BuckParams", "ElectrolyzerParams", "UllebergParams", "OnOffParams",
     "LossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "SystemParams",
     "load_params", "list_param_sets", "resolve_model_file",
 ]
@@ -235,6 +235,18 @@ class UllebergParams(_Checked):
 
 
 @dataclass(frozen=True)
+class OnOffParams(_Checked):
+    """On/off limits of the stack: dwell times, restart times, hot-standby power."""
+
+    _section = "electrolyzer.onoff"
+    min_on_s: float = q("s", 0.0, 86400.0, "minimum on time before a planned stop")
+    min_off_s: float = q("s", 0.0, 86400.0, "minimum off time before a restart")
+    restart_hot_s: float = q("s", 0.0, 86400.0, "hot standby -> production")
+    restart_cold_s: float = q("s", 0.0, 86400.0, "cold stack -> production")
+    standby_frac: float = q("-", 0.0, 1.0, "hot-standby power, fraction of P_rated")
+
+
+@dataclass(frozen=True)
 class ElectrolyzerParams(_Checked):
     """Alkaline electrolyzer stack and its operating limits."""
 
@@ -252,6 +264,7 @@ class ElectrolyzerParams(_Checked):
     A_cell: float = q("m^2", 0.0, 100.0, lo_open=True)
     T: float = q("degC", 0.0, 120.0, "stack temperature")
     ulleberg: UllebergParams = None  # type: ignore[assignment]
+    onoff: OnOffParams = None  # type: ignore[assignment]
 
 
 @dataclass(frozen=True)
@@ -415,6 +428,7 @@ _SECTIONS: dict[str, type] = {
 _SUBSECTIONS: dict[tuple[str, str], type] = {
     ("turbine", "cp"): CpCoefficients,
     ("electrolyzer", "ulleberg"): UllebergParams,
+    ("electrolyzer", "onoff"): OnOffParams,
 }
 _TOP_KEYS = {"extends", "description", *_SECTIONS}
 
