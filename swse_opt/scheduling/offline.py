@@ -354,6 +354,17 @@ def _moves(u, sol, min_on: int, min_off: int, widths=(1, 2, 4)):
                 v[a:b] = True
                 v[lo:hi] = False
                 out.append((name, v))
+    # an off-interval of the minimum off time centred on the lowest powers of an on-interval
+    p = sol["p"]
+    for a, b in pattern_intervals(u):
+        if b - a < 2 * max(min_on, 1) + max(min_off, 1):
+            continue
+        k = a + int(np.argmin(p[a:b]))
+        lo, hi = max(k - max(min_off, 1) // 2, a), min(k - max(min_off, 1) // 2
+                                                       + max(min_off, 1), b)
+        v = u.copy()
+        v[lo:hi] = False
+        out.append((f"insert off at the lowest power of [{a},{b}): [{lo},{hi})", v))
     s = sol["s"]
     for a, b in pattern_intervals(u):
         if np.max(s[a:b], initial=0.0) > 1e-7:
