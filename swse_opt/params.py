@@ -27,7 +27,8 @@ from .errors import ParameterError
 __all__ = [
     "GridParams", "CpCoefficients", "CpTable", "TurbineParams", "DrivetrainParams", "DfigParams",
     "ConverterParams", "RectifierParams", "BuckParams", "ElectrolyzerParams", "UllebergParams",
-    "LossParams", "ComponentLossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "SystemParams",
+    "OnOffParams", "LossParams", "ComponentLossParams", "ControlParams", "ProtectionParams",
+    "SupervisorParams", "SystemParams",
     "load_params", "list_param_sets", "resolve_model_file",
 ]
 
@@ -289,6 +290,18 @@ class UllebergParams(_Checked):
 
 
 @dataclass(frozen=True)
+class OnOffParams(_Checked):
+    """On/off limits of the stack: dwell times, restart times, hot-standby power."""
+
+    _section = "electrolyzer.onoff"
+    min_on_s: float = q("s", 0.0, 86400.0, "minimum on time before a planned stop")
+    min_off_s: float = q("s", 0.0, 86400.0, "minimum off time before a restart")
+    restart_hot_s: float = q("s", 0.0, 86400.0, "hot standby -> production")
+    restart_cold_s: float = q("s", 0.0, 86400.0, "cold stack -> production")
+    standby_frac: float = q("-", 0.0, 1.0, "hot-standby power, fraction of P_rated")
+
+
+@dataclass(frozen=True)
 class ElectrolyzerParams(_Checked):
     """Alkaline electrolyzer stack and its operating limits."""
 
@@ -306,6 +319,7 @@ class ElectrolyzerParams(_Checked):
     A_cell: float = q("m^2", 0.0, 100.0, lo_open=True, doc="active area of one cell")
     T: float = q("degC", 0.0, 120.0, "stack temperature")
     ulleberg: UllebergParams = None  # type: ignore[assignment]
+    onoff: OnOffParams = None  # type: ignore[assignment]
 
 
 @dataclass(frozen=True)
@@ -507,6 +521,7 @@ _SUBSECTIONS: dict[tuple[str, str], type] = {
     ("electrolyzer", "ulleberg"): UllebergParams,
     ("turbine.cp", "table"): CpTable,
     ("losses", "components"): ComponentLossParams,
+    ("electrolyzer", "onoff"): OnOffParams,
 }
 _TOP_KEYS = {"extends", "description", *_SECTIONS}
 
