@@ -285,3 +285,15 @@ def test_library_to_csv_writes_csv_whatever_the_suffix(tmp_path):
     res = simulate(None, "case1", t_end=1.0)
     path = res.to_csv(tmp_path / "run.txt")
     assert list(pd.read_csv(path).columns) == PANDAS_COLUMNS
+
+
+def test_incomplete_parquet_carries_the_note_in_its_metadata(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from swse_opt.outputs import PARQUET_COMMENT_KEY
+
+    progress, _ = _interrupt_after(1)
+    res = simulate(None, "case1", progress=progress, chunk=300)
+    path = res.to_file(tmp_path / "part.parquet")
+    meta = pq.read_schema(path).metadata
+    assert meta[PARQUET_COMMENT_KEY].decode() == "incomplete: interrupted at t = 3.0000 s"
+    assert pq.read_table(path).num_rows == 301
