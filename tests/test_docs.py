@@ -106,3 +106,4 @@ def test_example_plant_and_scenario_load():
     assert mine.dfig == base.dfig and mine.drivetrain == base.drivetrain
     sc = swse_opt.load_scenario(REPO / "examples" / "my_scenario.toml")
     assert sc.ramp_limit and sc.wind.t_s[-1] == 120.0
+    assert swse_opt.load_params(sc.params).electrolyzer.P_rated == 1.2e6   # from any folder
