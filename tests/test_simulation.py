@@ -25,8 +25,9 @@ def test_case1_calibration_target_is_held_in_the_closed_loop(runs):
     loop settles on that fitted point."""
     s = runs[1].signals
     i = _at(runs[1], 2.9)
-    assert s["p_dfig_pu"][i] == pytest.approx(0.48, abs=1e-3)
-    assert s["p_ael_pu"][i] == pytest.approx(0.40, abs=1e-3)
+    paper = load_scenario("case1").paper
+    assert s["p_dfig_pu"][i] == pytest.approx(paper["p_dfig_9_pu"], abs=1e-3)
+    assert s["p_ael_pu"][i] == pytest.approx(paper["p_ael_9_pu"], abs=1e-3)
 
 
 def test_case1_tracking_voltage_and_losses(runs):
@@ -77,7 +78,7 @@ def test_case4_modes(runs):
     t_ne, t_en = modes[0].t_s, modes[1].t_s
     # N -> E is the calibration target of J_turbine (paper 3.8 s, test_inertia_calibration);
     # E -> N is a regression band around what the model gives (5.79 s; paper 6.7 s)
-    assert t_ne == pytest.approx(3.8, abs=0.015)
+    assert t_ne == pytest.approx(load_scenario("case4").paper["n_to_e_s"], abs=0.015)
     assert t_en == pytest.approx(5.79, abs=0.05)
     inside = (r.t_s > t_ne + 0.5) & (r.t_s < t_en)
     u = r.signals["u_ac_pu"][inside]
@@ -215,8 +216,9 @@ def test_compare_with_paper_reads_the_scenarios_paper_tables(runs):
     marked = {(int(c), k) for c, k in df[df.calibration_target][["case", "key"]].values}
     assert marked == {(c, k) for c, keys in CALIBRATION_TARGETS.items() for k in keys}
     # the calibration targets are met: fitted by construction
-    assert by[1, "p_dfig_9_pu"] == pytest.approx(0.48, abs=1e-3)
-    assert by[4, "n_to_e_s"] == pytest.approx(3.8, abs=0.015)
+    paper = df.set_index(["case", "key"]).paper
+    for k, key in marked:
+        assert by[k, key] == pytest.approx(paper[k, key], rel=0.005), (k, key)
 
 
 def test_compare_with_paper_short_runs_give_nan_not_end_values():
@@ -234,9 +236,21 @@ def test_inertia_calibration_reproduces_the_parameter_set(params60):
     time grows with the inertia, and the MATLAB example's inertia gives no switch at all."""
     from swse_opt.studies.calibration import calibrate_inertia, case4_n_to_e_s
 
-    j = calibrate_inertia(params60, target_s=3.8, bracket=(200.0, 400.0), xtol=0.05)
+    target = load_scenario("case4").paper["n_to_e_s"]
+    j = calibrate_inertia(params60, bracket=(200.0, 400.0), xtol=0.05)
     assert j == pytest.approx(params60.drivetrain.J_turbine, abs=0.2)
-    assert case4_n_to_e_s(params60, j) == pytest.approx(3.8, abs=1e-3)
+    assert case4_n_to_e_s(params60, j) == pytest.approx(target, abs=1e-3)
     t = [case4_n_to_e_s(params60, jj) for jj in (200.0, 300.0, 400.0)]
     assert t[0] < t[1] < t[2]
     assert np.isnan(case4_n_to_e_s(params60, 1313.0))
+
+
+def test_turbine_calibration_reproduces_the_parameter_set(params):
+    """Calibration target: R and the gear ratio of the default set are what calibrate_turbine
+    finds for the paper's 0.48 pu at 9 m/s (case 1) with the generator at 0.9 pu."""
+    from swse_opt.studies.calibration import calibrate_turbine
+
+    start = params.replace(turbine__R=30.0, turbine__gear_ratio=40.0)
+    R, N = calibrate_turbine(start)
+    assert R == pytest.approx(params.turbine.R, abs=1e-3)
+    assert N == pytest.approx(params.turbine.gear_ratio, abs=1e-3)

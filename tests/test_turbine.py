@@ -28,6 +28,8 @@ def test_cp_max_slootweg():
 
 
 def test_mppt_calibration(params):
+    """Calibration target, not a result: R and the gear ratio were fitted
+    (swse_opt.studies.calibration.calibrate_turbine) to 0.48 pu at 9 m/s, 0.9 pu speed."""
     op = operating_point(params, 9.0)
     assert op.p_mppt_pu == pytest.approx(0.48, abs=1e-3)
     assert op.omega_pu == pytest.approx(0.90, abs=1e-3)

@@ -17,21 +17,36 @@ from scipy.optimize import brentq, fsolve
 
 from ..components.losses import ael_power_from_dfig_pu
 from ..params import SystemParams, load_params
+from ..simulation.scenario import load_scenario
 from ..steady.modes import ael_limits_pu
 from ..steady.operating_point import turbine_equilibrium
 
 __all__ = ["calibrate_turbine", "case4_n_to_e_s", "calibrate_inertia"]
 
 
-def calibrate_turbine(p: SystemParams, v_mps: float = 9.0, p_target_pu: float = 0.48,
+def calibrate_turbine(p: SystemParams, v_mps: float = 9.0, p_target_pu: float | None = None,
                       omega_target_pu: float = 0.9) -> tuple[float, float]:
     """Blade radius (m) and gear ratio (-) giving ``p_target_pu`` at ``omega_target_pu``.
+
+    Parameters
+    ----------
+    p : SystemParams
+        Parameter set whose ``R`` and ``gear_ratio`` are the starting guess.
+    v_mps : float
+        Wind speed of the calibration point (m/s).
+    p_target_pu : float, optional
+        DFIG power there (pu); default the paper's case-1 number, ``p_dfig_9_pu`` of the
+        ``[paper]`` table of ``models/scenarios/case1.toml`` (0.48 pu).
+    omega_target_pu : float
+        Generator speed there (pu of synchronous speed).
 
     Returns
     -------
     (R_m, gear_ratio) : tuple of float
     """
     t = p.turbine
+    if p_target_pu is None:
+        p_target_pu = float(load_scenario("case1").paper["p_dfig_9_pu"])
 
     def residual(z):
         q = p.replace(turbine__R=float(z[0]), turbine__gear_ratio=float(z[1]))
@@ -79,7 +94,7 @@ def case4_n_to_e_s(p: SystemParams, j_turbine: float | None = None) -> float:
     return float(t0 + (t1 - t0) * (-g[i - 1]) / (g[i] - g[i - 1]))
 
 
-def calibrate_inertia(p: SystemParams | str = "paper-1p5mw-ael60", target_s: float = 3.8,
+def calibrate_inertia(p: SystemParams | str = "paper-1p5mw-ael60", target_s: float | None = None,
                       bracket: tuple[float, float] = (150.0, 500.0),
                       xtol: float = 0.05) -> float:
     """Rotor inertia ``J_turbine`` (kg m^2, HSS) whose case-4 N -> E comes at ``target_s``.
@@ -92,8 +107,10 @@ def calibrate_inertia(p: SystemParams | str = "paper-1p5mw-ael60", target_s: flo
     ----------
     p : SystemParams or str
         The case-4 plant (default: the built-in ``paper-1p5mw-ael60``).
-    target_s : float
-        Paper Fig. 12: the electrolyzer reaches 0.6 pu and N -> E at 3.8 s.
+    target_s : float, optional
+        Default the paper's case-4 N -> E time, ``n_to_e_s`` of the ``[paper]`` table of
+        ``models/scenarios/case4.toml`` (3.8 s: the electrolyzer reaches 0.6 pu and the mode
+        switches).
     bracket : (float, float)
         Inertias (kg m^2) between which the time crosses ``target_s``.
     xtol : float
@@ -106,4 +123,6 @@ def calibrate_inertia(p: SystemParams | str = "paper-1p5mw-ael60", target_s: flo
     """
     if isinstance(p, str):
         p = load_params(p)
+    if target_s is None:
+        target_s = float(load_scenario("case4").paper["n_to_e_s"])
     return float(brentq(lambda j: case4_n_to_e_s(p, j) - target_s, *bracket, xtol=xtol))
