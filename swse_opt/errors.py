@@ -55,3 +55,7 @@ class InputError(SwseError, ValueError):
 class OutputError(SwseError, OSError):
     """An output file cannot be written: its folder is missing or not writable, the path is a
     directory, its suffix is not one the writer knows, or the optional writer is not installed."""
+
+
+class PowerCurveError(SwseError, ValueError):
+    """A power curve (CSV or database entry) is missing, malformed or cannot be fitted."""
