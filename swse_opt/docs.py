@@ -38,7 +38,8 @@ calibration function that produced it). Choices (model names) are plain strings,
 plain integers. An unknown or missing key, a wrong unit or type, a value outside its allowed
 range and an inconsistent set (e.g. `U_min < U_rated < U_max`, strictly increasing tracking speeds,
 an electrolyzer rating the DFIG can deliver, a stack voltage the buck can reach) are refused with
-one message naming the file, the section and the key.
+one message naming the file, the section and the key. An optional section may be left out; when
+it is given, the keys marked required in it must all be there.
 
 ## Top-level keys
 
@@ -48,7 +49,7 @@ one message naming the file, the section and the key.
 | `description` | optional | free text |
 """
 
-_KIND_TEXT = {"quantity": "number", "choice": "choice", "count": "integer"}
+_KIND_TEXT = {"quantity": "number", "choice": "choice", "count": "integer", "array": "array"}
 
 
 def _range(md: dict) -> str:
@@ -71,20 +72,26 @@ def _section_table(name: str, cls: type, required: bool) -> list[str]:
     lines = [f"## `[{name}]` ({req} section)", "", doc, "",
              "| key | type | unit | allowed | required | meaning |", "|---|---|---|---|---|---|"]
     subs = {k: c for (s, k), c in _params._SUBSECTIONS.items() if s == name}
-    for f in dataclasses.fields(cls):
+    flds = {f.name: f for f in dataclasses.fields(cls)}
+    for f in flds.values():
+        req_text = "required" if _is_required(f) else "optional"
         if f.name in subs:
-            lines.append(f"| `{f.name}` | table | | see `[{name}.{f.name}]` | required | "
+            lines.append(f"| `{f.name}` | table | | see `[{name}.{f.name}]` | {req_text} | "
                          f"{inspect.cleandoc(subs[f.name].__doc__ or '').splitlines()[0]} |")
             continue
         md = f.metadata
         kind = md.get("kind", "")
+        if kind == "array" and md.get("ndim", 1) != 1:
+            kind_text = f"array ({md['ndim']}-D)"
+        else:
+            kind_text = _KIND_TEXT.get(kind, kind)
         unit = f"`{md['unit']}`" if "unit" in md else ""
         meaning = md.get("doc", "").replace("|", "\\|")
-        lines.append(f"| `{f.name}` | {_KIND_TEXT.get(kind, kind)} | {unit} | {_range(md)} | "
-                     f"{'required' if _is_required(f) else 'optional'} | {meaning} |")
+        lines.append(f"| `{f.name}` | {kind_text} | {unit} | {_range(md)} | {req_text} | "
+                     f"{meaning} |")
     lines.append("")
     for key, sub in subs.items():
-        lines += _section_table(f"{name}.{key}", sub, required)
+        lines += _section_table(f"{name}.{key}", sub, required and _is_required(flds[key]))
     return lines
 
 

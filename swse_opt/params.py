@@ -196,7 +196,7 @@ class TurbineParams(_Checked):
     pitch_rate_max: float = q("deg/s", 0.0, 50.0, lo_open=True,
                               doc="maximum pitch rate of the servo")
     pitch_tau: float = q("s", 0.0, 5.0, "pitch servo time constant", lo_open=True)
-    cp: CpCoefficients = None  # type: ignore[assignment]
+    cp: CpCoefficients = field(metadata={"kind": "section"})   # [turbine.cp], required
 
 
 @dataclass(frozen=True)
@@ -318,7 +318,7 @@ class ElectrolyzerParams(_Checked):
     n_cells: int = count(1, 2000, doc="series cells in the stack")
     A_cell: float = q("m^2", 0.0, 100.0, lo_open=True, doc="active area of one cell")
     T: float = q("degC", 0.0, 120.0, "stack temperature")
-    ulleberg: UllebergParams = None  # type: ignore[assignment]
+    ulleberg: UllebergParams = field(metadata={"kind": "section"})  # required subsection
     onoff: OnOffParams = None  # type: ignore[assignment]
 
 

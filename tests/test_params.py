@@ -130,3 +130,16 @@ def test_every_subpackage_is_installed():
     found = {".".join(p.parent.relative_to(root).parts)
              for p in (root / "swse_opt").rglob("__init__.py")}
     assert found <= listed, f"not in pyproject packages: {sorted(found - listed)}"
+
+
+@pytest.mark.parametrize("section", ["turbine.cp", "electrolyzer.ulleberg"])
+def test_required_subsection_missing_is_refused(tmp_path, section):
+    """A set without [turbine.cp] or [electrolyzer.ulleberg] is refused by the loader (it used
+    to load with None there and fail later with an AttributeError)."""
+    text = (Path(__file__).resolve().parents[1] / "models" / "paper-1p5mw.toml").read_text()
+    i = text.index(f"[{section}]")
+    j = text.index("\n[", i + 1)
+    f = tmp_path / "cut.toml"
+    f.write_text(text[:i] + text[j + 1:])
+    with pytest.raises(ParameterError, match=section.split(".")[1] + ": missing"):
+        load_params(f)
