@@ -76,7 +76,7 @@ def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", hor
     in_the_loop : bool
         Drive the closed-loop simulator (``swse_opt.scheduling.in_the_loop``).
     bound : bool
-        Compute the clairvoyant bound (scheduling-plant runs).
+        Compute the clairvoyant bound (of the scheduling model, also for in-the-loop runs).
     progress : bool
 
     Returns
@@ -100,24 +100,26 @@ def schedule(params="paper-1p5mw", *, case=None, wind=None, method="greedy", hor
         from .in_the_loop import run_in_the_loop
 
         return run_in_the_loop(p, series, sched, t_end=t_end, forecast=forecast,
-                               progress=progress)
+                               progress=progress, bound=bound)
     return sched.run(series, forecast=forecast, t_end=t_end, progress=progress, bound=bound)
 
 
 def summary_lines(result) -> list[str]:
-    """Human-readable summary of a :class:`ScheduleResult` (or anything with ``summary()``)."""
-    if not hasattr(result, "totals"):
-        return [f"{k}: {v}" for k, v in result.summary().items()]
+    """Human-readable summary of a :class:`ScheduleResult` or an ``InTheLoopResult`` (their
+    :class:`~.result.ScheduleTotals`): hydrogen and % of the bound, energies, starts, limit
+    violations, fallbacks with their reasons counted, solve times."""
     t = result.totals
+    why = ", ".join(f"{n} x {r}" for r, n in t.fallback_reasons)
+    name = result.scheduler + (" in the loop" if hasattr(result, "simulation") else "")
     bound = (f"{t.bound_pct:.2f} % of the clairvoyant bound ({t.bound_h2_kg:.4f} kg)"
              if t.bound_h2_kg == t.bound_h2_kg else "bound not computed")
-    return [f"scheduler      {result.scheduler}, {t.n_steps} steps of {result.dt_s:g} s",
+    return [f"scheduler      {name}, {t.n_steps} steps of {result.dt_s:g} s",
             f"hydrogen       {t.h2_kg:.4f} kg, {bound}",
             f"electrolyzer   {t.energy_ael_mwh:.4f} MWh, {t.starts} starts, {t.stops} stops "
             f"({t.trips} trips)",
             f"curtailed      {t.curtailed_mwh:.4f} MWh ({t.curtailed_pu_s:.2f} pu s)",
             f"violations     ramp {t.ramp_violations}, range {t.range_violations}, "
             f"balance {t.balance_violations}, infeasible instants {t.infeasible_instants}, "
-            f"fallbacks {t.fallbacks}",
+            f"fallbacks {t.fallbacks}" + (f" ({why})" if why else ""),
             f"solve time     median {t.solve_time_median_s * 1e3:.3f} ms, "
             f"p95 {t.solve_time_p95_s * 1e3:.3f} ms"]

@@ -19,12 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..components.rotor import aero_pu
 from ..params import SystemParams, load_params
+from ..progress import StepProgress
 from ..simulation import SimulationResult, build_closed_loop, initial_state, simulate
 from ..simulation.run import Stepper, Trajectory
 from ..simulation.scenario import Scenario
 from ..steady.operating_point import operating_point
+from .bound import clairvoyant_bound
 from .forecast import perfect_forecast, persistence_forecast
+from .result import ScheduleTotals, plot_schedule, plot_title, schedule_totals
 from .types import PlantState, Setpoint
 
 __all__ = ["InTheLoopResult", "run_in_the_loop", "compare_in_the_loop"]
@@ -48,17 +52,73 @@ class InTheLoopResult:
     t_setpoint_s: np.ndarray
     setpoints: list
     scheduler: str
+    params: SystemParams | None = None
+    limits: object = None
+    bound: object = None
+    p0_pu: float = 0.0
+    on0: bool = False
+
+    @property
+    def dt_s(self) -> float:
+        """Scheduler step (s)."""
+        t = self.t_setpoint_s
+        return float(t[1] - t[0]) if t.size > 1 else float(self.limits.dt_s)
+
+    @property
+    def totals(self) -> ScheduleTotals:
+        """The :class:`~.result.ScheduleTotals` of ``swse-opt schedule``, for the simulated plant.
+
+        Hydrogen, energy and curtailment (energy the pitch shed: fine-pitch aerodynamic power
+        minus the actual one at the simulated speed) come from the simulation; starts, stops,
+        limit violations, fallbacks (with their reasons) and solve times from the setpoints;
+        balance violations are decisions whose step ended below omega_B while on. The bound is
+        the clairvoyant optimum of the *scheduling* model on the same wind (the simulated plant
+        may differ from it by a few %).
+        """
+        sim, sps = self.simulation, self.setpoints
+        s = sim.signals
+        p = np.array([sp.p_ael_ref_pu for sp in sps], dtype=float)
+        on = np.array([sp.ael_on for sp in sps], dtype=bool)
+        t_end = self.t_setpoint_s + self.dt_s
+        w_end = np.interp(t_end, sim.t_s, s["omega_pu"])
+        shed = (aero_pu(self.params, s["omega_pu"], s["v_wind_mps"], 0.0)
+                - aero_pu(self.params, s["omega_pu"], s["v_wind_mps"], s["beta"]))
+        dt = np.diff(sim.t_s)
+        curtailed = float(np.sum(0.5 * (shed[1:] + shed[:-1]) * dt))
+        summ = sim.summary()
+        return schedule_totals(
+            self.params, self.limits, self.dt_s, p, on, [sp.status for sp in sps],
+            [sp.message for sp in sps], [sp.solve_time_s for sp in sps], summ["h2_kg"],
+            summ["e_ael_mwh"], max(curtailed, 0.0),
+            int(np.sum((w_end < self.params.turbine.omega_B - 1e-6) & on)), 0, self.bound,
+            self.p0_pu, self.on0)
+
+    def plot(self, fig=None):
+        """Wind, simulated powers with the scheduler's setpoint, speed and hydrogen against time
+        (:func:`~.result.plot_schedule`)."""
+        s, t = self.simulation.signals, self.simulation.t_s
+        ref = [sp.p_ael_ref_pu if sp.ael_on else 0.0 for sp in self.setpoints]
+        t_ref = np.r_[self.t_setpoint_s, self.t_setpoint_s[-1:] + self.dt_s]
+        ref = np.r_[ref, ref[-1:]]
+        return plot_schedule(fig, plot_title(f"{self.scheduler} in the loop", self.totals),
+                             self.params, self.limits, (t, s["v_wind_mps"]),
+                             {"p_ael (simulated)": (t, s["p_ael_pu"], False),
+                              "p_dfig (simulated)": (t, s["p_dfig_pu"], False),
+                              "p_ael setpoint": (t_ref, ref, True)},
+                             (t, s["omega_pu"]), (t, s["h2_kg"]))
 
     def summary(self) -> dict:
         """Hydrogen (kg), electrolyzer starts/stops, changes of the scheduler's mode (N =
         tracking the MPPT power, E = curtailing / ramp-held / off), U_ac range (pu), limits
-        reached, trips, fallbacks and the scheduler's solve time (median, p95, ms)."""
+        reached, trips, fallbacks, infeasible instants and the scheduler's solve time (median,
+        p95, ms)."""
         times = np.array([sp.solve_time_s for sp in self.setpoints]) * 1e3
         modes = sum(a.mode != b.mode for a, b in
                     zip(self.setpoints[:-1], self.setpoints[1:], strict=True))
         return _plant_summary(self.scheduler, self.simulation, modes,
-                              fallbacks=sum(sp.status not in ("optimal", "soft")
-                                            for sp in self.setpoints),
+                              fallbacks=sum(sp.status == "fallback" for sp in self.setpoints),
+                              infeasible=sum(sp.status in ("infeasible-soft", "infeasible-safe")
+                                             for sp in self.setpoints),
                               solve_ms=times)
 
     def setpoints_to_pandas(self):
@@ -71,7 +131,7 @@ class InTheLoopResult:
 
 
 def _plant_summary(method: str, sim: SimulationResult, mode_changes: int, fallbacks: int = 0,
-                   solve_ms=()) -> dict:
+                   infeasible: int = 0, solve_ms=()) -> dict:
     """One comparison row: what the simulated plant did plus the scheduler's bookkeeping."""
     s = sim.summary()
     solve_ms = np.asarray(solve_ms, float)
@@ -80,6 +140,7 @@ def _plant_summary(method: str, sim: SimulationResult, mode_changes: int, fallba
             "u_ac_min_pu": s["u_ac_min_pu"], "u_ac_max_pu": s["u_ac_max_pu"],
             "limits": ",".join(sorted({e.detail for e in sim.events_of("limit")})),
             "tripped": s["tripped"], "fallbacks": int(fallbacks),
+            "infeasible_instants": int(infeasible),
             "solve_ms_median": float(np.median(solve_ms)) if solve_ms.size else float("nan"),
             "solve_ms_p95": float(np.percentile(solve_ms, 95)) if solve_ms.size
             else float("nan")}
@@ -95,7 +156,7 @@ def _forecast(kind, v_sched: np.ndarray, j: int, n: int) -> np.ndarray:
 
 def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | None = None,
                     forecast: str = "perfect", progress: bool = False,
-                    stepper: Stepper | None = None) -> InTheLoopResult:
+                    stepper: Stepper | None = None, bound: bool = True) -> InTheLoopResult:
     """Drive the closed-loop simulator with ``scheduler``'s setpoints.
 
     Parameters
@@ -114,6 +175,9 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
         tqdm progress bar over the scheduler steps.
     stepper : Stepper, optional
         Prebuilt stepper for ``params``.
+    bound : bool
+        Compute the clairvoyant bound of the scheduling model on the same wind (for
+        ``totals.bound_pct``).
 
     Returns
     -------
@@ -139,29 +203,34 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     tr = Trajectory.start(st, t, v, x0, inp0, op0.mode)
     scheduler.reset()
     setpoints, t_sp = [], []
-    it = range(n_sched)
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, unit="step", desc=f"{scheduler.name} in the loop", leave=False)
     t0 = time.perf_counter()
     on = op0.p_ael_pu > 0
-    for j in it:
-        k = j * per
-        meas = tr.measured(k)
-        state = PlantState(t_s=float(t[k]), omega_pu=meas["omega_pu"],
-                           p_ael_pu=meas["p_ael_pu"], ael_on=bool(on),
-                           v_wind_mps=float(v[k]))
-        sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j,
-                                                       scheduler.n_horizon))
-        setpoints.append(sp)
-        t_sp.append(float(t[k]))
-        on = sp.ael_on
-        ext = (1.0, sp.p_ael_ref_pu, 1.0 if sp.ael_on else 0.0, sp.beta_ref_deg)
-        if not tr.advance(per, (0.0, 0.0), ext):
-            break
+    meas0 = tr.measured(0)
+    p0, on0 = (float(meas0["p_ael_pu"]), True) if on else (0.0, False)
+    with StepProgress(n_sched, f"{scheduler.name} in the loop", progress) as bar:
+        for j in range(n_sched):
+            k = j * per
+            meas = tr.measured(k)
+            state = PlantState(t_s=float(t[k]), omega_pu=meas["omega_pu"],
+                               p_ael_pu=meas["p_ael_pu"], ael_on=bool(on),
+                               v_wind_mps=float(v[k]))
+            sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j,
+                                                           scheduler.n_horizon))
+            setpoints.append(sp)
+            t_sp.append(float(t[k]))
+            on = sp.ael_on
+            ext = (1.0, sp.p_ael_ref_pu, 1.0 if sp.ael_on else 0.0, sp.beta_ref_deg)
+            if not tr.advance(per, (0.0, 0.0), ext):
+                break
+            bar.advance()
     res = tr.result(f"{scheduler.name}-in-the-loop", time.perf_counter() - t0)
-    return InTheLoopResult(res, np.array(t_sp), setpoints, scheduler.name)
+    b = None
+    if bound and setpoints:
+        b = clairvoyant_bound(p, v_sched[:len(setpoints)], scheduler.dt_s,
+                              omega0_pu=float(meas0["omega_pu"]), p0_pu=p0, on0=on0,
+                              limits=scheduler.limits)
+    return InTheLoopResult(res, np.array(t_sp), setpoints, scheduler.name, p, scheduler.limits,
+                           b, p0, on0)
 
 
 def compare_in_the_loop(params: SystemParams | str, wind, schedulers, t_end=None,
@@ -184,5 +253,6 @@ def compare_in_the_loop(params: SystemParams | str, wind, schedulers, t_end=None
     base = simulate(p, sc, stepper=st)
     rows = [_plant_summary("paper N/E logic", base, len(base.events_of("mode")))]
     for sched in schedulers:
-        rows.append(run_in_the_loop(p, wind, sched, t_end, forecast, stepper=st).summary())
+        rows.append(run_in_the_loop(p, wind, sched, t_end, forecast, stepper=st,
+                                    bound=False).summary())
     return pd.DataFrame(rows)

@@ -1,8 +1,9 @@
 """Results of a schedule run on the scheduling plant: trajectory, totals and violation counts.
 
-:class:`ScheduleResult` holds the per-step columns of a run (:meth:`.base.Scheduler.run`) and
-computes its :class:`ScheduleTotals` once; :func:`count_violations` counts starts, stops and
-limit violations of an electrolyzer trajectory.
+:class:`ScheduleResult` holds the per-step columns of a run (:meth:`.scheduler.Scheduler.run`)
+and computes its :class:`ScheduleTotals` once (:func:`schedule_totals`, shared with the
+in-the-loop result); :func:`count_violations` counts starts, stops and limit violations of an
+electrolyzer trajectory; :func:`plot_schedule` draws either.
 """
 
 from __future__ import annotations
@@ -12,8 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import SystemParams
+from .types import fallback_reason
 
-__all__ = ["ScheduleTotals", "ScheduleResult", "count_violations"]
+__all__ = ["ScheduleTotals", "ScheduleResult", "count_violations", "schedule_totals",
+           "fallback_reasons", "plot_schedule", "plot_title"]
 
 
 def count_violations(limits, p_ael_pu, ael_on, p0_pu: float = 0.0, on0: bool = False,
@@ -77,6 +80,9 @@ class ScheduleTotals:
     solve_time_median_s, solve_time_p95_s : float
         Solve-time statistics (s).
     n_steps : int
+    fallback_reasons : tuple of (str, int)
+        Why the fallbacks happened (:func:`~.types.fallback_reason`) and how often, most
+        frequent first.
     """
 
     h2_kg: float
@@ -97,6 +103,94 @@ class ScheduleTotals:
     solve_time_median_s: float
     solve_time_p95_s: float
     n_steps: int
+    fallback_reasons: tuple = ()
+
+
+def fallback_reasons(status, message) -> tuple[tuple[str, int], ...]:
+    """``(reason, count)`` of the steps with status ``"fallback"``, most frequent first."""
+    counts: dict[str, int] = {}
+    for st, msg in zip(np.asarray(status).astype(str), message, strict=True):
+        if st == "fallback":
+            r = fallback_reason(str(msg))
+            counts[r] = counts.get(r, 0) + 1
+    return tuple(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+def schedule_totals(params: SystemParams, limits, dt_s: float, p_ael_pu, ael_on, status,
+                    message, solve_time_s, h2_kg: float, energy_ael_mwh: float,
+                    curtailed_pu_s: float, balance_violations: int, pitch_rate_violations: int,
+                    bound=None, p0_pu: float = 0.0, on0: bool = False) -> ScheduleTotals:
+    """:class:`ScheduleTotals` of a run from its per-step setpoints and the plant's totals.
+
+    Parameters
+    ----------
+    p_ael_pu, ael_on, status, message, solve_time_s : array_like
+        Per scheduler step: power (pu), on, status, message, solve time (s).
+    h2_kg, energy_ael_mwh, curtailed_pu_s : float
+        What the plant made, received and shed.
+    balance_violations, pitch_rate_violations : int
+    bound : BoundResult, optional
+    p0_pu, on0 : float, bool
+        State before the first step.
+    """
+    v = count_violations(limits, p_ael_pu, ael_on, p0_pu, on0)
+    st = np.asarray(status).astype(str)
+    ts = np.asarray(solve_time_s, dtype=float)
+    b = float(bound.h2_kg) if bound is not None else float("nan")
+    return ScheduleTotals(
+        h2_kg=float(h2_kg), energy_ael_mwh=float(energy_ael_mwh),
+        curtailed_pu_s=float(curtailed_pu_s),
+        curtailed_mwh=float(curtailed_pu_s) * params.P_base / 3.6e9, starts=v["starts"],
+        stops=v["stops"], trips=v["trips"], ramp_violations=v["ramp_violations"],
+        range_violations=v["range_violations"], balance_violations=int(balance_violations),
+        pitch_rate_violations=int(pitch_rate_violations),
+        fallbacks=int(np.sum(st == "fallback")),
+        infeasible_instants=int(np.sum((st == "infeasible-safe") | (st == "infeasible-soft"))),
+        bound_h2_kg=b, bound_pct=100.0 * h2_kg / b if b > 0 else float("nan"),
+        solve_time_median_s=float(np.median(ts)) if ts.size else float("nan"),
+        solve_time_p95_s=float(np.percentile(ts, 95)) if ts.size else float("nan"),
+        n_steps=int(st.size), fallback_reasons=fallback_reasons(st, list(message)))
+
+
+def plot_schedule(fig, title: str, params: SystemParams, limits, wind: tuple, powers: dict,
+                  speed: tuple, h2: tuple):
+    """Four panels against time: wind, powers, rotor speed (with its limits), hydrogen.
+
+    ``wind``, ``speed``, ``h2``: ``(t_s, values)``; ``powers``: ``label -> (t_s, pu, step)``
+    (``step=True`` draws a zero-order hold). Uses :class:`matplotlib.figure.Figure` directly
+    (no pyplot state), so it works with any backend, Agg included.
+    """
+    from matplotlib.figure import Figure
+
+    fig = fig if fig is not None else Figure(figsize=(8.0, 8.0), layout="constrained")
+    ax = fig.subplots(4, 1, sharex=True)
+    ax[0].plot(*wind, lw=0.8)
+    ax[0].set_ylabel("wind (m/s)")
+    ax[0].set_title(title, fontsize="medium")
+    for label, (t, y, step) in powers.items():
+        if step:
+            ax[1].step(t, y, where="post", label=label, lw=0.9)
+        else:
+            ax[1].plot(t, y, label=label, lw=0.8)
+    ax[1].axhline(limits.p_min_pu, color="0.6", ls=":", lw=0.7)
+    ax[1].set_ylabel("power (pu)")
+    ax[1].legend(loc="upper right", fontsize="small")
+    ax[2].plot(*speed, lw=0.9)
+    for w in (params.turbine.omega_B, params.turbine.omega_C):
+        ax[2].axhline(w, color="0.6", ls=":", lw=0.7)
+    ax[2].set_ylabel("speed (pu)")
+    ax[3].plot(*h2, lw=0.9)
+    ax[3].set_ylabel("H2 (kg)")
+    ax[3].set_xlabel("time (s)")
+    return fig
+
+
+def plot_title(scheduler: str, totals: ScheduleTotals) -> str:
+    """``"<scheduler>: <h2> kg H2 (<pct> % of the clairvoyant bound)"``."""
+    title = f"{scheduler}: {totals.h2_kg:.3f} kg H2"
+    if np.isfinite(totals.bound_pct):
+        title += f" ({totals.bound_pct:.2f} % of the clairvoyant bound)"
+    return title
 
 
 class ScheduleResult:
@@ -143,27 +237,14 @@ class ScheduleResult:
 
     def _compute_totals(self) -> ScheduleTotals:
         c, dt, P = self.columns, self.dt_s, self.params.P_base
-        v = count_violations(self.limits, c["p_ael_pu"], c["ael_on"], self.p0_pu, self.on0)
-        h2 = float(c["h2_kg"][-1]) if len(self) else 0.0
-        st = np.asarray(c["status"]).astype(str)
-        ts = np.asarray(c["solve_time_s"], dtype=float)
-        b = float(self.bound.h2_kg) if self.bound is not None else float("nan")
-        curt = float(np.sum(c["curtailed_pu_s"]))
-        return ScheduleTotals(
-            h2_kg=h2, energy_ael_mwh=float(np.sum(c["p_ael_pu"]) * dt * P / 3.6e9),
-            curtailed_pu_s=curt, curtailed_mwh=curt * P / 3.6e9, starts=v["starts"],
-            stops=v["stops"], trips=v["trips"], ramp_violations=v["ramp_violations"],
-            range_violations=v["range_violations"],
-            balance_violations=int(np.sum((c["omega_end_pu"] < self.params.turbine.omega_B - 1e-6)
-                                       & np.asarray(c["ael_on"], dtype=bool))),
-            pitch_rate_violations=int(np.sum(~np.asarray(c["pitch_rate_ok"], dtype=bool))),
-            fallbacks=int(np.sum(st == "fallback")),
-            infeasible_instants=int(np.sum((st == "infeasible-safe")
-                                           | (st == "infeasible-soft"))),
-            bound_h2_kg=b, bound_pct=100.0 * h2 / b if b > 0 else float("nan"),
-            solve_time_median_s=float(np.median(ts)) if ts.size else float("nan"),
-            solve_time_p95_s=float(np.percentile(ts, 95)) if ts.size else float("nan"),
-            n_steps=len(self))
+        return schedule_totals(
+            self.params, self.limits, dt, c["p_ael_pu"], c["ael_on"], c["status"], c["message"],
+            c["solve_time_s"], float(c["h2_kg"][-1]) if len(self) else 0.0,
+            float(np.sum(c["p_ael_pu"]) * dt * P / 3.6e9), float(np.sum(c["curtailed_pu_s"])),
+            int(np.sum((c["omega_end_pu"] < self.params.turbine.omega_B - 1e-6)
+                       & np.asarray(c["ael_on"], dtype=bool))),
+            int(np.sum(~np.asarray(c["pitch_rate_ok"], dtype=bool))), self.bound, self.p0_pu,
+            self.on0)
 
     def to_pandas(self):
         """DataFrame with the columns ``COLUMNS`` first, then the others."""
@@ -181,37 +262,13 @@ class ScheduleResult:
         return path
 
     def plot(self, fig=None):
-        """Wind, powers, speed and cumulative hydrogen against time (matplotlib Figure).
-
-        Uses :class:`matplotlib.figure.Figure` directly (no pyplot state), so it works with
-        any backend, Agg included.
-        """
-        from matplotlib.figure import Figure
-
-        fig = fig if fig is not None else Figure(figsize=(8.0, 8.0), layout="constrained")
-        ax = fig.subplots(4, 1, sharex=True)
+        """Wind, powers, speed and cumulative hydrogen against time (:func:`plot_schedule`)."""
         c = self.columns
         t = c["t_s"]
-        ax[0].plot(t, c["v_wind_mps"], lw=0.8)
-        ax[0].set_ylabel("wind (m/s)")
-        ax[1].step(t, c["p_ael_pu"], where="post", label="p_ael", lw=0.9)
-        ax[1].step(t, c["p_dfig_pu"], where="post", label="p_dfig", lw=0.7)
-        ax[1].axhline(self.limits.p_min_pu, color="0.6", ls=":", lw=0.7)
-        ax[1].set_ylabel("power (pu)")
-        ax[1].legend(loc="upper right", fontsize="small")
-        ax[2].plot(t, c["omega_pu"], lw=0.9)
-        for w in (self.params.turbine.omega_B, self.params.turbine.omega_C):
-            ax[2].axhline(w, color="0.6", ls=":", lw=0.7)
-        ax[2].set_ylabel("speed (pu)")
-        ax[3].plot(t + self.dt_s, c["h2_kg"], lw=0.9)
-        tot = self.totals
-        title = f"{self.scheduler}: {tot.h2_kg:.3f} kg H2"
-        if np.isfinite(tot.bound_pct):
-            title += f" ({tot.bound_pct:.2f} % of the clairvoyant bound)"
-        ax[0].set_title(title, fontsize="medium")
-        ax[3].set_ylabel("H2 (kg)")
-        ax[3].set_xlabel("time (s)")
-        return fig
+        return plot_schedule(fig, plot_title(self.scheduler, self.totals), self.params,
+                             self.limits, (t, c["v_wind_mps"]),
+                             {"p_ael": (t, c["p_ael_pu"], True), "p_dfig": (t, c["p_dfig_pu"], True)},
+                             (t, c["omega_pu"]), (t + self.dt_s, c["h2_kg"]))
 
     def __repr__(self) -> str:
         t = self.totals

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ..errors import SchedulerError
+from ..progress import StepProgress
 from ..steady.operating_point import turbine_equilibrium
 from .bound import clairvoyant_bound
 from .forecast import forecaster, perfect_forecast
@@ -60,8 +61,6 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     -------
     ScheduleResult
     """
-    from tqdm.auto import tqdm
-
     p, dt, n_h = sched.params, sched.dt_s, sched.n_horizon
     t0, n, v = wind_samples(wind, dt, t_end, n_h + 1)
     fc_of = forecaster(forecast, v, n, n_h)
@@ -80,21 +79,12 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     cols = {k: [] for k in ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu",
                             "omega_end_pu", "beta_deg", "ael_on", "curtailed_pu_s",
                             "pitch_rate_ok", "status", "message", "solve_time_s", "mode")}
-    for k in tqdm(range(n), disable=not progress, desc=sched.name, leave=False):
-        t = t0 + k * dt
-        state = PlantState(t, plant.omega_pu, p_prev, on_prev, float(v[k]))
-        sp = sched.step(state, fc_of(k))
-        w_start = plant.omega_pu
-        smp = plant.step(sp.p_ael_ref_pu, sp.ael_on, float(v[k]), sp.beta_ref_deg)
-        for key, val in (("t_s", t), ("v_wind_mps", v[k]), ("p_ael_pu", sp.p_ael_ref_pu),
-                         ("p_dfig_pu", smp.p_dfig_pu), ("omega_pu", w_start),
-                         ("omega_end_pu", smp.omega_pu), ("beta_deg", smp.beta_deg),
-                         ("ael_on", sp.ael_on), ("curtailed_pu_s", smp.curtailed_pu_s),
-                         ("pitch_rate_ok", smp.pitch_rate_ok), ("status", sp.status),
-                         ("message", sp.message), ("solve_time_s", sp.solve_time_s),
-                         ("mode", sp.mode)):
-            cols[key].append(val)
-        p_prev, on_prev = sp.p_ael_ref_pu, sp.ael_on
+    with StepProgress(n, sched.name, progress) as bar:
+        for k in range(n):
+            _advance(sched, plant, fc_of, cols, t0 + k * dt, float(v[k]), k, p_prev, on_prev)
+            p_prev, on_prev = cols["p_ael_pu"][-1], cols["ael_on"][-1]
+            bar.advance()
+
     pa = np.asarray(cols["p_ael_pu"], dtype=float)
     on = np.asarray(cols["ael_on"], dtype=bool)
     rate = np.where(on, h2_rate_kg_s_of_pu(p, np.where(on, pa, 0.0)), 0.0)
@@ -104,3 +94,19 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
         res_bound = clairvoyant_bound(p, v[:n], dt, omega0_pu=omega0, p0_pu=p0, on0=on0,
                                       limits=sched.limits)
     return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound)
+
+
+def _advance(sched, plant, fc_of, cols, t, v, k, p_prev, on_prev) -> None:
+    """One scheduler decision applied to the plant, appended to ``cols``."""
+    state = PlantState(t, plant.omega_pu, p_prev, on_prev, v)
+    sp = sched.step(state, fc_of(k))
+    w_start = plant.omega_pu
+    smp = plant.step(sp.p_ael_ref_pu, sp.ael_on, v, sp.beta_ref_deg)
+    for key, val in (("t_s", t), ("v_wind_mps", v), ("p_ael_pu", sp.p_ael_ref_pu),
+                     ("p_dfig_pu", smp.p_dfig_pu), ("omega_pu", w_start),
+                     ("omega_end_pu", smp.omega_pu), ("beta_deg", smp.beta_deg),
+                     ("ael_on", sp.ael_on), ("curtailed_pu_s", smp.curtailed_pu_s),
+                     ("pitch_rate_ok", smp.pitch_rate_ok), ("status", sp.status),
+                     ("message", sp.message), ("solve_time_s", sp.solve_time_s),
+                     ("mode", sp.mode)):
+        cols[key].append(val)

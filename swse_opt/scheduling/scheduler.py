@@ -28,7 +28,7 @@ from .greedy_rule import greedy_reference
 from .problem import available_at_speed_pu, limits_from_params
 from .projection import project_setpoint
 from .rollout import rollout
-from .types import ACCEPTED_STATUS, PlantState, Setpoint
+from .types import ACCEPTED_STATUS, PlantState, Setpoint, fallback_message
 
 __all__ = ["Scheduler"]
 
@@ -143,13 +143,13 @@ class Scheduler:
         try:
             raw = self._solve(state, fc)
         except Exception as exc:  # noqa: BLE001 - any solver failure must not stop the loop
-            why = f"{self.name} failed: {type(exc).__name__}: {exc}"
+            why = fallback_message(self.name, exception=exc)
         elapsed = time.perf_counter() - t0
         mst = self.options["max_solve_time_s"]
         if raw is not None and raw.status not in ACCEPTED_STATUS:
-            why = f"{self.name} returned status {raw.status!r}: {raw.message}"
+            why = fallback_message(self.name, status=raw.status, detail=raw.message)
         elif raw is not None and mst is not None and elapsed > mst:
-            why = f"{self.name} overran: {elapsed * 1e3:.3g} ms > {mst * 1e3:.3g} ms"
+            why = fallback_message(self.name, overrun_ms=(elapsed * 1e3, mst * 1e3))
         status, message = (raw.status, raw.message) if raw is not None else ("", "")
         if why:
             p_ref, on_ref = self.fallback(self.params, state, self.dt_s, self.limits)

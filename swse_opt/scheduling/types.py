@@ -5,11 +5,13 @@ Powers in pu of the system base ``P_base`` (the DFIG rating), speeds in pu, time
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ACCEPTED_STATUS", "Setpoint", "PlantState", "Projection", "slack_status"]
+__all__ = ["ACCEPTED_STATUS", "Setpoint", "PlantState", "Projection", "slack_status",
+           "fallback_message", "fallback_reason"]
 
 ACCEPTED_STATUS = ("optimal", "soft", "infeasible-soft")
 """Statuses of ``_solve`` whose setpoint is used; anything else triggers the fallback.
@@ -108,3 +110,41 @@ def slack_status(s, tol: float = 1e-6) -> tuple[str, str]:
         k = int(np.argmax(s > tol))
         return "soft", f"soft constraint active from step {k} (max {float(s.max()):.3g})"
     return "optimal", ""
+
+
+def fallback_message(name: str, *, exception: BaseException | None = None,
+                     status: str | None = None, detail: str = "",
+                     overrun_ms: tuple[float, float] | None = None) -> str:
+    """Why ``Scheduler.step`` fell back: a solver exception, an unusable status or an overrun.
+
+    The three forms are the ones :func:`fallback_reason` classifies.
+    """
+    if exception is not None:
+        return f"{name} failed: {type(exception).__name__}: {exception}"
+    if status is not None:
+        return f"{name} returned status {status!r}: {detail}"
+    if overrun_ms is not None:
+        return f"{name} overran: {overrun_ms[0]:.3g} ms > {overrun_ms[1]:.3g} ms"
+    raise ValueError("fallback_message needs an exception, a status or an overrun")
+
+
+_FALLBACK = re.compile(r"^\S+ (?:failed: (?P<exc>\w+)|returned status (?P<st>'[^']*'): "
+                       r"(?P<msg>[^;]*)|(?P<over>overran))")
+_NUMBER = re.compile(r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?")
+
+
+def fallback_reason(message: str) -> str:
+    """Short, countable reason of a :func:`fallback_message` (numbers replaced by ``#``).
+
+    ``"solver exception RuntimeError"``, ``"status 'solver-error': OSQP: primal infeasible"``,
+    ``"solve time over max_solve_time_s"``, or ``"other"``.
+    """
+    m = _FALLBACK.match(message or "")
+    if m is None:
+        return "other"
+    if m["exc"]:
+        return f"solver exception {m['exc']}"
+    if m["st"]:
+        detail = _NUMBER.sub("#", m["msg"].strip())
+        return f"status {m['st']}: {detail}" if detail else f"status {m['st']}"
+    return "solve time over max_solve_time_s"
