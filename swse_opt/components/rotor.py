@@ -4,12 +4,12 @@ In per unit of the speed base ``omega_b = base.omega_m`` (rad/s per pu) and of t
 ``T_b = P_base / omega_b`` (N m), with ``M = J omega_b^2 / P_base`` (s), ``J = J_turbine + J_gen``
 (kg m^2, HSS) and ``f = F omega_b^2 / P_base`` (pu, F the viscous friction in N m s/rad)::
 
-    M domega/dt = tau_drive - tau_brake - f omega                      (rotor_accel)
+    M domega/dt = tau_drive - tau_brake - f omega                      (rotor_net, rotor_accel)
 
 Multiplied by ``omega`` it is the power form ``M omega domega/dt = p_drive - p_brake - f omega^2``
-(pu of P_base; :func:`rotor_accel_from_power` divides by the speed floored at
-:data:`OMEGA_FLOOR_PU`). :func:`rotor_accel` is plain arithmetic: it builds a CasADi expression
-from symbols and evaluates numpy arrays or floats alike. Everything else is built on it: the
+(pu of P_base; ``rotor_net(..., power=True)``, and :func:`rotor_accel_from_power` divides it by
+the speed floored at :data:`OMEGA_FLOOR_PU`). :func:`rotor_net` is plain arithmetic: it builds a
+CasADi expression from symbols and evaluates numpy arrays or floats alike. Everything else is built on it: the
 one-mass drive train of :mod:`.drivetrain` (torques in N m), :func:`rotor_dynamics` (a CasADi
 Function of the speed, wind, pitch and DFIG power), its vectorised numpy twin
 :func:`rotor_accel_np`, the scheduling plant's RK4 (:mod:`swse_opt.scheduling.plant`) and the
@@ -31,12 +31,34 @@ from ..params import SystemParams
 from . import turbine as wt
 
 __all__ = ["OMEGA_FLOOR_PU", "RotorConstants", "rotor_constants", "inertia_pu_s",
-           "friction_pu", "rotor_accel", "rotor_accel_from_power", "rotor_dynamics",
+           "friction_pu", "rotor_net", "rotor_accel", "rotor_accel_from_power", "rotor_dynamics",
            "rotor_accel_np", "aero_pu", "net_aero_pu", "curtail_pitch", "kinetic_energy_J",
            "kinetic_energy_pu_s", "omega_from_ke_pu_s"]
 
 OMEGA_FLOOR_PU = 0.05
 """Numerical floor of the speed (pu) in the power form: guards the division by omega."""
+
+
+def rotor_net(omega, drive, brake, f_pu, power: bool = False):
+    """The rotor balance: net accelerating torque, or with ``power=True`` power (pu).
+
+    ``tau_drive - tau_brake - f omega`` (torques, pu of ``P_base / omega_b``), or, the same
+    multiplied by ``omega``, ``p_drive - p_brake - f omega^2`` (powers, pu of ``P_base``; this
+    is ``M omega domega/dt = dK/dt``). Plain arithmetic: CasADi expressions, arrays or floats.
+
+    Parameters
+    ----------
+    omega : float, array or CasADi expression
+        Speed (pu).
+    drive, brake : float, array or CasADi expression
+        Driving (aerodynamic) and braking (electromagnetic, generator convention) torque or
+        power (pu).
+    f_pu : float
+        Friction ``F omega_b^2 / P_base`` (pu at 1 pu speed).
+    power : bool
+        ``drive`` and ``brake`` are powers.
+    """
+    return drive - brake - (f_pu * omega ** 2 if power else f_pu * omega)
 
 
 def rotor_accel(omega, tau_drive, tau_brake, M_s, f_pu):
@@ -47,14 +69,13 @@ def rotor_accel(omega, tau_drive, tau_brake, M_s, f_pu):
     omega : float, array or CasADi expression
         Speed (pu).
     tau_drive, tau_brake : float, array or CasADi expression
-        Driving (aerodynamic) and braking (electromagnetic, generator convention) torques, pu of
-        ``P_base / omega_b``.
+        Torques, pu of ``P_base / omega_b`` (see :func:`rotor_net`).
     M_s : float
         ``J omega_b^2 / P_base`` (s).
     f_pu : float
-        Friction ``F omega_b^2 / P_base`` (pu at 1 pu speed).
+        Friction (pu).
     """
-    return (tau_drive - tau_brake - f_pu * omega) / M_s
+    return rotor_net(omega, tau_drive, tau_brake, f_pu) / M_s
 
 
 def _floor(omega):
@@ -66,9 +87,9 @@ def _floor(omega):
 
 
 def rotor_accel_from_power(omega, p_drive, p_brake, M_s, f_pu):
-    """:func:`rotor_accel` with powers (pu of P_base): torques ``p / max(omega, 0.05)``."""
-    w = _floor(omega)
-    return rotor_accel(omega, p_drive / w, p_brake / w, M_s, f_pu)
+    """:func:`rotor_accel` with powers (pu of P_base): the power balance of :func:`rotor_net`
+    over ``M max(omega, 0.05)``."""
+    return rotor_net(omega, p_drive, p_brake, f_pu, power=True) / (M_s * _floor(omega))
 
 
 def inertia_pu_s(J_kgm2: float, omega_b: float, P_base: float) -> float:
@@ -171,7 +192,7 @@ def net_aero_pu(params: SystemParams, omega_pu, v_mps, beta_deg=0.0):
     """
     c = rotor_constants(params)
     w = np.asarray(omega_pu, dtype=float)
-    out = aero_pu(params, w, v_mps, beta_deg) - c.f_pu * w ** 2
+    out = rotor_net(w, aero_pu(params, w, v_mps, beta_deg), 0.0, c.f_pu, power=True)
     return float(out) if np.ndim(out) == 0 else out
 
 

@@ -56,8 +56,8 @@ from ..components.rotor import (
     curtail_pitch,
     kinetic_energy_pu_s,
     net_aero_pu,
-    rotor_accel_from_power,
     rotor_constants,
+    rotor_net,
 )
 from ..errors import SchedulerError
 from ..params import SystemParams
@@ -159,7 +159,7 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
     def dK(K):   # dK/dt = M omega domega/dt of the rotor equation; speed floored at 0.05 pu
         w = ca.sqrt(ca.fmax(2.0 * K / c.M_s, OMEGA_FLOOR_PU ** 2))
         p_aero = wt.aero_power(w, v, beta, params) / params.P_base
-        return c.M_s * w * rotor_accel_from_power(w, p_aero, load, c.M_s, c.f_pu)
+        return rotor_net(w, p_aero, load, c.f_pu, power=True)
 
     K, h = x[0], dt / n_sub
     for _ in range(n_sub):
