@@ -25,6 +25,8 @@ def wind_samples(wind, dt: float, t_end, n_extra: int):
     ``wind``: a WindSeries or a 1-D array sampled at ``dt`` from t = 0 (m/s); ``T`` steps up to
     ``t_end`` (s, default the end of the series).
     """
+    if t_end is not None and not float(t_end) > 0:   # also refuses NaN
+        raise SchedulerError(f"t_end must be a positive number of seconds, got {t_end!r}")
     if hasattr(wind, "t_s") and hasattr(wind, "at"):
         t0 = float(wind.t_s[0])
         span = (float(wind.t_s[-1]) if t_end is None else float(t_end)) - t0
