@@ -174,6 +174,10 @@ class CpTable(_Checked):
             raise ParameterError(
                 f"[turbine.cp.table] cp: shape ({len(self.cp)}, {len(self.cp[0])}) does not "
                 f"match (len(lam), len(beta)) = ({len(self.lam)}, {len(self.beta)})")
+        object.__setattr__(self, "_hash", hash((self.lam, self.beta, self.cp)))
+
+    def __hash__(self):   # computed once: Cp caches key on the coefficient set
+        return self._hash
 
 
 @dataclass(frozen=True)

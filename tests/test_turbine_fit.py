@@ -123,6 +123,18 @@ def test_missing_windpowerlib_is_one_line(monkeypatch, tmp_path, capsys):
 
 # ------------------------------------------------------------------ tabulated Cp everywhere
 
+def test_numeric_table_is_the_casadi_spline(tparams):
+    """Numeric evaluation (scipy) and symbolic (CasADi interpolant) give one function."""
+    import casadi as ca
+
+    rng = np.random.default_rng(1)
+    lam, beta = rng.uniform(0.5, 22.0, 300), rng.uniform(-1.0, 32.0, 300)
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function("f", [x, y], [wt.cp(x, y, tparams.turbine.cp)])
+    sym = np.array([float(f(a, b)) for a, b in zip(lam, beta, strict=True)])
+    assert wt.cp(lam, beta, tparams.turbine.cp) == pytest.approx(sym, abs=1e-10)
+
+
 def test_table_steady_solver_matches_formula(params, tparams):
     assert wt.cp_optimum(tparams.turbine.cp) == pytest.approx(wt.cp_optimum(params.turbine.cp),
                                                               rel=1e-3)

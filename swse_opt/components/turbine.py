@@ -58,12 +58,24 @@ def cp(lam, beta_deg, c: CpCoefficients):
     else the generic Heier formula (:func:`cp_formula`). numpy or CasADi inputs."""
     if c.table is None:
         return cp_formula(lam, beta_deg, c)
-    f = _table_function(c.table)
     if _is_sym(lam, beta_deg):
-        return f(lam, beta_deg)
-    lam_a, beta_a = np.broadcast_arrays(np.asarray(lam, float), np.asarray(beta_deg, float))
-    out = np.asarray(f(lam_a.reshape(1, -1), beta_a.reshape(1, -1)), dtype=float)
-    return out.reshape(lam_a.shape) if lam_a.ndim else float(out.ravel()[0])
+        return _table_function(c.table)(lam, beta_deg)
+    # numeric: scipy's interpolating bicubic spline (FITPACK, not-a-knot) is the same spline as
+    # CasADi's "bspline" interpolant (equal to 1e-13, tested), and much cheaper to call
+    spl, lo, hi = _table_spline(c.table)
+    lam_a = np.clip(np.asarray(lam, float), lo[0], hi[0])
+    beta_a = np.clip(np.asarray(beta_deg, float), lo[1], hi[1])
+    out = spl.ev(lam_a, beta_a)
+    return out if np.ndim(out) else float(out)
+
+
+@lru_cache(maxsize=32)
+def _table_spline(table):
+    from scipy.interpolate import RectBivariateSpline
+
+    lam, beta = np.asarray(table.lam, float), np.asarray(table.beta, float)
+    spl = RectBivariateSpline(lam, beta, np.asarray(table.cp, float), kx=3, ky=3, s=0)
+    return spl, (lam[0], beta[0]), (lam[-1], beta[-1])
 
 
 @lru_cache(maxsize=32)
