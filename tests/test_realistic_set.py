@@ -70,11 +70,13 @@ def test_cp_table_is_the_stretched_surface(real):
     assert 0.48 / 6.7115 ** 3 == pytest.approx(K / (0.5 * 1.225 * math.pi * 35.0 ** 5), rel=1e-3)
 
 
-def test_shipped_loss_coefficients_are_the_component_reduction(real):
-    c = chain_loss_coefficients(real)
-    lo = real.losses
+@pytest.mark.parametrize("name", ["realistic-1p5mw", "realistic-1p5mw-ael60"])
+def test_shipped_loss_coefficients_are_the_component_reduction(name):
+    q = load_params(name)
+    c = chain_loss_coefficients(q)
+    lo = q.losses
     assert (lo.c0, lo.c1, lo.c2) == pytest.approx(c, rel=1e-5, abs=1e-9)
-    assert reduction_error_pu(real) < 1e-3
+    assert reduction_error_pu(q) < 1e-3
 
 
 def test_component_losses_no_load_and_at_synchronous_speed(real):
