@@ -14,7 +14,7 @@ import numpy as np
 
 from ..simulation import SimulationResult, load_scenario, simulate
 
-__all__ = ["METRICS", "CALIBRATION_TARGETS", "case_metrics", "compare_with_paper"]
+__all__ = ["METRICS", "CALIBRATION_TARGETS", "REALISTIC", "case_metrics", "compare_with_paper"]
 
 
 def _at(res: SimulationResult, key: str, t: float) -> float:
@@ -113,8 +113,13 @@ def case_metrics(k: int, res: SimulationResult) -> dict[str, float]:
     return {key: fn(res) for key, (_, fn) in METRICS[k].items()}
 
 
+REALISTIC = {"paper-1p5mw": "realistic-1p5mw", "paper-1p5mw-ael60": "realistic-1p5mw-ael60"}
+"""The realistic sets that stand in for the paper sets (``compare_with_paper(sets=REALISTIC)``)."""
+
+
 def compare_with_paper(t_end: float | None = None,
-                       results: Mapping[int, SimulationResult] | None = None):
+                       results: Mapping[int, SimulationResult] | None = None,
+                       sets: Mapping[str, str] | None = None):
     """Run the five cases and set each measured quantity next to the paper's.
 
     Parameters
@@ -123,6 +128,9 @@ def compare_with_paper(t_end: float | None = None,
         Shorten every run to at most this many seconds.
     results : mapping int -> SimulationResult, optional
         Already simulated cases (``{1: res1, ...}``); the missing ones are run.
+    sets : mapping str -> str, optional
+        Run each case on another parameter set: scenario set name -> replacement (e.g.
+        :data:`REALISTIC`); the paper's cases were calibrated on the paper sets.
 
     Returns
     -------
@@ -140,7 +148,8 @@ def compare_with_paper(t_end: float | None = None,
         sc = load_scenario(f"case{k}")
         res = (results or {}).get(k)
         if res is None:
-            res = simulate(None, sc, t_end=None if t_end is None else min(t_end, sc.t_end))
+            pset = (sets or {}).get(sc.params) if sets else None
+            res = simulate(pset, sc, t_end=None if t_end is None else min(t_end, sc.t_end))
         for key, value in case_metrics(k, res).items():
             rows.append((k, key, METRICS[k][key][0], sc.paper.get(key, "-"), value,
                          key in CALIBRATION_TARGETS.get(k, ())))
