@@ -146,7 +146,7 @@ def test_droop_sweep_cli(tmp_path, capsys):
     assert main(["droop-sweep", "--x", "1.5"]) == 2
     # no E-mode point at 4 m/s: the row says why, the sweep does not fail
     assert main(["droop-sweep", "--wind", "4", "--x", "0.5", "--quiet"]) == 0
-    assert "cannot supply" in capsys.readouterr().out
+    assert "cannot drive the rotor" in capsys.readouterr().out
 
 
 def test_linear_model_predicts_the_simulated_small_step(params60):

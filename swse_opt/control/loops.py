@@ -17,6 +17,7 @@ the error (every loop here).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -193,6 +194,13 @@ def _freq(ss, s: np.ndarray) -> np.ndarray:
     return (C[None] @ X)[:, 0, 0] + D[0, 0]
 
 
+@functools.lru_cache(maxsize=64)
+def build_model(fidelity: str, params: SystemParams):
+    """The closed-loop model of ``fidelity`` for ``params`` (cached: parameter sets are frozen
+    and hashable, the model is immutable)."""
+    return FIDELITIES[fidelity].build(params)
+
+
 def _set_gain(params: SystemParams, key: str, value: float) -> SystemParams:
     sec, fld = key.split(".", 1)
     return params.replace(**{f"{sec}__{fld}": float(value)})
@@ -227,13 +235,13 @@ def loop_plant(params: SystemParams, spec: LoopSpec, v_wind: float | None = None
     mode = mode or spec.mode
     if mode == "auto":
         mode = operating_point(params, v, mode="auto").mode
-    model = fid.build(params)
+    model = build_model(spec.fidelity, params)
     try:
         x0, u0 = fid.steady(model, params, v, mode)
     except SwseError as exc:
         raise SwseError(f"loop {spec.name}: no steady {mode}-mode point at {v:g} m/s: "
                         f"{str(exc).splitlines()[0]}") from None
-    open_model = fid.build(with_gains(params, spec, 0.0, 0.0))
+    open_model = build_model(spec.fidelity, with_gains(params, spec, 0.0, 0.0))
     comp = open_model.component
     xs = [comp.sym[n] for n in comp.x]
     us = [comp.sym[n] for n in comp.u]

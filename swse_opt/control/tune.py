@@ -345,17 +345,31 @@ def _cl_stable(plant: LoopPlant, kp: float, ki: float) -> bool:
     return bool(np.all(np.linalg.eigvals(Acl).real < -1e-9))
 
 
-def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
-    import control as ct
+def closed_loop_bandwidth(plant: LoopPlant, kp: float, ki: float) -> float:
+    """-3 dB bandwidth (rad/s) of ``T = L/(1 + L)``: the first frequency where ``|T|`` falls
+    below ``|T(0)|/sqrt(2)`` (grid, then bisection); the same definition as python-control's
+    ``bandwidth``, which is slower on these 12-state loops."""
+    def T(w):
+        L = -plant.freqresp(w) * (kp + ki / (1j * np.asarray(w)))
+        return np.abs(L / (1.0 + L))
 
-    L = _loop_tf(plant, kp, ki)
-    m = loop_margins(L)
+    w = np.logspace(-4, 6, 1001)
+    Tw = T(w)
+    ref = Tw[0] / math.sqrt(2.0)
+    below = np.flatnonzero(Tw < ref)
+    if below.size == 0 or below[0] == 0:
+        return float("nan")
+    lo, hi = math.log(w[below[0] - 1]), math.log(w[below[0]])
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if T(np.array([math.exp(mid)]))[0] >= ref else (lo, mid)
+    return float(math.exp(0.5 * (lo + hi)))
+
+
+def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
+    m = loop_margins(_loop_tf(plant, kp, ki))
     m["closed_loop_stable"] = _cl_stable(plant, kp, ki)
-    try:
-        bw = float(ct.bandwidth(ct.feedback(L)))
-    except Exception:  # noqa: BLE001 - python-control raises on a non-finite DC gain
-        bw = float("nan")
-    m["bandwidth_rad_s"] = bw
+    m["bandwidth_rad_s"] = closed_loop_bandwidth(plant, kp, ki)
     return m
 
 

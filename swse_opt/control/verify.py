@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SwseError
-from .loops import FIDELITIES, LoopPlant, gain_of, loop_plant, loops_of
+from .loops import LoopPlant, build_model, gain_of, loop_plant, loops_of
 
 __all__ = ["verify", "VerificationReport", "step_metrics"]
 
@@ -113,7 +113,7 @@ def _linear_step(plant: LoopPlant, kp: float, ki: float, t: np.ndarray) -> np.nd
 def _nonlinear_step(params, plant: LoopPlant, kp, ki, delta, t, method="cvodes"):
     """Normalised nonlinear response, error offset ``delta`` on the PI of ``plant.spec``."""
     spec = plant.spec
-    model = FIDELITIES[spec.fidelity].build(params)
+    model = build_model(spec.fidelity, params)
     comp = model.component
     names = list(comp.x)
     scale = np.array([model.x_nominal[n] for n in names])
@@ -185,7 +185,7 @@ def verify(params, fidelity: str = "reduced", loops=None, step_frac: float | Non
         wc = quick_margins(-plant.freqresp(w) * (kp + ki / (1j * w)), w)["wc"]
         T = (t_end or {}).get(name, max(15.0 / wc, 0.01) if math.isfinite(wc) else 1.0)
         t = np.linspace(0.0, T, n_points)
-        model = FIDELITIES[spec.fidelity].build(p)
+        model = build_model(spec.fidelity, p)
         comp = model.component
         sig0 = {n: float(v) for n, v in zip(comp.x, plant.x_op, strict=True)}
         if spec.reference is not None:

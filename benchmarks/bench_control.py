@@ -1,0 +1,176 @@
+"""Speed of the control-design workflow, each against a peer in the same run (not a test).
+
+1. ``tune`` of every reduced loop (warm), and the exact CasADi linearization against
+   python-control's own ``linearize`` (finite differences on an ``nlsys`` of the same CasADi
+   ODE): time and largest Jacobian difference.
+2. The droop design, 21 x 3 winds with the simulated N->E transition: in this process against a
+   process pool of 2 workers.
+3. CasADi functions to a worker: rebuilt there from the parameter set, or built here and sent
+   pickled (CasADi serialization): time per worker and bytes.
+
+Run: ``python benchmarks/bench_control.py [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pickle
+import time
+
+import numpy as np
+
+
+def _best(fn, n=3):
+    ts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t0)
+    return min(ts), out
+
+
+def bench_tune_and_linearize():
+    import casadi as ca
+    import control as ct
+
+    from swse_opt import load_params
+    from swse_opt.control import linearize, tune
+    from swse_opt.control.loops import build_model
+    from swse_opt.simulation import build_closed_loop
+    from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
+
+    p = load_params("paper-1p5mw")
+    tune(p)
+
+    def cold():
+        build_model.cache_clear()
+        return tune(p)
+
+    t_cold, res = _best(cold)
+    t_warm, _ = _best(lambda: tune(p))
+    print(f"tune, all reduced loops ({', '.join(res.loops)}; pitch schedule "
+          f"{len(res.loops['pitch'].schedule)} winds): {t_cold * 1e3:.0f} ms with the model "
+          f"builds, {t_warm * 1e3:.0f} ms with the models cached")
+
+    t_lin, lm = _best(lambda: linearize(p, 9.0, "N"), 5)
+    model = build_closed_loop(p)
+    comp = model.component
+    names = list(comp.x)
+    keep = [names.index(n) for n in lm.ss.state_labels]
+    x0 = np.array([lm.x0.get(n, 0.0) for n in names])
+    u0 = np.zeros(len(SUPERVISORY_INPUTS))
+    vals = {"v_wind": 9.0, "ael_on": 1.0, "dfig_on": 1.0, **lm.u0}
+    for n, v in vals.items():
+        u0[SUPERVISORY_INPUTS.index(n)] = v
+    f = ca.Function("f", [comp.xs, comp.us], [comp.ode_vec])
+    iu = [SUPERVISORY_INPUTS.index(n) for n in lm.ss.input_labels]
+
+    def upd(t, x, u, params):
+        xf = x0.copy()
+        xf[keep] = x
+        uf = u0.copy()
+        uf[iu] = u
+        return np.asarray(f(xf, uf)).ravel()[keep]
+
+    sys = ct.nlsys(upd, None, states=len(keep), inputs=len(iu), outputs=len(keep))
+
+    def peer():
+        return ct.linearize(sys, x0[keep], u0[iu])
+
+    t_peer, lin = _best(peer, 5)
+    Xk = ca.vertcat(*[comp.xs[i] for i in keep])
+    fk = ca.vertcat(*[comp.ode_vec[i] for i in keep])
+    jac = ca.Function("jac_x", [comp.xs, comp.us], [ca.jacobian(fk, Xk)])
+    t_jac, _ = _best(lambda: jac(x0, u0), 20)
+    scale = np.abs(lm.ss.A).max(axis=1, keepdims=True) + 1e-12
+    err = float(np.max(np.abs(lin.A - lm.ss.A) / scale))
+    print(f"linearize (reduced, {len(keep)} states): {t_lin * 1e3:.1f} ms in all (model build, "
+          f"steady state, Jacobians); the Jacobian alone (compiled CasADi) "
+          f"{t_jac * 1e6:.0f} us vs python-control's linearize (finite differences on an nlsys "
+          f"of the same ODE) {t_peer * 1e6:.0f} us (ratio {t_peer / t_jac:.1f}), whose "
+          f"largest row-relative Jacobian error is {err:.2g}")
+    try:
+        from swse_opt.control import loops_of  # noqa: F401
+        from swse_opt.control.loops import LOOPS
+        full = LOOPS.get("full")
+    except ImportError:
+        full = None
+    if not full:
+        print("full-fidelity linearization: the full model is not available in this version")
+    return t_cold
+
+
+def bench_sweep(quick: bool):
+    from swse_opt import load_params
+    from swse_opt.control import droop_sweep_grid, make_executor
+
+    p = load_params("paper-1p5mw-ael60")
+    xs = np.linspace(0.0, 0.95, 7 if quick else 21)
+    winds = [11.0, 12.0, 14.0]
+    droop_sweep_grid(p, [0.5], [12.0])                    # warm imports
+    t0 = time.perf_counter()
+    local = droop_sweep_grid(p, xs, winds, simulate=True)
+    t_local = time.perf_counter() - t0
+    ex, close = make_executor("processes", 2)
+    try:
+        list(ex.map(abs, [1, 2]))                         # start the workers
+        t0 = time.perf_counter()
+        par = droop_sweep_grid(p, xs, winds, simulate=True, executor=ex)
+        t_par = time.perf_counter() - t0
+    finally:
+        close()
+    same = local.table.equals(par.table)
+    n = len(local.table)
+    print(f"droop design {len(xs)} x {len(winds)} winds = {n} rows with simulated N->E: "
+          f"this process {t_local:.2f} s, 2 worker processes {t_par:.2f} s "
+          f"(ratio {t_local / t_par:.2f}); identical rows: {same}")
+    return t_par
+
+
+def bench_ship_or_rebuild():
+    from swse_opt import load_params
+    from swse_opt.simulation import Stepper, build_closed_loop
+
+    p = load_params("paper-1p5mw-ael60").replace(control__x_droop=0.3)
+
+    def rebuild():
+        m = build_closed_loop(p)
+        return Stepper.build(m, p.supervisor.sample)
+
+    import casadi as ca
+
+    t_build, st = _best(rebuild)
+
+    def dump():
+        with ca.global_pickle_context():
+            return pickle.dumps((st.model, st.step, st.outputs, st.loop))
+
+    def load():
+        with ca.global_unpickle_context():
+            return pickle.loads(blob)
+
+    try:
+        t_dump, blob = _best(dump)
+        t_load, _ = _best(load)
+        print(f"CasADi functions per task: rebuilt from the parameter set {t_build * 1e3:.0f} ms; "
+              f"pickled {t_dump * 1e3:.0f} ms + unpickled {t_load * 1e3:.0f} ms, "
+              f"{len(blob) / 1e6:.2f} MB per stepper (ratio rebuild / ship "
+              f"{t_build / (t_dump + t_load):.2f})")
+    except Exception as exc:  # noqa: BLE001 - report what fails
+        print(f"CasADi functions per task: rebuilt {t_build * 1e3:.0f} ms; pickling failed: "
+              f"{type(exc).__name__}: {exc}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="7 x values instead of 21")
+    args = ap.parse_args()
+    print(f"cores: {os.cpu_count()}, load average {os.getloadavg()[0]:.1f}")
+    bench_tune_and_linearize()
+    bench_ship_or_rebuild()
+    bench_sweep(args.quick)
+
+
+if __name__ == "__main__":
+    main()
