@@ -27,13 +27,12 @@ from __future__ import annotations
 
 import math
 
-import casadi as ca
 import numpy as np
-from scipy.optimize import root
 
 from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from ..errors import SwseError
 from ..params import SystemParams
+from ..simulation.run import solve_steady
 from ..steady.droop import droop_voltage_pu
 from ..steady.operating_point import stack_state, turbine_equilibrium
 from .linear import linearize_at
@@ -92,23 +91,8 @@ def e_mode_state(model, p: SystemParams, v: float, ael_ref: float = 1.0):
     vals = {"v_wind": v, "mode_e": 1.0, "ael_on": 1.0, "dfig_on": 1.0, "ramp_on": 0.0,
             "p_ael_ref": p_ael, "beta_ext": 0.0}
     u0 = np.array([vals[n] for n in SUPERVISORY_INPUTS])
-    free = np.array([i for i, n in enumerate(comp.x) if n not in ("h2", "e_dfig")])
-    scale = np.array([model.x_nominal[n] for n in comp.x])
-    X = ca.vertcat(*[comp.sym[n] for n in comp.x])
-    U = ca.vertcat(*[comp.sym[n] for n in comp.u])
-    ode = ca.substitute(ca.vertcat(*[comp.ode[n] for n in comp.x]), U, ca.DM(u0))
-    f = ca.Function("f", [X], [ode, ca.jacobian(ode, X)])
-
-    def fun(z):
-        x = x0.copy()
-        x[free] = z * scale[free]
-        r, J = f(x)
-        return (np.asarray(r).ravel()[free],
-                np.asarray(J)[np.ix_(free, free)] * scale[free])
-
-    sol = root(fun, x0[free] / scale[free], jac=True, method="hybr", options={"xtol": 1e-13})
-    x0[free] = sol.x * scale[free]
-    resid = float(np.max(np.abs(fun(sol.x)[0] / scale[free])))
+    free = [i for i, n in enumerate(comp.x) if n not in ("h2", "e_dfig")]
+    x0, resid = solve_steady(model, x0, u0, free, xtol=1e-13)
     if not np.isfinite(resid) or resid > 1e-6:
         raise SwseError(f"no steady E-mode state at {v:g} m/s (residual {resid:.3g})")
     return x0, u0

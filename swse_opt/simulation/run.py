@@ -37,7 +37,7 @@ from .supervisor import (
     supervisor_function,
 )
 
-__all__ = ["simulate", "Stepper", "Trajectory", "initial_state"]
+__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "solve_steady"]
 
 _INTEGRATED = ("h2", "e_dfig")   # running integrals: not part of the steady state
 
@@ -204,6 +204,25 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     inp = PlantInputs(mode_e=1.0 if mode == "E" else 0.0,
                            ael_on=1.0 if op.p_ael_pu > 0 else 0.0, p_ael_ref=p_ael)
     u = _inputs_vector(v_wind, inp)
+    x0, resid = solve_steady(model, x0, u, free)
+    if not np.isfinite(resid) or resid > 1e-6:
+        raise SimulationError(f"initial steady state at {v_wind:g} m/s not found "
+                              f"(residual {resid:.3g})", 0.0, {})
+    return x0, inp
+
+
+def solve_steady(model: ClosedLoopModel, x_guess: np.ndarray, u: np.ndarray, free,
+                 xtol: float = 1e-14) -> tuple[np.ndarray, float]:
+    """Solve ``ode(x, u) = 0`` for the states ``free`` (indices) from ``x_guess``, the others
+    held, with the exact CasADi Jacobian on states scaled by their nominal values.
+
+    Returns
+    -------
+    (x, residual) : the state and the largest scaled derivative left.
+    """
+    comp = model.component
+    free = np.asarray(free)
+    x0 = np.array(x_guess, dtype=float)
     ode = ca.substitute(comp.ode_vec, comp.us, ca.DM(u))
     f = ca.Function("f", [comp.xs], [ode, ca.jacobian(ode, comp.xs)])
     scale = np.array([model.x_nominal[n] for n in comp.x])
@@ -215,13 +234,9 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
         return (np.asarray(r).ravel()[free],
                 np.asarray(J)[np.ix_(free, free)] * scale[free])
 
-    sol = root(fun, x0[free] / scale[free], jac=True, method="hybr", options={"xtol": 1e-14})
+    sol = root(fun, x0[free] / scale[free], jac=True, method="hybr", options={"xtol": xtol})
     x0[free] = sol.x * scale[free]
-    resid = float(np.max(np.abs(fun(sol.x)[0] / scale[free])))
-    if not np.isfinite(resid) or resid > 1e-6:
-        raise SimulationError(f"initial steady state at {v_wind:g} m/s not found "
-                              f"(residual {resid:.3g})", 0.0, {})
-    return x0, inp
+    return x0, float(np.max(np.abs(fun(sol.x)[0] / scale[free])))
 
 
 def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:
