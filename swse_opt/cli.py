@@ -8,8 +8,20 @@ that fails does not lose the others (the failures are listed, exit status 1). Ct
 
 Structure: one ``cmd_<name>(args)`` and one ``register_<name>(subparsers)`` per subcommand,
 listed in :data:`SUBCOMMANDS`; shared option groups (:func:`add_params_option`,
-:func:`add_scenario_options`, :func:`add_output_options`) and helpers
-(:func:`check_outputs`, :func:`write_outputs`, :func:`print_error`).
+:func:`add_scenario_options`, :func:`add_output_options`) and helpers. A new subcommand::
+
+    def cmd_tune(args) -> int:
+        outs = check_outputs(args)                 # every output path, before the work
+        result = library_function(...)             # SwseError -> one line, exit 2
+        return write_outputs([Output("out", outs.get("out"), lambda path: ...)])
+
+    def register_tune(sub) -> None:
+        t = _add_subcommand(sub, "tune", "one-line help", "description", ["swse-opt tune ..."])
+        add_params_option(t, "paper-1p5mw")
+        add_output_options(t, out="table (.csv or .parquet)", plot=None)
+        t.set_defaults(func=cmd_tune)
+
+and add ``register_tune`` to :data:`SUBCOMMANDS`.
 """
 
 from __future__ import annotations
@@ -96,7 +108,7 @@ def _case_number(text: str) -> int:
     cases = sorted(int(n[4:]) for n in list_scenarios() if n.startswith("case") and n[4:].isdigit())
     if not text.isdigit() or int(text) not in cases:
         raise argparse.ArgumentTypeError(
-            f"--case must be one of {', '.join(map(str, cases))} (a built-in case), got {text!r}; "
+            f"must be one of {', '.join(map(str, cases))} (a built-in case), got {text!r}; "
             "a scenario name or file is --scenario")
     return int(text)
 
@@ -137,14 +149,21 @@ def add_output_options(p, out: str | None = "table (.csv or .parquet)",
 OUTPUT_KINDS = {"out": TABLE_SUFFIXES, "events": TABLE_SUFFIXES, "plot": FIGURE_SUFFIXES}
 
 
-def check_outputs(args) -> dict:
+def check_outputs(args, kinds: dict | None = None) -> dict:
     """Check every output option of ``args`` (``--out``, ``--events``, ``--plot``) before a run.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    kinds : dict, optional
+        ``{dest: allowed suffixes}`` replacing or adding to :data:`OUTPUT_KINDS` (e.g.
+        ``{"out": (".toml",)}`` for a subcommand that writes a parameter set).
 
     Returns ``{option: Path}`` of the ones given; raises OutputError (one line) on the first
     that cannot be written. Two options naming the same file are refused too.
     """
     paths = {}
-    for key, suffixes in OUTPUT_KINDS.items():
+    for key, suffixes in {**OUTPUT_KINDS, **(kinds or {})}.items():
         val = getattr(args, key, None)
         if val:
             paths[key] = check_output_path(val, suffixes, f"--{key}")
@@ -178,7 +197,7 @@ def write_outputs(outputs) -> int:
             continue
         try:
             o.write(o.path)
-        except (SwseError, OSError, ValueError) as exc:
+        except Exception as exc:   # noqa: BLE001 - whatever fails, the other outputs are written
             failed.append(o.option)
             print_error(f"--{o.option} {str(o.path)!r} not written: {exc}")
         else:
@@ -304,8 +323,7 @@ def cmd_simulate(args) -> int:
     try:
         res = simulate(p, sc, t_end=args.t_end, progress=not args.quiet)
     except SimulationError as exc:
-        if exc.partial is not None and outs:
-            print_error(exc)
+        if exc.partial is not None and outs:   # keep what was computed, then the one error
             write_outputs(_simulation_outputs(exc.partial, outs, args))
         raise
     s = res.summary()
@@ -636,6 +654,51 @@ def cmd_list(args) -> int:
     return 0
 
 
+def cmd_fit_turbine(args) -> int:
+    """``swse-opt fit-turbine``: fit the turbine to a power curve, write an extends override."""
+    from .turbine import fit_power_curve, load_power_curve_csv, oedb_power_curve, write_override
+
+    if args.oedb:
+        curve = oedb_power_curve(args.oedb)
+    else:
+        curve = load_power_curve_csv(args.power_curve, rated_w=args.rated_kw and args.rated_kw * 1e3,
+                                     rotor_diameter_m=args.diameter)
+    fit = fit_power_curve(curve, base=args.params, cp_source=args.cp,
+                          turbulence_intensity=args.ti, efficiency=args.efficiency)
+    v = fit.values
+    print(f"{curve.name}: RMSE {fit.rmse_pct:.2f} % of rated (TI {args.ti:g}), "
+          f"{fit.rmse_steady_pct:.2f} % steady, {fit.v_mps[0]:g}-{fit.v_mps[-1]:g} m/s")
+    print(f"  R {v['R_m']:.2f} m, gear ratio {v['gear_ratio']:.3f}, rotor "
+          f"{v['rotor_rpm_min']:.1f}-{v['rotor_rpm_max']:.1f} rpm, tip speed "
+          f"{v['tip_speed_mps']:.1f} m/s, Cp scale {v['cp_scale']:.3f}")
+    write_override(fit, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def register_fit_turbine(sub) -> None:
+    ft = _add_subcommand(
+        sub, "fit-turbine", "fit the turbine to a manufacturer's power curve",
+        "Fit radius, gear ratio, speed range and Cp (scale or table) of the model's turbine to "
+        "a power curve and write an 'extends' override that --params accepts.",
+        ["swse-opt fit-turbine --oedb V100/1800 --out v100.toml",
+         "swse-opt fit-turbine --power-curve curve.csv --diameter 77 --out my_turbine.toml"])
+    src = ft.add_mutually_exclusive_group(required=True)
+    src.add_argument("--power-curve", metavar="FILE",
+                     help="CSV: wind_speed_mps,power_kw (or power_w / power_mw)")
+    src.add_argument("--oedb", metavar="NAME", help="turbine type in windpowerlib's OpenEnergy "
+                     "database, e.g. E-82/2000 (pip install \"swse_opt[data]\")")
+    ft.add_argument("--out", required=True, metavar="FILE", help="TOML file for the override")
+    ft.add_argument("--params", default="paper-1p5mw", metavar="NAME|FILE",
+                    help="base parameter set")
+    ft.add_argument("--cp", choices=("scale", "table"), default="scale", help="Cp scale or table")
+    ft.add_argument("--diameter", type=float, help="rotor diameter (m) of a CSV curve")
+    ft.add_argument("--rated-kw", type=float, help="rated power (kW) of a CSV curve")
+    ft.add_argument("--ti", type=float, default=0.10, help="turbulence intensity of the curve")
+    ft.add_argument("--efficiency", type=float, default=1.0,
+                    help="drive-train x generator efficiency multiplying Cp")
+    ft.set_defaults(func=cmd_fit_turbine)
+
 def register_list(sub) -> None:
     s = _add_subcommand(sub, "list", "list the built-in parameter sets or cases",
                         "List the built-in parameter sets (for --params) or the cases and "
@@ -649,7 +712,7 @@ def register_list(sub) -> None:
 
 #: Registration functions of the subcommands, in the order ``--help`` lists them.
 SUBCOMMANDS = [register_curves, register_simulate, register_schedule, register_droop_sweep,
-               register_tune, register_list]
+               register_tune, register_fit_turbine, register_list]
 
 
 def _version() -> str:

@@ -92,7 +92,7 @@ def e_mode_state(model, p: SystemParams, v: float, ael_ref: float = 1.0):
             "p_ael_ref": p_ael, "beta_ext": 0.0}
     u0 = np.array([vals[n] for n in SUPERVISORY_INPUTS])
     free = [i for i, n in enumerate(comp.x) if n not in ("h2", "e_dfig")]
-    x0, resid = solve_steady(model, x0, u0, free, xtol=1e-13)
+    x0, resid = solve_steady(model, x0, u0, free)
     if not np.isfinite(resid) or resid > 1e-6:
         raise SwseError(f"no steady E-mode state at {v:g} m/s (residual {resid:.3g})")
     return x0, u0

@@ -193,7 +193,8 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     i_stack, _, _ = stack_state(p, p_ael)
     guess = {"omega": w0, "omega_t": w0, "omega_g": w0, "theta_tw": 0.0, "beta": op.beta_deg,
              "u_dc2": model.x_nominal["u_dc2"] * op.u_ac_pu, "p_dfig": p_dfig, "p_rl": p_dfig,
-             "x_pitch": op.beta_deg, "x_v": op.duty, "x_i": 0.0, "p_cmd": p_ael}
+             "x_pitch": _pitch_integrator_guess(p, w0, op.beta_deg), "x_v": op.duty, "x_i": 0.0,
+             "p_cmd": p_ael}
     for k in range(p.buck.groups):
         guess[f"i_L{k + 1}"] = i_stack / p.buck.groups
     x0 = np.array([guess.get(n, 0.0) for n in comp.x], dtype=float)
@@ -205,20 +206,20 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
                            ael_on=1.0 if op.p_ael_pu > 0 else 0.0, p_ael_ref=p_ael)
     u = _inputs_vector(v_wind, inp)
     x0, resid = solve_steady(model, x0, u, free)
-    if not np.isfinite(resid) or resid > 1e-6:
+    if not np.isfinite(resid) or resid > _STEADY_TOL:
         raise SimulationError(f"initial steady state at {v_wind:g} m/s not found "
                               f"(residual {resid:.3g})", 0.0, {})
     return x0, inp
 
 
-def solve_steady(model: ClosedLoopModel, x_guess: np.ndarray, u: np.ndarray, free,
-                 xtol: float = 1e-14) -> tuple[np.ndarray, float]:
+def solve_steady(model: ClosedLoopModel, x_guess: np.ndarray, u: np.ndarray, free
+                 ) -> tuple[np.ndarray, float]:
     """Solve ``ode(x, u) = 0`` for the states ``free`` (indices) from ``x_guess``, the others
     held, with the exact CasADi Jacobian on states scaled by their nominal values.
 
     Returns
     -------
-    (x, residual) : the state and the largest scaled derivative left.
+    (x, residual) : the state and its largest derivative scaled by the state nominals.
     """
     comp = model.component
     free = np.asarray(free)
@@ -234,9 +235,53 @@ def solve_steady(model: ClosedLoopModel, x_guess: np.ndarray, u: np.ndarray, fre
         return (np.asarray(r).ravel()[free],
                 np.asarray(J)[np.ix_(free, free)] * scale[free])
 
-    sol = root(fun, x0[free] / scale[free], jac=True, method="hybr", options={"xtol": xtol})
-    x0[free] = sol.x * scale[free]
-    return x0, float(np.max(np.abs(fun(sol.x)[0] / scale[free])))
+    z, resid = _solve_steady(fun, x0[free] / scale[free], scale[free])
+    x0[free] = z * scale[free]
+    return x0, resid
+
+
+def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
+    """Root of ``fun`` (residual, Jacobian) from ``z0``: Powell's hybrid method, polished by
+    Levenberg-Marquardt when it stalls short of the tolerance (the clipped PI outputs make the
+    Jacobian ill-conditioned, ~1e9, and hybr can stop at a scaled residual of ~1e-5).
+
+    Returns the solution and its largest residual scaled by the state nominals.
+    """
+    def resid_of(z):
+        return float(np.max(np.abs(fun(z)[0] / scale)))
+
+    sol = root(fun, z0, jac=True, method="hybr", options={"xtol": 1e-14})
+    z, resid = sol.x, resid_of(sol.x)
+    if not (np.isfinite(resid) and resid <= _STEADY_TOL):
+        for start in (z, z0):
+            lm = root(fun, start if np.all(np.isfinite(start)) else z0, jac=True, method="lm",
+                      options={"xtol": 1e-14, "ftol": 1e-14})
+            r = resid_of(lm.x)
+            if np.isfinite(r) and (not np.isfinite(resid) or r < resid):
+                z, resid = lm.x, r
+            if resid <= _STEADY_TOL:
+                break
+    return z, resid
+
+
+_STEADY_TOL = 1e-6   # largest scaled residual of an accepted initial steady state
+
+
+def _pitch_integrator_guess(p: SystemParams, omega_pu: float, beta_deg: float) -> float:
+    """Steady pitch-PI integrator (deg): the angle when pitching, else the back-calculated value
+    that holds the PI output below fine pitch (``dx = ki e + (beta_min - kp e - x) / T_AW = 0``).
+
+    Starting the root solve there matters: from 0 the anti-windup residual is ~1e3 times the
+    others and the solver stalls (a rotor far below its speed limit, e.g. the Slootweg surface's
+    0.77 pu MPPT speed at 9 m/s).
+    """
+    from .closed_loop import T_AW
+
+    t, c = p.turbine, p.control
+    if beta_deg > t.pitch_min + 1e-9:
+        return beta_deg
+    e_w = omega_pu - t.omega_C
+    return t.pitch_min - c.pitch_kp * e_w + T_AW * c.pitch_ki * e_w
 
 
 def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:
@@ -288,6 +333,8 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     """
     if fidelity != "reduced":
         raise InputError(f"fidelity {fidelity!r} is not available; use 'reduced'")
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InputError(f"chunk must be a positive number of samples, got {chunk!r}")
     p, sc = _resolve(params, scenario)
     t_end = sc.t_end if t_end is None else _check_t_end(t_end)
     wind = sc.wind_for(t_end)
