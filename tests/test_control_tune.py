@@ -209,3 +209,14 @@ def test_tune_cli(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "achievable range" in err[0]
     assert main(["tune", "--target", "pitch.zeta"]) == 2
+
+
+def test_pidtune_target_on_the_exact_voltage_plant():
+    """PM target alone: the largest crossover below f_sw/10 that keeps PM >= 60 deg and
+    GM >= 6 dB, checked with python-control's margins on the loop it returns."""
+    res = tune("paper-1p5mw", targets={"ipbc_voltage": {"pm_deg": 60.0}},
+               loops=["ipbc_voltage"])
+    t = res.loops["ipbc_voltage"]
+    assert t.rule == "pidtune" and t.closed_loop_stable
+    assert t.pm_deg >= 59.5 and t.gm_db >= 6.0
+    assert t.wgc_rad_s > 50.0            # faster than the bandwidth default, same margins floor

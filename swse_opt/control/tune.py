@@ -8,7 +8,7 @@ target keys                               rule (:mod:`swse_opt.control.rules`)
 ========================================  ===============================================
 ``bandwidth_rad_s``                       internal model: crossover = bandwidth, PM 90 deg
 ``crossover_rad_s`` [, ``pm_deg``]        crossover with phase margin (default 60 deg)
-``pm_deg`` [, ``gm_min``]                 pidtune-like: largest crossover meeting PM, GM
+``pm_deg`` [, ``gm_min_db``]              pidtune-like: largest crossover meeting PM, GM
 ``a``                                     symmetric optimum with symmetry factor ``a``
 ``zeta``, ``omega_n_rad_s``               closed-loop pole pair (ROSCO second-order rule)
 ========================================  ===============================================
@@ -46,7 +46,7 @@ __all__ = ["tune", "TuningResult", "LoopTuning", "parse_targets", "RULES"]
 
 RULES = {"bandwidth_rad_s": "imc", "crossover_rad_s": "crossover-pm", "a": "symmetric-optimum",
          "zeta": "pole-placement", "omega_n_rad_s": "pole-placement", "pm_deg": "pidtune",
-         "gm_min": "pidtune"}
+         "gm_min_db": "pidtune"}
 _KEYS = {**dict.fromkeys(RULES), "wind_mps": None}
 SEPARATION = 5.0
 """Default required bandwidth ratio of an inner loop to its outer loop (5-10 is common
@@ -277,14 +277,14 @@ def _rule_of(loop: str, target: dict) -> str:
         rule = "symmetric-optimum"
     elif keys & {"zeta", "omega_n_rad_s"}:
         rule = "pole-placement"
-    elif keys & {"pm_deg", "gm_min"}:
+    elif keys & {"pm_deg", "gm_min_db"}:
         rule = "pidtune"
     else:
         raise SwseError(f"loop {loop}: target {target} names no rule; give one of "
                         f"{', '.join(RULES)}")
     allowed = {"imc": {"bandwidth_rad_s"}, "crossover-pm": {"crossover_rad_s", "pm_deg"},
                "symmetric-optimum": {"a"}, "pole-placement": {"zeta", "omega_n_rad_s"},
-               "pidtune": {"pm_deg", "gm_min"}}[rule]
+               "pidtune": {"pm_deg", "gm_min_db"}}[rule]
     if keys - allowed:
         raise SwseError(f"loop {loop}: target keys {sorted(keys)} mix rules; {rule} takes "
                         f"{sorted(allowed)}")
@@ -331,7 +331,7 @@ def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float) -> tupl
             return _cl_stable(plant, kp, ki)
 
         kp, ki, _ = pi_pidtune(P, tgt.get("pm_deg", 60.0), w_max=min(hi, 1e6),
-                               w_min=max(lo, 1e-2), gm_min=10 ** (tgt.get("gm_min", 6.0) / 20),
+                               w_min=max(lo, 1e-2), gm_min=10 ** (tgt.get("gm_min_db", 6.0) / 20),
                                stable=stable)
     return kp, ki
 

@@ -98,7 +98,6 @@ def _linear_step(plant: LoopPlant, kp: float, ki: float, t: np.ndarray) -> np.nd
     import control as ct
 
     A, B, C = (np.asarray(m, float) for m in (plant.ss.A, plant.ss.B, plant.ss.C))
-    n = A.shape[0]
     if ki != 0.0:
         Acl = np.block([[A + kp * B @ C, B], [ki * C, np.zeros((1, 1))]])
         Bcl = np.vstack([kp * B, [[ki]]])
@@ -106,7 +105,6 @@ def _linear_step(plant: LoopPlant, kp: float, ki: float, t: np.ndarray) -> np.nd
     else:
         Acl, Bcl, Ccl = A + kp * B @ C, kp * B, -C
     sys = ct.ss(Acl, Bcl, Ccl, np.zeros((1, 1)))
-    del n
     return np.asarray(ct.forced_response(sys, t, np.ones_like(t)).outputs).ravel()
 
 
