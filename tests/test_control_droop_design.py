@@ -79,6 +79,10 @@ def test_resume_interrupt_and_failed_rows(params60, tmp_path, monkeypatch):
     assert len(df) == 3 and df.set_index("x").loc[0.7, "reason"].startswith("task failed")
     pd.testing.assert_frame_equal(res.table, df.sort_values("x").reset_index(drop=True),
                                   check_dtype=False)
+    monkeypatch.setattr(sweep_mod, "droop_rows", real)
+    again = droop_sweep_grid(params60, xs, [12.0], simulate=False, out=out, resume=True)
+    assert again.n_new == 1 and not again.table.reason.str.startswith("task failed").any()
+    assert len(again.table) == 3
 
 
 def test_dask_cluster_equals_local(params60):

@@ -6,7 +6,8 @@ of that ``x``) on an executor: ``None`` runs in this process, a
 ``concurrent.futures.ProcessPoolExecutor`` on local cores, ``distributed.Client.get_executor()``
 on a Dask cluster (:func:`make_executor` builds any of the three). Rows are appended to the CSV
 file as tasks finish; with ``resume`` the rows already in the file are skipped. A failed task
-becomes rows that carry the reason; the sweep goes on. An interrupt (Ctrl-C) cancels what is
+becomes rows that carry the reason (``task failed: ...``); the sweep goes on, and a resume
+computes those rows again (the last row of a point counts). Process-pool workers ignore SIGINT. An interrupt (Ctrl-C) cancels what is
 pending, keeps the rows written and leaves a marker file ``<out>.incomplete``; a completed
 sweep removes it.
 
@@ -31,6 +32,14 @@ from .droop_design import COLUMNS, check_x, droop_rows
 __all__ = ["droop_sweep_grid", "SweepResult", "make_executor", "read_rows", "EXECUTORS"]
 
 EXECUTORS = ("local", "processes", "dask")
+_FAILED = "task failed"
+
+
+def _ignore_sigint():
+    """Worker initializer: Ctrl-C is the parent's to handle (it cancels and keeps the rows)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @dataclass
@@ -94,7 +103,7 @@ def _failed_rows(x, winds, refs, exc) -> list[dict]:
             row = dict.fromkeys(COLUMNS, math.nan)
             row.update(x=float(x), v_wind_mps=float(v), ael_ref=float(ref), certified=False,
                        stable=False, tripped=False, feasible=False,
-                       reason=f"task failed: {type(exc).__name__}: {str(exc).splitlines()[0]}")
+                       reason=f"{_FAILED}: {type(exc).__name__}: {str(exc).splitlines()[0]}")
             rows.append(row)
     return rows
 
@@ -120,7 +129,7 @@ def make_executor(kind: str = "local", jobs: int = 1, scheduler: str | None = No
     if kind == "processes":
         from concurrent.futures import ProcessPoolExecutor
 
-        ex = ProcessPoolExecutor(max_workers=int(jobs))
+        ex = ProcessPoolExecutor(max_workers=int(jobs), initializer=_ignore_sigint)
         return ex, lambda: ex.shutdown(wait=False, cancel_futures=True)
     try:
         from distributed import Client, LocalCluster
@@ -202,7 +211,9 @@ def droop_sweep_grid(params, x_values, winds, ael_refs=(1.0,), simulate: bool = 
     out = Path(out) if out is not None else None
     marker = out.with_name(out.name + ".incomplete") if out is not None else None
     old = read_rows(out) if (out is not None and resume) else pd.DataFrame(columns=COLUMNS)
-    done = {_key(r.x, r.v_wind_mps, r.ael_ref) for r in old.itertuples()}
+    # rows of failed tasks are results of nothing: a resume computes them again
+    done = {_key(r.x, r.v_wind_mps, r.ael_ref) for r in old.itertuples()
+            if not str(r.reason).startswith(_FAILED)}
     want = {_key(x, v, r) for x in xs for v in winds for r in refs}
     tasks = [float(x) for x in xs
              if any(_key(x, v, r) not in done for v in winds for r in refs)]
@@ -272,5 +283,8 @@ def droop_sweep_grid(params, x_values, winds, ael_refs=(1.0,), simulate: bool = 
     keep = table.apply(lambda r: _key(r.x, r.v_wind_mps, r.ael_ref) in want, axis=1) \
         if len(table) else []
     table = table[keep] if len(table) else table
+    if len(table):
+        keys = table[["x", "v_wind_mps", "ael_ref"]].round(9)
+        table = table[~keys.duplicated(keep="last")]
     table = table.sort_values(["x", "v_wind_mps", "ael_ref"]).reset_index(drop=True)
     return SweepResult(table, complete, len(new_rows), n_skipped, time.perf_counter() - t0)
