@@ -12,8 +12,7 @@ from swse_opt import ParameterError, SimulationError, load_params, load_scenario
 from swse_opt.components.losses import ael_power_from_dfig_pu
 from swse_opt.control.converter_tuning import MIN_SEPARATION, converter_gains, converter_loops
 from swse_opt.simulation.full_loop import build_full_loop
-from swse_opt.simulation.full_run import full_stepper
-from swse_opt.simulation.run import _inputs_vector, initial_state
+from swse_opt.simulation.run import _inputs_vector, build_stepper, initial_state
 from swse_opt.steady.curves import ael_power_pu
 from swse_opt.studies.fidelity import cross_validate, with_full_options, without_machine_losses
 from swse_opt.wind import constant_wind, step_wind
@@ -78,7 +77,7 @@ def test_no_initial_state_says_where_and_why():
 def test_flat_run_from_the_full_equilibrium():
     """1 s at constant wind and inputs from the computed equilibrium: every state stays within
     1e-6 of its nominal value (cvodes at 1e-10, 100 supervisory samples)."""
-    st = full_stepper(P, tol=1e-10)
+    st = build_stepper(P, "full", tol=1e-10)
     x0, inp = initial_state(st.model, P, 9.0, "N")
     u = _inputs_vector(9.0, inp)
     x = x0
@@ -92,7 +91,7 @@ def test_flat_run_from_the_full_equilibrium():
 
 
 def test_integrator_failure_returns_the_partial_result(monkeypatch):
-    st = full_stepper(P)
+    st = build_stepper(P, "full")
     real = st.run
 
     def failing(z0, t_next, *a, **kw):

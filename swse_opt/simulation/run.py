@@ -165,13 +165,20 @@ def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
 
 def build_stepper(p: SystemParams, fidelity: str = "reduced", method: str | None = None,
                   **options) -> Stepper:
-    """The per-sample stepper of ``fidelity`` for ``p`` (default method per fidelity: ``"rk"``
-    for the reduced model, the full model's own choice, see
-    :func:`swse_opt.simulation.full_run.full_stepper`)."""
-    if fidelity == "full":
-        from .full_run import full_stepper
+    """The per-sample stepper of ``fidelity`` for ``p``.
 
-        return full_stepper(p, method, **options)
+    Default method: ``"rk"`` for the reduced model; for the full model
+    :data:`swse_opt.simulation.full_run.DEFAULT_METHOD` at ``tol =``
+    :data:`~swse_opt.simulation.full_run.DEFAULT_TOL` (chosen by measurement). ``options`` go
+    to :meth:`Stepper.build`.
+    """
+    if fidelity == "full":
+        from .full_loop import build_full_loop
+        from .full_run import DEFAULT_METHOD, DEFAULT_TOL
+
+        options.setdefault("tol", DEFAULT_TOL)
+        return Stepper.build(build_full_loop(p), p.supervisor.sample, method or DEFAULT_METHOD,
+                             **options)
     return Stepper.build(build_closed_loop(p), p.supervisor.sample, method or "rk", **options)
 
 
