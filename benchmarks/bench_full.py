@@ -55,7 +55,7 @@ def run_full_benchmark(simulate_scipy=None, radau: bool = True) -> dict:
     print(f"\nfull fidelity, {CASE}: {sc.t_end:g} s, {len(model.x)} states")
     cands = {"(a) cvodes default": ("cvodes", {"tol": DEFAULT_TOL}),
              "(a2) cvodes 1e-8": ("cvodes", {"tol": 1e-8}),
-             "(a3) collocation 1 ms": ("collocation", {}),
+             "(a3) collocation 1 ms": ("collocation", {"substep": 1e-3, "tol": 1e-9}),
              "(a4) rk4 0.1 ms": ("rk", {"substep": 1e-4}),
              "(b) cvodes 1e-10 (ref)": ("cvodes", {"tol": 1e-10})}
     res, out = {}, {}

@@ -200,6 +200,9 @@ def main() -> int:
     print()
     for k, ok in checks.items():
         print(f"  [{'PASS' if ok else 'MISS'}] {k}")
+    from bench_full import run_full_benchmark  # the full-fidelity model, same run
+
+    run_full_benchmark(simulate_scipy)
     return 0
 
 

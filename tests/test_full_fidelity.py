@@ -194,3 +194,34 @@ def test_two_mass_drive_train_runs():
     sc = load_scenario("case1").with_wind(constant_wind(9.0, 0.5))
     res = simulate(p, sc, fidelity="full", t_end=0.5)
     assert res.success and abs(res["omega_pu"][-1] - res["omega_pu"][0]) < 1e-3
+
+
+def test_linearize_full_matches_finite_differences_and_is_stable():
+    """linearize(fidelity="full"): A against central differences of the CasADi RHS on a few
+    states, all poles in the left half plane at the 9 m/s N-mode point."""
+    import casadi as ca
+
+    from swse_opt.control import linearize
+
+    lm = linearize(P, 9.0, "N", fidelity="full")
+    assert lm.is_stable()
+    m = build_full_loop(P)
+    names = list(lm.ss.state_labels)
+    x0, inp = initial_state(m, P, 9.0, "N")
+    u0 = _inputs_vector(9.0, inp)
+
+    def f(x):
+        return np.asarray(m.f(0.0, x, u0, ca.DM(0, 1))[0]).ravel()
+
+    for n in ("psi_dr", "u_ds", "x_P", "u_dc2"):
+        j = m.x.index(n)
+        h = 1e-6 * m.x_nominal[n]
+        xp, xm = x0.copy(), x0.copy()
+        xp[j] += h
+        xm[j] -= h
+        col = (f(xp) - f(xm)) / (2 * h)
+        k = names.index(n)
+        for i, r in enumerate(names):
+            a = lm.ss.A[i, k]
+            assert a == pytest.approx(col[m.x.index(r)], rel=1e-4,
+                                      abs=1e-6 * max(1.0, abs(col).max())), (r, n)

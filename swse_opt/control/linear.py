@@ -81,7 +81,8 @@ def _check_names(comp, inputs, outputs):
 
 
 def linearize(params: SystemParams, v_wind: float, mode: str = "N",
-              inputs=DEFAULT_INPUTS, outputs=DEFAULT_OUTPUTS) -> LinearModel:
+              inputs=DEFAULT_INPUTS, outputs=DEFAULT_OUTPUTS,
+              fidelity: str = "reduced") -> LinearModel:
     """Linearize the closed loop at its steady state at ``v_wind`` (m/s) in ``mode``.
 
     Parameters
@@ -96,6 +97,9 @@ def linearize(params: SystemParams, v_wind: float, mode: str = "N",
         Supervisory inputs to keep (of :data:`~swse_opt.simulation.closed_loop.SUPERVISORY_INPUTS`).
     outputs : sequence of str
         Closed-loop outputs to keep (names of ``build_closed_loop(params).y``).
+    fidelity : {"reduced", "full"}
+        Closed loop to linearize: the reduced model or the full-fidelity electrical model
+        (:func:`swse_opt.simulation.full_loop.build_full_loop`, 34 dynamic states).
 
     Returns
     -------
@@ -108,7 +112,14 @@ def linearize(params: SystemParams, v_wind: float, mode: str = "N",
     """
     if mode not in ("N", "E"):
         raise SwseError(f"mode = {mode!r} is not 'N' or 'E'")
-    model = build_closed_loop(params)
+    if fidelity not in ("reduced", "full"):
+        raise SwseError(f"fidelity = {fidelity!r} is not 'reduced' or 'full'")
+    if fidelity == "full":
+        from ..simulation.full_loop import build_full_loop
+
+        model = build_full_loop(params)
+    else:
+        model = build_closed_loop(params)
     _check_names(model.component, inputs, outputs)
     x0, inp = initial_state(model, params, float(v_wind), mode)
     u0 = np.array([float(v_wind) if n == "v_wind" else float(getattr(inp, n))

@@ -76,9 +76,10 @@ class Stepper:
 
         Parameters
         ----------
-        method : {"rk", "cvodes", "idas"}
-            Fixed-step RK4 (``substep`` s) or variable-step BDF with ``tol`` relative and
-            absolute tolerance on states scaled by their nominal values.
+        method : {"rk", "cvodes", "idas", "collocation"}
+            Fixed-step RK4 (``substep`` s), variable-step BDF with ``tol`` relative and
+            absolute tolerance on states scaled by their nominal values, or fixed-step implicit
+            Radau IIA collocation (degree 3, ``substep`` s elements, Newton).
         jit : bool
             Compile the sample map to C with the system C compiler (``"rk"`` only): measured
             about 4x faster per sample, for 1.5-3.5 s of compilation per stepper.
@@ -97,8 +98,15 @@ class Stepper:
         elif method in ("cvodes", "idas"):
             integ = ca.integrator("F", method, dae, 0.0, dt,
                                   {"abstol": tol, "reltol": tol, "max_num_steps": 100000})
+        elif method == "collocation":
+            n = max(1, int(round(dt / substep)))
+            integ = ca.integrator("F", "collocation", dae, 0.0, dt,
+                                  {"number_of_finite_elements": n, "interpolation_order": 3,
+                                   "collocation_scheme": "radau", "rootfinder": "newton",
+                                   "rootfinder_options": {"abstol": tol}})
         else:
-            raise InputError(f"method must be 'rk', 'cvodes' or 'idas', got {method!r}")
+            raise InputError(f"method must be 'rk', 'cvodes', 'idas' or 'collocation', got "
+                             f"{method!r}")
         xk = ca.MX.sym("x", len(comp.x))
         uk = ca.MX.sym("u", len(comp.u))
         xf = integ(x0=xk / scale, p=uk)["xf"] * scale
