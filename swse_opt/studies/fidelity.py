@@ -18,7 +18,8 @@ import numpy as np
 from ..params import SystemParams, load_params
 from ..simulation import load_scenario, simulate
 
-__all__ = ["SETTLE_S", "cross_validate", "without_machine_losses", "with_full_options"]
+__all__ = ["SETTLE_S", "cross_validate", "without_machine_losses", "with_full_options",
+           "plot_fidelity_comparison"]
 
 SETTLE_S = 0.5
 """s after a mode change, trip or wind step before U_ac is compared."""
@@ -59,8 +60,9 @@ def _quiet_mask(t, times, v):
     return quiet
 
 
-def cross_validate(case: str, params=None, **sim) -> dict:
-    """Differences full - reduced on scenario ``case``.
+def cross_validate(case: str, params=None, t_end: float | None = None, **sim) -> dict:
+    """Differences full - reduced on scenario ``case`` (over ``t_end`` s, default the
+    scenario's; ``sim`` goes to the full model's :func:`~swse_opt.simulation.simulate`).
 
     Returns
     -------
@@ -73,8 +75,8 @@ def cross_validate(case: str, params=None, **sim) -> dict:
     """
     sc = load_scenario(case)
     p = params if params is not None else load_params(sc.params)
-    red = simulate(p, sc)
-    full = simulate(p, sc, fidelity="full", **sim)
+    red = simulate(p, sc, t_end=t_end)
+    full = simulate(p, sc, fidelity="full", t_end=t_end, **sim)
     ta, tb = _switch_times(full), _switch_times(red)
     dt = (max((abs(a - b) for a, b in zip(ta, tb, strict=True)), default=0.0)
           if len(ta) == len(tb) else float("inf"))
@@ -89,3 +91,35 @@ def cross_validate(case: str, params=None, **sim) -> dict:
             "d_omega_pu": float(np.max(np.abs(full["omega_pu"][:n] - red["omega_pu"][:n]))),
             "d_u_ac_pu": float(np.max(du)) if du.size else float("nan"),
             "f_dev_hz": float(np.max(np.abs(f))), "full": full, "reduced": red}
+
+
+def plot_fidelity_comparison(rows, signals=("p_dfig_pu", "omega_pu", "u_ac_pu", "f_hz"),
+                             fig=None):
+    """Figure: both fidelities' trajectories, one column per :func:`cross_validate` row.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Results of :func:`cross_validate`.
+    signals : sequence of str
+        Rows of the figure (result signals).
+    """
+    import matplotlib.pyplot as plt
+
+    rows = list(rows)
+    if fig is None:
+        fig = plt.figure(figsize=(3.2 * len(rows), 1.9 * len(signals)))
+    axes = fig.subplots(len(signals), len(rows), sharex="col", squeeze=False)
+    for j, r in enumerate(rows):
+        for i, name in enumerate(signals):
+            ax = axes[i][j]
+            for res, style, label in ((r["reduced"], "-", "reduced"), (r["full"], "--", "full")):
+                ax.plot(res.t_s, res[name], style, lw=1.0, label=label)
+            if j == 0:
+                ax.set_ylabel(name)
+            if i == 0:
+                ax.set_title(r["case"])
+        axes[-1][j].set_xlabel("t (s)")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
