@@ -38,132 +38,49 @@ from ..components.losses import chain_loss_pu
 from ..components.rectifier import dc_per_ac
 from ..components.turbine import pitch_actuator_model, turbine_model
 from ..params import SystemParams
-from ..steady.droop import droop_power_pu
-from ..steady.modes import ramp_limit_pu_s
 from ..system import compose
+from .local_control import central_laws
 
 __all__ = ["ClosedLoopModel", "build_closed_loop", "SUPERVISORY_INPUTS", "PlantInputs"]
 
 SUPERVISORY_INPUTS = ("v_wind", "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref",
                       "beta_ext")
-T_AW = 0.05      # s, anti-windup back-calculation time constant of every PI
-TAU_RAMP = 0.01  # s, time constant of the ramp limiter's tracking (tanh-smoothed rate limit)
-
-
-def _clip(x, lo, hi):
-    return ca.fmin(ca.fmax(x, lo), hi)
 
 
 def control_model(p: SystemParams) -> Component:
-    """Controllers and the rectifier/loss glue of the reduced closed loop (see module doc)."""
-    c, base = p.control, p.base
+    """Controllers and the rectifier/loss glue of the reduced closed loop (see module doc).
+
+    The control laws shared with the full-fidelity model are
+    :func:`swse_opt.simulation.local_control.central_laws`; here they act on the MSC's
+    first-order closed power loop ``p_dfig`` and on ``u_ac = u_dc2 / U_b``.
+    """
+    base = p.base
     sig = Signals()
-    # states
     p_dfig = sig("p_dfig", "pu", "DFIG output power")
-    p_rl = sig("p_rl", "pu", "ramp-limited MSC reference")
-    x_p = sig("x_pitch", "deg", "pitch PI integrator")
-    x_v = sig("x_v", "-", "IPBC voltage PI integrator (duty)")
-    x_i = sig("x_i", "-", "IPBC current PI integrator (duty)")
-    h2 = sig("h2", "kg", "hydrogen produced")
-    p_cmd = sig("p_cmd", "pu", "electrolyzer power command (filtered E-mode reference)")
-    sig("e_dfig", "pu*s", "DFIG energy")
-    # inputs from other components
-    w = sig("omega", "pu", "generator speed")
-    p_mppt = sig("p_mppt", "pu", "MPPT power at the measured speed")
-    P_m = sig("P_m", "W", "aerodynamic power")
-    u_dc2 = sig("u_dc2", "V", "rectifier DC voltage")
-    i_stack = sig("i_stack", "A", "electrolyzer current")
-    u_stack = sig("u_stack", "V", "electrolyzer voltage")
-    p_ael = sig("p_ael", "W", "electrolyzer power")
-    mdot = sig("mdot_h2", "kg/s", "hydrogen rate")
-    # supervisory inputs
-    mode_e = sig("mode_e", "-", "1 in E-mode")
-    ael_on = sig("ael_on", "-", "1 when the electrolyzer is connected")
-    dfig_on = sig("dfig_on", "-", "0 after a trip")
-    ramp_on = sig("ramp_on", "-", "1 when the eq. (8) ramp limit is enforced")
-    p_ref_ael = sig("p_ael_ref", "pu", "E-mode electrolyzer power reference")
-    beta_ext = sig("beta_ext", "deg", "minimum pitch requested by a scheduler")
-
-    k_dc = dc_per_ac(p.rectifier.form)
-    U_b = k_dc * p.grid.U_rated               # DC base of the node (V)
-    u_ac = u_dc2 / U_b                        # pu, line RMS over U_rated
-    n_ph = p.buck.groups * p.buck.phases_per_group
-    R_eq = p.buck.R_L / n_ph
-    e = p.electrolyzer
-    I_rated = float(stack_current_for_power(e, e.P_rated))
-    u_rated_stack = e.P_rated / I_rated
-    u_dc_safe = ca.fmax(u_dc2, 1.0)
-
-    # --- MSC: ramp-limited MPPT (N) or droop (E), first-order closed power loop
-    delta = ramp_limit_pu_s(p)
-    # N-mode: the MPPT power through the eq. (8) rate limiter; E-mode: the limiter state follows
-    # the DFIG power freely, so a return to N-mode starts from the power actually delivered
-    err = p_mppt - p_rl
-    dp_n = ramp_on * delta * ca.tanh(err / (delta * TAU_RAMP)) + (1 - ramp_on) * err / TAU_RAMP
-    dp_rl = (1 - mode_e) * dp_n + mode_e * (p_dfig - p_rl) / TAU_RAMP
-    p_droop = droop_power_pu(u_ac, p, p_ref_ael * ael_on)
-    p_ref = dfig_on * _clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0, p.turbine.P_track_max)
-    dp_dfig = (p_ref - p_dfig) / p.dfig.tau_P
+    laws = central_laws(p, sig, p_dfig, None)
+    w, u_dc2, dfig_on = sig.sym["omega"], sig.sym["u_dc2"], sig.sym["dfig_on"]
+    U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated     # DC base of the node (V)
+    u_ac = u_dc2 / U_b                                     # pu of U_rated
+    # MSC: first-order closed power loop
+    dp_dfig = (laws.p_ref - p_dfig) / p.dfig.tau_P
     T_e = p_dfig * p.P_base / (ca.fmax(w, 0.05) * base.omega_m)
     # load-dependent chain losses come off the DFIG power; the no-load part c0 is a conductance
     # at the rectifier DC node (c0 P_base at rated voltage), so an unloaded bus (electrolyzer
     # off, or after a trip) still has a discharge path
     lo = p.losses
     p_dc = dfig_on * ca.fmax(p_dfig - (lo.c1 * p_dfig + lo.c2 * p_dfig ** 2), 0.0)
-    p_noload = lo.c0 * u_ac ** 2
-    i_rect = (p_dc - p_noload) * p.P_base / u_dc_safe
-
-    # --- pitch PI on overspeed (speed limit omega_C), back-calculation anti-windup
-    t = p.turbine
-    e_w = w - t.omega_C
-    beta_u = c.pitch_kp * e_w + x_p
-    beta_pi = _clip(beta_u, t.pitch_min, t.pitch_max)
-    beta_ref = ca.fmin(ca.fmax(beta_pi, beta_ext), t.pitch_max)
-    # back-calculation keeps beta_u just below fine pitch while omega < omega_C, so the pitch
-    # starts moving as the rotor approaches the limit: with the 10 deg/s rate limit this is what
-    # keeps a fast-accelerating (light) rotor from overshooting omega_C
-    dx_p = c.pitch_ki * e_w + (beta_pi - beta_u) / T_AW
-
-    # --- IPBC: voltage PI (N), power-current PI (E / off), selector, AEL-rating duty cap
-    e_v = u_dc2 - U_b
-    d_v = c.v_kp * e_v + x_v
-    d_cap = (u_rated_stack + R_eq * I_rated) / u_dc_safe
-    d_vc = ca.fmin(d_v, d_cap)
-    # the E-mode power command follows its reference with the MSC power-loop lag, so that a
-    # step of the reference (a start, a stop) moves electrolyzer and DFIG power together and the
-    # small DC-node storage does not absorb the mismatch
-    dp_cmd = (ael_on * p_ref_ael - p_cmd) / p.dfig.tau_P
-    i_ref = p_cmd * p.P_base / ca.fmax(u_stack, 1.0)
-    e_i = i_ref - i_stack
-    d_i = (u_stack + R_eq * i_stack) / u_dc_safe + c.i_kp * e_i + x_i
-    sel_i = ca.fmax(mode_e, 1 - ael_on)
-    d = _clip(sel_i * d_i + (1 - sel_i) * d_vc, p.buck.d_min, p.buck.d_max)
-    dx_v = c.v_ki * e_v + (d - d_v) / T_AW
-    dx_i = c.i_ki * e_i + (d - d_i) / T_AW
-
-    ode = {"p_dfig": dp_dfig, "p_rl": dp_rl, "x_pitch": dx_p, "x_v": dx_v, "x_i": dx_i,
-           "p_cmd": dp_cmd, "h2": mdot, "e_dfig": p_dfig}
-    y = {
-        "T_e": T_e, "beta_ref": beta_ref, "d": d, "i_rect": i_rect,
-        "u_ac_pu": dfig_on * u_ac, "f_hz": p.grid.f + 0 * w, "p_dfig_pu": p_dfig,
-        "p_ael_pu": p_ael / p.P_base, "p_mech_pu": P_m / p.P_base, "p_mppt_pu": p_mppt,
-        "p_loss_pu": dfig_on * (chain_loss_pu(p_dfig, lo) - lo.c0) + p_noload, "p_ref_pu": p_ref,
-        "h2_kg": h2, "u_dc2_V": u_dc2, "omega_pu": w,
-    }
+    i_rect = (p_dc - laws.p_noload) * p.P_base / ca.fmax(u_dc2, 1.0)
+    ode = {"p_dfig": dp_dfig, **laws.ode}
+    y = {"T_e": T_e, **laws.y, "i_rect": i_rect, "u_ac_pu": dfig_on * u_ac,
+         "f_hz": p.grid.f + 0 * w, "p_dfig_pu": p_dfig,
+         "p_loss_pu": dfig_on * (chain_loss_pu(p_dfig, lo) - lo.c0) + laws.p_noload}
     for name, unit, label in (
-            ("T_e", "N*m", "electromagnetic torque"), ("beta_ref", "deg", "pitch reference"),
-            ("d", "-", "IPBC duty"), ("i_rect", "A", "net current into the DC node"),
+            ("T_e", "N*m", "electromagnetic torque"), ("i_rect", "A", "net current into the DC node"),
             ("u_ac_pu", "pu", "AC bus voltage (line RMS)"), ("f_hz", "Hz", "bus frequency"),
-            ("p_dfig_pu", "pu", "DFIG power"), ("p_ael_pu", "pu", "electrolyzer power"),
-            ("p_mech_pu", "pu", "aerodynamic power"), ("p_mppt_pu", "pu", "MPPT power"),
-            ("p_loss_pu", "pu", "chain losses"), ("p_ref_pu", "pu", "MSC power reference"),
-            ("h2_kg", "kg", "hydrogen produced"), ("u_dc2_V", "V", "rectifier DC voltage"),
-            ("omega_pu", "pu", "generator speed")):
+            ("p_dfig_pu", "pu", "DFIG power"), ("p_loss_pu", "pu", "chain losses")):
         sig.describe(name, unit, label)
-    x = ("p_dfig", "p_rl", "x_pitch", "x_v", "x_i", "p_cmd", "h2", "e_dfig")
-    u = ("omega", "p_mppt", "P_m", "u_dc2", "i_stack", "u_stack", "p_ael", "mdot_h2",
-         *SUPERVISORY_INPUTS[1:])
-    return Component.build("control", sig, x=x, u=u, ode=ode, y=y)
+    return Component.build("control", sig, x=("p_dfig", *laws.states), u=laws.inputs, ode=ode,
+                           y=y)
 
 
 @dataclass

@@ -310,7 +310,7 @@ def _pitch_integrator_guess(p: SystemParams, omega_pu: float, beta_deg: float) -
     others and the solver stalls (a rotor far below its speed limit, e.g. the Slootweg surface's
     0.77 pu MPPT speed at 9 m/s).
     """
-    from .closed_loop import T_AW
+    from .local_control import T_AW
 
     t, c = p.turbine, p.control
     if beta_deg > t.pitch_min + 1e-9:
