@@ -4,8 +4,8 @@ Called by ``benchmarks/bench_simulation.py`` (or run alone: ``python benchmarks/
 In one run, on the same equations, supervisor and sampling:
 
 (a) the default: CasADi ``cvodes`` per 10 ms sample in the ``mapaccum`` sample map, tolerance
-    ``swse_opt.simulation.full_run.DEFAULT_TOL`` on scaled states;
-(a2) ``cvodes`` at 1e-8; (a3) CasADi ``collocation`` (Radau IIA, degree 3, fixed 1 ms elements,
+    ``swse_opt.simulation.full_run.DEFAULT_TOL`` on scaled states, first step ``DEFAULT_OPTIONS``;
+(a1) ``cvodes`` at 1e-6 with its own (tiny) first step; (a2) ``cvodes`` at 1e-8; (a3) CasADi ``collocation`` (Radau IIA, degree 3, fixed 1 ms elements,
     Newton): the implicit fixed-step candidate; (a4) RK4 with 0.1 ms substeps (explicit);
 (b) ``cvodes`` at 1e-10: the reference;
 (c) ``scipy.integrate.solve_ivp(Radau)`` with the exact CasADi Jacobian, one call per sample
@@ -24,7 +24,7 @@ import numpy as np
 from swse_opt import load_params
 from swse_opt.simulation import load_scenario, simulate
 from swse_opt.simulation.full_loop import build_full_loop
-from swse_opt.simulation.full_run import DEFAULT_TOL
+from swse_opt.simulation.full_run import DEFAULT_OPTIONS, DEFAULT_TOL
 from swse_opt.simulation.run import Stepper
 
 CASE = "case5"
@@ -53,11 +53,13 @@ def run_full_benchmark(simulate_scipy=None, radau: bool = True) -> dict:
     dt = p.supervisor.sample
     model = build_full_loop(p)
     print(f"\nfull fidelity, {CASE}: {sc.t_end:g} s, {len(model.x)} states")
-    cands = {"(a) cvodes default": ("cvodes", {"tol": DEFAULT_TOL}),
-             "(a2) cvodes 1e-8": ("cvodes", {"tol": 1e-8}),
+    first = {"integrator_options": DEFAULT_OPTIONS}
+    cands = {"(a) cvodes default": ("cvodes", {"tol": DEFAULT_TOL, **first}),
+             "(a1) cvodes 1e-6, default step0": ("cvodes", {"tol": 1e-6}),
+             "(a2) cvodes 1e-8": ("cvodes", {"tol": 1e-8, **first}),
              "(a3) collocation 1 ms": ("collocation", {"substep": 1e-3, "tol": 1e-9}),
              "(a4) rk4 0.1 ms": ("rk", {"substep": 1e-4}),
-             "(b) cvodes 1e-10 (ref)": ("cvodes", {"tol": 1e-10})}
+             "(b) cvodes 1e-10 (ref)": ("cvodes", {"tol": 1e-10, **first})}
     res, out = {}, {}
     for name, (method, kw) in cands.items():
         try:
@@ -65,12 +67,12 @@ def run_full_benchmark(simulate_scipy=None, radau: bool = True) -> dict:
             r = simulate(p, sc, fidelity="full", stepper=st)
             res[name] = (r, t_b)
         except Exception as exc:  # noqa: BLE001 - a failing candidate is a measurement
-            print(f"  {name:24s}: failed ({str(exc).splitlines()[-1][:90]})")
+            print(f"  {name:32s}: failed ({str(exc).splitlines()[-1][:90]})")
     ref = res["(b) cvodes 1e-10 (ref)"][0]
     for name, (r, t_b) in res.items():
         d = _diff(r.signals, ref.signals, model)
         out[name] = r.wall_time_s
-        print(f"  {name:24s}: {r.wall_time_s:7.3f} s ({sc.t_end / r.wall_time_s:5.1f}x real "
+        print(f"  {name:32s}: {r.wall_time_s:7.3f} s ({sc.t_end / r.wall_time_s:5.1f}x real "
               f"time, build {t_b:.2f} s), max scaled diff {d:.1e}, "
               f"events {'=' if _modes(r.events) == _modes(ref.events) else '!='} ref")
     if radau and simulate_scipy is not None:

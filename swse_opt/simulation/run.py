@@ -71,7 +71,8 @@ class Stepper:
 
     @classmethod
     def build(cls, model: ClosedLoopModel, dt: float, method: str = "rk", substep: float = 1e-3,
-              tol: float = 1e-10, jit: bool = False) -> Stepper:
+              tol: float = 1e-10, jit: bool = False,
+              integrator_options: dict | None = None) -> Stepper:
         """Build the per-sample integrator.
 
         Parameters
@@ -83,6 +84,8 @@ class Stepper:
         jit : bool
             Compile the sample map to C with the system C compiler (``"rk"`` only): measured
             about 4x faster per sample, for 1.5-3.5 s of compilation per stepper.
+        integrator_options : dict, optional
+            Extra options of the CasADi integrator plugin (e.g. cvodes ``step0``).
         """
         comp = model.component
         scale = np.array([model.x_nominal[n] for n in comp.x])
@@ -97,7 +100,8 @@ class Stepper:
                                   {"number_of_finite_elements": n, "simplify": True}).expand()
         elif method in ("cvodes", "idas"):
             integ = ca.integrator("F", method, dae, 0.0, dt,
-                                  {"abstol": tol, "reltol": tol, "max_num_steps": 100000})
+                                  {"abstol": tol, "reltol": tol, "max_num_steps": 100000,
+                                   **(integrator_options or {})})
         elif method == "collocation":
             n = max(1, int(round(dt / substep)))
             integ = ca.integrator("F", "collocation", dae, 0.0, dt,
@@ -182,9 +186,11 @@ def build_stepper(p: SystemParams, fidelity: str = "reduced", method: str | None
     """
     if fidelity == "full":
         from .full_loop import build_full_loop
-        from .full_run import DEFAULT_METHOD, DEFAULT_TOL
+        from .full_run import DEFAULT_METHOD, DEFAULT_OPTIONS, DEFAULT_TOL
 
         options.setdefault("tol", DEFAULT_TOL)
+        if (method or DEFAULT_METHOD) in ("cvodes", "idas"):
+            options.setdefault("integrator_options", dict(DEFAULT_OPTIONS))
         return Stepper.build(build_full_loop(p), p.supervisor.sample, method or DEFAULT_METHOD,
                              **options)
     return Stepper.build(build_closed_loop(p), p.supervisor.sample, method or "rk", **options)
