@@ -12,8 +12,7 @@ from swse_opt import ParameterError, SimulationError, load_params, load_scenario
 from swse_opt.components.losses import ael_power_from_dfig_pu
 from swse_opt.control.converter_tuning import MIN_SEPARATION, converter_gains, converter_loops
 from swse_opt.simulation.full_loop import build_full_loop
-from swse_opt.simulation.full_run import full_stepper
-from swse_opt.simulation.run import _inputs_vector, initial_state
+from swse_opt.simulation.run import _inputs_vector, full_stepper, initial_state
 from swse_opt.steady.curves import ael_power_pu
 from swse_opt.studies.fidelity import cross_validate, with_full_options, without_machine_losses
 from swse_opt.wind import constant_wind, step_wind

@@ -25,6 +25,7 @@ from ..errors import InputError, SimulationError
 from ..params import SystemParams, load_params
 from ..steady.operating_point import operating_point, stack_state
 from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, PlantInputs, build_closed_loop
+from .full_run import DEFAULT_METHOD, DEFAULT_TOL
 from .result import Event, SimulationResult
 from .scenario import Scenario, load_scenario
 from .supervisor import (
@@ -37,7 +38,8 @@ from .supervisor import (
     supervisor_function,
 )
 
-__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "solve_steady", "build_stepper"]
+__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "solve_steady", "build_stepper",
+           "full_stepper"]
 
 _INTEGRATED = ("h2", "e_dfig")   # running integrals: not part of the steady state
 
@@ -167,12 +169,29 @@ def build_stepper(p: SystemParams, fidelity: str = "reduced", method: str | None
                   **options) -> Stepper:
     """The per-sample stepper of ``fidelity`` for ``p`` (default method per fidelity: ``"rk"``
     for the reduced model, the full model's own choice, see
-    :func:`swse_opt.simulation.full_run.full_stepper`)."""
+    :func:`full_stepper`)."""
     if fidelity == "full":
-        from .full_run import full_stepper
-
         return full_stepper(p, method, **options)
     return Stepper.build(build_closed_loop(p), p.supervisor.sample, method or "rk", **options)
+
+
+def full_stepper(p: SystemParams, method: str | None = None, tol: float = DEFAULT_TOL,
+                 **options) -> Stepper:
+    """Stepper of the full-fidelity closed loop of ``p``.
+
+    Parameters
+    ----------
+    method : {"cvodes", "idas", "rk"}, optional
+        Default :data:`swse_opt.simulation.full_run.DEFAULT_METHOD`.
+    tol : float
+        Relative and absolute tolerance (scaled states) of the variable-step methods.
+    options
+        Passed to :meth:`Stepper.build` (e.g. ``substep`` for ``"rk"``).
+    """
+    from .full_loop import build_full_loop
+
+    return Stepper.build(build_full_loop(p), p.supervisor.sample, method or DEFAULT_METHOD,
+                         tol=tol, **options)
 
 
 def _inputs_vector(v_wind: float, inp: PlantInputs) -> np.ndarray:
