@@ -37,7 +37,8 @@ from .supervisor import (
     supervisor_function,
 )
 
-__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "solve_steady", "build_stepper"]
+__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "solve_steady", "build_stepper",
+           "full_stepper"]
 
 _INTEGRATED = ("h2", "e_dfig")   # running integrals: not part of the steady state
 
@@ -194,6 +195,12 @@ def build_stepper(p: SystemParams, fidelity: str = "reduced", method: str | None
         return Stepper.build(build_full_loop(p), p.supervisor.sample, method or DEFAULT_METHOD,
                              **options)
     return Stepper.build(build_closed_loop(p), p.supervisor.sample, method or "rk", **options)
+
+
+def full_stepper(p: SystemParams, method: str | None = None, **options) -> Stepper:
+    """Stepper of the full-fidelity closed loop of ``p``: ``build_stepper(p, "full", ...)``
+    with the measured defaults of :mod:`swse_opt.simulation.full_run`."""
+    return build_stepper(p, "full", method, **options)
 
 
 def _inputs_vector(v_wind: float, inp: PlantInputs) -> np.ndarray:
