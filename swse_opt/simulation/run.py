@@ -37,7 +37,7 @@ from .supervisor import (
     supervisor_function,
 )
 
-__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "solve_steady"]
+__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "solve_steady", "build_stepper"]
 
 _INTEGRATED = ("h2", "e_dfig")   # running integrals: not part of the steady state
 
@@ -163,6 +163,18 @@ def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
                        ["z", "t", "v", "flags", "ext"], ["z_next", "y"])
 
 
+def build_stepper(p: SystemParams, fidelity: str = "reduced", method: str | None = None,
+                  **options) -> Stepper:
+    """The per-sample stepper of ``fidelity`` for ``p`` (default method per fidelity: ``"rk"``
+    for the reduced model, the full model's own choice, see
+    :func:`swse_opt.simulation.full_run.full_stepper`)."""
+    if fidelity == "full":
+        from .full_run import full_stepper
+
+        return full_stepper(p, method, **options)
+    return Stepper.build(build_closed_loop(p), p.supervisor.sample, method or "rk", **options)
+
+
 def _inputs_vector(v_wind: float, inp: PlantInputs) -> np.ndarray:
     vals = {"v_wind": v_wind, **vars(inp)}
     return np.array([vals[k] for k in SUPERVISORY_INPUTS], dtype=float)
@@ -193,12 +205,15 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     i_stack, _, _ = stack_state(p, p_ael)
     guess = {"omega": w0, "omega_t": w0, "omega_g": w0, "theta_tw": 0.0, "beta": op.beta_deg,
              "u_dc2": model.x_nominal["u_dc2"] * op.u_ac_pu, "p_dfig": p_dfig, "p_rl": p_dfig,
+             "p_meas": p_dfig,
              "x_pitch": _pitch_integrator_guess(p, w0, op.beta_deg), "x_v": op.duty, "x_i": 0.0,
              "p_cmd": p_ael}
     for k in range(p.buck.groups):
         guess[f"i_L{k + 1}"] = i_stack / p.buck.groups
+    if hasattr(model, "electrical_guess"):      # full fidelity: machine, converters, bus
+        guess.update(model.electrical_guess(w0, p_dfig, op.u_ac_pu))
     x0 = np.array([guess.get(n, 0.0) for n in comp.x], dtype=float)
-    held = set(_INTEGRATED)
+    held = set(_INTEGRATED) | set(getattr(model, "neutral", ()))
     if overrides:
         held |= {"omega", "omega_t", "omega_g", "theta_tw", "p_dfig", "p_rl", "beta", "x_pitch"}
     free = np.array([i for i, n in enumerate(comp.x) if n not in held])
@@ -207,8 +222,13 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     u = _inputs_vector(v_wind, inp)
     x0, resid = solve_steady(model, x0, u, free)
     if not np.isfinite(resid) or resid > _STEADY_TOL:
-        raise SimulationError(f"initial steady state at {v_wind:g} m/s not found "
-                              f"(residual {resid:.3g})", 0.0, {})
+        ode = ca.Function("ode", [comp.xs, comp.us], [comp.ode_vec])
+        scale = np.array([model.x_nominal[n] for n in comp.x])
+        r = np.abs(np.asarray(ode(x0, u)).ravel()[free] / scale[free])
+        worst = comp.x[int(free[int(np.nanargmax(r))])] if np.isfinite(r).any() else "?"
+        raise SimulationError(f"initial steady state at {v_wind:g} m/s in {mode}-mode not "
+                              f"found: the steady-state solver stopped at residual "
+                              f"{resid:.3g} (largest in d{worst}/dt)", 0.0, {})
     return x0, inp
 
 
@@ -293,7 +313,7 @@ def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:
 
 
 def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = None,
-             method: str = "rk", progress: bool = False, stepper: Stepper | None = None,
+             method: str | None = None, progress: bool = False, stepper: Stepper | None = None,
              chunk: int = 500) -> SimulationResult:
     """Run a closed-loop simulation.
 
@@ -303,12 +323,14 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
         Parameter set (object, built-in name or TOML path); None: the scenario's own.
     scenario : Scenario or str
         Scenario object, built-in name (``"case1"`` ... ``"case5"``) or TOML path.
-    fidelity : {"reduced"}
-        Model fidelity; the full electromagnetic model is a later issue.
+    fidelity : {"reduced", "full"}
+        ``"reduced"``: the electromechanical closed loop (:mod:`.closed_loop`); ``"full"``: the
+        averaged electrical model of DFIG, B2B converter, PLL and bus (:mod:`.full_loop`).
     t_end : float, optional
         Run length (s); may exceed the scenario's default when its wind covers it.
-    method : {"rk", "cvodes", "idas"}
-        Integrator plugin (see module doc).
+    method : {"rk", "cvodes", "idas"}, optional
+        Integrator plugin (see module doc); default ``"rk"`` for the reduced model and the
+        measured choice of :mod:`.full_run` for the full one.
     progress : bool or callable
         Show a tqdm progress bar; or a function ``progress(k, n)`` called after each chunk
         with the samples done and the total.
@@ -331,8 +353,8 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     SimulationError
         When the integrator fails; ``exc.partial`` holds the result up to that time.
     """
-    if fidelity != "reduced":
-        raise InputError(f"fidelity {fidelity!r} is not available; use 'reduced'")
+    if fidelity not in ("reduced", "full"):
+        raise InputError(f"fidelity {fidelity!r} is not one of 'reduced', 'full'")
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise InputError(f"chunk must be a positive number of samples, got {chunk!r}")
     p, sc = _resolve(params, scenario)
@@ -340,7 +362,7 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     wind = sc.wind_for(t_end)
     _check_wind_span(wind, sc.name, t_end)
     dt = p.supervisor.sample
-    st = stepper or Stepper.build(build_closed_loop(p), dt, method)
+    st = stepper or build_stepper(p, fidelity, method)
     n = int(round(t_end / dt))
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
@@ -447,10 +469,18 @@ class Trajectory:
         return float(self.Y[k, self.st.model.component.y.index(name)])
 
     def advance(self, m: int, flags, ext=(0.0, 0.0, 0.0, 0.0)) -> bool:
-        """Run ``m`` samples; False (and ``error`` set) when a state turned non-finite."""
+        """Run ``m`` samples; False (and ``error`` set) when a state turned non-finite or the
+        integrator failed (the chunk is then retried in halves down to the failing sample)."""
         nx, k = len(self.st.model.component.x), self.k
-        Zc, Yc = self.st.run(np.concatenate([self.X[k], self.S[k]]), self.t[k + 1:k + 1 + m],
-                             self.v[k:k + m], flags, ext)
+        try:
+            Zc, Yc = self.st.run(np.concatenate([self.X[k], self.S[k]]),
+                                 self.t[k + 1:k + 1 + m], self.v[k:k + m], flags, ext)
+        except RuntimeError as exc:
+            if m > 1:
+                return self.advance(m // 2, flags, ext) and self.advance(m - m // 2, flags, ext)
+            why = str(exc).strip().splitlines()[-1][-120:]
+            self.error = (float(self.t[k + 1]), {"integrator": why})
+            return False
         bad = np.flatnonzero(~np.all(np.isfinite(Zc[:, :nx]), axis=1))
         good = m if bad.size == 0 else int(bad[0])
         self.X[k + 1:k + 1 + good] = Zc[:good, :nx]
@@ -502,7 +532,12 @@ class Trajectory:
                                message="" if err is None else f"integrator failed at "
                                f"t = {err[0]:.4f} s")
         if err is not None:
-            names = ", ".join(f"{k} = {val}" for k, val in err[1].items())
-            raise SimulationError(f"integration failed at t = {err[0]:.4f} s: non-finite "
-                                  f"states {names}", err[0], err[1], partial=res)
+            if "integrator" in err[1]:
+                what = f"the integrator stopped ({err[1]['integrator']})"
+            else:
+                what = "non-finite states " + ", ".join(f"{k} = {val}"
+                                                        for k, val in err[1].items())
+            raise SimulationError(f"integration failed at t = {err[0]:.4f} s: {what}; the "
+                                  "partial result up to there is attached", err[0], err[1],
+                                  partial=res)
         return res
