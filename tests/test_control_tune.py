@@ -181,9 +181,49 @@ def test_bad_targets_name_loop_and_range(target, match):
         tune("paper-1p5mw", targets=target)
 
 
-def test_full_fidelity_says_it_is_not_available():
-    with pytest.raises(SwseError, match="full-fidelity"):
-        tune("paper-1p5mw", fidelity="full")
+def test_algebraic_loop_break_equals_the_zero_gain_plant(params):
+    """Breaking a loop algebraically at the PI output of the model as built (the method of the
+    full-fidelity loops) gives the same plant as rebuilding the model with the gains at zero."""
+    import dataclasses
+
+    spec = RED["ipbc_voltage"]
+    alg = dataclasses.replace(spec, name="ipbc_voltage_alg", error=None, kp=None, ki=None,
+                              gains_of=lambda p: (p.control.v_kp, p.control.v_ki))
+    w = np.logspace(0, 4, 9)
+    np.testing.assert_allclose(loop_plant(params, alg).freqresp(w),
+                               loop_plant(params, spec).freqresp(w), rtol=1e-7)
+
+
+@pytest.fixture(scope="module")
+def tuned_full():
+    return tune("paper-1p5mw", fidelity="full")
+
+
+def test_full_fidelity_loops(tuned_full):
+    assert set(tuned_full.loops) == set(LOOPS["full"]) and len(tuned_full.loops) == 8
+    assert all(t.closed_loop_stable for t in tuned_full.loops.values())
+    q = tuned_full.loops["msc_current_q"]
+    assert q.wgc_rad_s == pytest.approx(686.5, rel=1e-6) and q.pm_deg == pytest.approx(90.0)
+    # the model's own gains come from textbook plants; checked here on the exact ones
+    assert q.kp_before == pytest.approx(0.14282663, rel=1e-6)
+    text = tuned_full.to_toml(base="paper-1p5mw")
+    assert "not written" in text and "[control]" not in text
+    with pytest.raises(SwseError, match="msc_current_d.*above.*f_s"):
+        tune("paper-1p5mw", fidelity="full", loops=["msc_current_d"],
+             targets={"msc_current_d": {"bandwidth_rad_s": 1e5}})
+
+
+def test_full_loop_closed_on_its_plant_is_the_full_closed_loop(params):
+    """The PLL broken algebraically and closed again with the model's own gains has the
+    eigenvalues of the whole full-fidelity closed loop (one mode less: the PI integrator)."""
+    spec = LOOPS["full"]["pll"]
+    pl = loop_plant(params, spec)
+    kp, ki = spec.gains(params)
+    A, B, C = pl.ss.A, pl.ss.B, pl.ss.C
+    Acl = np.block([[A + kp * B @ C, B], [ki * C, np.zeros((1, 1))]])
+    full = linearize(params, 9.0, "N", fidelity="full").poles()
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(Acl)),
+                               np.sort_complex(full), rtol=1e-6, atol=1e-6)
 
 
 def test_verify_agrees_and_flags_a_rate_limited_step(tuned):

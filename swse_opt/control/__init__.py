@@ -2,7 +2,8 @@
 
 * :func:`linearize` -> :class:`LinearModel` (a python-control ``StateSpace`` with exact CasADi
   Jacobians at a steady N- or E-mode operating point);
-* :func:`tune` -> :class:`TuningResult`: every PI loop of a fidelity (:data:`LOOPS`) tuned on its
+* :func:`tune` -> :class:`TuningResult`: every PI loop of a fidelity (:data:`LOOPS`: reduced and,
+  :mod:`.loops_full`, the full model's converter loops and PLL) tuned on its
   exact loop plant (:func:`loop_plant`) by the rule its target names, with margins, bandwidth,
   stability and loop separation; :meth:`TuningResult.to_toml` writes the gains back as an
   ``extends`` override;
@@ -16,6 +17,7 @@
   :func:`loop_margins` (stability-checked margins).
 """
 
+from . import loops_full  # noqa: F401  (registers the full-fidelity loops)
 from .droop import droop_sweep
 from .droop_design import COLUMNS, droop_rows, feasible_band, plot_sweep
 from .linear import DEFAULT_INPUTS, DEFAULT_OUTPUTS, LinearModel, linearize, linearize_at

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import SwseError
 from ..params import SystemParams
-from ..simulation import build_closed_loop, initial_state
+from ..simulation import initial_state
 from ..simulation.closed_loop import SUPERVISORY_INPUTS
 
 __all__ = ["LinearModel", "linearize", "linearize_at", "DEFAULT_INPUTS", "DEFAULT_OUTPUTS"]
@@ -81,7 +81,8 @@ def _check_names(comp, inputs, outputs):
 
 
 def linearize(params: SystemParams, v_wind: float, mode: str = "N",
-              inputs=DEFAULT_INPUTS, outputs=DEFAULT_OUTPUTS) -> LinearModel:
+              inputs=DEFAULT_INPUTS, outputs=DEFAULT_OUTPUTS,
+              fidelity: str = "reduced") -> LinearModel:
     """Linearize the closed loop at its steady state at ``v_wind`` (m/s) in ``mode``.
 
     Parameters
@@ -96,6 +97,8 @@ def linearize(params: SystemParams, v_wind: float, mode: str = "N",
         Supervisory inputs to keep (of :data:`~swse_opt.simulation.closed_loop.SUPERVISORY_INPUTS`).
     outputs : sequence of str
         Closed-loop outputs to keep (names of ``build_closed_loop(params).y``).
+    fidelity : {"reduced", "full"}
+        The closed-loop model (the full one: :mod:`swse_opt.simulation.full_loop`).
 
     Returns
     -------
@@ -108,12 +111,42 @@ def linearize(params: SystemParams, v_wind: float, mode: str = "N",
     """
     if mode not in ("N", "E"):
         raise SwseError(f"mode = {mode!r} is not 'N' or 'E'")
-    model = build_closed_loop(params)
+    from .loops import build_model, loops_of
+
+    loops_of(fidelity)                      # a clear error for an unavailable fidelity
+    model = build_model(fidelity, params)
     _check_names(model.component, inputs, outputs)
     x0, inp = initial_state(model, params, float(v_wind), mode)
     u0 = np.array([float(v_wind) if n == "v_wind" else float(getattr(inp, n))
                    for n in SUPERVISORY_INPUTS])
     return linearize_at(model, x0, u0, mode, inputs, outputs)
+
+
+_JACOBIANS: dict = {}
+
+
+def _jacobian_function(model, keep: tuple, inputs: tuple, outputs: tuple) -> ca.Function:
+    """``(x, u) -> (A, B, C, D, f, y)`` for ``model``, built once per model and selection
+    (the model is kept referenced with it, so its ``id`` is not reused)."""
+    key = (id(model), keep, inputs, outputs)
+    hit = _JACOBIANS.get(key)
+    if hit is not None:
+        return hit[1]
+    comp = model.component
+    X, U = ca.SX.sym("x", len(comp.x)), ca.SX.sym("u", len(SUPERVISORY_INPUTS))
+    ode, _, y = model.f(0.0, X, U, ca.SX(0, 1))
+    iu = [SUPERVISORY_INPUTS.index(n) for n in inputs]
+    y_names = list(comp.y)
+    iy = [y_names.index(n) for n in outputs]
+    Xk, Uk = X[list(keep)], U[iu]
+    fx = ca.vertcat(*[ode[i] for i in keep])
+    fy = ca.vertcat(*[y[i] for i in iy])
+    jac = ca.Function("linearization", [X, U], [ca.jacobian(fx, Xk), ca.jacobian(fx, Uk),
+                                      ca.jacobian(fy, Xk), ca.jacobian(fy, Uk), fx, fy])
+    if len(_JACOBIANS) > 32:
+        _JACOBIANS.clear()
+    _JACOBIANS[key] = (model, jac)
+    return jac
 
 
 def linearize_at(model, x0, u0, mode: str, inputs=DEFAULT_INPUTS, outputs=DEFAULT_OUTPUTS
@@ -131,27 +164,19 @@ def linearize_at(model, x0, u0, mode: str, inputs=DEFAULT_INPUTS, outputs=DEFAUL
     comp = model.component
     _check_names(comp, inputs, outputs)
     v_wind = float(u0[SUPERVISORY_INPUTS.index("v_wind")])
-    X, U = ca.SX.sym("x", len(comp.x)), ca.SX.sym("u", len(SUPERVISORY_INPUTS))
-    ode, _, y = model.f(0.0, X, U, ca.SX(0, 1))
-    from .loops import constant_states_dropped
+    from .loops import drop_constant_states
 
-    kept = constant_states_dropped(comp, [n for n in comp.x if n not in _RUNNING], x0, u0)
-    keep = [comp.x.index(n) for n in kept]
-    iu = [SUPERVISORY_INPUTS.index(n) for n in inputs]
-    y_names = list(comp.y)
-    iy = [y_names.index(n) for n in outputs]
-    Xk, Uk = X[keep], U[iu]
-    fx = ca.vertcat(*[ode[i] for i in keep])
-    fy = ca.vertcat(*[y[i] for i in iy])
-    jac = ca.Function("linearization", [X, U], [ca.jacobian(fx, Xk), ca.jacobian(fx, Uk),
-                                      ca.jacobian(fy, Xk), ca.jacobian(fy, Uk), fx, fy])
+    neutral = getattr(model, "neutral", ())
+    keep = [i for i, n in enumerate(comp.x) if n not in _RUNNING and n not in neutral]
+    jac = _jacobian_function(model, tuple(keep), tuple(inputs), tuple(outputs))
     A, B, C, D, f0, y0 = (np.asarray(m, dtype=float) for m in jac(x0, u0))
     resid = float(np.max(np.abs(f0)))
     scale = np.array([model.x_nominal[comp.x[i]] for i in keep])
     if not np.all(np.isfinite(A)) or resid > 1e-6 * float(np.max(scale)):
         raise SwseError(f"operating point at {v_wind:g} m/s ({mode}) is not steady "
                         f"(largest state derivative {resid:.3g})")
-    names = [comp.x[i] for i in keep]
+    A, B, C, names = drop_constant_states(A, B, C, [comp.x[i] for i in keep])
+    keep = [comp.x.index(n) for n in names]
     ss = ct.ss(A, B, C, D, states=names, inputs=list(inputs), outputs=list(outputs),
                name=f"swse_{mode}_{v_wind:g}".replace(".", "p"))
     return LinearModel(ss, {comp.x[i]: float(x0[i]) for i in keep},

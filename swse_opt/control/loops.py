@@ -45,15 +45,17 @@ class LoopSpec:
         ``"reduced"`` or ``"full"``.
     description : str
         One line.
-    kp, ki : str
-        Parameter keys of the gains, ``"section.key"`` (e.g. ``"control.v_kp"``).
+    kp, ki : str or None
+        Parameter keys of the gains, ``"section.key"`` (e.g. ``"control.v_kp"``); None for a
+        loop whose model derives its gains from other data (``gains_of``).
     gain_units : (str, str)
         Units of ``kp`` and ``ki``.
     integrator : str
         State name of the PI integrator in the closed-loop model.
-    error : callable
+    error : callable or None
         ``error(params, signals) -> casadi.SX``: the PI's error signal from the model's named
-        states and outputs.
+        states and outputs; None: the integrator's derivative over ``ki`` (a PI without
+        anti-windup).
     mode : str
         Operating mode of the design point: ``"N"``, ``"E"`` or ``"auto"`` (the mode the
         steady state takes at that wind).
@@ -62,8 +64,9 @@ class LoopSpec:
     schedule_winds : tuple of float
         Non-empty for a gain-scheduled loop: the winds (m/s) of the schedule; the gains written
         to the parameter set are those at ``design_wind``.
-    default_target : dict
-        Target used when the caller gives none (see :func:`swse_opt.control.tune`).
+    default_target : dict or callable
+        Target used when the caller gives none (see :func:`swse_opt.control.tune`), or
+        ``default_target(params) -> dict``.
     outer : tuple of str
         Loops (or fixed loops of :data:`FIDELITIES`) this loop must be faster than.
     max_crossover : callable or None
@@ -76,6 +79,10 @@ class LoopSpec:
         point (scale of the verification step; default the error's own scale 1).
     step_frac : float
         Default verification step as a fraction of the controlled variable.
+    gains_of : callable or None
+        ``gains_of(params) -> (kp, ki)`` for a loop whose gains are not parameter keys (the full
+        model derives them from bandwidths); its plant is then broken algebraically at the PI
+        output (:func:`loop_plant`) and :meth:`TuningResult.to_toml` cannot write its gains.
     """
 
     name: str
@@ -95,6 +102,24 @@ class LoopSpec:
     error_sign: int = 1
     reference: Callable | None = None
     step_frac: float = 0.01
+    gains_of: Callable | None = None
+
+    def gains(self, params: SystemParams) -> tuple[float, float]:
+        """``(kp, ki)`` of this loop in ``params``."""
+        if self.gains_of is not None:
+            return tuple(float(g) for g in self.gains_of(params))
+        return gain_of(params, self.kp), gain_of(params, self.ki)
+
+    def target_for(self, params: SystemParams) -> dict:
+        """The default target for ``params``."""
+        t = self.default_target
+        return dict(t(params) if callable(t) else t)
+
+    def error_expr(self, params: SystemParams, comp):
+        """The error signal as an SX of ``comp``'s symbols (see ``error``)."""
+        if self.error is not None:
+            return self.error(params, {**{n: comp.sym[n] for n in comp.x}, **comp.y})
+        return comp.ode[self.integrator] / self.gains(params)[1]
 
 
 @dataclass(frozen=True)
@@ -178,11 +203,28 @@ class LoopPlant:
 
     def freqresp(self, w) -> np.ndarray:
         """``P(j w)`` on the angular frequencies ``w`` (rad/s)."""
-        return _freq(self.ss, 1j * np.atleast_1d(np.asarray(w, dtype=float)))
+        return self.at_many(1j * np.atleast_1d(np.asarray(w, dtype=float)))
 
     def at(self, s: complex) -> complex:
         """``P(s)`` at one complex frequency (1/s)."""
-        return complex(_freq(self.ss, np.array([s], dtype=complex))[0])
+        return complex(self.at_many(np.array([s], dtype=complex))[0])
+
+    def at_many(self, s: np.ndarray) -> np.ndarray:
+        """``P(s)`` at complex frequencies: through the eigen-decomposition of ``A`` (computed
+        once, O(n) per frequency) when its eigenvectors are well conditioned, else by solves."""
+        modal = self.__dict__.get("_modal")
+        if modal is None:
+            A, B, C, D = (np.asarray(m, dtype=float) for m in (self.ss.A, self.ss.B, self.ss.C,
+                                                               self.ss.D))
+            lam, V = np.linalg.eig(A)
+            modal = False
+            if np.linalg.cond(V) < 1e8:
+                modal = (lam, (C @ V).ravel() * np.linalg.solve(V, B).ravel(), D[0, 0])
+            object.__setattr__(self, "_modal", modal)
+        if modal is False:
+            return _freq(self.ss, s)
+        lam, r, d = modal
+        return (r[None, :] / (s[:, None] - lam[None, :])).sum(axis=1) + d
 
 
 def _freq(ss, s: np.ndarray) -> np.ndarray:
@@ -194,11 +236,80 @@ def _freq(ss, s: np.ndarray) -> np.ndarray:
     return (C[None] @ X)[:, 0, 0] + D[0, 0]
 
 
+@functools.lru_cache(maxsize=128)
+def _steady(fidelity: str, params: SystemParams, v: float, mode: str):
+    return FIDELITIES[fidelity].steady(build_model(fidelity, params), params, v, mode)
+
+
 @functools.lru_cache(maxsize=64)
 def build_model(fidelity: str, params: SystemParams):
     """The closed-loop model of ``fidelity`` for ``params`` (cached: parameter sets are frozen
     and hashable, the model is immutable)."""
     return FIDELITIES[fidelity].build(params)
+
+
+def _plant_zero_gains(params, spec, x0, u0):
+    """The loop's gains at zero: its integrator state is the plant input (module doc)."""
+    comp = build_model(spec.fidelity, with_gains(params, spec, 0.0, 0.0)).component
+    X = ca.vertcat(*[comp.sym[n] for n in comp.x])
+    U = ca.vertcat(*[comp.sym[n] for n in comp.u])
+    err = spec.error_expr(params, comp)
+    keep = [n for n in comp.x if n != spec.integrator and n not in _RUNNING]
+    xk = ca.vertcat(*[comp.sym[n] for n in keep])
+    fk = ca.vertcat(*[comp.ode[n] for n in keep])
+    xi = comp.sym[spec.integrator]
+    fun = ca.Function("loop_plant", [X, U], [ca.jacobian(fk, xk), ca.jacobian(fk, xi),
+                                             ca.jacobian(err, xk), ca.jacobian(err, xi), err,
+                                             ca.jacobian(comp.ode[spec.integrator], X)])
+    A, B, C, D, e0, dxi = (np.asarray(m, dtype=float) for m in fun(x0, u0))
+    if np.max(np.abs(dxi)) > 1e-9:
+        raise SwseError(f"loop {spec.name}: the PI is saturated at the operating point: no "
+                        "small-signal plant")
+    return A, B, C, D, float(e0.ravel()[0]), keep
+
+
+_STATE_JACOBIANS: dict = {}
+
+
+def _state_jacobian(model) -> ca.Function:
+    """``(x, u) -> (df/dx, f)`` of the whole closed loop, built once per model (kept referenced,
+    so its ``id`` is not reused)."""
+    hit = _STATE_JACOBIANS.get(id(model))
+    if hit is None:
+        comp = model.component
+        X = ca.vertcat(*[comp.sym[n] for n in comp.x])
+        U = ca.vertcat(*[comp.sym[n] for n in comp.u])
+        f = ca.vertcat(*[comp.ode[n] for n in comp.x])
+        if len(_STATE_JACOBIANS) > 16:
+            _STATE_JACOBIANS.clear()
+        hit = _STATE_JACOBIANS[id(model)] = (model, ca.Function(
+            "state_jacobian", [X, U], [ca.jacobian(f, X), f]))
+    return hit[1]
+
+
+def _plant_algebraic(params, spec, model, x0, u0):
+    """The loop broken at the PI output of the model as built: with ``u = kp e + x_i`` the
+    column of ``x_i`` in the closed-loop Jacobian is the plant's input matrix ``B``, the error
+    row is the integrator's row over ``ki`` (``error=None``), and the plant's ``A`` is the
+    closed-loop one less ``kp B C``."""
+    comp = model.component
+    kp, ki = spec.gains(params)
+    names = list(comp.x)
+    keep = [n for n in names if n != spec.integrator and n not in _RUNNING
+            and n not in getattr(model, "neutral", ())]
+    J, f = (np.asarray(m, dtype=float) for m in _state_jacobian(model)(x0, u0))
+    ik, i = [names.index(n) for n in keep], names.index(spec.integrator)
+    B = J[np.ix_(ik, [i])]
+    if spec.error is None:
+        C, D, e0 = J[np.ix_([i], ik)] / ki, J[np.ix_([i], [i])] / ki, float(f[i, 0]) / ki
+    else:
+        X = ca.vertcat(*[comp.sym[n] for n in comp.x])
+        U = ca.vertcat(*[comp.sym[n] for n in comp.u])
+        err = spec.error_expr(params, comp)
+        Ce, e0 = (np.asarray(m, dtype=float) for m in ca.Function(
+            "err", [X, U], [ca.jacobian(err, X), err])(x0, u0))
+        C, D, e0 = Ce[:, ik], Ce[:, [i]], float(e0.ravel()[0])
+    return J[np.ix_(ik, ik)] - kp * B @ C, B, C, D, e0, keep
 
 
 def _set_gain(params: SystemParams, key: str, value: float) -> SystemParams:
@@ -230,57 +341,40 @@ def loop_plant(params: SystemParams, spec: LoopSpec, v_wind: float | None = None
 
     from ..steady import operating_point
 
-    fid = FIDELITIES[spec.fidelity]
     v = float(spec.design_wind if v_wind is None else v_wind)
     mode = mode or spec.mode
     if mode == "auto":
         mode = operating_point(params, v, mode="auto").mode
     model = build_model(spec.fidelity, params)
     try:
-        x0, u0 = fid.steady(model, params, v, mode)
+        x0, u0 = (a.copy() for a in _steady(spec.fidelity, params, v, mode))
     except SwseError as exc:
         raise SwseError(f"loop {spec.name}: no steady {mode}-mode point at {v:g} m/s: "
                         f"{str(exc).splitlines()[0]}") from None
-    open_model = build_model(spec.fidelity, with_gains(params, spec, 0.0, 0.0))
-    comp = open_model.component
-    xs = [comp.sym[n] for n in comp.x]
-    us = [comp.sym[n] for n in comp.u]
-    X, U = ca.vertcat(*xs), ca.vertcat(*us)
-    signals = {**{n: comp.sym[n] for n in comp.x}, **comp.y}
-    err = spec.error(params, signals)
-    keep = [n for n in comp.x if n != spec.integrator and n not in _RUNNING]
-    keep = constant_states_dropped(comp, keep, x0, u0)
-    xk = ca.vertcat(*[comp.sym[n] for n in keep])
-    fk = ca.vertcat(*[comp.ode[n] for n in keep])
-    xi = comp.sym[spec.integrator]
-    fun = ca.Function("loop_plant", [X, U], [ca.jacobian(fk, xk), ca.jacobian(fk, xi),
-                                             ca.jacobian(err, xk), ca.jacobian(err, xi), err,
-                                             ca.jacobian(comp.ode[spec.integrator], X)])
-    A, B, C, D, e0, dxi = (np.asarray(m, dtype=float) for m in fun(x0, u0))
-    e0 = float(e0.ravel()[0])
+    if spec.gains_of is None:
+        A, B, C, D, e0, keep = _plant_zero_gains(params, spec, x0, u0)
+    else:
+        A, B, C, D, e0, keep = _plant_algebraic(params, spec, model, x0, u0)
     if not np.all(np.isfinite(A)) or abs(e0) > 1e-3:
         raise SwseError(f"loop {spec.name}: error signal {e0:.3g} at {v:g} m/s is not "
                         "zero: the loop does not regulate at this point")
-    if np.max(np.abs(dxi)) > 1e-9:
-        raise SwseError(f"loop {spec.name}: the PI is saturated at {v:g} m/s ({mode}-mode): no "
-                        "small-signal plant")
+    A, B, C, keep = drop_constant_states(A, B, C, keep)
     ss = ct.ss(A, B, C, D, states=keep, inputs=["u_pi"], outputs=["e_pi"],
                name=f"{spec.name}_{v:g}".replace(".", "p"))
-    return LoopPlant(spec, ss, v, mode, float(x0[comp.x.index(spec.integrator)]),
+    return LoopPlant(spec, ss, v, mode, float(x0[model.component.x.index(spec.integrator)]),
                      np.asarray(x0, dtype=float), np.asarray(u0, dtype=float))
 
 
 _RUNNING = ("h2", "e_dfig")
 
 
-def constant_states_dropped(comp, names, x0, u0) -> list:
-    """``names`` without the states whose derivative has a zero Jacobian row at ``(x0, u0)``
-    (a PI integrator with zero integral gain; rounding below 1e-10): constants, not dynamics."""
-    X = ca.vertcat(*[comp.sym[n] for n in comp.x])
-    U = ca.vertcat(*[comp.sym[n] for n in comp.u])
-    f = ca.vertcat(*[comp.ode[n] for n in names])
-    J = np.asarray(ca.Function("rows", [X, U], [ca.jacobian(f, ca.vertcat(X, U))])(x0, u0))
-    return [n for n, row in zip(names, J, strict=True) if np.max(np.abs(row)) > 1e-10]
+def drop_constant_states(A, B, C, names):
+    """``(A, B, C, names)`` without the states whose row of ``[A B]`` is zero (below 1e-10: a
+    PI integrator with zero integral gain, up to rounding): constants of the linearization,
+    not dynamics (dropping them is exact)."""
+    rows = np.max(np.abs(np.hstack([A, B])), axis=1) > 1e-10
+    idx = np.flatnonzero(rows)
+    return A[np.ix_(idx, idx)], B[idx], C[:, idx], [names[i] for i in idx]
 
 
 # ----------------------------------------------------------------------------- reduced fidelity

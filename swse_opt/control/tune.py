@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import SwseError
 from ..params import SystemParams, list_param_sets, load_params
-from .loops import FIDELITIES, LoopPlant, LoopSpec, gain_of, loop_plant, loops_of, with_gains
+from .loops import FIDELITIES, LoopPlant, LoopSpec, loop_plant, loops_of, with_gains
 from .rules import (
     pi_crossover_pm,
     pi_imc,
@@ -187,6 +187,10 @@ class TuningResult:
         by_section: dict[str, list[str]] = {}
         for t in self.loops.values():
             spec = t.plant.spec
+            if spec.kp is None:
+                lines.insert(-1, f"# {t.loop}: gains derived by the model from its bandwidth "
+                                 "data, not written")
+                continue
             for key, new, old, unit in ((spec.kp, t.kp, t.kp_before, t.units[0]),
                                         (spec.ki, t.ki, t.ki_before, t.units[1])):
                 if new == old:
@@ -366,8 +370,49 @@ def closed_loop_bandwidth(plant: LoopPlant, kp: float, ki: float) -> float:
     return float(math.exp(0.5 * (lo + hi)))
 
 
+def grid_margins(plant: LoopPlant, kp: float, ki: float, n: int = 4000) -> dict:
+    """Margins of ``L = -P K`` from its frequency response on a dense grid (1e-3 .. 1e6 rad/s),
+    each crossing refined by bisection: the gain crossover with the smallest phase margin,
+    the phase crossover with the smallest gain margin, and ``sm = min |1 + L|`` (the keys of
+    :func:`~swse_opt.control.tuning.loop_margins`, stability left to the caller)."""
+    def L(w):
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+        return -plant.freqresp(w) * (kp + ki / (1j * w))
+
+    def refine(f, a, b):
+        fa = f(a)
+        for _ in range(40):
+            m = math.sqrt(a * b)
+            fm = f(m)
+            a, b, fa = (m, b, fm) if np.sign(fm) == np.sign(fa) else (a, m, fa)
+        return math.sqrt(a * b)
+
+    w = np.logspace(-3, 6, n)
+    Lw = L(w)
+    mag = np.abs(Lw)
+    out = {"gm": math.inf, "gm_db": math.inf, "pm_deg": math.inf, "wpc_rad_s": math.nan,
+           "wgc_rad_s": math.nan, "sm": float(np.min(np.abs(1.0 + Lw)))}
+    for k in np.flatnonzero(np.diff(np.sign(mag - 1.0)) != 0):
+        wc = refine(lambda x: abs(L(x)[0]) - 1.0, w[k], w[k + 1])
+        pm = (math.degrees(math.pi + np.angle(L(wc)[0])) + 180.0) % 360.0 - 180.0
+        if pm < out["pm_deg"]:
+            out.update(pm_deg=pm, wgc_rad_s=wc)
+    for k in np.flatnonzero((np.diff(np.sign(Lw.imag)) != 0) & (Lw.real[:-1] < 0)):
+        wp = refine(lambda x: L(x)[0].imag, w[k], w[k + 1])
+        g = 1.0 / abs(L(wp)[0])
+        if g < out["gm"]:
+            out.update(gm=g, gm_db=20.0 * math.log10(g), wpc_rad_s=wp)
+    return out
+
+
 def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
-    m = loop_margins(_loop_tf(plant, kp, ki))
+    if plant.ss.nstates > 15:
+        # python-control's margins go through a transfer function, whose polynomial
+        # coefficients overflow for the full model's ~30 states: margins from dense frequency
+        # data of the same loop instead, stability from the closed-loop eigenvalues below
+        m = grid_margins(plant, kp, ki)
+    else:
+        m = loop_margins(_loop_tf(plant, kp, ki))
     m["closed_loop_stable"] = _cl_stable(plant, kp, ki)
     m["bandwidth_rad_s"] = closed_loop_bandwidth(plant, kp, ki)
     return m
@@ -449,7 +494,7 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
     achieved: dict[str, float] = {}
     for name in names:
         spec = specs[name]
-        tgt = {**(targets.get(name) or spec.default_target)}
+        tgt = {**(targets.get(name) or spec.target_for(p))}
         rule = _rule_of(name, tgt)
         lo, hi, why_lo, why_hi = _limits(p, spec, achieved, separation)
         for key in ("bandwidth_rad_s", "crossover_rad_s", "omega_n_rad_s"):
@@ -478,8 +523,12 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
             unstable = sched.loc[sched.closed_loop_stable.eq(False), "v_mps"].tolist()
             if unstable:
                 notes.append(f"schedule unstable at {unstable} m/s")
+        kp0, ki0 = spec.gains(p0)
+        if spec.kp is None:
+            notes.append("the model derives these gains from its bandwidth data: reported, "
+                         "not written")
         t = LoopTuning(loop=name, rule=rule, target=tgt, kp=kp, ki=ki,
-                       kp_before=gain_of(p0, spec.kp), ki_before=gain_of(p0, spec.ki),
+                       kp_before=kp0, ki_before=ki0,
                        units=spec.gain_units, gm=m["gm"], gm_db=m["gm_db"], pm_deg=m["pm_deg"],
                        wgc_rad_s=m["wgc_rad_s"], wpc_rad_s=m["wpc_rad_s"],
                        bandwidth_rad_s=m["bandwidth_rad_s"],
@@ -489,7 +538,8 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
             t.notes.append("closed loop UNSTABLE at the design point")
         done[name] = t
         achieved[name] = t.wgc_rad_s
-        p = with_gains(p, spec, kp, ki)
+        if spec.kp is not None:
+            p = with_gains(p, spec, kp, ki)
     rows = []
     fixed = FIDELITIES[fidelity].fixed_bandwidths(p)
     for name in names:

@@ -139,13 +139,16 @@ def loop_margins(L, epsw: float = 1e-3) -> dict:
     dict
         ``gm`` (ratio), ``gm_db``, ``pm_deg``, ``sm`` (1/Ms), ``wpc_rad_s``, ``wgc_rad_s`` from
         ``control.stability_margins(L, epsw=epsw)``, and ``closed_loop_stable`` from the poles of
-        ``feedback(L)`` (margins alone do not tell, e.g. for an unstable open loop).
+        ``feedback(L)`` (margins alone do not tell, e.g. for an unstable open loop); None for
+        frequency-response data.
     """
     import control as ct
 
     gm, pm, sm, wpc, wgc, _ = ct.stability_margins(L, epsw=epsw)
-    cl = ct.feedback(L)
-    stable = bool(np.all(np.real(ct.poles(cl)) < 0))
+    if isinstance(L, ct.FrequencyResponseData):
+        stable = None                      # frequency data has no poles: check elsewhere
+    else:
+        stable = bool(np.all(np.real(ct.poles(ct.feedback(L))) < 0))
     gm_db = 20.0 * math.log10(gm) if gm > 0 and math.isfinite(gm) else float(gm)
     return {"gm": float(gm), "gm_db": float(gm_db), "pm_deg": float(pm), "sm": float(sm),
             "wpc_rad_s": float(wpc), "wgc_rad_s": float(wgc), "closed_loop_stable": stable}

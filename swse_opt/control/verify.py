@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SwseError
-from .loops import LoopPlant, build_model, gain_of, loop_plant, loops_of
+from .loops import LoopPlant, build_model, loop_plant, loops_of
 
 __all__ = ["verify", "VerificationReport", "step_metrics"]
 
@@ -120,8 +120,7 @@ def _nonlinear_step(params, plant: LoopPlant, kp, ki, delta, t, method="cvodes")
     ode = ca.vertcat(*[comp.ode[n] + (ki * delta if n == spec.integrator else 0.0)
                        for n in names])
     ode = ca.substitute(ode, U, ca.DM(plant.inputs_op))
-    err = spec.error(params, {**{n: comp.sym[n] for n in names}, **comp.y})
-    err = ca.substitute(err, U, ca.DM(plant.inputs_op))
+    err = ca.substitute(spec.error_expr(params, comp), U, ca.DM(plant.inputs_op))
     xs = ca.SX.sym("xs", len(names))
     dae = {"x": xs, "ode": ca.substitute(ode, X, xs * scale) / scale}
     x0 = plant.x_op.copy()
@@ -178,7 +177,7 @@ def verify(params, fidelity: str = "reduced", loops=None, step_frac: float | Non
     for name in names:
         spec = specs[name]
         plant = loop_plant(p, spec, (design or {}).get(name))
-        kp, ki = gain_of(p, spec.kp), gain_of(p, spec.ki)
+        kp, ki = spec.gains(p)
         w = np.logspace(-3, 5, 1600)
         wc = quick_margins(-plant.freqresp(w) * (kp + ki / (1j * w)), w)["wc"]
         T = (t_end or {}).get(name, max(15.0 / wc, 0.01) if math.isfinite(wc) else 1.0)
