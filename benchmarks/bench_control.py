@@ -1,8 +1,8 @@
 """Speed of the control-design workflow, each against a peer in the same run (not a test).
 
-1. ``tune`` of every reduced loop (warm), and the exact CasADi linearization against
-   python-control's own ``linearize`` (finite differences on an ``nlsys`` of the same CasADi
-   ODE): time and largest Jacobian difference.
+1. ``tune`` of every reduced loop, and the exact CasADi linearization (reduced and full
+   fidelity) against python-control's own ``linearize`` (finite differences on an ``nlsys`` of
+   the same CasADi ODE): time and largest Jacobian difference.
 2. The droop design, 21 x 3 winds with the simulated N->E transition: in this process against a
    process pool of 2 workers.
 3. CasADi functions to a worker: rebuilt there from the parameter set, or built here and sent
@@ -85,20 +85,63 @@ def bench_tune_and_linearize():
     t_jac, _ = _best(lambda: jac(x0, u0), 20)
     scale = np.abs(lm.ss.A).max(axis=1, keepdims=True) + 1e-12
     err = float(np.max(np.abs(lin.A - lm.ss.A) / scale))
-    print(f"linearize (reduced, {len(keep)} states): {t_lin * 1e3:.1f} ms in all (model build, "
-          f"steady state, Jacobians); the Jacobian alone (compiled CasADi) "
+    print(f"linearize (reduced, {len(keep)} states): {t_lin * 1e3:.1f} ms warm (steady state + "
+          f"Jacobians, model cached); the Jacobian alone (compiled CasADi) "
           f"{t_jac * 1e6:.0f} us vs python-control's linearize (finite differences on an nlsys "
           f"of the same ODE) {t_peer * 1e6:.0f} us (ratio {t_peer / t_jac:.1f}), whose "
           f"largest row-relative Jacobian error is {err:.2g}")
-    try:
-        from swse_opt.control import loops_of  # noqa: F401
-        from swse_opt.control.loops import LOOPS
-        full = LOOPS.get("full")
-    except ImportError:
-        full = None
-    if not full:
-        print("full-fidelity linearization: the full model is not available in this version")
+    _bench_full_linearization(p)
     return t_cold
+
+
+def _bench_full_linearization(p):
+    """The full-fidelity closed loop: ``linearize`` warm and with the caches cleared, and the
+    Jacobian against python-control's finite differences on the same ODE."""
+    import casadi as ca
+    import control as ct
+
+    from swse_opt.control import linear, linearize
+    from swse_opt.control.loops import _steady, build_model
+    from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
+
+    lm = linearize(p, 9.0, "N", fidelity="full")
+
+    def cold():
+        build_model.cache_clear()
+        _steady.cache_clear()
+        linear._JACOBIANS.clear()
+        return linearize(p, 9.0, "N", fidelity="full")
+
+    t_cold, _ = _best(cold)
+    t_warm, _ = _best(lambda: linearize(p, 9.0, "N", fidelity="full"), 5)
+    model = build_model("full", p)
+    comp = model.component
+    names = list(comp.x)
+    keep = [names.index(n) for n in lm.ss.state_labels]
+    from swse_opt.simulation import initial_state
+
+    x0, inp = initial_state(model, p, 9.0, "N")
+    u0 = np.array([9.0 if n == "v_wind" else float(getattr(inp, n)) for n in SUPERVISORY_INPUTS])
+    f = ca.Function("f", [comp.xs, comp.us], [comp.ode_vec])
+    Xk = ca.vertcat(*[comp.xs[i] for i in keep])
+    jac = ca.Function("jac_x", [comp.xs, comp.us],
+                      [ca.jacobian(ca.vertcat(*[comp.ode_vec[i] for i in keep]), Xk)])
+
+    def upd(t, x, u, params):
+        xf = x0.copy()
+        xf[keep] = x
+        return np.asarray(f(xf, u0)).ravel()[keep]
+
+    sys = ct.nlsys(upd, None, states=len(keep), inputs=1, outputs=len(keep))
+    t_peer, lin = _best(lambda: ct.linearize(sys, x0[keep], [0.0]), 5)
+    t_jac, _ = _best(lambda: jac(x0, u0), 20)
+    scale = np.abs(lm.ss.A).max(axis=1, keepdims=True) + 1e-12
+    err = float(np.max(np.abs(lin.A - lm.ss.A) / scale))
+    print(f"linearize (full fidelity, {lm.ss.nstates} states): {t_warm * 1e3:.1f} ms warm "
+          f"(steady state + Jacobians), {t_cold * 1e3:.0f} ms with the model built; the Jacobian "
+          f"alone {t_jac * 1e6:.0f} us vs python-control's finite differences "
+          f"{t_peer * 1e6:.0f} us (ratio {t_peer / t_jac:.1f}), whose largest row-relative "
+          f"error is {err:.2g}")
 
 
 def bench_sweep(quick: bool):

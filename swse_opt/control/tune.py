@@ -525,8 +525,11 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
                 notes.append(f"schedule unstable at {unstable} m/s")
         kp0, ki0 = spec.gains(p0)
         if spec.kp is None:
-            notes.append("the model derives these gains from its bandwidth data: reported, "
-                         "not written")
+            m0 = _metrics(plant, kp0, ki0)
+            notes.append(f"the model's own gains (from its bandwidth data) on this plant: "
+                         f"crossover {m0['wgc_rad_s']:.4g} rad/s, PM {m0['pm_deg']:.1f} deg, "
+                         f"{'stable' if m0['closed_loop_stable'] else 'UNSTABLE'}; the tuned "
+                         "ones are reported, not written")
         t = LoopTuning(loop=name, rule=rule, target=tgt, kp=kp, ki=ki,
                        kp_before=kp0, ki_before=ki0,
                        units=spec.gain_units, gm=m["gm"], gm_db=m["gm_db"], pm_deg=m["pm_deg"],

@@ -153,7 +153,7 @@ def verify(params, fidelity: str = "reduced", loops=None, step_frac: float | Non
     tol : float
         Largest allowed difference of the normalised responses (fraction of the step).
     t_end : dict, optional
-        Loop -> simulated time (s); default 15 / crossover, at least 10 ms.
+        Loop -> simulated time (s); default 15 / (lowest gain crossover), at least 10 ms.
     n_points : int
         Samples of the response.
     design : dict, optional
@@ -165,7 +165,6 @@ def verify(params, fidelity: str = "reduced", loops=None, step_frac: float | Non
     """
     import pandas as pd
 
-    from .rules import quick_margins
     from .tune import _resolve_params
 
     if step_frac is not None and not (0.0 < step_frac < 0.2):
@@ -179,7 +178,9 @@ def verify(params, fidelity: str = "reduced", loops=None, step_frac: float | Non
         plant = loop_plant(p, spec, (design or {}).get(name))
         kp, ki = spec.gains(p)
         w = np.logspace(-3, 5, 1600)
-        wc = quick_margins(-plant.freqresp(w) * (kp + ki / (1j * w)), w)["wc"]
+        mag = np.abs(-plant.freqresp(w) * (kp + ki / (1j * w)))
+        cross = np.flatnonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0))
+        wc = float(w[cross[0]]) if cross.size else math.nan    # the slowest crossover
         T = (t_end or {}).get(name, max(15.0 / wc, 0.01) if math.isfinite(wc) else 1.0)
         t = np.linspace(0.0, T, n_points)
         model = build_model(spec.fidelity, p)
