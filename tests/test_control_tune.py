@@ -199,6 +199,7 @@ def tuned_full():
     return tune("paper-1p5mw", fidelity="full")
 
 
+@pytest.mark.slow
 def test_full_fidelity_loops(tuned_full):
     assert set(tuned_full.loops) == set(LOOPS["full"]) and len(tuned_full.loops) == 8
     assert all(t.closed_loop_stable for t in tuned_full.loops.values())
