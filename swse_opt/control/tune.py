@@ -8,7 +8,7 @@ target keys                               rule (:mod:`swse_opt.control.rules`)
 ========================================  ===============================================
 ``bandwidth_rad_s``                       internal model: crossover = bandwidth, PM 90 deg
 ``crossover_rad_s`` [, ``pm_deg``]        crossover with phase margin (default 60 deg)
-``pm_deg`` [, ``gm_min``]                 pidtune-like: largest crossover meeting PM, GM
+``pm_deg`` [, ``gm_min_db``]              pidtune-like: largest crossover meeting PM, GM
 ``a``                                     symmetric optimum with symmetry factor ``a``
 ``zeta``, ``omega_n_rad_s``               closed-loop pole pair (ROSCO second-order rule)
 ========================================  ===============================================
@@ -46,7 +46,7 @@ __all__ = ["tune", "TuningResult", "LoopTuning", "parse_targets", "RULES"]
 
 RULES = {"bandwidth_rad_s": "imc", "crossover_rad_s": "crossover-pm", "a": "symmetric-optimum",
          "zeta": "pole-placement", "omega_n_rad_s": "pole-placement", "pm_deg": "pidtune",
-         "gm_min": "pidtune"}
+         "gm_min_db": "pidtune"}
 _KEYS = {**dict.fromkeys(RULES), "wind_mps": None}
 SEPARATION = 5.0
 """Default required bandwidth ratio of an inner loop to its outer loop (5-10 is common
@@ -277,14 +277,14 @@ def _rule_of(loop: str, target: dict) -> str:
         rule = "symmetric-optimum"
     elif keys & {"zeta", "omega_n_rad_s"}:
         rule = "pole-placement"
-    elif keys & {"pm_deg", "gm_min"}:
+    elif keys & {"pm_deg", "gm_min_db"}:
         rule = "pidtune"
     else:
         raise SwseError(f"loop {loop}: target {target} names no rule; give one of "
                         f"{', '.join(RULES)}")
     allowed = {"imc": {"bandwidth_rad_s"}, "crossover-pm": {"crossover_rad_s", "pm_deg"},
                "symmetric-optimum": {"a"}, "pole-placement": {"zeta", "omega_n_rad_s"},
-               "pidtune": {"pm_deg", "gm_min"}}[rule]
+               "pidtune": {"pm_deg", "gm_min_db"}}[rule]
     if keys - allowed:
         raise SwseError(f"loop {loop}: target keys {sorted(keys)} mix rules; {rule} takes "
                         f"{sorted(allowed)}")
@@ -331,7 +331,7 @@ def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float) -> tupl
             return _cl_stable(plant, kp, ki)
 
         kp, ki, _ = pi_pidtune(P, tgt.get("pm_deg", 60.0), w_max=min(hi, 1e6),
-                               w_min=max(lo, 1e-2), gm_min=10 ** (tgt.get("gm_min", 6.0) / 20),
+                               w_min=max(lo, 1e-2), gm_min=10 ** (tgt.get("gm_min_db", 6.0) / 20),
                                stable=stable)
     return kp, ki
 
@@ -345,17 +345,31 @@ def _cl_stable(plant: LoopPlant, kp: float, ki: float) -> bool:
     return bool(np.all(np.linalg.eigvals(Acl).real < -1e-9))
 
 
-def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
-    import control as ct
+def closed_loop_bandwidth(plant: LoopPlant, kp: float, ki: float) -> float:
+    """-3 dB bandwidth (rad/s) of ``T = L/(1 + L)``: the first frequency where ``|T|`` falls
+    below ``|T(0)|/sqrt(2)`` (grid, then bisection); the same definition as python-control's
+    ``bandwidth``, which is slower on these 12-state loops."""
+    def T(w):
+        L = -plant.freqresp(w) * (kp + ki / (1j * np.asarray(w)))
+        return np.abs(L / (1.0 + L))
 
-    L = _loop_tf(plant, kp, ki)
-    m = loop_margins(L)
+    w = np.logspace(-4, 6, 1001)
+    Tw = T(w)
+    ref = Tw[0] / math.sqrt(2.0)
+    below = np.flatnonzero(Tw < ref)
+    if below.size == 0 or below[0] == 0:
+        return float("nan")
+    lo, hi = math.log(w[below[0] - 1]), math.log(w[below[0]])
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if T(np.array([math.exp(mid)]))[0] >= ref else (lo, mid)
+    return float(math.exp(0.5 * (lo + hi)))
+
+
+def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
+    m = loop_margins(_loop_tf(plant, kp, ki))
     m["closed_loop_stable"] = _cl_stable(plant, kp, ki)
-    try:
-        bw = float(ct.bandwidth(ct.feedback(L)))
-    except Exception:  # noqa: BLE001 - python-control raises on a non-finite DC gain
-        bw = float("nan")
-    m["bandwidth_rad_s"] = bw
+    m["bandwidth_rad_s"] = closed_loop_bandwidth(plant, kp, ki)
     return m
 
 
