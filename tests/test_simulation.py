@@ -35,7 +35,7 @@ def test_case1_tracking_voltage_and_losses(runs):
     s = r.signals
     # P_AEL follows P_DFIG less the chain losses, every sample
     np.testing.assert_allclose(s["p_ael_pu"], s["p_dfig_pu"] - s["p_loss_pu"], atol=0.01)
-    for t_step in (3.0, 7.0):   # U_ac back within 1 % within 1 s of each step (measured 0.8 %)
+    for t_step in (3.0, 7.0):   # U_ac back within 1 % within 1 s of each step (measured 0.73 %)
         late = (r.t_s >= t_step + 1.0) & (r.t_s < t_step + 3.0)
         assert np.all(np.abs(s["u_ac_pu"][late] - 1.0) <= 0.01)
     assert not r.events_of("mode") and not r.tripped
