@@ -1,5 +1,6 @@
-"""Every shell command and Python block of the README runs, as written, on the installed package.
+"""Every shell command and Python block of the READMEs runs, as written, on the installed package.
 
+``README.md`` and ``examples/README.md``.
 The blocks run in one temporary folder holding a copy of ``examples/`` (as the README's tour
 instructs), with the console script ``swse-opt`` and ``python`` of the interpreter running the
 tests first on ``PATH``. A block is skipped only when the line before its opening fence is a
@@ -44,8 +45,10 @@ def readme_blocks(text: str) -> list[tuple[int, str, str, bool]]:
     return out
 
 
-BLOCKS = [b for b in readme_blocks((REPO / "README.md").read_text(encoding="utf-8"))
-          if b[1] in ("bash", "sh", "python")]
+READMES = ("README.md", "examples/README.md")
+BLOCKS = [(f"{name}:{line}", lang, code, skip) for name in READMES
+          for line, lang, code, skip in readme_blocks((REPO / name).read_text(encoding="utf-8"))
+          if lang in ("bash", "sh", "python")]
 
 
 def test_readme_has_runnable_blocks_and_skips_only_installation():
@@ -54,7 +57,7 @@ def test_readme_has_runnable_blocks_and_skips_only_installation():
     assert sum(b[1] == "python" for b in run) >= 3 and sum(b[1] == "bash" for b in run) >= 2
     for line, _, code, skipped in BLOCKS:
         if skipped:
-            assert any(s in code for s in _MAY_SKIP), f"README.md:{line}: skipped block {code!r}"
+            assert any(s in code for s in _MAY_SKIP), f"{line}: skipped block {code!r}"
 
 
 @pytest.fixture(scope="module")
@@ -84,13 +87,13 @@ def _outputs(code: str) -> list[str]:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("block", [b for b in BLOCKS if not b[3]],
-                         ids=[f"README.md:{b[0]}-{b[1]}" for b in BLOCKS if not b[3]])
+                         ids=[f"{b[0]}-{b[1]}" for b in BLOCKS if not b[3]])
 def test_readme_block_runs(block, workdir):
     line, lang, code, _ = block
     cmd = (["bash", "-e", "-o", "pipefail", "-c", code] if lang in ("bash", "sh")
            else [sys.executable, "-c", code])
     done = subprocess.run(cmd, cwd=workdir, env=_env(), capture_output=True, text=True)
-    assert done.returncode == 0, (f"README.md:{line} ({lang}) failed:\n{code}\n"
+    assert done.returncode == 0, (f"{line} ({lang}) failed:\n{code}\n"
                                   f"stdout:\n{done.stdout[-2000:]}\nstderr:\n{done.stderr[-3000:]}")
     for f in _outputs(code):
         assert (workdir / f).is_file() and (workdir / f).stat().st_size > 0, f
