@@ -2,8 +2,11 @@
 
 Measures
 
-(a) ``simulate(None, "case5")`` with the default fixed-step RK4 CasADi integrator (prebuilt
-    stepper; build time reported separately), median of 5 runs;
+(a) ``simulate(None, "case5")`` on the default path: the fixed-step RK4 CasADi sample map as a
+    C library from the on-disk cache (:mod:`swse_opt.simulation.compiled_cache`; prebuilt
+    stepper), median of 5 runs. Reported separately: the first-run compilation into an empty
+    cache folder and the build from the cache a later process pays;
+(a') the same sample map uncompiled (``cache=False``, the path without a C compiler);
 (b) the same with ``method="cvodes"`` at tolerance 1e-10: the reference trajectory;
 (c) ``scipy.integrate.solve_ivp(method="Radau", rtol=1e-6, atol=1e-8)`` on the same equations
     (states scaled by ``x_nominal``, exact CasADi Jacobian), one call per supervisory sample,
@@ -17,7 +20,9 @@ Run: ``python benchmarks/bench_simulation.py``.
 
 from __future__ import annotations
 
+import os
 import statistics
+import tempfile
 import time
 
 import casadi as ca
@@ -25,7 +30,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from swse_opt import load_params
-from swse_opt.simulation import Stepper, build_closed_loop, initial_state, load_scenario, simulate
+from swse_opt.simulation import (
+    Stepper,
+    build_closed_loop,
+    compiled_cache,
+    initial_state,
+    load_scenario,
+    simulate,
+)
 from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
 from swse_opt.simulation.supervisor import (
     EXTERNAL,
@@ -39,11 +51,11 @@ from swse_opt.simulation.supervisor import (
 from swse_opt.steady.operating_point import operating_point
 
 CASE = "case5"
-N_RUNS = 5
+N_RUNS = 11
 COMPARED = ("omega", "p_dfig", "u_dc2", "beta")
 NO_EXT = ca.DM.zeros(len(EXTERNAL))
 TARGET_RK_S = 0.5
-TARGET_RATIO = 30.0
+TARGET_RATIO = 100.0
 TARGET_DIFF = 1e-4
 
 
@@ -131,20 +143,28 @@ def main() -> int:
     t0 = time.perf_counter()
     model = build_closed_loop(p)
     t_model = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    st_rk = Stepper.build(model, dt, method="rk")
-    t_build_rk = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as cache:     # first run: an empty cache folder
+        os.environ[compiled_cache.ENV] = cache
+        compiled_cache._LOADED.clear()
+        t0 = time.perf_counter()
+        st_first = Stepper.build(model, dt, method="rk")
+        t_build_first = time.perf_counter() - t0
+        compiled_cache._LOADED.clear()                  # as a new process would
+        t0 = time.perf_counter()
+        st_rk = Stepper.build(model, dt, method="rk")
+        t_build_rk = time.perf_counter() - t0
+        how = f"{st_first.compiled} -> {st_rk.compiled}"
     runs = [simulate(None, CASE, method="rk", stepper=st_rk) for _ in range(N_RUNS)]
     wall_rk = statistics.median(r.wall_time_s for r in runs)
     res_rk = runs[-1]
 
-    # (a') the same sample map compiled to C (compilation reported separately)
+    # (a') the same sample map uncompiled
     t0 = time.perf_counter()
-    st_jit = Stepper.build(model, dt, method="rk", jit=True)
-    t_build_jit = time.perf_counter() - t0
-    runs_jit = [simulate(None, CASE, stepper=st_jit) for _ in range(N_RUNS)]
-    wall_jit = statistics.median(r.wall_time_s for r in runs_jit)
-    d_jit = max(float(np.max(np.abs(runs_jit[-1].signals[k] - res_rk.signals[k])))
+    st_unc = Stepper.build(model, dt, method="rk", cache=False)
+    t_build_unc = time.perf_counter() - t0
+    runs_unc = [simulate(None, CASE, stepper=st_unc) for _ in range(N_RUNS)]
+    wall_unc = statistics.median(r.wall_time_s for r in runs_unc)
+    d_unc = max(float(np.max(np.abs(runs_unc[-1].signals[k] - res_rk.signals[k])))
                 for k in COMPARED)
 
     # (b) cvodes reference
@@ -168,11 +188,13 @@ def main() -> int:
 
     print()
     print(f"model build                        : {t_model:8.3f} s")
-    print(f"stepper build  rk / cvodes         : {t_build_rk:8.3f} s / {t_build_cv:.3f} s")
-    print(f"(a) rk4 (casadi, median of {N_RUNS})      : {wall_rk:8.3f} s   "
-          f"(runs: {', '.join(f'{r.wall_time_s:.3f}' for r in runs)})")
-    print(f"(a') rk4, sample map JIT-compiled  : {wall_jit:8.3f} s   (compile {t_build_jit:.1f} s,"
-          f" ratio to Radau {wall_sp / wall_jit:.0f}, max |a' - a| {d_jit:.1e})")
+    print(f"stepper build, first run (compile) : {t_build_first:8.3f} s  ({how})")
+    print(f"stepper build  rk (from the cache) : {t_build_rk:8.3f} s; uncompiled {t_build_unc:.3f} s;"
+          f" cvodes {t_build_cv:.3f} s")
+    print(f"(a) rk4, default (compiled, cached): {wall_rk:8.3f} s   "
+          f"(median of {N_RUNS}; runs: {', '.join(f'{r.wall_time_s:.3f}' for r in runs)})")
+    print(f"(a') rk4, uncompiled (cache=False) : {wall_unc:8.3f} s   (ratio to Radau "
+          f"{wall_sp / wall_unc:.0f}, max |a' - a| {d_unc:.1e})")
     print(f"(b) cvodes tol 1e-10 (reference)   : {wall_cv:8.3f} s")
     print(f"(c) scipy solve_ivp Radau          : {wall_sp:8.3f} s")
     print(f"ratio (c)/(a)                      : {ratio:8.1f}")

@@ -1,6 +1,13 @@
+import os
+
 import pytest
 
 from swse_opt import load_params
+
+# The suite runs the uncompiled sample map unless told otherwise: compiling every parameter set
+# it simulates would cost seconds each on a fresh machine. test_compiled_cache.py checks that the
+# compiled map (the default for users) gives the same results.
+os.environ.setdefault("SWSE_OPT_CACHE", "off")
 
 
 @pytest.fixture(scope="session")

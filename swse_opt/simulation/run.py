@@ -4,7 +4,8 @@ Structure (chosen by measurement, ``benchmarks/bench_simulation.py``): the reduc
 one SX ODE; one supervisory sample (default 10 ms) is a CasADi ``integrator`` built once — by
 default the fixed-step ``"rk"`` plugin (RK4, 1 ms substeps) expanded to SX, which agrees with a
 tight-tolerance ``"cvodes"`` reference to ~1e-5 pu; ``method="cvodes"`` is available for
-verification. The central controller and protection are a discrete-time CasADi function
+verification; the RK4 sample map runs as a C library from the on-disk cache of
+:mod:`swse_opt.simulation.compiled_cache` (compiled once per parameter set and model). The central controller and protection are a discrete-time CasADi function
 (:mod:`swse_opt.simulation.supervisor`) evaluated at the end of every sample, so plant and
 supervisor form one sample map that runs ``chunk`` samples per ``mapaccum`` call: the Python loop
 is per chunk, not per sample (a per-sample Python loop measured 3x slower). Every mode change,
@@ -25,6 +26,7 @@ from ..errors import InputError, SimulationError
 from ..params import SystemParams, load_params
 from ..steady.operating_point import operating_point, stack_state
 from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, PlantInputs, build_closed_loop
+from .compiled_cache import compiled
 from .result import Event, SimulationResult
 from .scenario import Scenario, load_scenario
 from .supervisor import (
@@ -60,6 +62,11 @@ class Stepper:
         ``ext`` external references (:data:`swse_opt.simulation.supervisor.EXTERNAL`).
     dt : float
         Sample period (s).
+    compiled : str
+        How ``loop`` runs: ``"cached"`` / ``"loaded"`` / ``"compiled"`` (a C library of
+        :mod:`.compiled_cache`), ``"jit"``, or ``"uncompiled: <reason>"``.
+    compile_s : float
+        Compilation time spent by this build (s).
     """
 
     model: ClosedLoopModel
@@ -67,11 +74,13 @@ class Stepper:
     outputs: ca.Function
     loop: ca.Function
     dt: float
+    compiled: str = "uncompiled"
+    compile_s: float = 0.0
     _maps: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def build(cls, model: ClosedLoopModel, dt: float, method: str = "rk", substep: float = 1e-3,
-              tol: float = 1e-10, jit: bool = False) -> Stepper:
+              tol: float = 1e-10, jit: bool = False, cache: bool = True) -> Stepper:
         """Build the per-sample integrator.
 
         Parameters
@@ -80,8 +89,13 @@ class Stepper:
             Fixed-step RK4 (``substep`` s) or variable-step BDF with ``tol`` relative and
             absolute tolerance on states scaled by their nominal values.
         jit : bool
-            Compile the sample map to C with the system C compiler (``"rk"`` only): measured
-            about 4x faster per sample, for 1.5-3.5 s of compilation per stepper.
+            Compile the sample map to C in this process only (CasADi JIT, ``"rk"`` only).
+        cache : bool
+            With ``"rk"`` (and no ``jit``): run the sample map as a C library from the on-disk
+            cache of :mod:`.compiled_cache`, compiled on the first use of a parameter set and
+            model (a few seconds, once), about 3x faster per sample and with results identical
+            to the uncompiled map; without a C compiler (or with ``SWSE_OPT_CACHE=off``) the
+            uncompiled map, the reason in :attr:`compiled`.
         """
         comp = model.component
         scale = np.array([model.x_nominal[n] for n in comp.x])
@@ -114,7 +128,15 @@ class Stepper:
                                loop.name_in(), loop.name_out(),
                                {"jit": True, "compiler": "shell",
                                 "jit_options": {"flags": ["-O2"], "verbose": False}})
-        return cls(model=model, step=step, outputs=yfun, loop=loop, dt=dt)
+            how, t_c = "jit", 0.0
+        elif cache and method == "rk":
+            c = compiled(loop)
+            loop, t_c = c.function, c.compile_s
+            how = c.status + (f": {c.note}" if c.note else "")
+        else:
+            how, t_c = "uncompiled: " + ("cache=False" if method == "rk" else f"method {method!r}"), 0.0
+        return cls(model=model, step=step, outputs=yfun, loop=loop, dt=dt, compiled=how,
+                   compile_s=t_c)
 
     def run(self, z0: np.ndarray, t_next: np.ndarray, v: np.ndarray, flags,
             ext=(0.0, 0.0, 0.0, 0.0)) -> tuple:

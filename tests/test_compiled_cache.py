@@ -1,0 +1,123 @@
+"""The on-disk cache of compiled CasADi Functions (swse_opt.simulation.compiled_cache): the
+compiled closed-loop sample map gives the uncompiled results; corrupt, foreign and missing
+pieces are rebuilt or fall back, never raise."""
+
+import os
+import shutil
+import threading
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from swse_opt import load_scenario
+from swse_opt.simulation import Stepper, build_closed_loop, simulate
+from swse_opt.simulation import compiled_cache as cc
+
+
+def _tiny(name="tiny", k=2.0):
+    x, p = ca.SX.sym("x", 3), ca.SX.sym("p")
+    return ca.Function(name, [x, p], [ca.sin(x) * p * k, ca.sumsqr(x)], ["x", "p"], ["y", "s"])
+
+
+@pytest.fixture
+def fresh(monkeypatch, tmp_path):
+    """An empty cache folder and no library loaded in this process."""
+    monkeypatch.setattr(cc, "_LOADED", {})
+    monkeypatch.delenv("CC", raising=False)
+    if cc._compiler()[0] is None:
+        pytest.skip("no C compiler")
+    return tmp_path
+
+
+def _same(fa, fb):
+    for a, b in zip(fa([0.3, -1.0, 2.0], 1.5), fb([0.3, -1.0, 2.0], 1.5), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_compiled_then_cached_then_loaded(fresh, monkeypatch):
+    f = _tiny()
+    r1 = cc.compiled(f, fresh)
+    assert r1.status == "compiled" and r1.path.exists() and r1.compile_s > 0
+    _same(r1.function, f)
+    assert r1.function.name_in() == ["x", "p"]
+    assert cc.compiled(f, fresh).status == "loaded"
+    monkeypatch.setattr(cc, "_LOADED", {})          # a new process
+    r2 = cc.compiled(f, fresh)
+    assert (r2.status, r2.path, r2.compile_s) == ("cached", r1.path, 0.0)
+    _same(r2.function, f)
+    # another parameter value is another source, hence another entry
+    assert cc.compiled(_tiny(k=3.0), fresh).path != r1.path
+
+
+@pytest.mark.parametrize("damage", ["corrupt", "foreign"])
+def test_a_bad_entry_is_rebuilt(fresh, monkeypatch, damage):
+    f = _tiny()
+    path = cc.compiled(f, fresh).path
+    tmp = fresh / "damaged"
+    if damage == "corrupt":
+        tmp.write_bytes(b"\x7fELF not really a library")
+    else:      # a valid library with the same interface but other numbers under this key
+        shutil.copy(cc.compiled(_tiny(k=5.0), fresh).path, tmp)
+    os.replace(tmp, path)      # not in place: this process has the old file mapped
+    monkeypatch.setattr(cc, "_LOADED", {})
+    r = cc.compiled(f, fresh)
+    assert r.status == "compiled" and "rebuilt" in r.note and r.path == path
+    _same(r.function, f)
+    monkeypatch.setattr(cc, "_LOADED", {})
+    assert cc.compiled(f, fresh).status == "cached"
+
+
+def test_concurrent_writers_leave_one_valid_entry(fresh):
+    f = _tiny()
+    out = []
+
+    def work():
+        out.append(cc.compiled(f, fresh))
+
+    threads = [threading.Thread(target=work) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert {r.status for r in out} <= {"compiled", "cached", "loaded"}
+    for r in out:
+        _same(r.function, f)
+    assert [p.name for p in fresh.iterdir()] == [out[0].path.name]   # no temporary left
+
+
+def test_no_compiler_or_switched_off_falls_back_with_the_reason(fresh, monkeypatch):
+    f = _tiny()
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    r = cc.compiled(f, fresh)
+    assert r.status == "uncompiled" and r.function is f and "$CC" in r.note
+    monkeypatch.setenv("CC", "cc -no-such-flag-xyz")
+    r = cc.compiled(f, fresh)
+    assert r.status == "uncompiled" and r.function is f and "failed" in r.note
+    monkeypatch.delenv("CC")
+    monkeypatch.setenv(cc.ENV, "off")
+    assert cc.cache_dir() is None
+    assert "off" in cc.compiled(f).note
+    monkeypatch.setenv(cc.ENV, str(fresh))
+    assert cc.cache_dir() == fresh / "compiled"
+
+
+@pytest.mark.slow
+def test_compiled_sample_map_gives_the_uncompiled_results(params, fresh, monkeypatch):
+    """Case 5 on the closed loop, sample map compiled from the cache and not. A 2-ms sample
+    (two RK4 substeps) keeps the C source, and its compilation, small; the code is the same."""
+    p = params.replace(supervisor__sample=0.002)
+    monkeypatch.setenv(cc.ENV, str(fresh))
+    model = build_closed_loop(p)
+    st_c = Stepper.build(model, 0.002)
+    st_u = Stepper.build(model, 0.002, cache=False)
+    assert st_c.compiled == "compiled" and st_u.compiled.startswith("uncompiled")
+    sc = load_scenario("case5")
+    a = simulate(p, sc, t_end=2.0, stepper=st_c)
+    b = simulate(p, sc, t_end=2.0, stepper=st_u)
+    for name in ("omega", "p_dfig", "u_dc2", "beta", "h2_kg", "u_ac_pu"):
+        np.testing.assert_allclose(a.signals[name], b.signals[name], rtol=1e-9, atol=1e-12)
+    assert [(e.t_s, e.kind, e.detail) for e in a.events] == [(e.t_s, e.kind, e.detail)
+                                                             for e in b.events]
+    monkeypatch.setattr(cc, "_LOADED", {})
+    assert Stepper.build(model, 0.002).compiled == "cached"
