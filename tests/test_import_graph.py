@@ -1,14 +1,14 @@
-"""The package has no import cycle, and each of its modules imports on its own.
+"""The package has no import cycle.
 
 The graph is read with ``ast`` from the source: every ``import`` statement, at module level or
-inside a function (a function-level import can hide a cycle, it cannot remove one).
+inside a function (a function-level import can hide a cycle, it cannot remove one). Importing
+each module in a fresh interpreter would not show a cycle: ``swse_opt/__init__.py`` and
+``swse_opt/scheduling/__init__.py`` import most modules first, in an order that hides it.
 """
 
 from __future__ import annotations
 
 import ast
-import subprocess
-import sys
 from pathlib import Path
 
 import swse_opt
@@ -93,18 +93,3 @@ def test_control_does_not_import_scheduling():
     assert not any(m.startswith("swse_opt.scheduling") for deps in g.values() for m in deps)
     assert not any(m.startswith("swse_opt.scheduling") for m in
                    _imports(ROOT / "components" / "rotor.py", set(_graph("swse_opt"))))
-
-
-def test_each_scheduling_module_imports_first():
-    """Each module imported first in a clean ``swse_opt`` namespace (one interpreter; the
-    third-party libraries stay loaded, every ``swse_opt`` module is dropped in between)."""
-    mods = sorted(_graph("swse_opt.scheduling"))
-    code = (
-        "import importlib, sys\n"
-        f"for m in {mods!r}:\n"
-        "    for k in [k for k in sys.modules if k == 'swse_opt' or k.startswith('swse_opt.')]:\n"
-        "        del sys.modules[k]\n"
-        "    importlib.import_module(m)\n"
-        "print('ok', len(sys.argv))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr[-2000:]
