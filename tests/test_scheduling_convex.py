@@ -110,7 +110,7 @@ def test_persistence_forecast_reports_instead_of_failing(params):
     res = s.run(_collapse(), forecast="persistence", bound=False)
     t = res.totals
     assert t.infeasible_instants >= 1
-    assert t.ramp_violations == 0 and t.range_violations == 0
+    assert t.ramp_violations == t.trips and t.range_violations == 0   # trips only
 
 
 def test_built_once_updated_in_place(params, wind9):

@@ -18,7 +18,7 @@ from swse_opt.scheduling import (
     project_setpoint,
 )
 from swse_opt.scheduling.greedy import greedy_reference
-from swse_opt.scheduling.projection import ramp_down_is_safe
+from swse_opt.scheduling.safety import descent_is_safe
 
 
 # ----------------------------------------------------------------------------- bad input
@@ -117,17 +117,23 @@ def test_infeasible_instant_trips_instead_of_raising(params):
 
 
 def test_wind_collapse_in_a_run_is_reported(params):
+    # a collapse never seen in the measured history, persistence forecast: the reserve cannot
+    # foresee it, the trip is recorded
     v = np.r_[np.full(40, 12.0), np.full(30, 3.0)]
-    res = GreedyScheduler(params).run(v, bound=False)
+    res = GreedyScheduler(params).run(v, forecast="persistence", bound=False)
     t = res.totals
     assert t.infeasible_instants >= 1 and t.trips >= 1
-    assert t.ramp_violations == 0 and t.range_violations == 0 and t.balance_violations == 0
+    assert t.ramp_violations >= t.trips     # a trip is a ramp violation
+    assert t.range_violations == 0 and t.balance_violations == 0
     assert "infeasible-safe" in set(res.to_pandas().status)
+    # with the collapse in the forecast the power comes down ahead of it: no trip
+    t2 = GreedyScheduler(params).run(v, forecast="perfect", bound=False).totals
+    assert t2.trips == 0 and t2.infeasible_instants == 0 and t2.balance_violations == 0
 
 
 # ----------------------------------------------------------------------------- fallback
 def test_forced_solver_failure_gives_the_greedy_setpoint(params, monkeypatch):
-    s = ConvexScheduler(params, horizon_s=20.0)
+    s = ConvexScheduler(params, horizon_s=20.0, reserve_z=0.0)
     state = PlantState(0.0, 0.95, 0.35, True, 9.5)
 
     def boom():
@@ -136,7 +142,7 @@ def test_forced_solver_failure_gives_the_greedy_setpoint(params, monkeypatch):
     monkeypatch.setattr(s.backend, "solve", boom)
     sp = s.step(state, np.full(20, 9.5))
     p_ref, on = greedy_reference(params, state, 1.0, s.limits)
-    expected = project_setpoint(params, state, p_ref, 1.0, want_on=on)
+    expected = project_setpoint(params, state, p_ref, 1.0, want_on=on, forecast=np.full(20, 9.5))
     assert sp.status == "fallback"
     assert "RuntimeError: solver exploded" in sp.message
     assert sp.p_ael_ref_pu == pytest.approx(expected.p_ael_pu, abs=1e-15)
@@ -164,38 +170,41 @@ def test_setpoint_is_a_frozen_result_object(params):
 
 # ----------------------------------------------------------------------------- ramp-down reserve
 def _descent_stays_above_omega_b(params, omega, v, p, dt=1.0):
-    """Independent check: RK4 rotor (plant.rotor_step) under a descent at the ramp limit."""
+    """Independent check: RK4 rotor (plant.rotor_step) under the emergency descent at the ramp
+    limit down to the shut-down allowance (then the stop is allowed)."""
     from swse_opt.components.losses import dfig_power_for_ael_pu
     from swse_opt.scheduling.plant import rotor_step
 
-    r = limits_from_params(params, dt).ramp_step_pu
+    lim = limits_from_params(params, dt)
     w = omega
-    while p > 0.0:
+    while True:
         w = min(rotor_step(params, w, v, 0.0, float(dfig_power_for_ael_pu(p, params.losses)),
                            dt), params.turbine.omega_C)
         if w < params.turbine.omega_B:
             return False
-        p -= r
-    return True
+        if p <= lim.shutdown_pu + 1e-12:
+            return True
+        p = max(p - lim.ramp_step_pu, lim.p_min_pu)
 
 
 @settings(max_examples=40, deadline=None, derandomize=True)
-@given(omega=st.floats(0.72, 1.2), v=st.floats(6.0, 14.0), p=st.floats(0.1, 0.855))
+@given(omega=st.floats(0.72, 1.2), v=st.floats(5.0, 14.0), p=st.floats(0.1, 0.855))
 def test_a_descent_called_safe_is_safe_on_the_rk4_rotor(params, omega, v, p):
     lim = limits_from_params(params, 1.0)
-    if ramp_down_is_safe(params, omega, v, p, lim.ramp_pu_s, 1.0):
+    if descent_is_safe(params, omega, p, [v], lim):
         assert _descent_stays_above_omega_b(params, omega, v, p)
 
 
 def test_reserve_descends_early_instead_of_tripping_later(params):
     # full power, rotor slow for the wind: one step is fine, the descent is not
-    state = _state(0.855, True, omega=0.95, v=10.0)
+    state = _state(0.855, True, omega=1.15, v=10.0)
     lim = limits_from_params(params, 1.0)
-    assert not ramp_down_is_safe(params, 0.95, 10.0, 0.855, lim.ramp_pu_s, 1.0)
-    assert not _descent_stays_above_omega_b(params, 0.95, 10.0, 0.855)     # and truly not
+    assert not descent_is_safe(params, 1.15, 0.855, [10.0], lim)
+    assert not _descent_stays_above_omega_b(params, 1.15, 10.0, 0.855)     # and truly not
     pr = project_setpoint(params, state, 0.855, 1.0)
     assert pr.feasible and pr.ael_on
-    assert pr.p_ael_pu == pytest.approx(0.855 - lim.ramp_step_pu)
-    assert "ramp-down reserve" in pr.reason
+    assert 0.855 - lim.ramp_step_pu <= pr.p_ael_pu < 0.855
+    assert _descent_stays_above_omega_b(params, 1.15, 10.0, pr.p_ael_pu)
+    assert "bridge" in pr.reason or "ramp-down reserve" in pr.reason
     # a rotor carrying the power at its present speed needs no reserve
-    assert ramp_down_is_safe(params, 1.2, 14.0, 0.855, lim.ramp_pu_s, 1.0)
+    assert descent_is_safe(params, 1.2, 0.855, [14.0], lim)

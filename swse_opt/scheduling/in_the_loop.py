@@ -131,13 +131,18 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     st = stepper or Stepper.build(build_closed_loop(p), dt)
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
-    v_sched = np.asarray(wind.at(np.arange(n_sched + scheduler.n_horizon) * scheduler.dt_s))
+    n_fc = int(getattr(scheduler, "forecast_steps", scheduler.n_horizon))
+    v_sched = np.asarray(wind.at(np.arange(n_sched + n_fc) * scheduler.dt_s))
     # start from the built-in steady state at the first wind; from the first sample on the
     # scheduler's references take over (E-mode structure)
     op0 = operating_point(p, float(v[0]), mode="auto")
     x0, inp0 = initial_state(st.model, p, float(v[0]), op0.mode)
     tr = Trajectory.start(st, t, v, x0, inp0, op0.mode)
-    scheduler.reset()
+    start = getattr(scheduler, "start_run", None)
+    if start is not None:
+        start(forecast)
+    else:
+        scheduler.reset()
     setpoints, t_sp = [], []
     it = range(n_sched)
     if progress:
@@ -146,16 +151,17 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
         it = tqdm(it, unit="step", desc=f"{scheduler.name} in the loop", leave=False)
     t0 = time.perf_counter()
     on = op0.p_ael_pu > 0
+    dwell = 10 ** 9
     for j in it:
         k = j * per
         meas = tr.measured(k)
         state = PlantState(t_s=float(t[k]), omega_pu=meas["omega_pu"],
                            p_ael_pu=meas["p_ael_pu"], ael_on=bool(on),
-                           v_wind_mps=float(v[k]))
-        sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j,
-                                                       scheduler.n_horizon))
+                           v_wind_mps=float(v[k]), steps_in_state=dwell)
+        sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j, n_fc))
         setpoints.append(sp)
         t_sp.append(float(t[k]))
+        dwell = dwell + 1 if bool(sp.ael_on) == bool(on) else 1
         on = sp.ael_on
         ext = (1.0, sp.p_ael_ref_pu, 1.0 if sp.ael_on else 0.0, sp.beta_ref_deg)
         if not tr.advance(per, (0.0, 0.0), ext):

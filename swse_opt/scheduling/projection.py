@@ -1,8 +1,9 @@
 """Safety projection of a scheduler's power reference onto the electrolyzer and rotor limits.
 
 Every setpoint a :class:`~swse_opt.scheduling.scheduler.Scheduler` returns passes through
-:func:`project_setpoint`: ramp, range, start/stop allowances and the rotor's kinetic energy above
-omega_B (:func:`balance_limit_pu`, :func:`ramp_down_is_safe`). Powers in pu of ``P_base``.
+:func:`project_setpoint`: ramp, range, start/stop allowances, the minimum on/off and restart
+times (:mod:`.onoff`) and the ramp-down reserve along the forecast (:mod:`.safety`), so that no
+setpoint leaves a trip as the only way out. Powers in pu of ``P_base``.
 """
 
 from __future__ import annotations
@@ -14,10 +15,13 @@ import numpy as np
 from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from ..components.rotor import kinetic_energy_pu_s, net_aero_pu, rotor_constants
 from ..params import SystemParams
+from .onoff import onoff_limits
+from .plant import rotor_step
 from .problem import Limits, limits_from_params
+from .safety import RESERVE_MARGIN, largest_safe_power
 from .types import PlantState, Projection
 
-__all__ = ["AERO_MARGIN", "balance_limit_pu", "ramp_down_is_safe", "project_setpoint"]
+__all__ = ["balance_limit_pu", "danger_reason", "project_setpoint"]
 
 
 def balance_limit_pu(params: SystemParams, omega_pu: float, v_mps: float, dt_s: float) -> float:
@@ -34,127 +38,142 @@ def balance_limit_pu(params: SystemParams, omega_pu: float, v_mps: float, dt_s: 
     return float(ael_power_from_dfig_pu(max(d_max, 0.0), params.losses))
 
 
-AERO_MARGIN = 0.10
-"""Fraction of the modelled aerodynamic power :func:`ramp_down_is_safe` does not count on
-(turbulence within a step, pitch not at fine, drive-train and generator losses the scheduling
-rotor leaves out)."""
+def _one_step_ok(params: SystemParams, omega_pu: float, v_mps: float, p_pu: float,
+                 dt_s: float) -> bool:
+    """One step at ``p_pu`` on the scheduling rotor (RK4, fine pitch) ends at or above ω_B."""
+    d = float(dfig_power_for_ael_pu(p_pu, params.losses))
+    return rotor_step(params, omega_pu, v_mps, 0.0, d, dt_s) >= params.turbine.omega_B - 1e-9
 
 
-def ramp_down_is_safe(params: SystemParams, omega_pu: float, v_mps: float, p_pu: float,
-                      ramp_pu_s: float, dt_s: float) -> bool:
-    """Whether a ramp-down at the limit from ``p_pu`` keeps the rotor at or above ω_B.
+def danger_reason(params: SystemParams, omega_pu: float, v_mps: float) -> str:
+    """Why the plant is in danger (a stop from any power allowed), or ``""``.
 
-    The one-step :func:`balance_limit_pu` is not enough under a ramp limit: the electrolyzer
-    needs ``(p - p*) / r`` steps to come down to the power ``p*`` the rotor carries, and the
-    kinetic energy above ω_B must cover the deficit all the way. The descent ``p_j = p - j r``
-    is simulated on the scheduling rotor (:mod:`.plant`, the wind held at ``v_mps``, the
-    aerodynamic power tabulated over the speed range, the pitch shedding any surplus above
-    ω_C) until the DFIG power no longer exceeds the aerodynamic power at the present speed.
+    Overspeed: the speed at or above ``protection.omega_trip``; cut-out: the wind at or above
+    the turbine's cut-out speed when the parameter set has one (``turbine.v_cut_out``).
     """
-    c = rotor_constants(params)
-    r = max(float(ramp_pu_s) * dt_s, 1e-12)
-    w_grid = np.linspace(0.9 * c.omega_min, c.omega_max, 65)
-    a_grid = (1.0 - AERO_MARGIN) * np.asarray(net_aero_pu(params, w_grid, v_mps), dtype=float)
-    K_lo = float(kinetic_energy_pu_s(params, c.omega_min))
-    K_hi = float(kinetic_energy_pu_s(params, c.omega_max))
-    K = min(float(kinetic_energy_pu_s(params, omega_pu)), K_hi)
-    steps = int(math.ceil(max(p_pu, 0.0) / r)) + 1
-    p_j = np.maximum(p_pu - r * np.arange(steps), 0.0)
-    d_j = np.asarray(dfig_power_for_ael_pu(p_j, params.losses), dtype=float)
-    d_j[p_j <= 0.0] = 0.0
-    for d in d_j:
-        a = float(np.interp(math.sqrt(2.0 * K / c.M_s), w_grid, a_grid))
-        if d <= a:
-            return True
-        K = min(K + dt_s * (a - d), K_hi)
-        if K < K_lo:
-            return False
-    return True
+    if omega_pu >= params.protection.omega_trip:
+        return f"overspeed: {omega_pu:.4g} pu >= omega_trip = {params.protection.omega_trip:.4g} pu"
+    v_out = getattr(params.turbine, "v_cut_out", None)
+    if v_out is not None and v_mps >= v_out:
+        return f"cut-out: wind {v_mps:.3g} m/s >= {v_out:.3g} m/s"
+    return ""
 
 
 def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s: float,
-                     want_on: bool | None = None, limits: Limits | None = None) -> Projection:
-    """Project a power reference onto the electrolyzer's ramp, range and on/off rules.
+                     want_on: bool | None = None, limits: Limits | None = None, forecast=None,
+                     reserve_winds=None, onoff=None, margin: float = RESERVE_MARGIN
+                     ) -> Projection:
+    """Project a power reference onto the ramp, range, on/off and no-trip rules.
 
-    The feasible set for the next step is, with ``r = ramp dt``:
+    Feasible set of the next step (``r = ramp dt``): on before, ``[max(P_min, p_prev - r),
+    min(P_max, p_prev + r)]``, plus 0 when ``p_prev <= SD`` and the minimum on time is served;
+    off before, 0, or ``[P_min, min(SU, P_max)]`` once the restart time has passed. Within it:
 
-    * on before (``p_prev > 0``): ``[max(P_min, p_prev - r), min(P_max, p_prev + r, p_bal)]``,
-      plus ``0`` if ``p_prev <= SD`` (shut-down allowance, ``limits.shutdown_pu``);
-    * off before: ``0`` or ``[P_min, min(SU, P_max, p_bal)]`` (start-up allowance
-      ``limits.startup_pu``, the jump 0 -> SU; afterwards eq. (14) applies);
-
-    where ``p_bal`` is :func:`balance_limit_pu` (the rotor may not be pulled below ω_B). The
-    reference is clipped into the interval; if a ramp-down at the limit from the result would
-    pull the rotor below ω_B (:func:`ramp_down_is_safe`), the electrolyzer descends at the limit
-    now (the lower end) -- without that reserve, a plan that holds full power while the rotor
-    slows reaches an instant where only a trip is left, which at high wind leaves the rotor
-    unloaded and overspeeding; a reference below ``P_min`` asks for "off" when it
-    is under ``P_min / 2`` (rounding of the convex relaxation), unless ``want_on`` says. When
-    neither the interval nor 0 is allowed (the wind collapsed faster than the electrolyzer may
-    ramp down and the kinetic energy is spent) the electrolyzer is tripped: ``p = 0``,
-    ``feasible = False``.
+    1. *bridge* (while on and wanting on): the largest power up to the reference from which the
+       emergency descent of :func:`descent_is_safe`, held at P_min for the restart time after
+       it, keeps the rotor above ω_B under the nominal ``forecast`` -- a lull ahead is met with
+       the power lowered early enough to stay on through it (a stop would cost the restart
+       time); when no such power exists the reference is kept;
+    2. *no trip*: the largest power up to that from which the plain emergency descent is safe
+       under the pessimistic ``reserve_winds`` (:class:`ReserveBand`); when none exists the
+       electrolyzer descends at the ramp limit ("reserve exhausted");
+    3. a stop only from SD (minimum on time served, or the rotor cannot carry P_min for one
+       more step: "forced stop", recorded) -- or from any power in danger (:func:`danger_reason`)
+       or when one step at the lowest allowed power would pull the rotor below ω_B ("trip",
+       ``feasible = False``; impossible with a perfect forecast on the scheduling plant);
+    4. a start only once the restart time has passed and P_min can be held for the minimum on
+       time under the nominal forecast and one step under the reserve winds.
 
     Parameters
     ----------
     params : SystemParams
     state : PlantState
-        Measured state (speed, wind, previous power and on/off).
+        Measured state; ``steps_in_state`` (steps in the present on/off state) gives the dwell.
     p_ref : float
         Reference electrolyzer power (pu).
     dt_s : float
         Step (s).
     want_on : bool, optional
-        Explicit on/off intent (default: from ``p_ref``).
+        Explicit on/off intent (default: ``p_ref >= P_min / 2``, the rounding of a relaxation).
     limits : Limits, optional
         Precomputed limits (default :func:`limits_from_params` at ``dt_s``).
+    forecast : array_like, optional
+        Nominal wind forecast (m/s), the coming step first (default: the measured wind held).
+    reserve_winds : array_like, optional
+        Pessimistic wind for the no-trip check (default ``forecast``).
+    onoff : OnOffLimits, optional
+        Default :func:`~.onoff.onoff_limits` of ``params``.
+    margin : float
+        Fraction of the aerodynamic power the reserve does not count on.
 
     Returns
     -------
     Projection
     """
     lim = limits if limits is not None else limits_from_params(params, dt_s)
+    ol = onoff if onoff is not None else onoff_limits(params)
+    n_on, n_off = ol.steps(dt_s, cold=bool(getattr(state, "cold", False)))
+    steps = int(getattr(state, "steps_in_state", 10 ** 9))
     p_ref = float(p_ref) if math.isfinite(p_ref) else 0.0
-    r = lim.ramp_pu_s * dt_s
+    r = lim.ramp_step_pu
     p_prev = float(state.p_ael_pu)
     was_on = bool(state.ael_on) and p_prev > 0.0
     if want_on is None:
         want_on = p_ref >= 0.5 * lim.p_min_pu and p_ref > 0.0
-    tol = 1e-12
-    p_bal = balance_limit_pu(params, state.omega_pu, state.v_wind_mps, dt_s)
-    if was_on:
-        lo, hi = max(lim.p_min_pu, p_prev - r), min(lim.p_max_pu, p_prev + r)
-        can_off = p_prev <= lim.shutdown_pu + 1e-9
-    else:
-        lo, hi = lim.p_min_pu, min(lim.startup_pu, lim.p_max_pu)
-        can_off = True
-    hi_bal = min(hi, p_bal)
-    interval = lo <= hi_bal + tol
+    v0 = float(state.v_wind_mps)
+    nom = np.asarray([v0] if forecast is None else forecast, dtype=float)
+    pes = nom if reserve_winds is None else np.asarray(reserve_winds, dtype=float)
+    w0 = float(state.omega_pu)
 
     def out(p, on, ok=True, why=""):
         return Projection(float(p), bool(on), ok, abs(p - p_ref) > 1e-12 or on != want_on, why)
 
-    if want_on:
-        if interval:
-            p = min(max(p_ref, lo), max(hi_bal, lo))
-            why = ("" if abs(p - p_ref) <= 1e-6 else
-                   f"reference {p_ref:.6g} pu clipped to [{lo:.6g}, {hi_bal:.6g}]")
-            if was_on and p > lo and not ramp_down_is_safe(
-                    params, state.omega_pu, state.v_wind_mps, p, lim.ramp_pu_s, dt_s):
-                why = (f"ramp-down reserve: from {p:.6g} pu a descent at the ramp limit would "
-                       f"pull the rotor below omega_B at {state.v_wind_mps:.3g} m/s; "
-                       f"descending at the limit to {lo:.6g} pu")
-                p = lo
-            return out(p, True, True, why)
-        if can_off:
-            return out(0.0, False, True, f"cannot run: the rotor carries at most {p_bal:.4g} pu, "
-                       f"below {lo:.4g} pu")
-    else:
-        if can_off:
-            return out(0.0, False)
-        if interval:
-            return out(lo, True, True, f"stop deferred: ramping down to {lo:.6g} pu first "
-                       f"(stop allowed from {lim.shutdown_pu:.4g} pu)")
+    def largest(lo, hi, winds, hold):
+        return largest_safe_power(params, w0, lo, hi, winds, lim, hold, margin)
+
+    danger = danger_reason(params, w0, v0)
+    if not was_on:
+        if not want_on or danger:
+            return out(0.0, False, True, danger)
+        if steps < n_off:
+            return out(0.0, False, True, f"restart in {(n_off - steps) * dt_s:g} s "
+                                         "(minimum off / restart time)")
+        lo, hi = lim.p_min_pu, min(lim.startup_pu, lim.p_max_pu)
+        p = min(max(p_ref, lo), hi)
+        ps = largest(lo, p, nom, n_on)
+        if ps is None or largest(lo, ps, pes, 0) is None:
+            return out(0.0, False, True, f"start refused: P_min cannot be held for the minimum "
+                                         f"on time at {v0:.3g} m/s")
+        return out(ps, True, True, "" if ps >= p - 1e-12 else f"start at {ps:.6g} pu (reserve)")
+    lo, hi = max(lim.p_min_pu, p_prev - r), min(lim.p_max_pu, p_prev + r)
+    at_sd = p_prev <= lim.shutdown_pu + 1e-9
+    if danger:
+        return out(0.0, False, True, f"stop in danger ({danger})")
+    if not want_on and at_sd and steps >= n_on:
+        return out(0.0, False)
+    p = min(max(p_ref if want_on else lo, lo), hi)
+    why = "" if (abs(p - p_ref) <= 1e-6 or not want_on) else \
+        f"reference {p_ref:.6g} pu clipped to [{lo:.6g}, {hi:.6g}]"
+    if not want_on:
+        why = (f"stop deferred: ramping down to {lo:.6g} pu first (stop allowed from "
+               f"{lim.shutdown_pu:.4g} pu after {n_on * dt_s:g} s on)")
+    if want_on and p > lo:
+        n_down = int(math.ceil(max(p - lim.shutdown_pu, 0.0) / r - 1e-12)) + 1
+        ps = largest(lo, p, nom, max(n_down + n_off, n_on - steps))
+        if ps is not None and ps < p - 1e-12:
+            p, why = ps, (f"bridge: lowered to {ps:.6g} pu, from where the descent and P_min "
+                          "over the restart time keep the rotor above omega_B")
+    ps = largest(lo, p, pes, 0)
+    if ps is not None:
+        if ps < p - 1e-12:
+            why = (f"ramp-down reserve: from {p:.6g} pu a descent at the ramp limit would pull "
+                   f"the rotor below omega_B; lowered to {ps:.6g} pu")
+        return out(ps, True, True, why)
+    if _one_step_ok(params, w0, v0, lo, dt_s):
+        return out(lo, True, True, f"reserve exhausted: descending at the limit to {lo:.6g} pu")
+    if at_sd:
+        return out(0.0, False, True, f"forced stop from {p_prev:.4g} pu: the rotor cannot carry "
+                                     f"P_min at {v0:.3g} m/s ({steps * dt_s:g} s on)")
     return out(0.0, False, False,
                f"infeasible instant: the ramp-down limit needs >= {lo:.4g} pu but the rotor "
-               f"carries at most {p_bal:.4g} pu at {state.omega_pu:.4f} pu speed, "
-               f"{state.v_wind_mps:.3g} m/s: electrolyzer tripped")
+               f"cannot carry it at {w0:.4f} pu speed, {v0:.3g} m/s: electrolyzer tripped")

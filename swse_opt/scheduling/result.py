@@ -35,7 +35,8 @@ def count_violations(limits, p_ael_pu, ael_on, p0_pu: float = 0.0, on0: bool = F
     dict
         ``starts``, ``stops``, ``trips`` (stops from above the shut-down allowance),
         ``ramp_violations`` (on-to-on changes above ``ramp dt``, starts above the start-up
-        allowance), ``range_violations`` (on outside ``[P_min, P_max]``, off with p != 0).
+        allowance, and trips: a trip is an instantaneous ramp-down), ``range_violations`` (on
+        outside ``[P_min, P_max]``, off with p != 0).
     """
     p = np.asarray(p_ael_pu, dtype=float)
     on = np.asarray(ael_on, dtype=bool)
@@ -45,10 +46,11 @@ def count_violations(limits, p_ael_pu, ael_on, p0_pu: float = 0.0, on0: bool = F
     both = on & op
     start = on & ~op
     stop = ~on & op
-    ramp = (both & (np.abs(p - pp) > r + tol)) | (start & (p > limits.startup_pu + tol))
+    trip = stop & (pp > limits.shutdown_pu + tol)
+    ramp = (both & (np.abs(p - pp) > r + tol)) | (start & (p > limits.startup_pu + tol)) | trip
     rng = (on & ((p < limits.p_min_pu - tol) | (p > limits.p_max_pu + tol))) | (~on & (p != 0))
     return {"starts": int(start.sum()), "stops": int(stop.sum()),
-            "trips": int((stop & (pp > limits.shutdown_pu + tol)).sum()),
+            "trips": int(trip.sum()),
             "ramp_violations": int(ramp.sum()), "range_violations": int(rng.sum())}
 
 

@@ -65,8 +65,9 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     from tqdm.auto import tqdm
 
     p, dt, n_h = sched.params, sched.dt_s, sched.n_horizon
-    t0, n, v = wind_samples(wind, dt, t_end, n_h + 1)
-    fc_of = forecaster(forecast, v, n, n_h)
+    n_fc = int(getattr(sched, "forecast_steps", n_h))
+    t0, n, v = wind_samples(wind, dt, t_end, n_fc + 1)
+    fc_of = forecaster(forecast, v, n, n_fc)
     if omega0 is None:
         eq = turbine_equilibrium(p, float(v[0])) if v[0] > 0 else None
         omega0 = eq[0] if eq is not None else p.turbine.omega_B
@@ -78,13 +79,18 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     on_prev = bool(ael_on0)
     p0, on0 = p_prev, on_prev
     plant = SchedulingPlant(p, dt, omega0)
-    sched.reset()
+    start = getattr(sched, "start_run", None)
+    if start is not None:
+        start(forecast)
+    else:
+        sched.reset()
+    dwell = 10 ** 9
     cols = {k: [] for k in ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu",
                             "omega_end_pu", "beta_deg", "ael_on", "curtailed_pu_s",
                             "pitch_rate_ok", "status", "message", "solve_time_s", "mode")}
     for k in tqdm(range(n), disable=not progress, desc=sched.name, leave=False):
         t = t0 + k * dt
-        state = PlantState(t, plant.omega_pu, p_prev, on_prev, float(v[k]))
+        state = PlantState(t, plant.omega_pu, p_prev, on_prev, float(v[k]), dwell)
         sp = sched.step(state, fc_of(k))
         w_start = plant.omega_pu
         smp = plant.step(sp.p_ael_ref_pu, sp.ael_on, float(v[k]), sp.beta_ref_deg)
@@ -96,6 +102,7 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
                          ("message", sp.message), ("solve_time_s", sp.solve_time_s),
                          ("mode", sp.mode)):
             cols[key].append(val)
+        dwell = dwell + 1 if bool(sp.ael_on) == bool(on_prev) else 1
         p_prev, on_prev = sp.p_ael_ref_pu, sp.ael_on
     pa = np.asarray(cols["p_ael_pu"], dtype=float)
     on = np.asarray(cols["ael_on"], dtype=bool)

@@ -29,11 +29,12 @@ import math
 import numpy as np
 
 from ..components.losses import dfig_power_for_ael_pu
+from ..components.rotor import net_aero_pu, rotor_constants
 from ..params import SystemParams
-from .plant import net_aero_pu, rotor_constants
 from .problem import Limits
 
-__all__ = ["RESERVE_MARGIN", "descent_is_safe", "largest_safe_power", "descent_powers"]
+__all__ = ["RESERVE_MARGIN", "RESERVE_Z", "ReserveBand", "descent_is_safe", "largest_safe_power",
+           "descent_powers"]
 
 RESERVE_MARGIN = 0.02
 """Default fraction of the modelled aerodynamic power the reserve does not count on.
@@ -42,6 +43,10 @@ Derivation (``studies/reserve_margin.py``): on the scheduling plant the check's 
 (Euler sub-steps, interpolation) is below 0.1 % of the aerodynamic power; against the simulated
 rotor of the closed loop the scheduling model's aerodynamic power is high by the turbulence
 within a step and the pitch and drive-train dynamics it leaves out -- measured there."""
+
+RESERVE_Z = 3.0
+"""Default multiple of the measured wind-drop spread (:class:`ReserveBand`) the reserve
+subtracts from an imperfect forecast (persistence, noisy)."""
 
 _GRID = 41
 _N_SUB = 4
@@ -58,6 +63,37 @@ def descent_powers(p_pu: float, lim: Limits, hold_steps: int = 0) -> np.ndarray:
     n_down = int(math.ceil(max(p_pu - lim.shutdown_pu, 0.0) / r - 1e-12)) + 1
     n = max(n_down, int(hold_steps), 1)
     return np.maximum(p_pu - r * np.arange(n), lim.p_min_pu)
+
+
+def _aero_rows(params: SystemParams, winds, n: int, margin: float):
+    """Net aerodynamic power less the margin on the speed grid, per distinct wind of the first
+    ``n`` steps (last value held): ``(rows, index per step, grid start, grid step)``."""
+    c = rotor_constants(params)
+    w = np.asarray(winds, dtype=float).ravel()
+    wj = w[np.minimum(np.arange(n), max(w.size - 1, 0))] if w.size else np.zeros(n)
+    w_lo, w_hi = 0.9 * c.omega_min, c.omega_max
+    wg = np.linspace(w_lo, w_hi, _GRID)
+    uniq, inv = np.unique(wj, return_inverse=True)
+    a_u = np.asarray(net_aero_pu(params, wg[None, :], uniq[:, None]), dtype=float)
+    a_u = a_u - margin * np.maximum(a_u, 0.0)
+    return a_u.tolist(), inv.tolist(), w_lo, (w_hi - w_lo) / (_GRID - 1)
+
+
+def _checker(params: SystemParams, omega_pu: float, winds, lim: Limits, hold_steps: int,
+             margin: float, p_max: float):
+    """``ok(p)`` for every candidate up to ``p_max``, sharing one aerodynamic table."""
+    c = rotor_constants(params)
+    n = descent_powers(max(p_max, lim.p_min_pu), lim, hold_steps).size
+    rows, inv, w_lo, dw = _aero_rows(params, winds, n, margin)
+
+    def ok(p):
+        if p <= 0.0:
+            return True
+        pj = descent_powers(p, lim, hold_steps)
+        dj = np.asarray(dfig_power_for_ael_pu(pj, params.losses), dtype=float).tolist()
+        return _simulate(c.M_s, omega_pu, c.omega_min, c.omega_max, w_lo, dw, rows, inv, dj,
+                         lim.dt_s)
+    return ok
 
 
 def descent_is_safe(params: SystemParams, omega_pu: float, p_pu: float, winds, lim: Limits,
@@ -85,20 +121,7 @@ def descent_is_safe(params: SystemParams, omega_pu: float, p_pu: float, winds, l
     """
     if p_pu <= 0.0:
         return True
-    c = rotor_constants(params)
-    pj = descent_powers(p_pu, lim, hold_steps)
-    dj = np.asarray(dfig_power_for_ael_pu(pj, params.losses), dtype=float)
-    w = np.asarray(winds, dtype=float).ravel()
-    idx = np.minimum(np.arange(pj.size), max(w.size - 1, 0))
-    wj = w[idx] if w.size else np.zeros(pj.size)
-    w_lo, w_hi = 0.9 * c.omega_min, c.omega_max
-    wg = np.linspace(w_lo, w_hi, _GRID)
-    uniq, inv = np.unique(wj, return_inverse=True)
-    a_u = np.asarray(net_aero_pu(params, wg[None, :], uniq[:, None]), dtype=float)
-    a_u = a_u - margin * np.maximum(a_u, 0.0)
-    return _simulate(c.M_s, omega_pu, c.omega_min, c.omega_max, w_lo,
-                     (w_hi - w_lo) / (_GRID - 1), a_u.tolist(), inv.tolist(), dj.tolist(),
-                     lim.dt_s)
+    return _checker(params, omega_pu, winds, lim, hold_steps, margin, p_pu)(p_pu)
 
 
 def _simulate(M, omega0, w_min, w_max, w_lo, dw, a_rows, inv, d_seq, dt) -> bool:
@@ -134,9 +157,7 @@ def largest_safe_power(params: SystemParams, omega_pu: float, lo: float, hi: flo
     Safety is monotone in the power (a lower power leaves the rotor more energy at every later
     step), so bisection finds the boundary to ``tol`` (pu).
     """
-    def ok(p):
-        return descent_is_safe(params, omega_pu, p, winds, lim, hold_steps, margin)
-
+    ok = _checker(params, omega_pu, winds, lim, hold_steps, margin, hi)
     if ok(hi):
         return float(hi)
     if not ok(lo):
@@ -213,123 +234,3 @@ class ReserveBand:
         if self.z <= 0.0:
             return f
         return np.maximum(f - self.z * self.spread(v_now_mps), 0.0)
-
-
-def _one_step_ok(params: SystemParams, omega_pu: float, v_mps: float, p_pu: float,
-                 dt_s: float) -> bool:
-    """One step at ``p_pu`` on the scheduling rotor (RK4, fine pitch) ends at or above ω_B."""
-    from .plant import rotor_step
-
-    d = float(dfig_power_for_ael_pu(p_pu, params.losses))
-    return rotor_step(params, omega_pu, v_mps, 0.0, d, dt_s) >= params.turbine.omega_B - 1e-9
-
-
-def danger_reason(params: SystemParams, omega_pu: float, v_mps: float) -> str:
-    """Why the plant is in danger (a stop from any power allowed), or ``""``.
-
-    Overspeed: the speed at or above ``protection.omega_trip``; cut-out: the wind at or above
-    the turbine's cut-out speed when the parameter set has one (``turbine.v_cut_out``).
-    """
-    if omega_pu >= params.protection.omega_trip:
-        return f"overspeed: {omega_pu:.4g} pu >= omega_trip = {params.protection.omega_trip:.4g} pu"
-    v_out = getattr(params.turbine, "v_cut_out", None)
-    if v_out is not None and v_mps >= v_out:
-        return f"cut-out: wind {v_mps:.3g} m/s >= {v_out:.3g} m/s"
-    return ""
-
-
-def project_with_reserve(params: SystemParams, state, p_ref: float, dt_s: float,
-                         want_on: bool | None, lim: Limits, forecast=None, reserve_winds=None,
-                         onoff=None, margin: float = RESERVE_MARGIN):
-    """Project a power reference onto the ramp, range, on/off and no-trip rules.
-
-    Feasible set of the next step (``r = ramp dt``): on before, ``[max(P_min, p_prev - r),
-    min(P_max, p_prev + r)]``, plus 0 when ``p_prev <= SD`` and the minimum on time is served;
-    off before, 0, or ``[P_min, min(SU, P_max)]`` once the restart time has passed. Within it:
-
-    1. *bridge* (while on and wanting on): the largest power up to the reference from which the
-       emergency descent of :func:`descent_is_safe`, held at P_min for the restart time after
-       it, keeps the rotor above ω_B under the nominal ``forecast`` -- a lull ahead is met with
-       the power lowered early enough to stay on through it (a stop would cost the restart
-       time); when no such power exists the reference is kept;
-    2. *no trip*: the largest power up to that from which the plain emergency descent is safe
-       under the pessimistic ``reserve_winds`` (:class:`ReserveBand`); when none exists the
-       electrolyzer descends at the ramp limit ("reserve exhausted");
-    3. a stop only from SD (minimum on time served, or the rotor cannot carry P_min for one
-       more step: "forced stop", recorded) -- or from any power in danger (:func:`danger_reason`)
-       or when one step at the lowest allowed power would pull the rotor below ω_B ("trip",
-       ``feasible = False``; impossible with a perfect forecast on the scheduling plant);
-    4. a start only once the restart time has passed and P_min can be held for the minimum on
-       time under the nominal forecast and one step under the reserve winds.
-
-    ``state`` is a :class:`PlantState`; its ``steps_in_state`` (steps in the present on/off
-    state, default "long ago") gives the dwell times. Returns a :class:`Projection`.
-    """
-    from .base import Projection
-    from .onoff import onoff_limits
-
-    ol = onoff if onoff is not None else onoff_limits(params)
-    n_on, n_off = ol.steps(dt_s, cold=bool(getattr(state, "cold", False)))
-    steps = int(getattr(state, "steps_in_state", 10 ** 9))
-    p_ref = float(p_ref) if math.isfinite(p_ref) else 0.0
-    r = lim.ramp_step_pu
-    p_prev = float(state.p_ael_pu)
-    was_on = bool(state.ael_on) and p_prev > 0.0
-    if want_on is None:
-        want_on = p_ref >= 0.5 * lim.p_min_pu and p_ref > 0.0
-    v0 = float(state.v_wind_mps)
-    nom = np.asarray([v0] if forecast is None else forecast, dtype=float)
-    pes = nom if reserve_winds is None else np.asarray(reserve_winds, dtype=float)
-    w0 = float(state.omega_pu)
-
-    def out(p, on, ok=True, why=""):
-        return Projection(float(p), bool(on), ok, abs(p - p_ref) > 1e-12 or on != want_on, why)
-
-    def largest(lo, hi, winds, hold):
-        return largest_safe_power(params, w0, lo, hi, winds, lim, hold, margin)
-
-    danger = danger_reason(params, w0, v0)
-    if not was_on:
-        if not want_on or danger:
-            return out(0.0, False, True, danger)
-        if steps < n_off:
-            return out(0.0, False, True, f"restart in {(n_off - steps) * dt_s:g} s "
-                                         "(minimum off / restart time)")
-        lo, hi = lim.p_min_pu, min(lim.startup_pu, lim.p_max_pu)
-        p = min(max(p_ref, lo), hi)
-        ps = largest(lo, p, nom, n_on)
-        if ps is None or largest(lo, ps, pes, 0) is None:
-            return out(0.0, False, True, f"start refused: P_min cannot be held for the minimum "
-                                         f"on time at {v0:.3g} m/s")
-        return out(ps, True, True, "" if ps >= p - 1e-12 else f"start at {ps:.6g} pu (reserve)")
-    lo, hi = max(lim.p_min_pu, p_prev - r), min(lim.p_max_pu, p_prev + r)
-    at_sd = p_prev <= lim.shutdown_pu + 1e-9
-    if danger:
-        return out(0.0, False, True, f"stop in danger ({danger})")
-    if not want_on and at_sd and steps >= n_on:
-        return out(0.0, False)
-    p = min(max(p_ref if want_on else lo, lo), hi)
-    why = "" if (abs(p - p_ref) <= 1e-6 or not want_on) else \
-        f"reference {p_ref:.6g} pu clipped to [{lo:.6g}, {hi:.6g}]"
-    if not want_on:
-        why = (f"stop deferred: ramping down to {lo:.6g} pu first (stop allowed from "
-               f"{lim.shutdown_pu:.4g} pu after {n_on * dt_s:g} s on)")
-    if want_on and p > lo:
-        n_down = int(math.ceil(max(p - lim.shutdown_pu, 0.0) / r - 1e-12)) + 1
-        ps = largest(lo, p, nom, max(n_down + n_off, n_on - steps))
-        if ps is not None and ps < p - 1e-12:
-            p, why = ps, f"bridge: lowered to {ps:.6g} pu to stay on through the forecast lull"
-    ps = largest(lo, p, pes, 0)
-    if ps is not None:
-        if ps < p - 1e-12:
-            why = (f"ramp-down reserve: from {p:.6g} pu a descent at the ramp limit would pull "
-                   f"the rotor below omega_B; lowered to {ps:.6g} pu")
-        return out(ps, True, True, why)
-    if _one_step_ok(params, w0, v0, lo, dt_s):
-        return out(lo, True, True, f"reserve exhausted: descending at the limit to {lo:.6g} pu")
-    if at_sd:
-        return out(0.0, False, True, f"forced stop from {p_prev:.4g} pu: the rotor cannot carry "
-                                     f"P_min at {v0:.3g} m/s ({steps * dt_s:g} s on)")
-    return out(0.0, False, False,
-               f"infeasible instant: the ramp-down limit needs >= {lo:.4g} pu but the rotor "
-               f"cannot carry it at {w0:.4f} pu speed, {v0:.3g} m/s: electrolyzer tripped")

@@ -25,9 +25,11 @@ from ..errors import SchedulerError
 from ..params import SystemParams
 from .forecast import check_forecast
 from .greedy_rule import greedy_reference
+from .onoff import onoff_limits
 from .problem import available_at_speed_pu, limits_from_params
 from .projection import project_setpoint
 from .rollout import rollout
+from .safety import RESERVE_MARGIN, RESERVE_Z, ReserveBand
 from .types import ACCEPTED_STATUS, PlantState, Setpoint
 
 __all__ = ["Scheduler"]
@@ -50,8 +52,14 @@ class Scheduler:
     **options
         ``max_solve_time_s`` (s, None: no limit), ``startup_frac`` / ``shutdown_frac`` (start-up
         and shut-down allowances as fractions of P_rated; defaults ``electrolyzer.startup_frac``),
-        ``delta_wind_pu_s`` (DFIG ramp limit of eq. 8, pu/s) and the subclass's own options
-        (``cls.default_options()``). Unknown names raise :class:`SchedulerError`.
+        ``delta_wind_pu_s`` (DFIG ramp limit of eq. 8, pu/s), ``onoff`` (an
+        :class:`~.onoff.OnOffLimits`; default the parameter set's ``[electrolyzer.onoff]``),
+        ``reserve_z`` (multiple of the measured wind-drop spread the ramp-down reserve assumes,
+        :class:`~.safety.ReserveBand`; default None: 0 with a perfect forecast in :meth:`run`,
+        :data:`~.safety.RESERVE_Z` otherwise), ``reserve_margin`` (fraction of the aerodynamic
+        power the reserve does not count on, default :data:`~.safety.RESERVE_MARGIN`) and the
+        subclass's own options (``cls.default_options()``). Unknown names raise
+        :class:`SchedulerError`.
 
     Raises
     ------
@@ -62,7 +70,8 @@ class Scheduler:
 
     name = "scheduler"
     _options = {"max_solve_time_s": None, "startup_frac": None, "shutdown_frac": None,
-                "delta_wind_pu_s": float("inf")}
+                "delta_wind_pu_s": float("inf"), "onoff": None, "reserve_z": None,
+                "reserve_margin": RESERVE_MARGIN}
     project = True
 
     def __init__(self, params: SystemParams, dt_s: float = 1.0, horizon_s: float | None = None,
@@ -93,6 +102,15 @@ class Scheduler:
         self.limits = limits_from_params(params, dt, startup_frac=allowed["startup_frac"],
                                          shutdown_frac=allowed["shutdown_frac"],
                                          delta_wind_pu_s=allowed["delta_wind_pu_s"])
+        self.onoff = allowed["onoff"] if allowed["onoff"] is not None else onoff_limits(params)
+        n_on, n_off = self.onoff.steps(dt)
+        lim = self.limits
+        n_down = int(math.ceil(max(lim.p_max_pu - lim.shutdown_pu, 0.0) / lim.ramp_step_pu)) + 1
+        self.reserve_steps = n_down + max(n_on, n_off) + 1
+        """Forecast length (steps) the ramp-down reserve looks at (:meth:`run` supplies it)."""
+        z = allowed["reserve_z"]
+        self.reserve = ReserveBand(self.reserve_steps, dt, RESERVE_Z if z is None else z)
+        self._last_t = None
         self._setup()
 
     @classmethod
@@ -117,6 +135,23 @@ class Scheduler:
     def reset(self) -> None:
         """Forget warm starts and internal memory (called at the start of :meth:`run`)."""
 
+    def start_run(self, forecast) -> None:
+        """Prepare a run: :meth:`reset`, a fresh measured wind history for the ramp-down
+        reserve, and its band (option ``reserve_z``; by default none for ``"perfect"``, else
+        :data:`~.safety.RESERVE_Z`). Called by :meth:`run` and the in-the-loop runner."""
+        self.reset()
+        self.reserve.reset()
+        self._last_t = None
+        if self.options["reserve_z"] is None:
+            perfect = isinstance(forecast, str) and forecast == "perfect"
+            self.reserve.z = 0.0 if perfect else RESERVE_Z
+
+    @property
+    def forecast_steps(self) -> int:
+        """Forecast length (steps) to pass to :meth:`step`: the horizon, or the reserve's look
+        ahead when longer (a shorter forecast is held at its last value)."""
+        return max(self.n_horizon, self.reserve_steps)
+
     def _solve(self, state: PlantState, forecast: np.ndarray) -> Setpoint:
         raise NotImplementedError
 
@@ -137,7 +172,12 @@ class Scheduler:
             Always satisfies the ramp, range and on/off limits of :func:`project_setpoint`
             (except the literal ``GreedyScheduler(variant="paper")``, which is not projected).
         """
-        fc = check_forecast(forecast, self.n_horizon)
+        fc_all = np.asarray(forecast, dtype=float).ravel()
+        fc = check_forecast(fc_all, self.n_horizon)
+        fc_all = check_forecast(fc_all, fc_all.size)
+        if state.t_s != self._last_t:
+            self.reserve.observe(state.v_wind_mps)
+            self._last_t = state.t_s
         t0 = time.perf_counter()
         raw, why = None, ""
         try:
@@ -159,7 +199,9 @@ class Scheduler:
             p, on = raw.p_ael_ref_pu, raw.ael_on
         else:
             pr = project_setpoint(self.params, state, raw.p_ael_ref_pu, self.dt_s,
-                                  want_on=raw.ael_on, limits=self.limits)
+                                  want_on=raw.ael_on, limits=self.limits, forecast=fc_all,
+                                  reserve_winds=self.reserve.winds(fc_all, state.v_wind_mps),
+                                  onoff=self.onoff, margin=self.options["reserve_margin"])
             p, on = pr.p_ael_pu, pr.ael_on
             if not pr.feasible:
                 status = "infeasible-safe"

@@ -68,6 +68,11 @@ class PlantState:
         Electrolyzer connected.
     v_wind_mps : float
         Measured wind speed (m/s), held over the coming step by the scheduling plant.
+    steps_in_state : int
+        Steps the electrolyzer has been in its present on/off state (default: long ago); the
+        minimum on/off and restart times (:mod:`.onoff`) count them.
+    cold : bool
+        Off and cold: a restart needs the cold restart time.
     """
 
     t_s: float
@@ -75,6 +80,8 @@ class PlantState:
     p_ael_pu: float
     ael_on: bool
     v_wind_mps: float
+    steps_in_state: int = 10 ** 9
+    cold: bool = False
 
 
 @dataclass(frozen=True)
