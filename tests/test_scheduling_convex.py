@@ -87,13 +87,17 @@ def _collapse():
 
 
 def test_horizon_below_the_full_ramp_time_has_infeasible_instants(params):
-    """Storage-free LP, perfect forecast: N >= P_max / (delta dt) keeps every solve feasible."""
+    """Storage-free LP, perfect forecast: N >= P_max / (delta dt) keeps every solve feasible.
+
+    The LP's own plans are applied (``project = False``): the projection's ramp-down reserve
+    would lower the power ahead of the collapse and keep even the short horizon feasible."""
     lim = limits_from_params(params, 1.0)
     n_min = math.ceil(lim.p_max_pu / lim.ramp_step_pu - 1e-9)
     v = _collapse()
 
     def first_step_slack(n):
         s = ConvexScheduler(params, horizon_s=float(n), storage=False)
+        s.project = False
         df = s.run(v, bound=False).to_pandas()
         return int((df.status == "infeasible-soft").sum()), df
 
@@ -109,8 +113,10 @@ def test_persistence_forecast_reports_instead_of_failing(params):
     s = ConvexScheduler(params, storage=False)
     res = s.run(_collapse(), forecast="persistence", bound=False)
     t = res.totals
-    assert t.infeasible_instants >= 1
     assert t.ramp_violations == t.trips and t.range_violations == 0   # trips only
+    # the ramp-down reserve (with its wind-drop band: persistence is not trusted) keeps the
+    # power low enough for the rotor to carry the descent
+    assert t.trips == 0 and t.balance_violations == 0 and t.infeasible_instants == 0
 
 
 def test_built_once_updated_in_place(params, wind9):

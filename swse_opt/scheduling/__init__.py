@@ -16,10 +16,15 @@ banded IPM / OSQP / cvxpy / HiGHS, :mod:`.backends`), :class:`AvailableLPSchedul
 storage-free LP, :mod:`.available_lp`), :class:`MILPScheduler` (on/off with binaries, HiGHS);
 ``swse_opt.scheduling.nmpc.NMPCScheduler`` is imported lazily.
 Bound (:mod:`.bound`): :func:`clairvoyant_bound`, :func:`envelope_schedule`.
+Offline optimum (:mod:`.offline`): :func:`offline_optimum` (whole-series NLP, on/off pattern
+searched; a local optimum, the reference of ``totals.pct_of_offline``).
+On/off limits (:mod:`.onoff`): :class:`OnOffLimits`, :func:`onoff_limits`; the ramp-down reserve
+(:mod:`.safety`): :func:`descent_is_safe`.
 """
 
 from .forecast import check_forecast, perfect_forecast, persistence_forecast
 from .greedy import GreedyScheduler
+from .onoff import OnOffLimits, onoff_limits
 from .plant import (
     PlantSample,
     SchedulingPlant,
@@ -48,7 +53,8 @@ __all__ = ["PlantState", "Projection", "Scheduler", "Setpoint", "check_forecast"
            "kinetic_energy_J", "kinetic_energy_pu_s", "rotor_dynamics", "rotor_step", "Limits",
            "SchedulingProblem", "Transcription", "availability_table", "hydrogen_map",
            "limits_from_params", "ConvexScheduler", "AvailableLPScheduler", "MILPScheduler", "clairvoyant_bound",
-           "envelope_schedule", "BoundResult"]
+           "envelope_schedule", "BoundResult", "offline_optimum", "OfflineResult", "OnOffLimits",
+           "onoff_limits"]
 
 
 def __getattr__(name):
@@ -61,6 +67,9 @@ def __getattr__(name):
     if name == "MILPScheduler":
         from .milp import MILPScheduler
         return MILPScheduler
+    if name in ("offline_optimum", "OfflineResult"):
+        from . import offline
+        return getattr(offline, name)
     if name in ("clairvoyant_bound", "envelope_schedule", "BoundResult"):
         from . import bound
         return getattr(bound, name)

@@ -27,6 +27,7 @@ import numpy as np
 from ..errors import SchedulerError
 from ..params import SystemParams
 from .backends.highs import HighsBackend
+from .onoff import onoff_limits
 from .problem import (
     Limits,
     SchedulingProblem,
@@ -120,7 +121,8 @@ def clairvoyant_bound(params: SystemParams, wind, dt_s: float = 1.0, *, method: 
                       storage: bool | None = None, on_off: str | None = None,
                       omega0_pu: float | None = None, p0_pu: float = 0.0, on0: bool = False,
                       limits: Limits | None = None, h2_segments: int = 16,
-                      start_cost_kg: float = 0.0, min_up_s: float = 0.0, min_down_s: float = 0.0,
+                      start_cost_kg: float = 0.0, min_up_s: float | None = None,
+                      min_down_s: float | None = None,
                       time_limit_s: float | None = 120.0) -> BoundResult:
     """Perfect-foresight optimum over the whole wind series, solved as one problem.
 
@@ -145,7 +147,10 @@ def clairvoyant_bound(params: SystemParams, wind, dt_s: float = 1.0, *, method: 
     h2_segments : int
         Lines of the (upper) hydrogen map.
     start_cost_kg, min_up_s, min_down_s : float
-        On/off costs and dwell times (s), on/off forms only.
+        On/off costs and dwell times (s), on/off forms only; the dwell times default to the
+        parameter set's on/off limits (:func:`~.onoff.onoff_limits`: minimum on time, the longer
+        of minimum off and restart time), which every schedule must meet -- relaxed, they still
+        bound every such schedule from above.
     time_limit_s : float, optional
         HiGHS time limit (s).
 
@@ -169,6 +174,9 @@ def clairvoyant_bound(params: SystemParams, wind, dt_s: float = 1.0, *, method: 
         return _result(pr, p, eta, None, None, "envelope", "optimal",
                        float(-dt_s * eta.sum()), 0.0, time.perf_counter() - t0)
     storage = True if storage is None else bool(storage)
+    ol = onoff_limits(params)
+    min_up_s = ol.min_on_s if min_up_s is None else float(min_up_s)
+    min_down_s = ol.off_time_s() if min_down_s is None else float(min_down_s)
     on_off = on_off or ("relaxed" if method == "lp" else "binary")
     if method == "milp" and on_off != "binary":
         raise SchedulerError("method='milp' needs on_off='binary'")

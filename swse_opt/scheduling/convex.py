@@ -70,8 +70,12 @@ class ConvexScheduler(Scheduler):
         10x faster than OSQP on this problem); the others as in the module docstring.
     storage : bool
         Rotor kinetic energy as a state (default True).
-    on_off : {"none", "relaxed"}
-        Relaxation of the on/off decision (osqp/highs backends for "relaxed").
+    on_off : {"none"}
+        The on/off decision is relaxed by the origin envelope of the hydrogen map and decided by
+        the projection (minimum on/off times, allowances). ``"relaxed"`` (explicit u, v, w in
+        [0, 1]) was removed: its fractional starts made 0.27 kg with 300 starts on the README
+        wind (HiGHS) and needed 415 fallbacks and 194 s with OSQP; on/off is planned by the
+        :class:`~.milp.MILPScheduler` (binaries) instead.
     eps : float
         OSQP tolerance.
     ke_weight : float, optional
@@ -132,9 +136,10 @@ class ConvexScheduler(Scheduler):
         if o["backend"] not in ("ipm", "osqp", "cvxpy", "highs"):
             raise SchedulerError(f"backend = {o['backend']!r} is not 'ipm', 'osqp', 'cvxpy' or "
                                  "'highs'")
-        if o["on_off"] not in ("none", "relaxed"):
+        if o["on_off"] != "none":
             raise SchedulerError(f"on_off = {o['on_off']!r}: the convex scheduler takes 'none' "
-                                 "or 'relaxed' (binaries: MILPScheduler)")
+                                 "only ('relaxed' was removed: fractional starts; binaries: "
+                                 "MILPScheduler)")
         kw = 0.0 if not o["storage"] else o["ke_weight"]
         self.problem = SchedulingProblem.from_params(
             self.params, self.dt_s, storage=o["storage"], on_off=o["on_off"], ke_weight=kw,

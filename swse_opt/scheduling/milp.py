@@ -40,8 +40,9 @@ class MILPScheduler(Scheduler):
         Rotor kinetic energy as a state (default False).
     start_cost_kg : float
         Hydrogen-equivalent cost of one start (kg).
-    min_up_s, min_down_s : float
-        Minimum up and down times (s).
+    min_up_s, min_down_s : float, optional
+        Minimum up and down times (s); default the scheduler's on/off limits (``onoff``): the
+        minimum on time, and the longer of the minimum off and the restart time.
     time_limit_s : float
         HiGHS time limit per solve (s); a solve that stops at the limit is not optimal and
         triggers the fallback.
@@ -51,7 +52,7 @@ class MILPScheduler(Scheduler):
     """
 
     name = "milp"
-    _options = {"storage": False, "start_cost_kg": 0.0, "min_up_s": 0.0, "min_down_s": 0.0,
+    _options = {"storage": False, "start_cost_kg": 0.0, "min_up_s": None, "min_down_s": None,
                 "time_limit_s": 10.0, "mip_rel_gap": 1e-6, "h2_segments": 8,
                 "slack_penalty": 1e3}
 
@@ -63,8 +64,9 @@ class MILPScheduler(Scheduler):
         o = self.options
         self.problem = SchedulingProblem.from_params(
             self.params, self.dt_s, storage=o["storage"], on_off="binary",
-            start_cost_kg=o["start_cost_kg"], min_up_s=o["min_up_s"],
-            min_down_s=o["min_down_s"], ke_weight=0.0, h2_segments=o["h2_segments"],
+            start_cost_kg=o["start_cost_kg"],
+            min_up_s=self.onoff.min_on_s if o["min_up_s"] is None else o["min_up_s"],
+            min_down_s=self.onoff.off_time_s() if o["min_down_s"] is None else o["min_down_s"], ke_weight=0.0, h2_segments=o["h2_segments"],
             slack_penalty=o["slack_penalty"], limits=self.limits)
         self.transcription = Transcription(self.problem, self.n_horizon)
         self.backend = HighsBackend(self.transcription, o["time_limit_s"], o["mip_rel_gap"])

@@ -31,15 +31,14 @@ Powers in pu of ``P_base``, speeds in pu, pitch in deg, times in s.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
-from ..components import turbine as wt
 from ..components.losses import dfig_power_for_ael_pu
+from ..components.rotor import rotor_dynamics
 from ..errors import SchedulerError
 from ..params import SystemParams
 from .plant import OMEGA_FLOOR_PU, SchedulingPlant, rotor_constants
@@ -152,10 +151,10 @@ class _PatternNLP:
         h2 = hydrogen_rate_function(params)
         # one step of the plant: RK4, n_sub sub-steps, returns the end and sub-step speeds
         w, vv, b, pd = (ca.SX.sym(n) for n in ("w", "v", "b", "pd"))
+        rotor = rotor_dynamics(params)
 
         def f(x):
-            p_aero = wt.aero_power(x, vv, b, params) / params.P_base
-            return (p_aero - pd - c.f_pu * x ** 2) / (c.M_s * ca.fmax(x, OMEGA_FLOOR_PU))
+            return rotor(x, vv, b, pd)
 
         h = dt / n_sub
         x, subs = w, []
@@ -380,8 +379,7 @@ def _moves(u, sol, min_on: int, min_off: int, widths=(1, 2, 4)):
 
 def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
                     limits: Limits | None = None, omega0_pu: float | None = None,
-                    p0_pu: float = 0.0, on0: bool = False, min_on_s: float | None = None,
-                    min_off_s: float | None = None, start: str = "lp",
+                    p0_pu: float = 0.0, on0: bool = False, onoff=None, start: str = "lp",
                     pattern=None, search: bool = True, max_solves: int = 60,
                     time_budget_s: float | None = 45.0, milp_time_limit_s: float = 20.0,
                     slack_weight: float = 1e3, n_sub: int = 4, bound: bool = True,
@@ -401,9 +399,9 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
         Initial speed (pu); default the MPPT speed at the first wind sample.
     p0_pu, on0 : float, bool
         Electrolyzer before the first step (default off).
-    min_on_s, min_off_s : float, optional
-        Minimum on / off times (s) of the pattern; default the parameter set's on/off limits
-        (:func:`~.onoff.onoff_limits`).
+    onoff : OnOffLimits, optional
+        Minimum on time and minimum off / restart time of the pattern; default the parameter
+        set's (:func:`~.onoff.onoff_limits`); ``OnOffLimits.none()`` for none.
     start : {"lp", "milp", "on"}
         Initial pattern: the clairvoyant LP relaxation's on/off rounded (default), the
         clairvoyant MILP's (over 600 steps HiGHS does not close it in 20 s: then the LP's),
@@ -442,9 +440,8 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
         from .problem import availability_table
 
         omega0_pu = float(availability_table(params).omega_mppt(v[0]))
-    ol = onoff_limits(params)
-    min_on = int(math.ceil((ol.min_on_s if min_on_s is None else min_on_s) / dt_s - 1e-9))
-    min_off = int(math.ceil((ol.min_off_s if min_off_s is None else min_off_s) / dt_s - 1e-9))
+    ol = onoff if onoff is not None else onoff_limits(params)
+    min_on, min_off = ol.steps(dt_s)
     nlp = _PatternNLP(params, v, lim, n_sub, slack_weight, ipopt_options)
     if pattern is not None:
         u = np.asarray(pattern, dtype=bool)

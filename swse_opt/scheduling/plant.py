@@ -14,8 +14,10 @@ functions (:func:`rotor_dynamics`, :func:`curtail_pitch`, the kinetic energies) 
 Speed limits are ``omega_B <= omega <= omega_C`` (``turbine.omega_B``/``omega_C``). The pitch
 loop of the turbine is fast compared with the scheduler step (10 deg/s, tau = 10 ms): in this
 plant it holds the speed at ``omega_C`` exactly with the steady pitch of :func:`curtail_pitch`
-(the energy it sheds is *curtailed*); the pitch *rate* this needs is checked and reported by
-:class:`SchedulingPlant` (``pitch_rate_ok``), not enforced. Below ``omega_B`` the plant keeps
+(the energy it sheds is *curtailed*), held for the rest of the step. The pitch *rate* is
+enforced: from one step to the next the pitch moves at most ``pitch_rate_max dt``; when the
+holding pitch lies further away the pitch stops at that reach, the speed rises above ``omega_C``
+and the step is reported (``pitch_rate_ok = False``). Below ``omega_B`` the plant keeps
 integrating and reports the balance violation.
 
 Kinetic energy ``E = 1/2 J (omega omega_b)^2`` (J), or ``K = E / P_base = 1/2 M omega^2`` (pu s):
@@ -96,7 +98,9 @@ class PlantSample:
     curtailed_pu_s : float
         Energy shed by the pitch over the step (pu s).
     pitch_rate_ok : bool
-        Whether the pitch change stayed within ``turbine.pitch_rate_max``.
+        False when the pitch rate limit ``turbine.pitch_rate_max`` kept the pitch from the
+        angle that holds ``omega_C`` (the speed then rises above ``omega_C``); the plant never
+        moves the pitch faster than the limit.
     """
 
     omega_pu: float
@@ -137,26 +141,32 @@ class SchedulingPlant:
         p = self.params
         c = rotor_constants(p)
         p_dfig = float(dfig_power_for_ael_pu(p_ael_pu, p.losses)) if ael_on else 0.0
-        beta_base = max(float(beta_ref_deg), p.turbine.pitch_min, 0.0)
+        # the pitch moves at most pitch_rate_max dt from where the last step left it
+        reach = p.turbine.pitch_rate_max * self.dt_s
+        b_lo = max(self.beta_deg - reach, p.turbine.pitch_min, 0.0)
+        b_hi = min(self.beta_deg + reach, p.turbine.pitch_max)
+        beta_base = min(max(float(beta_ref_deg), b_lo), max(b_hi, b_lo))
         h = self.dt_s / self.n_sub
-        w, beta_hold, curtailed = self.omega_pu, None, 0.0
+        w, beta_hold, curtailed, rate_ok = self.omega_pu, None, 0.0, True
         beta_used = beta_base
         for _ in range(self.n_sub):
-            w_new = rotor_step(p, w, v_mps, beta_base, p_dfig, h, n_sub=1)
-            if w_new > c.omega_max:
-                if beta_hold is None:
-                    beta_hold = max(curtail_pitch(p, c.omega_max, v_mps, p_dfig), beta_base)
+            beta = beta_base if beta_hold is None else beta_hold
+            w_new = rotor_step(p, w, v_mps, beta, p_dfig, h, n_sub=1)
+            if w_new > c.omega_max and beta_hold is None:
+                need = max(curtail_pitch(p, c.omega_max, v_mps, p_dfig), beta_base)
+                beta_hold = min(need, b_hi)
+                rate_ok = need <= b_hi + 1e-9
+                if not rate_ok:       # the pitch cannot get there this step: speed above omega_C
+                    w_new = rotor_step(p, w, v_mps, beta_hold, p_dfig, h, n_sub=1)
+            if w_new > c.omega_max and rate_ok:
                 # pitch holds omega_C: energy above it is shed
-                e_free = 0.5 * c.M_s * (w_new ** 2 - c.omega_max ** 2)
-                curtailed += max(e_free, 0.0)
-                w_new, beta_used = c.omega_max, beta_hold
-            else:
-                beta_used = beta_base
+                curtailed += max(0.5 * c.M_s * (w_new ** 2 - c.omega_max ** 2), 0.0)
+                w_new = c.omega_max
+            beta_used = beta if beta_hold is None else beta_hold
             w = w_new
         # pitch energy with the base pitch (explicit requests)
         if beta_base > 0.0:
             curtailed += h * self.n_sub * max(
                 net_aero_pu(p, w, v_mps, 0.0) - net_aero_pu(p, w, v_mps, beta_base), 0.0)
-        rate_ok = abs(beta_used - self.beta_deg) <= p.turbine.pitch_rate_max * self.dt_s + 1e-9
         self.omega_pu, self.beta_deg = w, beta_used
         return PlantSample(w, beta_used, p_dfig, curtailed, rate_ok)

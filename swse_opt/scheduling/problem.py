@@ -12,8 +12,8 @@ Time scale: seconds to minutes, step ``dt``. Per step ``k`` (wind ``v_k`` held o
   rotor energy ``K_k <= K_{k-1} + dt (a_k - d(p_k))`` ("<=": the pitch may shed power) with
   ``a_k`` the net aerodynamic power, bounded either by its maximum over the speed range at
   ``v_k`` (one constant, valid for upper bounds) or by fixed-slope upper lines in the kinetic
-  energy ``a_k <= sigma_j K_{k-1} + b_j(v_k)`` (Cp's speed dependence, a concave upper
-  bound in (K, v) as in Hovgaard et al.), and ``d(p) = g1 p + g0 u`` the DFIG power (affine,
+  energy ``a_k <= sigma_j K_{k-1} + b_j(v_k)`` (Cp's speed dependence as in Hovgaard et al.;
+  evaluated at the start of the step, an approximation, not a bound), and ``d(p) = g1 p + g0 u`` the DFIG power (affine,
   exact with ``losses.c2 = 0``; otherwise the tangent at P_max, a slight underestimate);
 * objective: hydrogen mass ``sum dt h(p_k)``, ``h`` from the electrolyzer model (Faraday
   efficiency included) as a piecewise-linear concave upper approximation (:class:`HydrogenMap`),
@@ -219,9 +219,9 @@ class AvailabilityTable:
     p_avail_pu : numpy.ndarray
         Electrolyzer side of it (less the chain losses): eq. (15)'s ``P_W^MPPT``.
     a_max_pu : numpy.ndarray
-        Largest net aerodynamic power (aero less friction, fine pitch) over
-        ``omega_A - 0.05 <= omega <= omega_C`` (pu), plus 1e-9: the upper bound the energy
-        balance uses.
+        Largest net aerodynamic power (aero less friction) over
+        ``omega_A - 0.05 <= omega <= omega_C`` and over the pitch ``0 .. 30 deg`` (pu), plus
+        1e-9: the upper bound the energy balance uses.
     omega_mppt_pu : numpy.ndarray
         Equilibrium speed on the tracking curve (pu), clipped to the speed limits.
     dA_dK_pu : numpy.ndarray
@@ -275,6 +275,9 @@ def _availability_table(params, v_max, dv):
     # over the whole tracking range (the rotor may sit a little below omega_B while off)
     wg = np.linspace(min(params.turbine.omega_A, c.omega_min) - 0.05, c.omega_max, 1201)
     amax = np.max(net_aero_pu(params, wg[None, :], v[:, None]), axis=1)
+    # and over the pitch: below about 6 m/s a few degrees of pitch *raise* the power of the
+    # generic Cp (0.073 vs 0.059 pu at 5 m/s), so the fine-pitch maximum is not an upper bound
+    amax = np.maximum(amax, _pitch_max_aero(params, v, wg[0], wg[-1]))
     # grid refinement: a smooth maximum is missed by at most curvature * (step / 2)^2 / 2
     amax = np.maximum(amax, 0.0) * (1.0 + 1e-6) + 1e-9
     w = np.clip(w, c.omega_min, c.omega_max)
@@ -289,6 +292,31 @@ def _availability_table(params, v_max, dv):
     slope = np.where((w > c.omega_min + dw) & (w < c.omega_max - dw), 0.0, slope)
     return AvailabilityTable(v, pd, np.asarray(ael_power_from_dfig_pu(pd, params.losses)), amax,
                              w, slope)
+
+
+def _pitch_max_aero(params: SystemParams, v, w_lo: float, w_hi: float) -> np.ndarray:
+    """Upper bound (pu) of the net aerodynamic power over ``w_lo <= omega <= w_hi`` and the
+    pitch ``0 .. 30 deg`` at each wind ``v``.
+
+    Cp depends on the tip-speed ratio and the pitch only: its maximum over the pitch is
+    tabulated once on a fine (lambda, beta) grid, then maximised over the tip-speed window of
+    each wind; the friction is counted at ``w_lo`` (its smallest value). Grid refinement is
+    covered by a relative 1e-3 (the largest Cp change between neighbouring grid points is
+    below 2e-4 of Cp_max).
+    """
+    c = rotor_constants(params)
+    t = params.turbine
+    beta = np.linspace(max(t.pitch_min, 0.0), min(t.pitch_max, 30.0), 301)
+    v = np.asarray(v, dtype=float)
+    vv = np.maximum(v, wt.V_MIN)
+    lam_lo, lam_hi = c.lam_per_omega_v * w_lo / vv, c.lam_per_omega_v * w_hi / vv
+    lam = np.linspace(0.05, 25.0, 5000)    # Cp < 0 beyond (checked against a grid in omega)
+    cp_max = np.max(wt.cp(lam[:, None], beta[None, :], t.cp), axis=1)
+    i0 = np.clip(np.searchsorted(lam, lam_lo) - 1, 0, lam.size - 1)
+    i1 = np.clip(np.searchsorted(lam, lam_hi) + 1, 1, lam.size)
+    out = np.array([float(np.max(cp_max[a:max(b, a + 1)])) for a, b in zip(i0, i1, strict=True)])
+    out = c.aero_k * v ** 3 * np.maximum(out, 0.0) * (1.0 + 1e-3) - c.f_pu * w_lo ** 2
+    return out
 
 
 @dataclass(frozen=True)
@@ -390,11 +418,15 @@ class SchedulingProblem:
 
         ``ke_weight=None`` derives the weight from the curvature of the aerodynamic power around
         the MPPT speed at the wind where that speed is 1 pu (see :func:`ke_curvature_weight`).
-        ``aero_lines=0`` bounds the aerodynamic power by its maximum over the speed range
-        (valid for upper bounds); ``aero_lines=m`` (odd, >= 3) by ``m`` lines in the kinetic
-        energy at the start of the step, ``A <= sigma_j K + b_j(v)`` with fixed slopes and
-        tabulated intercepts (:func:`aero_upper_lines`): the speed-dependence of Cp that the
-        constant bound ignores, still with a constant constraint matrix.
+        ``aero_lines=0`` bounds the aerodynamic power by its maximum over the speed range and
+        the pitch (valid for upper bounds); ``aero_lines=m`` (odd, >= 3) by ``m`` lines in the
+        kinetic energy at the start of the step, ``A <= sigma_j K + b_j(v)`` with fixed slopes
+        and tabulated intercepts (:func:`aero_upper_lines`): the speed-dependence of Cp that the
+        constant bound ignores, still with a constant constraint matrix. The lines are an
+        *approximation* for the rolling schedulers, **not an upper bound**: they are evaluated
+        at the start of the step while the speed moves within it (the offline optimum beats
+        the 7- and 15-line "bounds" on the README wind), and made valid over each step's speed
+        range (shifted by ``|sigma_j| max |dK|``) they are no tighter than the constant.
         ``aero_line_steps`` (> 0): the lines bound only the first that many steps of a horizon,
         later steps the constant maximum (their zero-slope line); 0 (default): every step. The
         speed dependence of Cp matters for the next moves, hardly for a minute ahead, and the

@@ -69,13 +69,18 @@ class ScheduleTotals:
     starts, stops, trips : int
         Electrolyzer starts, stops, and stops from above the shut-down allowance.
     ramp_violations, range_violations, balance_violations, pitch_rate_violations : int
-        Steps violating the ramp limit, the range (eq. 15), the rotor speed floor ``omega_B``
-        at the end of a step, and the pitch rate.
+        Steps violating the ramp limit (trips included), the range (eq. 15), the rotor speed
+        floor ``omega_B`` at the end of a step, and steps where the pitch rate limit (enforced
+        by the plant) kept the pitch from holding ``omega_C``.
     fallbacks, infeasible_instants : int
         Steps answered by the fallback, and infeasible instants: the plan's first step needed
         slack (``"infeasible-soft"``) or no setpoint met every limit (``"infeasible-safe"``).
     bound_h2_kg, bound_pct : float
-        Clairvoyant bound (kg) and hydrogen as % of it (NaN when not computed).
+        Clairvoyant (valid upper) bound (kg) and hydrogen as % of it (NaN when not computed).
+    offline_h2_kg, pct_of_offline : float
+        Offline optimum (:func:`~.offline.offline_optimum`, a local optimum with perfect
+        foresight) of the same wind and initial state (kg), and hydrogen as % of it (NaN when
+        not computed).
     solve_time_median_s, solve_time_p95_s : float
         Solve-time statistics (s).
     n_steps : int
@@ -96,6 +101,8 @@ class ScheduleTotals:
     infeasible_instants: int
     bound_h2_kg: float
     bound_pct: float
+    offline_h2_kg: float
+    pct_of_offline: float
     solve_time_median_s: float
     solve_time_p95_s: float
     n_steps: int
@@ -117,13 +124,15 @@ class ScheduleResult:
     limits : Limits
     bound : BoundResult or None
         The clairvoyant bound of the same wind and initial state.
+    offline : OfflineResult or None
+        The offline optimum of the same wind and initial state.
     """
 
     COLUMNS = ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu", "beta_deg", "ael_on",
                "h2_kg", "status", "solve_time_s")
 
     def __init__(self, scheduler: str, params: SystemParams, dt_s: float, columns: dict,
-                 limits, p0_pu: float = 0.0, on0: bool = False, bound=None):
+                 limits, p0_pu: float = 0.0, on0: bool = False, bound=None, offline=None):
         self.scheduler = scheduler
         self.params = params
         self.dt_s = float(dt_s)
@@ -131,6 +140,7 @@ class ScheduleResult:
         self.limits = limits
         self.p0_pu, self.on0 = p0_pu, on0
         self.bound = bound
+        self.offline = offline
         self._totals = None
 
     def __len__(self) -> int:
@@ -150,6 +160,7 @@ class ScheduleResult:
         st = np.asarray(c["status"]).astype(str)
         ts = np.asarray(c["solve_time_s"], dtype=float)
         b = float(self.bound.h2_kg) if self.bound is not None else float("nan")
+        off = float(self.offline.h2_kg) if self.offline is not None else float("nan")
         curt = float(np.sum(c["curtailed_pu_s"]))
         return ScheduleTotals(
             h2_kg=h2, energy_ael_mwh=float(np.sum(c["p_ael_pu"]) * dt * P / 3.6e9),
@@ -163,6 +174,7 @@ class ScheduleResult:
             infeasible_instants=int(np.sum((st == "infeasible-safe")
                                            | (st == "infeasible-soft"))),
             bound_h2_kg=b, bound_pct=100.0 * h2 / b if b > 0 else float("nan"),
+            offline_h2_kg=off, pct_of_offline=100.0 * h2 / off if off > 0 else float("nan"),
             solve_time_median_s=float(np.median(ts)) if ts.size else float("nan"),
             solve_time_p95_s=float(np.percentile(ts, 95)) if ts.size else float("nan"),
             n_steps=len(self))

@@ -47,7 +47,7 @@ def wind_samples(wind, dt: float, t_end, n_extra: int):
 
 
 def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=False,
-            bound=True, ael_on0=False):
+            bound=True, ael_on0=False, offline=None):
     """Step the scheduling plant forward with ``sched``'s setpoints (:meth:`Scheduler.run`).
 
     Parameters
@@ -55,7 +55,7 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     sched : Scheduler
         Anything with ``params``, ``dt_s``, ``n_horizon``, ``limits``, ``name``, ``reset()`` and
         ``step(state, forecast) -> Setpoint``.
-    wind, forecast, t_end, omega0, progress, bound, ael_on0
+    wind, forecast, t_end, omega0, progress, bound, ael_on0, offline
         As in :meth:`swse_opt.scheduling.scheduler.Scheduler.run`.
 
     Returns
@@ -112,4 +112,10 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     if bound:
         res_bound = clairvoyant_bound(p, v[:n], dt, omega0_pu=omega0, p0_pu=p0, on0=on0,
                                       limits=sched.limits)
-    return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound)
+    res_off = offline if (offline is not None and not isinstance(offline, bool)) else None
+    if offline is True:
+        from .offline import offline_optimum
+
+        res_off = offline_optimum(p, v[:n], dt, limits=sched.limits, omega0_pu=omega0, p0_pu=p0,
+                                  on0=on0, onoff=getattr(sched, "onoff", None), bound=False)
+    return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound, res_off)

@@ -220,7 +220,7 @@ class Scheduler:
         return "N" if tracking else "E"
 
     def run(self, wind, forecast="perfect", t_end=None, omega0=None, progress=False,
-            bound=True, ael_on0=False):
+            bound=True, ael_on0=False, offline=None):
         """Step the scheduling plant forward with this scheduler's setpoints.
 
         Parameters
@@ -241,12 +241,17 @@ class Scheduler:
             for ``ScheduleResult.totals.bound_pct``.
         ael_on0 : bool
             Electrolyzer on at t = 0 at the power available at ``omega0`` (default off, p = 0).
+        offline : bool or OfflineResult, optional
+            ``True``: also compute the offline optimum (:func:`~.offline.offline_optimum`,
+            seconds to a minute) for ``totals.pct_of_offline``; an :class:`~.offline.
+            OfflineResult` of the same wind and initial state is used as it is (one for several
+            schedulers). Default: not computed (NaN).
 
         Returns
         -------
         ScheduleResult
         """
-        return rollout(self, wind, forecast, t_end, omega0, progress, bound, ael_on0)
+        return rollout(self, wind, forecast, t_end, omega0, progress, bound, ael_on0, offline)
 
 
 def _positive(name: str, value) -> float:
