@@ -8,8 +8,20 @@ that fails does not lose the others (the failures are listed, exit status 1). Ct
 
 Structure: one ``cmd_<name>(args)`` and one ``register_<name>(subparsers)`` per subcommand,
 listed in :data:`SUBCOMMANDS`; shared option groups (:func:`add_params_option`,
-:func:`add_scenario_options`, :func:`add_output_options`) and helpers
-(:func:`check_outputs`, :func:`write_outputs`, :func:`print_error`).
+:func:`add_scenario_options`, :func:`add_output_options`) and helpers. A new subcommand::
+
+    def cmd_tune(args) -> int:
+        outs = check_outputs(args)                 # every output path, before the work
+        result = library_function(...)             # SwseError -> one line, exit 2
+        return write_outputs([Output("out", outs.get("out"), lambda path: ...)])
+
+    def register_tune(sub) -> None:
+        t = _add_subcommand(sub, "tune", "one-line help", "description", ["swse-opt tune ..."])
+        add_params_option(t, "paper-1p5mw")
+        add_output_options(t, out="table (.csv or .parquet)", plot=None)
+        t.set_defaults(func=cmd_tune)
+
+and add ``register_tune`` to :data:`SUBCOMMANDS`.
 """
 
 from __future__ import annotations
@@ -96,7 +108,7 @@ def _case_number(text: str) -> int:
     cases = sorted(int(n[4:]) for n in list_scenarios() if n.startswith("case") and n[4:].isdigit())
     if not text.isdigit() or int(text) not in cases:
         raise argparse.ArgumentTypeError(
-            f"--case must be one of {', '.join(map(str, cases))} (a built-in case), got {text!r}; "
+            f"must be one of {', '.join(map(str, cases))} (a built-in case), got {text!r}; "
             "a scenario name or file is --scenario")
     return int(text)
 
@@ -137,14 +149,21 @@ def add_output_options(p, out: str | None = "table (.csv or .parquet)",
 OUTPUT_KINDS = {"out": TABLE_SUFFIXES, "events": TABLE_SUFFIXES, "plot": FIGURE_SUFFIXES}
 
 
-def check_outputs(args) -> dict:
+def check_outputs(args, kinds: dict | None = None) -> dict:
     """Check every output option of ``args`` (``--out``, ``--events``, ``--plot``) before a run.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    kinds : dict, optional
+        ``{dest: allowed suffixes}`` replacing or adding to :data:`OUTPUT_KINDS` (e.g.
+        ``{"out": (".toml",)}`` for a subcommand that writes a parameter set).
 
     Returns ``{option: Path}`` of the ones given; raises OutputError (one line) on the first
     that cannot be written. Two options naming the same file are refused too.
     """
     paths = {}
-    for key, suffixes in OUTPUT_KINDS.items():
+    for key, suffixes in {**OUTPUT_KINDS, **(kinds or {})}.items():
         val = getattr(args, key, None)
         if val:
             paths[key] = check_output_path(val, suffixes, f"--{key}")
@@ -178,7 +197,7 @@ def write_outputs(outputs) -> int:
             continue
         try:
             o.write(o.path)
-        except (SwseError, OSError, ValueError) as exc:
+        except Exception as exc:   # noqa: BLE001 - whatever fails, the other outputs are written
             failed.append(o.option)
             print_error(f"--{o.option} {str(o.path)!r} not written: {exc}")
         else:
@@ -222,6 +241,11 @@ def _scenario_from_args(args):
 
 def _float_table(df) -> str:
     return df.to_string(index=False, float_format=lambda x: f"{x:.4f}")
+
+
+def _g_table(df) -> str:
+    """Like :func:`_float_table` with 4 significant digits (gains span 1e-5 .. 1e3)."""
+    return df.to_string(index=False, float_format=lambda x: f"{x:.4g}")
 
 
 # --------------------------------------------------------------------------- curves
@@ -297,10 +321,9 @@ def cmd_simulate(args) -> int:
     if isinstance(args.columns, list):
         _check_columns(p, args.columns)
     try:
-        res = simulate(p, sc, t_end=args.t_end, progress=not args.quiet)
+        res = simulate(p, sc, fidelity=args.fidelity, t_end=args.t_end, progress=not args.quiet)
     except SimulationError as exc:
-        if exc.partial is not None and outs:
-            print_error(exc)
+        if exc.partial is not None and outs:   # keep what was computed, then the one error
             write_outputs(_simulation_outputs(exc.partial, outs, args))
         raise
     s = res.summary()
@@ -352,6 +375,12 @@ def _simulation_outputs(res, outs: dict, args) -> list:
     return todo
 
 
+def _add_fidelity(parser, what: str = "") -> None:
+    parser.add_argument("--fidelity", choices=("reduced", "full"), default="reduced",
+                        help=what + "reduced (electromechanical) or full (averaged electrical: "
+                             "DFIG dq, B2B converter, PLL, bus)")
+
+
 def register_simulate(sub) -> None:
     s = _add_subcommand(
         sub, "simulate", "closed-loop simulation of a case or scenario",
@@ -374,6 +403,7 @@ def register_simulate(sub) -> None:
     s.add_argument("--every", type=_positive_float, default=None, metavar="DT",
                    help="write one row per DT seconds (default: every 10 ms sample)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_fidelity(s)
     s.set_defaults(func=cmd_simulate)
 
 
@@ -397,41 +427,153 @@ def _x_list(text: str) -> list[float]:
     return vals
 
 
-def cmd_droop_sweep(args) -> int:
-    """``swse-opt droop-sweep``: E-mode damping over the eq. (18) droop parameter."""
-    import pandas as pd
+def _x_droop_list(text: str) -> list[float]:
+    """argparse type of ``--x``: droop parameters, each in [0, 1) (eq. 18)."""
+    vals = _x_list(text)
+    bad = [v for v in vals if not (0.0 <= v < 1.0)]
+    if bad:
+        raise argparse.ArgumentTypeError(f"droop x = {bad[0]:g} is outside [0, 1) (eq. 18)")
+    return vals
 
-    from .control import droop_sweep
+
+def cmd_droop_sweep(args) -> int:
+    """``swse-opt droop-sweep``: droop design over x x wind x electrolyzer reference."""
+    from .control import droop_sweep_grid, feasible_band, make_executor, plot_sweep
     from .params import load_params
 
-    outs = check_outputs(args)
+    out = check_output_path(args.out, (".csv",), "--out") if args.out else None
+    plot = check_output_path(args.plot, FIGURE_SUFFIXES, "--plot") if args.plot else None
+    if args.resume and out is None:
+        raise SwseError("--resume needs --out FILE.csv (the rows to skip are read from it)")
     p = load_params(args.params)
-    frames = []
-    for v in args.wind:
-        df = droop_sweep(p, args.x, v)
-        if "u_ac_pu" not in df:
-            raise SwseError(f"no E-mode operating point at {v:g} m/s: {df.note.iloc[0]}")
-        print(f"E-mode droop sweep of {p.name} at {v:g} m/s (linearized closed loop)")
-        print(_float_table(df))
-        frames.append(df.assign(v_wind_mps=v))
-    table = pd.concat(frames, ignore_index=True)
-    return write_outputs([Output("out", outs.get("out"), lambda path: _write_df(table, path))])
+    kind = args.executor or ("local" if args.jobs == 1 else "processes")
+    ex, close = make_executor(kind, args.jobs, args.scheduler)
+    try:
+        res = droop_sweep_grid(p, args.x, args.wind, args.ael_ref, simulate=args.verify,
+                               executor=ex, out=out, resume=args.resume,
+                               progress=not args.quiet)
+    except KeyboardInterrupt:
+        if out is not None:
+            print(f"{PROG}: interrupted: the rows done are in {out}; rerun with --resume",
+                  file=sys.stderr)
+        raise
+    finally:
+        close()
+    df = res.table
+    cols = ["x", "v_wind_mps", "ael_ref", "u_ac_pu", "certified", "zeta_min", "stable"]
+    if args.verify:
+        cols += ["u_ac_peak_pu", "settling_s", "curtailed_kwh", "tripped"]
+    print(f"droop design of {p.name}: {len(df)} rows ({res.n_new} computed, {res.n_skipped} "
+          f"from {out}) in {res.wall_s:.2f} s" if res.n_skipped else
+          f"droop design of {p.name}: {len(df)} rows in {res.wall_s:.2f} s")
+    print(_float_table(df[cols]))
+    for r in df.itertuples():
+        if r.reason and r.reason != "transition simulated for ael_ref = 1 only":
+            print(f"  x = {r.x:g}, {r.v_wind_mps:g} m/s, ref {r.ael_ref:g}: {r.reason}")
+    print("feasible x per wind:")
+    print(_float_table(feasible_band(df)))
+    outs = [Output("plot", plot, lambda path: plot_sweep(
+        df, p.grid.U_max / p.grid.U_rated).savefig(path, dpi=110))]
+    if out is not None:
+        print(f"wrote {out}")
+    return write_outputs(outs)
 
 
 def register_droop_sweep(sub) -> None:
     d = _add_subcommand(
-        sub, "droop-sweep", "E-mode damping over the droop parameter x (eq. 18)",
-        "Operating point and damping of the linearized E-mode closed loop for each droop "
-        "parameter x (eq. 18), at each wind speed.",
-        ["swse-opt droop-sweep --params paper-1p5mw-ael60 --wind 12.5 --x 0:0.95:8 "
-         "--out sweep.csv"])
+        sub, "droop-sweep", "droop design over x, wind and electrolyzer reference (eq. 18)",
+        "For each droop parameter x (eq. 18), wind speed and electrolyzer reference: the "
+        "steady E-mode point with a certificate that U_ac lies in [U_rated, U_max] (or the "
+        "reason not), the damping of the linearized closed loop and, with --verify, a "
+        "simulated N->E transition (peak U_ac, settling, curtailed energy, trip). Rows are "
+        "appended to --out as they finish; --resume skips those already there; Ctrl-C keeps "
+        "them.",
+        ["swse-opt droop-sweep --params paper-1p5mw-ael60 --x 0:0.95:21 --wind 11,12,14 "
+         "--verify --jobs 2 --out sweep.csv --plot sweep.png",
+         "swse-opt droop-sweep --x 0:0.95:21 --wind 11,12,14 --verify --executor dask "
+         "--scheduler tcp://127.0.0.1:8786 --out sweep.csv --resume"])
     add_params_option(d, "paper-1p5mw-ael60")
-    d.add_argument("--x", type=_x_list, default=[0.0, 0.25, 0.5, 0.75, 0.95],
-                   metavar="LIST|A:B:N", help="droop parameters, e.g. 0.2,0.5,0.8 or 0:0.9:10")
+    d.add_argument("--x", type=_x_droop_list, default=[0.0, 0.25, 0.5, 0.75, 0.95],
+                   metavar="LIST|A:B:N", help="droop parameters in [0, 1), e.g. 0.2,0.5,0.8 "
+                   "or 0:0.95:21")
     d.add_argument("--wind", type=wind_speeds, default=[12.5], metavar="V1,V2,...",
                    help="wind speeds (m/s), high enough for E-mode")
-    add_output_options(d, out="table (.csv or .parquet)", plot=None)
+    d.add_argument("--ael-ref", type=_x_list, default=[1.0], metavar="LIST",
+                   help="E-mode electrolyzer references, fractions of its rating in (0, 1]")
+    d.add_argument("--verify", action="store_true",
+                   help="simulate the N->E transition of each row (nonlinear closed loop)")
+    d.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel workers")
+    d.add_argument("--executor", choices=("local", "processes", "dask"), default=None,
+                   help="where rows run (default: local for --jobs 1, else processes)")
+    d.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="Dask scheduler address (--executor dask; default: a local cluster)")
+    d.add_argument("--resume", action="store_true", help="skip rows already in --out")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_output_options(d, out="table (.csv, appended row by row)",
+                       plot="figure (.png, .pdf or .svg)")
     d.set_defaults(func=cmd_droop_sweep)
+
+
+# --------------------------------------------------------------------------- tune
+
+def cmd_tune(args) -> int:
+    """``swse-opt tune``: tune every PI loop, optionally verify, write the gains."""
+    from .control import parse_targets, tune, verify
+
+    out = check_output_path(args.out, (".toml",), "--out") if args.out else None
+    plot = check_output_path(args.plot, FIGURE_SUFFIXES, "--plot") if args.plot else None
+    vplot = (check_output_path(args.verify_plot, FIGURE_SUFFIXES, "--verify-plot")
+             if args.verify_plot else None)
+    res = tune(args.params, fidelity=args.fidelity, targets=parse_targets(args.target),
+               schedule_winds=args.wind)
+    print(f"PI tuning of {res.base.name} ({args.fidelity} fidelity, exact linearization)")
+    print(_g_table(res.table().drop(columns=["notes"])))
+    for t in res.loops.values():
+        if t.notes:
+            print(f"  {t.loop}: {'; '.join(t.notes)}")
+        if t.schedule is not None:
+            print(f"  {t.loop} gain schedule:")
+            print(_g_table(t.schedule))
+    if len(res.separation):
+        print("loop separation:")
+        print(_g_table(res.separation))
+    status = 0
+    if args.verify:
+        rep = verify(res.params, fidelity=args.fidelity)
+        print(f"verification on the nonlinear closed loop (tolerance {rep.tol:g} of the step):")
+        print(_g_table(rep.table.drop(columns=["kp", "ki"])))
+        if not rep.ok:
+            status = 1
+    outs = [Output("out", out, lambda path: res.to_toml(path)),
+            Output("plot", plot, lambda path: res.plot_bode(path))]
+    if args.verify:
+        outs.append(Output("verify-plot", vplot, lambda path: rep.plot(path)))
+    return write_outputs(outs) or status
+
+
+def register_tune(sub) -> None:
+    t = _add_subcommand(
+        sub, "tune", "tune every PI loop from the exact linearization",
+        "Tune the PI loops of a fidelity (reduced: IPBC current, IPBC voltage, pitch with its "
+        "gain schedule) on each loop's plant from the exact linearization of the closed loop; "
+        "print margins, bandwidth, stability and loop separation; --verify puts small steps "
+        "on the nonlinear closed loop; --out writes the gains as an 'extends' parameter set.",
+        ["swse-opt tune --params paper-1p5mw --out tuned.toml --plot bode.png --verify",
+         "swse-opt tune --target ipbc_current.bandwidth_rad_s=628 --target pitch.zeta=0.8 "
+         "--target pitch.omega_n_rad_s=3"])
+    add_params_option(t, "paper-1p5mw")
+    t.add_argument("--fidelity", choices=("reduced", "full"), default="reduced")
+    t.add_argument("--target", action="append", default=[], metavar="LOOP.KEY=VALUE",
+                   help="a loop target, e.g. ipbc_voltage.bandwidth_rad_s=50, "
+                        "pitch.zeta=0.7, ipbc_voltage.pm_deg=60 (repeatable)")
+    t.add_argument("--wind", type=wind_speeds, default=None, metavar="V1,V2,...",
+                   help="wind speeds (m/s) of the pitch gain schedule")
+    t.add_argument("--verify", action="store_true",
+                   help="small-step check of each loop on the nonlinear closed loop")
+    t.add_argument("--verify-plot", metavar="FILE", help="figure of the verification steps")
+    add_output_options(t, out="tuned gains (.toml, an 'extends' override)",
+                       plot="Bode plot of the loops (.png, .pdf or .svg)")
+    t.set_defaults(func=cmd_tune)
 
 
 # --------------------------------------------------------------------------- schedule
@@ -447,7 +589,7 @@ def cmd_schedule(args) -> int:
     res = schedule(args.params, scenario=sc, wind=wind, method=args.method,
                    horizon_s=args.horizon, dt_s=args.dt, forecast=args.forecast,
                    t_end=args.t_end, in_the_loop=args.in_the_loop,
-                   bound=not args.no_bound, progress=not args.quiet)
+                   bound=not args.no_bound, progress=not args.quiet, fidelity=args.fidelity)
     for line in summary_lines(res):
         print(line)
 
@@ -487,6 +629,7 @@ def register_schedule(sub) -> None:
     add_output_options(s, out="setpoints / trajectory table (.csv or .parquet)",
                        plot="figure of the schedule (.png, .pdf or .svg)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_fidelity(s, "closed-loop model of --in-the-loop: ")
     s.set_defaults(func=cmd_schedule)
 
 
@@ -519,6 +662,51 @@ def cmd_list(args) -> int:
     return 0
 
 
+def cmd_fit_turbine(args) -> int:
+    """``swse-opt fit-turbine``: fit the turbine to a power curve, write an extends override."""
+    from .turbine import fit_power_curve, load_power_curve_csv, oedb_power_curve, write_override
+
+    if args.oedb:
+        curve = oedb_power_curve(args.oedb)
+    else:
+        curve = load_power_curve_csv(args.power_curve, rated_w=args.rated_kw and args.rated_kw * 1e3,
+                                     rotor_diameter_m=args.diameter)
+    fit = fit_power_curve(curve, base=args.params, cp_source=args.cp,
+                          turbulence_intensity=args.ti, efficiency=args.efficiency)
+    v = fit.values
+    print(f"{curve.name}: RMSE {fit.rmse_pct:.2f} % of rated (TI {args.ti:g}), "
+          f"{fit.rmse_steady_pct:.2f} % steady, {fit.v_mps[0]:g}-{fit.v_mps[-1]:g} m/s")
+    print(f"  R {v['R_m']:.2f} m, gear ratio {v['gear_ratio']:.3f}, rotor "
+          f"{v['rotor_rpm_min']:.1f}-{v['rotor_rpm_max']:.1f} rpm, tip speed "
+          f"{v['tip_speed_mps']:.1f} m/s, Cp scale {v['cp_scale']:.3f}")
+    write_override(fit, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def register_fit_turbine(sub) -> None:
+    ft = _add_subcommand(
+        sub, "fit-turbine", "fit the turbine to a manufacturer's power curve",
+        "Fit radius, gear ratio, speed range and Cp (scale or table) of the model's turbine to "
+        "a power curve and write an 'extends' override that --params accepts.",
+        ["swse-opt fit-turbine --oedb V100/1800 --out v100.toml",
+         "swse-opt fit-turbine --power-curve curve.csv --diameter 77 --out my_turbine.toml"])
+    src = ft.add_mutually_exclusive_group(required=True)
+    src.add_argument("--power-curve", metavar="FILE",
+                     help="CSV: wind_speed_mps,power_kw (or power_w / power_mw)")
+    src.add_argument("--oedb", metavar="NAME", help="turbine type in windpowerlib's OpenEnergy "
+                     "database, e.g. E-82/2000 (pip install \"swse_opt[data]\")")
+    ft.add_argument("--out", required=True, metavar="FILE", help="TOML file for the override")
+    ft.add_argument("--params", default="paper-1p5mw", metavar="NAME|FILE",
+                    help="base parameter set")
+    ft.add_argument("--cp", choices=("scale", "table"), default="scale", help="Cp scale or table")
+    ft.add_argument("--diameter", type=float, help="rotor diameter (m) of a CSV curve")
+    ft.add_argument("--rated-kw", type=float, help="rated power (kW) of a CSV curve")
+    ft.add_argument("--ti", type=float, default=0.10, help="turbulence intensity of the curve")
+    ft.add_argument("--efficiency", type=float, default=1.0,
+                    help="drive-train x generator efficiency multiplying Cp")
+    ft.set_defaults(func=cmd_fit_turbine)
+
 def register_list(sub) -> None:
     s = _add_subcommand(sub, "list", "list the built-in parameter sets or cases",
                         "List the built-in parameter sets (for --params) or the cases and "
@@ -532,7 +720,7 @@ def register_list(sub) -> None:
 
 #: Registration functions of the subcommands, in the order ``--help`` lists them.
 SUBCOMMANDS = [register_curves, register_simulate, register_schedule, register_droop_sweep,
-               register_list]
+               register_tune, register_fit_turbine, register_list]
 
 
 def _version() -> str:

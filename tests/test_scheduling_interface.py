@@ -117,10 +117,10 @@ def test_infeasible_instant_trips_instead_of_raising(params):
 
 
 def test_wind_collapse_in_a_run_is_reported(params):
-    # a collapse never seen in the measured history, persistence forecast: the reserve cannot
-    # foresee it, the trip is recorded
+    # persistence trusted (no wind-drop band): the reserve cannot foresee the collapse, the
+    # trip is recorded
     v = np.r_[np.full(40, 12.0), np.full(30, 3.0)]
-    res = GreedyScheduler(params).run(v, forecast="persistence", bound=False)
+    res = GreedyScheduler(params, reserve_z=0.0).run(v, forecast="persistence", bound=False)
     t = res.totals
     assert t.infeasible_instants >= 1 and t.trips >= 1
     assert t.ramp_violations >= t.trips     # a trip is a ramp violation
@@ -158,6 +158,25 @@ def test_non_optimal_status_and_overrun_fall_back(params, monkeypatch):
     s2 = ConvexScheduler(params, horizon_s=20.0, max_solve_time_s=1e-9)
     sp2 = s2.step(state, np.full(20, 9.5))
     assert sp2.status == "fallback" and "overran" in sp2.message
+
+
+def test_an_injected_fallback_is_used_and_projected(params, monkeypatch):
+    """The base class takes its fallback as an argument (the greedy rule only by default)."""
+    calls = []
+
+    def hold_previous(p, state, dt_s, limits):
+        calls.append((state.t_s, dt_s, limits))
+        return state.p_ael_pu + 1.0, True          # far above the ramp: must be projected
+
+    s = ConvexScheduler(params, horizon_s=20.0, fallback=hold_previous, reserve_z=0.0)
+    monkeypatch.setattr(s.backend, "solve", lambda: (None, "OSQP: primal infeasible", np.nan))
+    state = PlantState(3.0, 0.95, 0.35, True, 9.5)
+    sp = s.step(state, np.full(20, 9.5))
+    expected = project_setpoint(params, state, 1.35, 1.0, want_on=True, limits=s.limits,
+                                forecast=np.full(20, 9.5))
+    assert calls == [(3.0, 1.0, s.limits)]
+    assert sp.status == "fallback" and sp.p_ael_ref_pu == pytest.approx(expected.p_ael_pu)
+    assert sp.p_ael_ref_pu <= 0.35 + s.limits.ramp_step_pu + 1e-12
 
 
 def test_setpoint_is_a_frozen_result_object(params):

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
 from .base import Component, Signals
 
 __all__ = [
@@ -40,7 +41,7 @@ K_UAC1 = math.sqrt(6.0) / math.pi
 K_PAPER_EQ7 = 3.0 * math.sqrt(6.0) / math.pi
 """U_dc / U_phase,RMS of the *voltage-source*-fed bridge (2.34), used in the paper's eq. (7)."""
 
-_FORMS = ("current-source", "paper-eq7")
+_FORMS = ("current-source-fundamental", "current-source", "paper-eq7")
 
 
 def dc_current(i_ac_rms):
@@ -80,7 +81,7 @@ def ac_voltage(u_dc, pulses: int = 6):
         Line-to-line RMS AC voltage (V).
     """
     if pulses < 6 or pulses % 6:
-        raise ValueError(f"pulses must be a positive multiple of 6, got {pulses!r}")
+        raise InputError(f"pulses must be a positive multiple of 6, got {pulses!r}")
     x = math.pi / pulses
     return K_UAC1 * (x / math.sin(x)) * u_dc
 
@@ -112,10 +113,19 @@ def dc_per_ac(form: str) -> float:
     to the CS-fed rectifier and overstates the DC voltage by 2.34/1.2247 = 1.91. Both are offered
     so the paper's eq. (7) results can be reproduced.
 
+    Eq. (3)'s 0.8165 is the RMS of one 6-pulse bridge's block-shaped line voltage. Behind the
+    24-pulse phase-shifting transformer the bus voltage is nearly sinusoidal (RMS 0.7819 U_dc,
+    fundamental 0.7797 U_dc, :func:`ac_voltage`), and what the DFIG stator flux, the PLL and a
+    Park-based power computation see is the fundamental. ``"current-source-fundamental"`` (the
+    default of the built-in sets since the full-fidelity model) therefore defines ``U_ac`` as the
+    fundamental, ``u_dc2 = (pi / sqrt 6) U_ac,1 = 1.2825 U_ac,1`` (eq. 4): both fidelities then
+    regulate the same bus quantity.
+
     Parameters
     ----------
-    form : {"current-source", "paper-eq7"}
-        ``"current-source"``: 1/K_UAC = 1.2247 (eq. 6, default of the toolkit);
+    form : {"current-source-fundamental", "current-source", "paper-eq7"}
+        ``"current-source-fundamental"``: 1/K_UAC1 = 1.2825 (eq. 4, U_ac = fundamental);
+        ``"current-source"``: 1/K_UAC = 1.2247 (eq. 6, U_ac = 6-pulse RMS);
         ``"paper-eq7"``: K_PAPER_EQ7 = 2.3391.
 
     Returns
@@ -123,11 +133,13 @@ def dc_per_ac(form: str) -> float:
     float
         ``u_dc2 / U_ac`` (V/V).
     """
+    if form == "current-source-fundamental":
+        return 1.0 / K_UAC1
     if form == "current-source":
         return 1.0 / K_UAC
     if form == "paper-eq7":
         return K_PAPER_EQ7
-    raise ValueError(f"rectifier form {form!r} is not one of {', '.join(map(repr, _FORMS))}")
+    raise InputError(f"rectifier form {form!r} is not one of {', '.join(map(repr, _FORMS))}")
 
 
 def characteristic_harmonics(pulses: int, h_max: int) -> list[int]:
@@ -146,7 +158,7 @@ def characteristic_harmonics(pulses: int, h_max: int) -> list[int]:
         Sorted orders up to ``h_max`` (24-pulse: 23, 25, 47, 49, ...).
     """
     if pulses < 6 or pulses % 6:
-        raise ValueError(f"pulses must be a positive multiple of 6, got {pulses!r}")
+        raise InputError(f"pulses must be a positive multiple of 6, got {pulses!r}")
     out = []
     k = 1
     while k * pulses - 1 <= h_max:
@@ -182,7 +194,7 @@ def ideal_waveforms(kind: str, n: int = 36000):
         The waveform at ``theta``.
     """
     if n < 12 or n % 12:
-        raise ValueError(f"n must be a positive multiple of 12, got {n!r}")
+        raise InputError(f"n must be a positive multiple of 12, got {n!r}")
     theta = (np.arange(n) + 0.5) * (2.0 * np.pi / n)
     i = [math.sqrt(2.0) * np.sin(theta - 2.0 * np.pi * k / 3.0) for k in range(3)]
     if kind == "line_current":
@@ -193,7 +205,7 @@ def ideal_waveforms(kind: str, n: int = 36000):
         return theta, 0.5 * (np.sign(i[0]) - np.sign(i[1]))
     if kind == "dc_current":
         return theta, 0.5 * (np.abs(i[0]) + np.abs(i[1]) + np.abs(i[2]))
-    raise ValueError(f"unknown waveform kind {kind!r}; one of 'line_current', 'phase_voltage', "
+    raise InputError(f"unknown waveform kind {kind!r}; one of 'line_current', 'phase_voltage', "
                      "'line_voltage', 'dc_current'")
 
 
@@ -225,7 +237,7 @@ def rectifier_model(rect_params, drive: str = "power") -> Component:
         ``i_ac``, ``i_rect`` that are not inputs, and ``i_bridge`` (A, DC current of one bridge).
     """
     k_ac = dc_per_ac(rect_params.form)
-    k_1 = K_UAC1 if rect_params.form == "current-source" else 1.0 / k_ac  # u_ac1 / u_dc2
+    k_1 = K_UAC1 if rect_params.form.startswith("current-source") else 1.0 / k_ac  # u_ac1/u_dc2
     k_i = math.sqrt(3.0) * k_1                                            # i_rect / i_ac
     sig = Signals()
     u_dc2 = sig("u_dc2", "V", "rectifier DC output voltage")
@@ -234,7 +246,7 @@ def rectifier_model(rect_params, drive: str = "power") -> Component:
             "i_rect": ("A", "rectifier DC output current (all bridges)")}
     names = {"power": "p_ac", "ac_current": "i_ac", "dc_current": "i_rect"}
     if drive not in names:
-        raise ValueError(f"drive must be one of {', '.join(map(repr, names))}, got {drive!r}")
+        raise InputError(f"drive must be one of {', '.join(map(repr, names))}, got {drive!r}")
     src = sig(names[drive], *desc[names[drive]])
     if drive == "power":
         i_rect = src / u_dc2

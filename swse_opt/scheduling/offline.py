@@ -41,8 +41,8 @@ from ..components.losses import dfig_power_for_ael_pu
 from ..components.rotor import rotor_dynamics
 from ..errors import SchedulerError
 from ..params import SystemParams
-from .plant import OMEGA_FLOOR_PU, SchedulingPlant, rotor_constants
-from .problem import Limits, h2_rate_kg_s_of_pu, limits_from_params
+from .plant import OMEGA_FLOOR_PU, SchedulingPlant, initial_pitch, rotor_constants
+from .problem import Limits, h2_rate_kg_s_of_pu, hydrogen_rate_function, limits_from_params
 
 __all__ = ["OfflineResult", "offline_optimum", "pattern_intervals", "replay_schedule"]
 
@@ -145,8 +145,6 @@ class _PatternNLP:
         dt = lim.dt_s
         los = params.losses
         g1 = float(dfig_power_for_ael_pu(1.0, los) - dfig_power_for_ael_pu(0.0, los))
-        from .nmpc import hydrogen_rate_function
-
         self.h_ref = float(h2_rate_kg_s_of_pu(params, lim.p_max_pu))
         h2 = hydrogen_rate_function(params)
         # one step of the plant: RK4, n_sub sub-steps, returns the end and sub-step speeds
@@ -273,7 +271,9 @@ def replay_schedule(params: SystemParams, wind, p_ael_pu, ael_on, beta_deg=None,
         from .problem import availability_table
 
         omega0_pu = float(availability_table(params).omega_mppt(v[0]))
-    plant = SchedulingPlant(params, dt_s, omega0_pu, n_sub=n_sub)
+    d0 = float(dfig_power_for_ael_pu(p0_pu, params.losses)) if on0 else 0.0
+    plant = SchedulingPlant(params, dt_s, omega0_pu, n_sub=n_sub,
+                            beta0_deg=initial_pitch(params, omega0_pu, float(v[0]), d0))
     w = [plant.omega_pu]
     beta, rate_ok, bal = [], [], []
     for k in range(p.size):
@@ -453,8 +453,11 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
     big = 10 ** 9
     u = _make_dwell_feasible(u, min_on, min_off, on0, big)
 
+    d0 = float(dfig_power_for_ael_pu(p0_pu, params.losses)) if on0 else 0.0
+    beta0 = initial_pitch(params, omega0_pu, float(v[0]), d0)
+
     def solve(pat, warm=None):
-        return nlp.solve(pat, omega0_pu, p0_pu, on0, 0.0,
+        return nlp.solve(pat, omega0_pu, p0_pu, on0, beta0,
                          None if warm is None else warm["x"],
                          None if warm is None else warm["lam"])
 

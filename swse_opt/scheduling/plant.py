@@ -45,7 +45,7 @@ from ..params import SystemParams
 
 __all__ = ["RotorConstants", "rotor_constants", "rotor_dynamics", "rotor_step", "curtail_pitch",
            "net_aero_pu", "kinetic_energy_J", "kinetic_energy_pu_s", "omega_from_ke_pu_s",
-           "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU"]
+           "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "initial_pitch"]
 
 
 def rotor_step(params: SystemParams, omega_pu: float, v_mps: float, beta_deg: float,
@@ -110,6 +110,16 @@ class PlantSample:
     pitch_rate_ok: bool
 
 
+def initial_pitch(params: SystemParams, omega_pu: float, v_mps: float, p_dfig_pu: float = 0.0
+                  ) -> float:
+    """Steady pitch (deg) of a rotor at ``omega_pu`` in wind ``v_mps`` with the DFIG at
+    ``p_dfig_pu``: the holding pitch at ``omega_C`` (0 below it)."""
+    c = rotor_constants(params)
+    if omega_pu < c.omega_max - 1e-9:
+        return 0.0
+    return float(curtail_pitch(params, c.omega_max, v_mps, p_dfig_pu))
+
+
 class SchedulingPlant:
     """Rotor + pitch + electrolyzer power on the scheduler's step (wind held over each step).
 
@@ -122,14 +132,18 @@ class SchedulingPlant:
         Initial speed (pu).
     n_sub : int
         RK4 substeps per step.
+    beta0_deg : float
+        Pitch at the start (deg), where the rate limit counts from; :func:`initial_pitch` gives
+        the steady pitch of a rotor starting at ``omega_C``.
     """
 
-    def __init__(self, params: SystemParams, dt_s: float, omega0_pu: float, n_sub: int = 4):
+    def __init__(self, params: SystemParams, dt_s: float, omega0_pu: float, n_sub: int = 4,
+                 beta0_deg: float = 0.0):
         self.params = params
         self.dt_s = float(dt_s)
         self.n_sub = int(n_sub)
         self.omega_pu = float(omega0_pu)
-        self.beta_deg = 0.0
+        self.beta_deg = float(beta0_deg)
 
     def step(self, p_ael_pu: float, ael_on: bool, v_mps: float, beta_ref_deg: float = 0.0
              ) -> PlantSample:

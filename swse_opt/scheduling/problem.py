@@ -38,10 +38,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from ..components import turbine as wt
-from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
+from ..components.electrolyzer import (
+    current_for_power_paper,
+    faraday_efficiency,
+    h2_rate_kg_s,
+    stack_current_for_power,
+)
 from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from ..components.rotor import kinetic_energy_pu_s, net_aero_pu, rotor_constants
 from ..errors import SchedulerError
@@ -51,7 +57,7 @@ from ..steady.modes import ael_limits_pu, ramp_limit_pu_s
 from ..steady.operating_point import turbine_equilibrium
 
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
-           "HydrogenMap", "hydrogen_map", "AvailabilityTable", "availability_table",
+           "HydrogenMap", "hydrogen_map", "hydrogen_rate_function", "AvailabilityTable", "availability_table",
            "SchedulingProblem", "ke_curvature_weight", "aero_upper_lines", "quadratic_h2_fit",
            "StageData", "tail_ramp_bound"]
 
@@ -131,6 +137,29 @@ def h2_rate_kg_s_of_pu(params: SystemParams, p_ael_pu):
     eta = faraday_efficiency(i / e.A_cell, e.ulleberg)
     out = np.where(p > 0.0, h2_rate_kg_s(i, e.n_cells, eta), 0.0)
     return float(out) if out.ndim == 0 else out
+
+
+def hydrogen_rate_function(params: SystemParams) -> ca.Function:
+    """Smooth hydrogen rate ``h(p)`` (kg/s) of the electrolyzer power ``p`` (pu), Faraday included.
+
+    ``"paper"`` U-I model: closed form (stack current of ``E_rev + R_int i`` at the power,
+    Ulleberg Faraday efficiency at its current density); ``"ulleberg"``: a cubic B-spline through
+    :func:`.problem.h2_rate_kg_s_of_pu` on 201 points of ``[0, 1.05 P_rated]``.
+
+    Returns
+    -------
+    casadi.Function
+        ``h2(p_ael_pu) -> mdot_kg_s``.
+    """
+    e = params.electrolyzer
+    p = ca.SX.sym("p_ael_pu")
+    if e.model == "paper":
+        i = current_for_power_paper(p * params.P_base, e.E_rev, e.R_int)
+        m = h2_rate_kg_s(i, e.n_cells, faraday_efficiency(i / e.A_cell, e.ulleberg))
+    else:
+        grid = np.linspace(0.0, 1.05 * e.P_rated / params.P_base, 201)
+        m = ca.interpolant("h2_table", "bspline", [grid], h2_rate_kg_s_of_pu(params, grid))(p)
+    return ca.Function("h2", [p], [m], ["p_ael_pu"], ["mdot_kg_s"])
 
 
 @dataclass(frozen=True)

@@ -6,11 +6,13 @@ import math
 
 import numpy as np
 
+from ..components.losses import dfig_power_for_ael_pu
 from ..errors import SchedulerError
+from ..progress import StepProgress
 from ..steady.operating_point import turbine_equilibrium
 from .bound import clairvoyant_bound
 from .forecast import forecaster, perfect_forecast
-from .plant import SchedulingPlant
+from .plant import SchedulingPlant, initial_pitch
 from .problem import available_at_speed_pu, h2_rate_kg_s_of_pu
 from .result import ScheduleResult
 from .types import PlantState
@@ -62,8 +64,6 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     -------
     ScheduleResult
     """
-    from tqdm.auto import tqdm
-
     p, dt, n_h = sched.params, sched.dt_s, sched.n_horizon
     n_fc = int(getattr(sched, "forecast_steps", n_h))
     t0, n, v = wind_samples(wind, dt, t_end, n_fc + 1)
@@ -78,7 +78,8 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
                            sched.limits.p_max_pu))
     on_prev = bool(ael_on0)
     p0, on0 = p_prev, on_prev
-    plant = SchedulingPlant(p, dt, omega0)
+    d0 = float(dfig_power_for_ael_pu(p_prev, p.losses)) if on_prev else 0.0
+    plant = SchedulingPlant(p, dt, omega0, beta0_deg=initial_pitch(p, omega0, float(v[0]), d0))
     start = getattr(sched, "start_run", None)
     if start is not None:
         start(forecast)
@@ -88,22 +89,14 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     cols = {k: [] for k in ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu",
                             "omega_end_pu", "beta_deg", "ael_on", "curtailed_pu_s",
                             "pitch_rate_ok", "status", "message", "solve_time_s", "mode")}
-    for k in tqdm(range(n), disable=not progress, desc=sched.name, leave=False):
-        t = t0 + k * dt
-        state = PlantState(t, plant.omega_pu, p_prev, on_prev, float(v[k]), dwell)
-        sp = sched.step(state, fc_of(k))
-        w_start = plant.omega_pu
-        smp = plant.step(sp.p_ael_ref_pu, sp.ael_on, float(v[k]), sp.beta_ref_deg)
-        for key, val in (("t_s", t), ("v_wind_mps", v[k]), ("p_ael_pu", sp.p_ael_ref_pu),
-                         ("p_dfig_pu", smp.p_dfig_pu), ("omega_pu", w_start),
-                         ("omega_end_pu", smp.omega_pu), ("beta_deg", smp.beta_deg),
-                         ("ael_on", sp.ael_on), ("curtailed_pu_s", smp.curtailed_pu_s),
-                         ("pitch_rate_ok", smp.pitch_rate_ok), ("status", sp.status),
-                         ("message", sp.message), ("solve_time_s", sp.solve_time_s),
-                         ("mode", sp.mode)):
-            cols[key].append(val)
-        dwell = dwell + 1 if bool(sp.ael_on) == bool(on_prev) else 1
-        p_prev, on_prev = sp.p_ael_ref_pu, sp.ael_on
+    with StepProgress(n, sched.name, progress) as bar:
+        for k in range(n):
+            _advance(sched, plant, fc_of, cols, t0 + k * dt, float(v[k]), k, p_prev, on_prev,
+                     dwell)
+            dwell = dwell + 1 if bool(cols["ael_on"][-1]) == bool(on_prev) else 1
+            p_prev, on_prev = cols["p_ael_pu"][-1], cols["ael_on"][-1]
+            bar.advance()
+
     pa = np.asarray(cols["p_ael_pu"], dtype=float)
     on = np.asarray(cols["ael_on"], dtype=bool)
     rate = np.where(on, h2_rate_kg_s_of_pu(p, np.where(on, pa, 0.0)), 0.0)
@@ -119,3 +112,20 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
         res_off = offline_optimum(p, v[:n], dt, limits=sched.limits, omega0_pu=omega0, p0_pu=p0,
                                   on0=on0, onoff=getattr(sched, "onoff", None), bound=False)
     return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound, res_off)
+
+
+def _advance(sched, plant, fc_of, cols, t, v, k, p_prev, on_prev, dwell=10 ** 9) -> None:
+    """One scheduler decision applied to the plant, appended to ``cols``; ``dwell``: steps
+    in the present on/off state."""
+    state = PlantState(t, plant.omega_pu, p_prev, on_prev, v, dwell)
+    sp = sched.step(state, fc_of(k))
+    w_start = plant.omega_pu
+    smp = plant.step(sp.p_ael_ref_pu, sp.ael_on, v, sp.beta_ref_deg)
+    for key, val in (("t_s", t), ("v_wind_mps", v), ("p_ael_pu", sp.p_ael_ref_pu),
+                     ("p_dfig_pu", smp.p_dfig_pu), ("omega_pu", w_start),
+                     ("omega_end_pu", smp.omega_pu), ("beta_deg", smp.beta_deg),
+                     ("ael_on", sp.ael_on), ("curtailed_pu_s", smp.curtailed_pu_s),
+                     ("pitch_rate_ok", smp.pitch_rate_ok), ("status", sp.status),
+                     ("message", sp.message), ("solve_time_s", sp.solve_time_s),
+                     ("mode", sp.mode)):
+        cols[key].append(val)

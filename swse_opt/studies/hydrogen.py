@@ -1,0 +1,113 @@
+"""Hydrogen of the schedulers against the offline optimum and the valid bound, with trips.
+
+:func:`hydrogen_table` runs the default schedulers on the scheduling plant over turbulent winds
+(class A, 1-s steps) with a perfect, a persistence and a noisy forecast, and reports per run the
+hydrogen, its % of the offline optimum (:func:`swse_opt.scheduling.offline_optimum`, a local
+optimum) and of the valid upper bound (:func:`swse_opt.scheduling.clairvoyant_bound`), the
+trips, starts and stops. The README's tables come from it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import SystemParams, load_params
+from ..wind import stochastic_wind
+
+__all__ = ["README_WINDS", "noisy_forecast", "hydrogen_table", "default_schedulers"]
+
+README_WINDS = ((7, 10.0), (1, 8.0), (2, 9.0), (3, 11.0), (4, 12.0))
+"""(seed, mean m/s) of the 600-s winds: the README's wind first, then four more."""
+
+
+def noisy_forecast(v_true, n_steps: int, n_lead: int, dt_s: float = 1.0, sigma_mps: float = 0.3,
+                   seed: int = 0) -> np.ndarray:
+    """Forecasts ``(n_steps, n_lead)``: the true wind plus an error growing with the lead.
+
+    Row ``k`` is ``v[k + j] + e_kj``, ``e_kj ~ N(0, (sigma sqrt(j dt / 1 s))^2)`` independent
+    (0.3 m/s after 1 s, 1.6 m/s after 30 s by default); ``v_true`` needs ``n_steps + n_lead``
+    samples (the last held beyond).
+    """
+    v = np.asarray(v_true, dtype=float)
+    rng = np.random.default_rng(seed)
+    idx = np.minimum(np.arange(n_steps)[:, None] + np.arange(n_lead)[None, :], v.size - 1)
+    err = rng.standard_normal((n_steps, n_lead)) * sigma_mps * np.sqrt(np.arange(n_lead) * dt_s)
+    return np.maximum(v[idx] + err, 0.0)
+
+
+def default_schedulers(params: SystemParams) -> dict:
+    """The schedulers of the README table, with their README settings."""
+    from ..scheduling import ConvexScheduler, GreedyScheduler, MILPScheduler
+    from ..scheduling.nmpc import NMPCScheduler
+
+    return {"greedy": lambda: GreedyScheduler(params),
+            "convex": lambda: ConvexScheduler(params, horizon_s=30.0),
+            "NMPC-20": lambda: NMPCScheduler(params, horizon_s=20.0),
+            "MILP": lambda: MILPScheduler(params)}
+
+
+def hydrogen_table(params: SystemParams | str = "paper-1p5mw", winds=README_WINDS,
+                   duration_s: float = 600.0, forecasts=("perfect", "persistence", "noisy"),
+                   methods=None, progress: bool = False):
+    """Run the schedulers and the references; one row per (wind, forecast, method).
+
+    Parameters
+    ----------
+    params : SystemParams or str
+    winds : sequence of (seed, mean_mps)
+    duration_s : float
+    forecasts : sequence of {"perfect", "persistence", "noisy"}
+    methods : sequence of str, optional
+        Keys of :func:`default_schedulers` (default all).
+    progress : bool
+        Print each row as it is computed.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``seed, mean_mps, forecast, method, h2_kg, pct_of_offline, pct_of_bound, trips,
+        starts, stops, ramp_violations, balance_violations, fallbacks, step_ms_median``; the
+        rows with ``method = "offline optimum"`` / ``"bound (LP)"`` hold the references.
+    """
+    import pandas as pd
+
+    from ..scheduling import clairvoyant_bound, offline_optimum
+
+    p = params if isinstance(params, SystemParams) else load_params(params)
+    makers = default_schedulers(p)
+    methods = list(makers) if methods is None else list(methods)
+    rows = []
+    for seed, mean in winds:
+        w = stochastic_wind(duration_s + 200.0, mean_mps=mean, seed=seed)
+        v = np.asarray(w.at(np.arange(int(duration_s) + 200)), dtype=float)
+        vn = v[:int(duration_s)]
+        off = offline_optimum(p, vn, bound=False)
+        bnd = clairvoyant_bound(p, vn, 1.0)
+        base = {"seed": seed, "mean_mps": mean}
+        for name, ref in (("offline optimum", off.h2_kg), ("bound (LP)", bnd.h2_kg)):
+            rows.append({**base, "forecast": "-", "method": name, "h2_kg": ref,
+                         "pct_of_offline": 100.0 * ref / off.h2_kg,
+                         "pct_of_bound": 100.0 * ref / bnd.h2_kg,
+                         "trips": off.violations["trips"] if name.startswith("off") else np.nan,
+                         "starts": off.violations["starts"] if name.startswith("off") else np.nan,
+                         "stops": off.violations["stops"] if name.startswith("off") else np.nan})
+            if progress:
+                print(rows[-1], flush=True)
+        for fc in forecasts:
+            for m in methods:
+                s = makers[m]()
+                f = fc if fc != "noisy" else noisy_forecast(v, vn.size, s.forecast_steps,
+                                                            seed=seed)
+                res = s.run(vn, forecast=f, bound=False, offline=off)
+                t = res.totals
+                rows.append({**base, "forecast": fc, "method": m, "h2_kg": t.h2_kg,
+                             "pct_of_offline": t.pct_of_offline,
+                             "pct_of_bound": 100.0 * t.h2_kg / bnd.h2_kg, "trips": t.trips,
+                             "starts": t.starts, "stops": t.stops,
+                             "ramp_violations": t.ramp_violations,
+                             "balance_violations": t.balance_violations,
+                             "fallbacks": t.fallbacks,
+                             "step_ms_median": 1e3 * t.solve_time_median_s})
+                if progress:
+                    print(rows[-1], flush=True)
+    return pd.DataFrame(rows)
