@@ -49,7 +49,6 @@ import casadi as ca
 import numpy as np
 
 from ..components import turbine as wt
-from ..components.electrolyzer import current_for_power_paper, faraday_efficiency, h2_rate_kg_s
 from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from ..components.rotor import (
     OMEGA_FLOOR_PU,
@@ -62,7 +61,7 @@ from ..components.rotor import (
 from ..errors import SchedulerError
 from ..params import SystemParams
 from .forecast import check_forecast
-from .problem import Limits, availability_table, h2_rate_kg_s_of_pu
+from .problem import Limits, availability_table, hydrogen_rate_function
 from .scheduler import Scheduler
 from .types import PlantState, Setpoint
 
@@ -71,29 +70,6 @@ __all__ = ["NMPCModel", "NMPCSolution", "NMPCScheduler", "hydrogen_rate_function
 
 BETA_SCALE_DEG = 10.0
 """Pitch per unit of the curtailment input in the ``"beta"`` model (deg)."""
-
-
-def hydrogen_rate_function(params: SystemParams) -> ca.Function:
-    """Smooth hydrogen rate ``h(p)`` (kg/s) of the electrolyzer power ``p`` (pu), Faraday included.
-
-    ``"paper"`` U-I model: closed form (stack current of ``E_rev + R_int i`` at the power,
-    Ulleberg Faraday efficiency at its current density); ``"ulleberg"``: a cubic B-spline through
-    :func:`.problem.h2_rate_kg_s_of_pu` on 201 points of ``[0, 1.05 P_rated]``.
-
-    Returns
-    -------
-    casadi.Function
-        ``h2(p_ael_pu) -> mdot_kg_s``.
-    """
-    e = params.electrolyzer
-    p = ca.SX.sym("p_ael_pu")
-    if e.model == "paper":
-        i = current_for_power_paper(p * params.P_base, e.E_rev, e.R_int)
-        m = h2_rate_kg_s(i, e.n_cells, faraday_efficiency(i / e.A_cell, e.ulleberg))
-    else:
-        grid = np.linspace(0.0, 1.05 * e.P_rated / params.P_base, 201)
-        m = ca.interpolant("h2_table", "bspline", [grid], h2_rate_kg_s_of_pu(params, grid))(p)
-    return ca.Function("h2", [p], [m], ["p_ael_pu"], ["mdot_kg_s"])
 
 
 @dataclass(frozen=True)
