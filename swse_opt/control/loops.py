@@ -8,7 +8,10 @@ Jacobians at the closed-loop operating point (which does not depend on the gains
 zero there) give ``P(s)`` from the PI output to the PI's error signal, with every other loop
 closed at its own gains. Nothing is hand-derived, so the plant includes the constant-power
 source at the DC node, the stack's incremental resistance, the current controller's
-feed-forward, the MSC tracking curve and the pitch servo.
+feed-forward, the MSC tracking curve and the pitch servo. A loop whose gains are not parameter
+keys (the full model's, ``gains_of``) is broken algebraically instead: with ``u = kp e + x_i``
+the integrator's column of the closed-loop Jacobian is the plant's input matrix and the plant's
+``A`` is the closed-loop one less ``kp B C`` (tested to agree with the zero-gain plant).
 
 Sign convention: the PI computes ``u = kp e + ki int(e)``; the loop transfer with negative
 feedback is ``L(s) = -P(s) K(s)``, so a stable loop has positive gains when more output lowers
