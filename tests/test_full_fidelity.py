@@ -12,7 +12,7 @@ from swse_opt import ParameterError, SimulationError, load_params, load_scenario
 from swse_opt.components.losses import ael_power_from_dfig_pu
 from swse_opt.control.converter_tuning import MIN_SEPARATION, converter_gains, converter_loops
 from swse_opt.simulation.full_loop import build_full_loop
-from swse_opt.simulation.run import _inputs_vector, full_stepper, initial_state
+from swse_opt.simulation.run import _inputs_vector, build_stepper, initial_state
 from swse_opt.steady.curves import ael_power_pu
 from swse_opt.studies.fidelity import cross_validate, with_full_options, without_machine_losses
 from swse_opt.wind import constant_wind, step_wind
@@ -77,7 +77,7 @@ def test_no_initial_state_says_where_and_why():
 def test_flat_run_from_the_full_equilibrium():
     """1 s at constant wind and inputs from the computed equilibrium: every state stays within
     1e-6 of its nominal value (cvodes at 1e-10, 100 supervisory samples)."""
-    st = full_stepper(P, tol=1e-10)
+    st = build_stepper(P, "full", tol=1e-10)
     x0, inp = initial_state(st.model, P, 9.0, "N")
     u = _inputs_vector(9.0, inp)
     x = x0
@@ -91,7 +91,7 @@ def test_flat_run_from_the_full_equilibrium():
 
 
 def test_integrator_failure_returns_the_partial_result(monkeypatch):
-    st = full_stepper(P)
+    st = build_stepper(P, "full")
     real = st.run
 
     def failing(z0, t_next, *a, **kw):
@@ -194,3 +194,34 @@ def test_two_mass_drive_train_runs():
     sc = load_scenario("case1").with_wind(constant_wind(9.0, 0.5))
     res = simulate(p, sc, fidelity="full", t_end=0.5)
     assert res.success and abs(res["omega_pu"][-1] - res["omega_pu"][0]) < 1e-3
+
+
+def test_linearize_full_matches_finite_differences_and_is_stable():
+    """linearize(fidelity="full"): A against central differences of the CasADi RHS on a few
+    states, all poles in the left half plane at the 9 m/s N-mode point."""
+    import casadi as ca
+
+    from swse_opt.control import linearize
+
+    lm = linearize(P, 9.0, "N", fidelity="full")
+    assert lm.is_stable()
+    m = build_full_loop(P)
+    names = list(lm.ss.state_labels)
+    x0, inp = initial_state(m, P, 9.0, "N")
+    u0 = _inputs_vector(9.0, inp)
+
+    def f(x):
+        return np.asarray(m.f(0.0, x, u0, ca.DM(0, 1))[0]).ravel()
+
+    for n in ("psi_dr", "u_ds", "x_P", "u_dc2"):
+        j = m.x.index(n)
+        h = 1e-6 * m.x_nominal[n]
+        xp, xm = x0.copy(), x0.copy()
+        xp[j] += h
+        xm[j] -= h
+        col = (f(xp) - f(xm)) / (2 * h)
+        k = names.index(n)
+        for i, r in enumerate(names):
+            a = lm.ss.A[i, k]
+            assert a == pytest.approx(col[m.x.index(r)], rel=1e-4,
+                                      abs=1e-6 * max(1.0, abs(col).max())), (r, n)

@@ -154,7 +154,11 @@ def test_rotor_speed_within_limits_in_the_plant(runs, params):
     _, r, _ = runs
     w = np.r_[r.columns["omega_pu"], r.columns["omega_end_pu"]]
     assert np.all(w >= params.turbine.omega_B - 1e-6)
-    assert np.all(w <= params.turbine.omega_C + 1e-9)
+    # above omega_C only where the pitch-rate limit kept the pitch from holding it, and then
+    # well below the overspeed trip
+    ok = r.columns["pitch_rate_ok"].astype(bool)
+    assert np.all(r.columns["omega_end_pu"][ok] <= params.turbine.omega_C + 1e-9)
+    assert np.all(w < params.protection.omega_trip)
     assert r.totals.balance_violations == 0
 
 

@@ -98,7 +98,8 @@ def linearize(params: SystemParams, v_wind: float, mode: str = "N",
     outputs : sequence of str
         Closed-loop outputs to keep (names of ``build_closed_loop(params).y``).
     fidelity : {"reduced", "full"}
-        The closed-loop model (the full one: :mod:`swse_opt.simulation.full_loop`).
+        Closed loop to linearize: the reduced model or the full-fidelity electrical model
+        (:func:`swse_opt.simulation.full_loop.build_full_loop`, 34 dynamic states).
 
     Returns
     -------
