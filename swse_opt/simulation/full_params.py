@@ -14,12 +14,13 @@ from ..errors import ParameterError
 from ..params import SystemParams, _build_section, _Checked, choice, q
 
 __all__ = ["MscParams", "LscParams", "PllParams", "AcBusParams", "FullParams",
-           "full_fidelity_params"]
+           "full_fidelity_params", "OPTIONAL_CLASSES"]
 
 
 @dataclass(frozen=True)
 class MscParams(_Checked):
-    """Machine-side converter control: loop bandwidths and the sampling of paper Fig. 4."""
+    """Machine-side converter control (full fidelity only): loop bandwidths and the sampling of
+    paper Fig. 4; the gains follow from swse_opt.control.converter_gains."""
 
     _section = "msc"
     alpha_i: float = q("rad/s", 0.0, 1e5, "rotor-current loop bandwidth (IMC)", lo_open=True)
@@ -32,7 +33,8 @@ class MscParams(_Checked):
 
 @dataclass(frozen=True)
 class LscParams(_Checked):
-    """Line-side converter control: current and DC-voltage loops, power-factor setting."""
+    """Line-side converter control (full fidelity only): current and DC-voltage loops,
+    power-factor setting."""
 
     _section = "lsc"
     alpha_i: float = q("rad/s", 0.0, 1e5, "LSC current loop bandwidth (IMC)", lo_open=True)
@@ -44,7 +46,7 @@ class LscParams(_Checked):
 
 @dataclass(frozen=True)
 class PllParams(_Checked):
-    """Synchronous-reference-frame PLL on the AC bus."""
+    """Synchronous-reference-frame PLL on the AC bus (full fidelity only)."""
 
     _section = "pll"
     omega_n: float = q("rad/s", 0.0, 1e4, "natural frequency of the linearised PLL", lo_open=True)
@@ -53,7 +55,8 @@ class PllParams(_Checked):
 
 @dataclass(frozen=True)
 class AcBusParams(_Checked):
-    """AC bus at the stator terminals and the averaged 24-pulse rectifier branch."""
+    """AC bus at the stator terminals and the averaged 24-pulse rectifier branch (full fidelity
+    only)."""
 
     _section = "ac_bus"
     C_f: float = q("F", 0.0, 1.0, "stator-terminal filter capacitance per phase (star)",
@@ -65,7 +68,8 @@ class AcBusParams(_Checked):
                      lo_open=True)
 
 
-_CLASSES = {"msc": MscParams, "lsc": LscParams, "pll": PllParams, "ac_bus": AcBusParams}
+OPTIONAL_CLASSES = {"msc": MscParams, "lsc": LscParams, "pll": PllParams, "ac_bus": AcBusParams}
+"""Section name -> schema of the full-fidelity sections (also documented in docs/parameters.md)."""
 
 
 @dataclass(frozen=True)
@@ -96,7 +100,7 @@ def full_fidelity_params(p: SystemParams) -> FullParams:
         One line naming the file, the missing section or key and how to fill it.
     """
     out = {}
-    for sec, cls in _CLASSES.items():
+    for sec, cls in OPTIONAL_CLASSES.items():
         raw = p.optional.get(sec)
         if raw is None:
             first = fields(cls)[0]
