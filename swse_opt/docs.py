@@ -109,7 +109,7 @@ def parameters_markdown() -> str:
         lines += _section_table(name, cls, True)
     for name, cls in getattr(_params, "_OPTIONAL_SECTIONS", {}).items():
         lines += _section_table(name, cls, False)
-    from .simulation.full_params import OPTIONAL_CLASSES   # read only by fidelity = "full"
+    from .simulation.full_params import OPTIONAL_CLASSES  # read only by fidelity = "full"
 
     for name, cls in OPTIONAL_CLASSES.items():
         lines += _section_table(name, cls, False)
