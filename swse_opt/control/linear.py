@@ -99,7 +99,7 @@ def linearize(params: SystemParams, v_wind: float, mode: str = "N",
         Closed-loop outputs to keep (names of ``build_closed_loop(params).y``).
     fidelity : {"reduced", "full"}
         Closed loop to linearize: the reduced model or the full-fidelity electrical model
-        (:func:`swse_opt.simulation.full_loop.build_full_loop`, 34 dynamic states).
+        (:func:`swse_opt.simulation.full_loop.build_full_loop`).
 
     Returns
     -------
