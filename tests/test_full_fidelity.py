@@ -230,10 +230,10 @@ def test_linearize_full_matches_finite_differences_and_is_stable():
 def test_cli_fidelity_full(capsys):
     from swse_opt.cli import main
 
-    assert main(["simulate", "--case", "1", "--fidelity", "full", "--t-end", "0.3",
+    assert main(["simulate", "--case", "1", "--fidelity", "full", "--t-end", "4",
                  "--quiet"]) == 0
     out = capsys.readouterr().out
-    assert " Hz" in out and "f 50-50 Hz" not in out      # the PLL's measurement, not 50 exactly
+    assert " Hz" in out and "f 50-50 Hz" not in out   # the PLL measures the 3 s wind step
     assert main(["schedule", "--case", "1", "--fidelity", "full", "--quiet"]) != 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "add --in-the-loop" in err[0]
