@@ -16,6 +16,11 @@ Composed by signal name (:func:`swse_opt.system.compose`) from
   E-mode), the pitch PI and the IPBC voltage / power-current PIs of the reduced model
   (:mod:`swse_opt.simulation.local_control`), and the chain losses as DC-node currents.
 
+Losses: the machine's copper losses, the converters' conduction losses and the rectifier
+transformer's resistance are physical here; the ``[losses]`` polynomial is applied on top, as in
+the reduced model. With ``losses.model = "components"`` that polynomial already contains the
+DFIG and B2B losses of the component models, which the full model then counts twice.
+
 The supervisory inputs are those of the reduced model (:data:`SUPERVISORY_INPUTS`, by name), so
 the same central controller, protection, events and result columns drive both fidelities. The
 supervisor's ``p_dfig_pu`` is the line-side power through a first-order transducer of time
