@@ -58,7 +58,7 @@ def run_full_benchmark(simulate_scipy=None, radau: bool = True) -> dict:
              "(a1) cvodes 1e-6, default step0": ("cvodes", {"tol": 1e-6}),
              "(a2) cvodes 1e-8": ("cvodes", {"tol": 1e-8, **first}),
              "(a3) collocation 1 ms": ("collocation", {"substep": 1e-3, "tol": 1e-9}),
-             "(a4) rk4 0.1 ms": ("rk", {"substep": 1e-4}),
+             "(a4) rk4 0.1 ms": ("rk", {"substep": 1e-4, "cache": False}),
              "(b) cvodes 1e-10 (ref)": ("cvodes", {"tol": 1e-10, **first})}
     res, out = {}, {}
     for name, (method, kw) in cands.items():
