@@ -27,7 +27,8 @@ from .errors import ParameterError
 __all__ = [
     "GridParams", "CpCoefficients", "TurbineParams", "DrivetrainParams", "DfigParams",
     "ConverterParams", "RectifierParams", "BuckParams", "ElectrolyzerParams", "UllebergParams",
-    "LossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "SystemParams",
+    "LossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "EnvelopeParams",
+    "SystemParams",
     "load_params", "list_param_sets", "resolve_model_file",
 ]
 
@@ -306,6 +307,37 @@ class SupervisorParams(_Checked):
 
 
 @dataclass(frozen=True)
+class EnvelopeParams(_Checked):
+    """Wind envelope of the plant: cut-in / cut-out with hysteresis, shutdown, restart, brake.
+
+    The central controller (:mod:`swse_opt.simulation.supervisor`) compares the hub wind, low-pass
+    filtered with ``t_wind_filter``, with these speeds; ``v_physical_max`` bounds what the toolkit
+    accepts as a wind speed at all.
+    """
+
+    _section = "envelope"
+    v_cut_in: float = q("m/s", 0.0, 20.0, "below this (filtered) wind the turbine stops", lo_open=True)
+    v_cut_in_hyst: float = q("m/s", 0.0, 10.0, "restart from a low-wind stop above v_cut_in + this")
+    v_cut_out: float = q("m/s", 5.0, 60.0, "above this (filtered) wind the turbine shuts down")
+    v_cut_out_hyst: float = q("m/s", 0.0, 20.0, "restart after cut-out below v_cut_out - this")
+    t_wind_filter: float = q("s", 0.0, 600.0, "time constant of the wind filter the cut-in/out "
+                             "decisions use", lo_open=True)
+    restart_delay: float = q("s", 0.0, 3600.0, "minimum time parked before a restart")
+    feather_rate: float = q("deg/s", 0.0, 50.0, "pitch rate of the feathering ramp of a stop",
+                            lo_open=True)
+    T_brake: float = q("N*m", 0.0, 1e8, "parking-brake torque (HSS)", lo_open=True)
+    omega_brake: float = q("pu", 0.0, 1.0, "the brake engages below this rotor speed",
+                           lo_open=True)
+    brake_delay: float = q("s", 0.0, 600.0, "the brake engages this long after feathering "
+                           "even if the rotor is still fast")
+    omega_connect: float = q("pu", 0.0, 2.0, "on a restart the DFIG connects above this speed",
+                             lo_open=True)
+    t_soft_start: float = q("s", 0.0, 60.0, "after connecting, the DFIG's power limit ramps "
+                            "from 0 to 1 pu over this time", lo_open=True)
+    v_physical_max: float = q("m/s", 10.0, 200.0, "largest wind speed accepted as physical")
+
+
+@dataclass(frozen=True)
 class SystemParams:
     """A complete, checked parameter set.
 
@@ -334,6 +366,7 @@ class SystemParams:
     control: ControlParams
     protection: ProtectionParams
     supervisor: SupervisorParams
+    envelope: EnvelopeParams
 
     def __post_init__(self):
         _check_consistency(self)
@@ -390,6 +423,15 @@ def _check_consistency(p: SystemParams) -> None:
          f"U_trip = {p.protection.U_trip} pu must exceed U_max/U_rated = {g.U_max / g.U_rated:.4g}"),
         (p.protection.omega_trip > t.omega_C, "[protection] omega_trip",
          "omega_trip must exceed the speed limit turbine.omega_C"),
+        (p.envelope.v_cut_in + p.envelope.v_cut_in_hyst
+         < p.envelope.v_cut_out - p.envelope.v_cut_out_hyst, "[envelope] v_cut_in",
+         "v_cut_in + v_cut_in_hyst must be below v_cut_out - v_cut_out_hyst"),
+        (p.envelope.v_cut_out < p.envelope.v_physical_max, "[envelope] v_cut_out",
+         "v_cut_out must be below v_physical_max"),
+        (p.envelope.feather_rate <= t.pitch_rate_max, "[envelope] feather_rate",
+         f"feather_rate must not exceed the servo's pitch_rate_max = {t.pitch_rate_max} deg/s"),
+        (p.envelope.omega_brake < t.omega_A, "[envelope] omega_brake",
+         "omega_brake must be below the tracking curve's lowest speed turbine.omega_A"),
     ]
     # the stack must be able to take its rated power at a duty below d_max
     u_dc2 = 1.224744871391589 * g.U_rated
@@ -411,6 +453,7 @@ _SECTIONS: dict[str, type] = {
     "dfig": DfigParams, "converter": ConverterParams, "rectifier": RectifierParams,
     "buck": BuckParams, "electrolyzer": ElectrolyzerParams, "losses": LossParams,
     "control": ControlParams, "protection": ProtectionParams, "supervisor": SupervisorParams,
+    "envelope": EnvelopeParams,
 }
 _SUBSECTIONS: dict[tuple[str, str], type] = {
     ("turbine", "cp"): CpCoefficients,

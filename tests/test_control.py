@@ -23,7 +23,7 @@ from swse_opt.control import (
 from swse_opt.errors import SwseError
 from swse_opt.scheduling.plant import rotor_dynamics
 from swse_opt.simulation import build_closed_loop
-from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
+from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS, PlantInputs
 
 
 @pytest.mark.parametrize("pset, v, mode", [("paper-1p5mw", 9.0, "N"),
@@ -36,7 +36,8 @@ def test_linearization_matches_central_differences(pset, v, mode):
     model = build_closed_loop(p)
     names = list(model.component.x)
     x0 = np.array([lm.x0.get(n, 0.0) for n in names])
-    u0 = np.array([v if n == "v_wind" else 0.0 for n in SUPERVISORY_INPUTS])
+    defaults = vars(PlantInputs())
+    u0 = np.array([v if n == "v_wind" else defaults.get(n, 0.0) for n in SUPERVISORY_INPUTS])
     for n, val in lm.u0.items():
         u0[SUPERVISORY_INPUTS.index(n)] = val
     # the remaining supervisory inputs at their operating values

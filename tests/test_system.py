@@ -6,6 +6,7 @@ import pytest
 
 from swse_opt.components.base import Component, Signals
 from swse_opt.simulation import build_closed_loop, initial_state
+from swse_opt.simulation.closed_loop import RUNNING_INTEGRALS
 from swse_opt.simulation.run import _inputs_vector
 from swse_opt.system import compose
 
@@ -46,7 +47,7 @@ def test_flat_run(pset, v, mode):
     u = _inputs_vector(v, inp)
     ode = np.asarray(m.f(0, x0, u, [])[0]).ravel()
     scale = np.array([m.x_nominal[n] for n in m.x])
-    integ = [m.x.index("h2"), m.x.index("e_dfig")]
+    integ = [m.x.index(n) for n in RUNNING_INTEGRALS if n in m.x]
     dyn = np.delete(ode / scale, integ)
     assert np.max(np.abs(dyn)) < 1e-9
 
@@ -76,6 +77,6 @@ def test_stable_equilibrium(params):
     c = m.component
     A = np.asarray(ca.Function("A", [c.xs, c.us], [ca.jacobian(c.ode_vec, c.xs)])(
         x0, _inputs_vector(9.0, inp)))
-    keep = [i for i, n in enumerate(m.x) if n not in ("h2", "e_dfig")]
+    keep = [i for i, n in enumerate(m.x) if n not in RUNNING_INTEGRALS]
     eig = np.linalg.eigvals(A[np.ix_(keep, keep)])
     assert np.max(eig.real) < 0

@@ -12,8 +12,21 @@ internal ``E + R i``: the output current is a state, so the electrolyzer compone
 voltage out, :func:`swse_opt.components.electrolyzer.ael_model`) closes the loop without an
 algebraic loop and works with both U-I models. A fixed linear load ``E + R i`` can be requested
 with ``load=(E, R)`` for stand-alone use (plant for tuning, reference-facts §4 ``G_id``).
-Averaged over a switching period, CCM assumed (the averaged current may become negative; a real
-diode-freewheeling buck would enter DCM instead).
+Averaged over a switching period. The freewheeling diode (and the switch) conduct one way only, so
+the inductor current cannot reverse: with ``diode=True`` (the default) the electrolyzer cannot feed
+the DC node. In the averaged model this is a smooth one-way clamp of the current's rate of fall::
+
+    di/dt = smax(v / L, -i / TAU_BLOCK),   v = d u_in - u_o - R i,
+    smax(a, b) = a + h(b - a),  h(x) = 0 (x <= -e), (x + e)^2 / (4 e) (|x| < e), x (x >= e)
+
+with ``e = EPS_BLOCK`` (a C1 maximum, exact outside the band). While the current is above zero
+the second branch is far below the first and the CCM equation holds exactly; when the voltage
+would drive it negative the current decays to zero with ``TAU_BLOCK`` and stays there (exactly 0
+in steady state), as a buck in discontinuous conduction does. ``TAU_BLOCK = 0.5 ms`` keeps the classical RK4 step of
+1 ms positive (amplification 1/3 per step on the decay), so ``i >= 0`` holds in the integrated
+trajectory too. The clamp adds the power ``p_block = i (L di/dt - v)`` (an output; a real buck
+reaches zero current sooner), at most about ``(TAU_BLOCK u_o)^2 / (2 L)`` per turn-off, 30 J per
+group for the default set; energy balances count it.
 """
 
 from __future__ import annotations
@@ -26,6 +39,15 @@ from .base import Component, Signals
 __all__ = ["output_voltage", "input_current", "clip_duty", "phase_ripple", "ipbc_model"]
 
 _SYMBOLIC = (ca.SX, ca.MX)
+TAU_BLOCK = 5e-4   # s, decay time constant of a blocked inductor current
+EPS_BLOCK = 1e4    # A/s, smoothing of the one-way clamp
+
+
+def _block_correction(rate, i, tau: float = TAU_BLOCK, eps: float = EPS_BLOCK):
+    """``smax(rate, -i/tau) - rate`` (A/s, >= 0): what the diode's blocking adds to the
+    inductor current's CCM rate ``rate`` (A/s)."""
+    x = -i / tau - rate
+    return ca.if_else(x <= -eps, 0.0, ca.if_else(x >= eps, x, (x + eps) ** 2 / (4.0 * eps)))
 
 
 def output_voltage(d, u_in):
@@ -126,7 +148,7 @@ def phase_ripple(u_o, d, L, f_sw):
 
 
 def ipbc_model(buck_params, per_group: bool = True, common_duty: bool = False,
-               load=None, smooth_duty: float = 0.0) -> Component:
+               load=None, smooth_duty: float = 0.0, diode: bool = True) -> Component:
     """Averaged interleaved buck with its input capacitor.
 
     Parameters
@@ -144,6 +166,9 @@ def ipbc_model(buck_params, per_group: bool = True, common_duty: bool = False,
         load ``u_stack = E + R i_stack`` (V, ohm); then ``u_stack`` is an output.
     smooth_duty : float, optional
         Passed to :func:`clip_duty` as ``smooth`` (0 = hard clip).
+    diode : bool, optional
+        True (default): one-way inductor currents (module doc); False: the CCM equations alone
+        (the current may reverse).
 
     Returns
     -------
@@ -151,8 +176,10 @@ def ipbc_model(buck_params, per_group: bool = True, common_duty: bool = False,
         States ``u_dc2`` (V) and the inductor currents (A). Inputs: duties (-), ``i_rect`` (A,
         current into the input node), ``u_stack`` (V, unless ``load`` is given). Outputs:
         ``i_stack`` (A, total output current), ``i_in`` (A, ``sum d_k i_k``), ``p_in`` (W,
-        ``u_dc2 i_in``), ``p_out`` (W, ``u_stack i_stack``), ``u_stack`` (V, only with
-        ``load``) and ``d_eff`` or ``d_eff_<g>`` (-, the limited duty of each duty input).
+        ``u_dc2 i_in``), ``p_out`` (W, ``u_stack i_stack``), ``p_cond`` (W, conduction loss
+        ``sum R i^2``), ``p_block`` (W, power added by the one-way clamp, module doc),
+        ``u_stack`` (V, only with ``load``) and ``d_eff`` or ``d_eff_<g>`` (-, the limited duty
+        of each duty input).
     """
     bp = buck_params
     sig = Signals()
@@ -185,9 +212,15 @@ def ipbc_model(buck_params, per_group: bool = True, common_duty: bool = False,
     d_eff = [d_lim[n] for n in d_names] * (len(i_l) // len(d_names))
     i_in = sum((d * i for d, i in zip(d_eff, i_l, strict=True)), ca.SX(0))
     ode = {"u_dc2": (i_rect - i_in) / bp.C_in}
+    p_cond, p_block = ca.SX(0), ca.SX(0)
     for name, d, i in zip([f"i_L{t}" for t in tags], d_eff, i_l, strict=True):
-        ode[name] = (d * u_dc2 - u_stack - R_eq * i) / L_eq
-    y = {"i_stack": i_stack, "i_in": i_in, "p_in": u_dc2 * i_in, "p_out": u_stack * i_stack}
+        v_l = d * u_dc2 - u_stack - R_eq * i
+        corr = _block_correction(v_l / L_eq, i) if diode else 0.0
+        ode[name] = v_l / L_eq + corr
+        p_cond += R_eq * i * i
+        p_block += L_eq * i * corr
+    y = {"i_stack": i_stack, "i_in": i_in, "p_in": u_dc2 * i_in, "p_out": u_stack * i_stack,
+         "p_cond": p_cond, "p_block": p_block}
     if load is not None:
         y["u_stack"] = u_stack
     for n, d in d_lim.items():
@@ -197,5 +230,7 @@ def ipbc_model(buck_params, per_group: bool = True, common_duty: bool = False,
     sig.describe("i_in", "A", "IPBC input current")
     sig.describe("p_in", "W", "IPBC input power")
     sig.describe("p_out", "W", "IPBC output power")
+    sig.describe("p_cond", "W", "IPBC conduction loss")
+    sig.describe("p_block", "W", "power added by the one-way current clamp")
     return Component.build("ipbc", sig, x=tuple(ode), u=(*d_names, "i_rect", *u_names),
                            ode=ode, y=y)

@@ -26,10 +26,13 @@ from .base import Component, Signals
 __all__ = [
     "cp", "cp_optimum", "tip_speed_ratio", "aero_power", "aero_torque", "mppt_gain_pu",
     "mppt_power_pu", "mppt_speed_pu", "cp_table_interpolant", "turbine_model",
-    "pitch_actuator_model",
+    "pitch_actuator_model", "starting_torque_coefficient", "best_pitch",
 ]
 
 V_MIN = 0.1  # m/s, guards lambda = omega R / v at standstill air
+LAMBDA_TAPER = 2.0  # -, below this tip-speed ratio Cp blends into the starting-torque line
+DEN_MIN = 0.1  # -, floor of lambda + c9 beta in the Heier form
+SOLIDITY = 0.05  # -, rotor solidity B c / (pi R) of the starting-torque model
 
 
 def _is_sym(*args) -> bool:
@@ -48,8 +51,30 @@ def _fmax(a, b):
     return ca.fmax(a, b) if _is_sym(a, b) else np.maximum(a, b)
 
 
+def _fmin(a, b):
+    return ca.fmin(a, b) if _is_sym(a, b) else np.minimum(a, b)
+
+
 def cp(lam, beta_deg, c: CpCoefficients):
-    """Power coefficient Cp(lambda, beta) of the generic Heier form.
+    """Power coefficient Cp(lambda, beta) of the generic Heier form, valid over 0-90 deg pitch.
+
+    Two guards keep the fitted surface physical where it was never fitted (feathering, a parked
+    rotor); both leave it unchanged for ``lambda >= LAMBDA_TAPER`` and ``lambda + c9 beta >=
+    DEN_MIN``, i.e. everywhere the paper's cases run:
+
+    * ``lambda + c9 beta`` is floored at ``DEN_MIN`` (Slootweg's ``c9 < 0`` makes it vanish at
+      ``lambda = 0.02 beta``, a pole of the formula at high pitch);
+    * below ``LAMBDA_TAPER`` the formula is blended (C1 smoothstep ``w = s^2 (3 - 2 s)``,
+      ``s = lambda / LAMBDA_TAPER``) into the starting-torque line ``Cp = lambda Cq0(beta)``
+      (a rotor at standstill converts no power, ``P = T omega``, but feels a torque; the formula
+      alone gives ``Cp(0, 90 deg) = -0.69`` for the MATLAB set and no starting torque at all).
+      ``Cq0 = SOLIDITY / 2 sin(2 beta)`` is the flat-plate blade element at standstill: axial
+      inflow meets the chord at ``90 deg - beta``, lift ``~ sin 2 alpha`` turns the rotor,
+      ``Cq = B c C_L / (2 pi R)`` for a constant chord, solidity ``B c / (pi R) = 0.05`` (a
+      typical three-blade rotor). Cp is 0 for ``lambda <= 0``.
+
+    At high pitch the surface is negative (the braking region: a feathered rotor decelerates);
+    ``tests/test_envelope.py`` checks ``Cp <= 0`` for 35-90 deg over lambda in [0, 16].
 
     Parameters
     ----------
@@ -62,14 +87,26 @@ def cp(lam, beta_deg, c: CpCoefficients):
 
     Returns
     -------
-    Cp (-), same type as the inputs (not clipped: negative at extreme lambda).
+    Cp (-), same type as the inputs (not clipped: negative at extreme lambda or pitch).
     """
     b = beta_deg
-    inv_li = 1.0 / (lam + c.c9 * b) - c.c10 / (b ** 3 + 1.0)
+    lam_c = _fmax(lam, 0.0)
+    inv_li = 1.0 / _fmax(lam_c + c.c9 * b, DEN_MIN) - c.c10 / (b ** 3 + 1.0)
     li = 1.0 / inv_li
     bx = b ** c.x if c.c5 != 0.0 else 0.0
-    return (c.c1 * (c.c2 * inv_li - c.c3 * b - c.c4 * li * b - c.c5 * bx - c.c6)
-            * _exp(-c.c7 * inv_li) + c.c8 * lam)
+    raw = (c.c1 * (c.c2 * inv_li - c.c3 * b - c.c4 * li * b - c.c5 * bx - c.c6)
+           * _exp(-c.c7 * inv_li) + c.c8 * lam_c)
+    s = lam_c / LAMBDA_TAPER
+    w = _where(s < 1.0, s * s * (3.0 - 2.0 * s), 1.0 + 0.0 * s)
+    return w * raw + (1.0 - w) * lam_c * starting_torque_coefficient(b)
+
+
+def starting_torque_coefficient(beta_deg):
+    """Torque coefficient ``Cq0 = SOLIDITY/2 sin(2 beta)`` of a rotor at standstill (-), the
+    flat-plate blade element under axial inflow (see :func:`cp`); 0 at fine pitch and feather."""
+    b = _fmin(_fmax(beta_deg, 0.0), 90.0)
+    sin = ca.sin if _is_sym(b) else np.sin
+    return 0.5 * SOLIDITY * sin(2.0 * b * math.pi / 180.0)
 
 
 def cp_optimum(c: CpCoefficients, beta_deg: float = 0.0) -> tuple[float, float]:
@@ -82,6 +119,15 @@ def cp_optimum(c: CpCoefficients, beta_deg: float = 0.0) -> tuple[float, float]:
     res = minimize_scalar(lambda lam: -float(cp(lam, beta_deg, c)), bounds=(2.0, 16.0),
                           method="bounded", options={"xatol": 1e-10})
     return float(res.x), float(-res.fun)
+
+
+def best_pitch(c: CpCoefficients, lam, pitch_max: float = 90.0, step_deg: float = 0.25):
+    """Pitch (deg) of the largest Cp at each tip-speed ratio in ``lam`` (grid search over
+    ``[0, pitch_max]``): the pitch a starting rotor accelerates best with."""
+    lam = np.atleast_1d(np.asarray(lam, dtype=float))
+    b = np.arange(0.0, pitch_max + 1e-9, step_deg)
+    L, B = np.meshgrid(np.maximum(lam, 1e-3), b, indexing="ij")
+    return b[np.argmax(cp(L, B, c), axis=1)]
 
 
 def _omega_rotor(omega_pu, p: SystemParams):
@@ -166,7 +212,7 @@ def cp_table_interpolant(c: CpCoefficients, lam_grid=None, beta_grid=None,
     casadi.Function ``cp(lam, beta) -> Cp``
     """
     lam_grid = np.linspace(1.0, 16.0, 61) if lam_grid is None else np.asarray(lam_grid, float)
-    beta_grid = np.linspace(0.0, 30.0, 31) if beta_grid is None else np.asarray(beta_grid, float)
+    beta_grid = np.linspace(0.0, 90.0, 91) if beta_grid is None else np.asarray(beta_grid, float)
     if values is None:
         L, B = np.meshgrid(lam_grid, beta_grid, indexing="ij")
         values = cp(L, B, c)

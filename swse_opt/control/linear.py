@@ -17,14 +17,14 @@ import numpy as np
 from ..errors import SwseError
 from ..params import SystemParams
 from ..simulation import build_closed_loop, initial_state
-from ..simulation.closed_loop import SUPERVISORY_INPUTS
+from ..simulation.closed_loop import RUNNING_INTEGRALS, SUPERVISORY_INPUTS
 
 __all__ = ["LinearModel", "linearize", "DEFAULT_INPUTS", "DEFAULT_OUTPUTS"]
 
 DEFAULT_INPUTS = ("v_wind", "p_ael_ref", "beta_ext")
 """Continuous supervisory inputs kept by default (m/s, pu, deg)."""
 DEFAULT_OUTPUTS = ("u_ac_pu", "omega_pu", "p_dfig_pu", "p_ael_pu", "u_dc2_V")
-_RUNNING = ("h2", "e_dfig")
+_RUNNING = RUNNING_INTEGRALS
 
 
 @dataclass(frozen=True)

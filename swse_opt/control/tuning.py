@@ -7,7 +7,8 @@
 * :func:`second_order_pi`: the ROSCO rule for ``dx/dt = A x + B u``: closed loop
   ``s^2 + 2 zeta w_n s + w_n^2``; with :func:`pitch_plant` it gives the pitch gain schedule of
   :func:`pitch_gain_schedule`, and :func:`implied_second_order` reads ``(w_n, zeta)`` back off a
-  parameter set's fixed gains.
+  parameter set's fixed gains; :func:`pitch_gain_factor` is the gain-correction factor over the
+  whole pitch range (0 - feather) that the closed loop schedules its pitch PI with.
 * :func:`loop_margins`: python-control's ``stability_margins`` with the two traps of facts §1.3
   handled: a closed-loop stability check (margins are computed blindly on L(jw)) and ``epsw``
   against the spurious zero gain margin at w = 0 of a cancelled integrator.
@@ -15,6 +16,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import casadi as ca
@@ -24,8 +26,10 @@ from ..errors import SwseError
 from ..params import SystemParams
 from ..scheduling.plant import curtail_pitch, rotor_dynamics
 
+GK_MAX = 1.0  # -, largest gain-correction factor (the set's gains are the ceiling)
+
 __all__ = ["imc_pi", "symmetric_optimum_pi", "second_order_pi", "implied_second_order",
-           "pitch_plant", "pitch_gain_schedule", "loop_margins"]
+           "pitch_plant", "pitch_gain_schedule", "pitch_gain_factor", "loop_margins"]
 
 
 def _positive(name, value):
@@ -115,20 +119,72 @@ def pitch_gain_schedule(params: SystemParams, winds_mps, zeta: float = 0.7,
     Returns
     -------
     pandas.DataFrame
-        ``v_mps, beta_op_deg, A_per_s, B_pu_per_s_deg, kp_deg_per_pu, ki_deg_per_pu_s`` and the
-        ``(omega_n, zeta)`` the parameter set's fixed gains (``control.pitch_kp/ki``) give there.
+        ``v_mps, beta_op_deg, A_per_s, B_pu_per_s_deg, kp_deg_per_pu, ki_deg_per_pu_s``, the
+        ``(omega_n, zeta)`` the parameter set's fixed gains (``control.pitch_kp/ki``) give there,
+        the closed loop's gain-correction factor at that pitch (``gain_factor``,
+        :func:`pitch_gain_factor`), the scheduled gains it uses (``kp_sched_deg_per_pu``,
+        ``ki_sched_deg_per_pu_s``) and the ``(omega_n, zeta)`` they give
+        (``sched_omega_n_rad_s``, ``sched_zeta``).
     """
     import pandas as pd
 
+    betas, factors = pitch_gain_factor(params)
+    c = params.control
     rows = []
     for v in np.atleast_1d(np.asarray(winds_mps, dtype=float)):
         beta, A, B = pitch_plant(params, v)
         kp, ki = second_order_pi(A, B, zeta, omega_n)
-        wn, z = implied_second_order(A, B, params.control.pitch_kp, params.control.pitch_ki)
+        wn, z = implied_second_order(A, B, c.pitch_kp, c.pitch_ki)
+        gk = float(np.interp(beta, betas, factors))
+        wn_s, z_s = implied_second_order(A, B, gk * c.pitch_kp, gk * c.pitch_ki)
         rows.append({"v_mps": v, "beta_op_deg": beta, "A_per_s": A, "B_pu_per_s_deg": B,
                      "kp_deg_per_pu": kp, "ki_deg_per_pu_s": ki,
-                     "fixed_omega_n_rad_s": wn, "fixed_zeta": z})
+                     "fixed_omega_n_rad_s": wn, "fixed_zeta": z, "gain_factor": gk,
+                     "kp_sched_deg_per_pu": gk * c.pitch_kp,
+                     "ki_sched_deg_per_pu_s": gk * c.pitch_ki,
+                     "sched_omega_n_rad_s": wn_s, "sched_zeta": z_s})
     return pd.DataFrame(rows)
+
+
+@functools.lru_cache(maxsize=32)
+def pitch_gain_factor(params: SystemParams, n_grid: int = 91) -> tuple[np.ndarray, np.ndarray]:
+    """Gain-correction factor ``GK(beta)`` of the pitch PI over ``[pitch_min, pitch_max]``.
+
+    The pitch sensitivity of the aerodynamic power, ``dP/dbeta`` at the above-rated operating
+    points (``omega_C``, rated DFIG power, winds from rated up to ``envelope.v_physical_max``),
+    grows several-fold from fine pitch to feather. Scheduling the PI gains by
+    ``GK = min(1, (dP/dbeta)_ref / (dP/dbeta)(beta))`` keeps the loop gain ``GK kp B`` at most
+    its value at the onset of pitching (reference: the first operating point above 0.5 deg, where
+    ``control.pitch_kp/ki`` were tuned), as Jonkman's baseline controller does with its fitted
+    ``1 / (1 + beta / beta_K)``. Points where the pitch would decrease with wind (a stall branch)
+    are skipped; beyond the last point the factor is held.
+
+    Returns
+    -------
+    (beta_deg, factor) : two arrays of ``n_grid`` values (deg, -), factor in (0, 1].
+    """
+    from ..scheduling.plant import net_aero_pu
+
+    t = params.turbine
+    v_lo = 0.5 * (params.envelope.v_cut_in + params.envelope.v_cut_out)
+    winds = np.arange(min(v_lo, 8.0), params.envelope.v_physical_max + 1e-9, 0.5)
+    pts = []
+    for v in winds:
+        beta = float(curtail_pitch(params, t.omega_C, float(v), t.P_track_max))
+        if beta <= 0.5 or beta >= t.pitch_max - 1e-6 or (pts and beta <= pts[-1][0]):
+            continue
+        h = 1e-4
+        dp = (net_aero_pu(params, t.omega_C, v, beta + h)
+              - net_aero_pu(params, t.omega_C, v, beta - h)) / (2 * h)
+        if dp < 0:
+            pts.append((beta, -float(dp)))
+    grid = np.linspace(t.pitch_min, t.pitch_max, n_grid)
+    if not pts:
+        return grid, np.ones_like(grid)
+    b_pts = np.array([b for b, _ in pts])
+    s_pts = np.array([s for _, s in pts])
+    factor = np.minimum(GK_MAX, s_pts[0] / s_pts)
+    return grid, np.interp(grid, b_pts, factor, left=1.0, right=float(factor[-1]))
 
 
 def loop_margins(L, epsw: float = 1e-3) -> dict:

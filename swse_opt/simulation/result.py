@@ -8,7 +8,8 @@ import numpy as np
 
 __all__ = ["Event", "SimulationResult", "EVENT_KINDS"]
 
-EVENT_KINDS = ("mode", "trip", "ael_on", "ael_off", "limit")
+EVENT_KINDS = ("mode", "trip", "ael_on", "ael_off", "limit", "cut_out", "cut_in", "shutdown",
+               "restart")
 
 PANDAS_COLUMNS = ["t_s", "v_wind_mps", "omega_pu", "beta_deg", "p_mech_pu", "p_mppt_pu",
                   "p_dfig_pu", "p_ael_pu", "u_ac_pu", "f_hz", "mode", "h2_kg"]
@@ -23,7 +24,9 @@ class Event:
     t_s : float
         Time (s).
     kind : str
-        One of ``mode``, ``trip``, ``ael_on``, ``ael_off``, ``limit``.
+        One of ``mode``, ``trip``, ``ael_on``, ``ael_off``, ``limit``, and the wind
+        envelope's ``cut_out``, ``cut_in``, ``shutdown``, ``restart``
+        (:mod:`swse_opt.simulation.supervisor`).
     detail : str
         E.g. ``N->E``, ``overvoltage``, ``omega_max``; a reason may follow after ``:``.
     """

@@ -23,8 +23,14 @@ from scipy.optimize import root
 from ..components.losses import ael_power_from_dfig_pu
 from ..errors import SimulationError
 from ..params import SystemParams, load_params
-from ..steady.operating_point import operating_point, stack_state
-from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, PlantInputs, build_closed_loop
+from ..steady.operating_point import check_wind_speed, operating_point, stack_state
+from .closed_loop import (
+    RUNNING_INTEGRALS,
+    SUPERVISORY_INPUTS,
+    ClosedLoopModel,
+    PlantInputs,
+    build_closed_loop,
+)
 from .result import SimulationResult
 from .scenario import Scenario, load_scenario
 from .supervisor import (
@@ -37,9 +43,9 @@ from .supervisor import (
     supervisor_function,
 )
 
-__all__ = ["simulate", "Stepper", "Trajectory", "initial_state"]
+__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "parked_state"]
 
-_INTEGRATED = ("h2", "e_dfig")   # running integrals: not part of the steady state
+_INTEGRATED = RUNNING_INTEGRALS   # running integrals: not part of the steady state
 
 
 @dataclass(frozen=True)
@@ -182,7 +188,7 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     (x0, inputs) : the state vector and the supervisory inputs it is in equilibrium with.
     """
     comp = model.component
-    op = operating_point(p, v_wind, mode=mode)
+    op = operating_point(p, v_wind, mode=mode, envelope=False)
     if not op.exists:
         raise SimulationError(f"no steady initial state at {v_wind:g} m/s in {mode}-mode: "
                               f"{op.reason}", 0.0, {})
@@ -203,10 +209,21 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     free = np.array([i for i, n in enumerate(comp.x) if n not in held])
     inp = PlantInputs(mode_e=1.0 if mode == "E" else 0.0,
                            ael_on=1.0 if op.p_ael_pu > 0 else 0.0, p_ael_ref=p_ael)
-    u = _inputs_vector(v_wind, inp)
+    x0, resid = _settle(model, x0, _inputs_vector(v_wind, inp), free)
+    if not np.isfinite(resid) or resid > 1e-6:
+        raise SimulationError(f"initial steady state at {v_wind:g} m/s not found "
+                              f"(residual {resid:.3g})", 0.0, {})
+    return x0, inp
+
+
+def _settle(model: ClosedLoopModel, x0: np.ndarray, u: np.ndarray, free: np.ndarray):
+    """Solve ``ode(x, u) = 0`` for the states ``free`` (indices) from ``x0``; returns the state
+    and the largest scaled residual."""
+    comp = model.component
     ode = ca.substitute(comp.ode_vec, comp.us, ca.DM(u))
     f = ca.Function("f", [comp.xs], [ode, ca.jacobian(ode, comp.xs)])
     scale = np.array([model.x_nominal[n] for n in comp.x])
+    x0 = np.array(x0, dtype=float)
 
     def fun(z):
         x = x0.copy()
@@ -217,11 +234,21 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
 
     sol = root(fun, x0[free] / scale[free], jac=True, method="hybr", options={"xtol": 1e-14})
     x0[free] = sol.x * scale[free]
-    resid = float(np.max(np.abs(fun(sol.x)[0] / scale[free])))
-    if not np.isfinite(resid) or resid > 1e-6:
-        raise SimulationError(f"initial steady state at {v_wind:g} m/s not found "
-                              f"(residual {resid:.3g})", 0.0, {})
-    return x0, inp
+    return x0, float(np.max(np.abs(fun(sol.x)[0] / scale[free])))
+
+
+def parked_state(model: ClosedLoopModel, p: SystemParams, v_wind: float
+                 ) -> tuple[np.ndarray, PlantInputs]:
+    """Initial state of a parked turbine at ``v_wind`` (m/s): feathered, braked, generator
+    disconnected, electrolyzer off, DC node discharged (the controllers' integrators settled)."""
+    comp = model.component
+    beta = p.turbine.pitch_max
+    inp = PlantInputs(mode_e=1.0, ael_on=0.0, dfig_on=0.0, p_ael_ref=0.0, beta_ext=beta,
+                      brake_on=1.0)
+    x0 = np.array([beta if n == "beta" else 0.0 for n in comp.x], dtype=float)
+    free = np.array([i for i, n in enumerate(comp.x) if n in ("x_pitch", "x_v", "x_i")])
+    x_s, resid = _settle(model, x0, _inputs_vector(v_wind, inp), free)
+    return (x_s if np.isfinite(resid) and resid < 1e-6 else x0), inp
 
 
 def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:
@@ -280,9 +307,16 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     n = int(round(t_end / dt))
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
-    op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
-    x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
-    tr = Trajectory.start(st, t, v, x, inp0, op0.mode)
+    check_wind_speed(p, v, f"wind of scenario {sc.name!r}:")
+    # outside the envelope the run starts from the point the plant would hold if it kept
+    # running (the supervisor then shuts it down), or parked where there is none
+    op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N",
+                          envelope=False)
+    if op0.exists:
+        x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
+    else:
+        x, inp0 = parked_state(st.model, p, float(v[0]))
+    tr = Trajectory.start(st, t, v, x, inp0, op0.mode if op0.exists else "E")
     flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0)
     bar = None
     if progress:
@@ -328,7 +362,7 @@ class Trajectory:
         tr.X[0] = x0
         tr.Y[0] = np.asarray(st.outputs(x0, _inputs_vector(tr.v[0], inp0))).ravel()
         tr.S[0] = initial_supervisor_state(p, mode, inp0.ael_on > 0, inp0.p_ael_ref,
-                                           tr.measured(0))
+                                           tr.measured(0), parked=inp0.brake_on > 0.5)
         return tr
 
     def measured(self, k: int) -> dict:
@@ -379,7 +413,7 @@ class Trajectory:
         err = self.error
         res = SimulationResult(t_s=self.t[:m], signals=signals, units=units,
                                mode=np.where(mode_e, "E", "N"),
-                               events=decode_events(self.t[:m], self.S[:m]), params_name=p.name,
+                               events=decode_events(self.t[:m], self.S[:m], p), params_name=p.name,
                                scenario_name=scenario_name, success=err is None,
                                wall_time_s=wall_s, p_base_w=p.P_base,
                                message="" if err is None else f"integrator failed at "

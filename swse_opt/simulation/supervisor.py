@@ -14,7 +14,32 @@ E-mode electrolyzer reference: ``min(P_rated, P_avail)``, ramp-limited by eq. (1
 limit is on; 0 (disconnected) when the MPPT power is below the minimum load.
 
 Protection (latched): AC overvoltage above ``U_trip`` for ``t_trip`` and rotor overspeed above
-``omega_trip`` trip both the DFIG and the electrolyzer (blackout).
+``omega_trip`` trip both the DFIG and the electrolyzer (blackout); the pitch is commanded to
+feather at once (the servo's rate limit applies) and the parking brake engages below
+``envelope.omega_brake`` or ``envelope.brake_delay`` after the trip: the unloaded rotor cannot
+run away.
+
+Wind envelope (``[envelope]``), on the hub wind filtered with ``t_wind_filter`` (state ``v_f``):
+
+* **shutdown** (``stop = 1``) when ``v_f`` rises above ``v_cut_out`` (event ``cut_out``) or falls
+  below ``v_cut_in``: E-mode; the electrolyzer reference ramps down at the eq. (8) ramp limit and
+  the electrolyzer switches off at its minimum load; then the pitch floor ``beta_floor`` ramps to
+  ``pitch_max`` at ``feather_rate``; the DFIG disconnects once the rotor is below ``0.9 omega_A``;
+  the brake engages below ``omega_brake``, or ``brake_delay`` after feathering if the feathered
+  rotor has not slowed down (parked);
+* **restart** (``stop = 2``) after ``restart_delay`` once ``v_f`` is back inside
+  ``[v_cut_in + v_cut_in_hyst, v_cut_out - v_cut_out_hyst]`` (event ``cut_in`` after a low-wind
+  stop): brake released, the pitch floor ramps down at ``feather_rate`` but not below the pitch
+  of the largest Cp at the measured tip-speed ratio (45 deg at standstill); the DFIG connects
+  above ``omega_connect`` in E-mode with the electrolyzer off (``stop = 0``), its power reference
+  limited by ``p_lim``, which ramps from 0 to 1 pu over ``t_soft_start`` (the DC node is dead:
+  an unlimited droop would charge its small capacitor in milliseconds and overshoot), and the
+  E-mode logic starts the electrolyzer when the wind carries its minimum load.
+
+Plant inputs this adds to the paper's (:data:`~swse_opt.simulation.closed_loop.SUPERVISORY_INPUTS`
+by name): ``brake_on`` and ``p_dfig_max`` (= ``p_lim``); the feathering ramp enters through ``beta_ext`` (the larger of a
+scheduler's pitch request and ``beta_floor``). Measurements (:data:`MEASURED`, plant outputs by
+name) add ``v_wind_mps``, the nacelle anemometer.
 """
 
 from __future__ import annotations
@@ -23,9 +48,10 @@ import casadi as ca
 import numpy as np
 
 from ..components.losses import ael_power_from_dfig_pu
+from ..components.turbine import best_pitch, cp_optimum
 from ..params import SystemParams
 from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, ramp_limit_pu_s
-from .closed_loop import SUPERVISORY_INPUTS
+from .closed_loop import SUPERVISORY_INPUTS, piecewise_linear
 from .result import Event
 
 __all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "supervisor_function", "plant_inputs",
@@ -33,13 +59,17 @@ __all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "supervisor_function", "plant_i
 
 SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext", "t_last", "t_ael",
               "ov_t", "p_prev", "f_omega", "f_wmin", "f_ael", "f_umax", "trip_code",
-              "cond_code")
+              "cond_code", "v_f", "stop", "stop_code", "t_stop", "beta_floor", "brake_on",
+              "t_feather", "p_lim")
 EXTERNAL = ("use_ext", "p_ael_ext", "ael_on_ext", "beta_ext")
 """External references (a scheduler in the loop): with ``use_ext = 1`` the electrolyzer
 follows ``p_ael_ext`` in power-current control, the DFIG holds the bus on the droop (the E-mode
 structure), no mode logic runs; protection stays active."""
-MEASURED = ("omega_pu", "p_dfig_pu", "p_mppt_pu", "p_ael_pu", "u_ac_pu")
+MEASURED = ("omega_pu", "p_dfig_pu", "p_mppt_pu", "p_ael_pu", "u_ac_pu", "v_wind_mps")
 _TRIPS = {1: "overvoltage", 2: "overspeed"}
+_STOPS = {1: "cut-out", 2: "below cut-in", 3: "trip"}
+_SHUTDOWN_BIT = 8   # cond_code bit of an N->E change forced by a shutdown
+P_LIM_OFF = 10.0    # pu, value of the soft-start limit p_lim when it does not act
 _LIMITS = (("f_omega", "omega_max"), ("f_wmin", "omega_min"), ("f_ael", "p_ael_rated"),
            ("f_umax", "u_ac_max"))
 
@@ -59,6 +89,26 @@ def _limit_bounds(p: SystemParams):
     }
 
 
+def _start_pitch(p: SystemParams, w, v):
+    """Pitch floor of a starting rotor (deg): the pitch of the largest Cp at the measured
+    tip-speed ratio (:func:`~swse_opt.components.turbine.best_pitch`, 45 deg at standstill down
+    to fine pitch near the optimum), so the rotor accelerates from standstill."""
+    lam_opt, _ = cp_optimum(p.turbine.cp)
+    grid = np.linspace(0.0, lam_opt, 33)
+    beta = best_pitch(p.turbine.cp, grid, p.turbine.pitch_max)
+    lam = w * p.base.omega_m / p.turbine.gear_ratio * p.turbine.R / ca.fmax(v, 0.1)
+    return piecewise_linear(lam, grid, beta)
+
+
+def _brake(s, w, t, feathered, t_feather, env):
+    """The parking brake engages, once feathered, below ``omega_brake`` or ``brake_delay``
+    after feathering whatever the speed (a rotor the feathered blades do not slow); it stays
+    applied while stopped."""
+    late = t - t_feather >= env.brake_delay - 1e-9
+    return ca.logic_or(s["brake_on"] > 0.5,
+                       ca.logic_and(feathered, ca.logic_or(w < env.omega_brake, late)))
+
+
 def supervisor_function(p: SystemParams) -> ca.Function:
     """``sup(s, meas, t, flags, ext) -> s_next`` for one supervisory sample.
 
@@ -76,25 +126,30 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     ramp_on, switching = fl[0], fl[1]
     s = dict(zip(SUP_STATES, ca.vertsplit(s_sym), strict=True))
     m = dict(zip(MEASURED, ca.vertsplit(m_sym), strict=True))
-    sup, pr = p.supervisor, p.protection
+    sup, pr, env, tb = p.supervisor, p.protection, p.envelope, p.turbine
     dt = sup.sample
     p_min, p_rated = ael_limits_pu(p)
-    live = s["dfig_on"] > 0.5
+    step = ramp_limit_pu_s(p) * dt
+    w = m["omega_pu"]
 
-    # protection
+    # wind filter (exact discretisation of a first-order lag)
+    a_f = 1.0 - float(np.exp(-dt / env.t_wind_filter))
+    v_f = s["v_f"] + a_f * (m["v_wind_mps"] - s["v_f"])
+
+    # protection: armed until it has tripped once (latched)
+    was_tripped = s["trip_code"] > 0.5
     over = m["u_ac_pu"] > pr.U_trip
     ov_t = ca.if_else(over, ca.if_else(s["ov_t"] < 0, 0.0, s["ov_t"] + dt), -1.0)
     trip_ov = ov_t >= pr.t_trip - 1e-9
-    trip_os = m["omega_pu"] > pr.omega_trip
-    trip = ca.logic_and(live, ca.logic_or(trip_ov, trip_os))
-    run = ca.logic_and(live, ca.logic_not(trip))
+    trip_os = w > pr.omega_trip
+    trip = ca.logic_and(ca.logic_not(was_tripped), ca.logic_or(trip_ov, trip_os))
 
     # limit flags with hysteresis
     flags = {}
     for key, (on, off) in _limit_bounds(p).items():
         flags[key] = ca.if_else(on(m), 1.0, ca.if_else(off(m), 0.0, s[key]))
 
-    # mode logic, Fig. 8
+    # --- running: mode logic, Fig. 8
     dp = (m["p_dfig_pu"] - s["p_prev"]) / dt
     c = mode_flags(m["p_mppt_pu"], p, dp, ramp_on)
     cm = mode_flags(m["p_mppt_pu"], p, dp, ramp_on, sup.hysteresis)
@@ -104,7 +159,9 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     is_e = s["mode_e"] > 0.5
     switching = switching * ca.logic_not(use_ext)
     to_e = switching * ca.logic_and(ca.logic_and(ca.logic_not(is_e), any_c), dwell_ok)
-    to_n = switching * ca.logic_and(ca.logic_and(is_e, dwell_ok), ca.logic_not(any_cm))
+    soft_done = s["p_lim"] >= tb.P_track_max   # no E -> N during a soft start
+    to_n = switching * ca.logic_and(ca.logic_and(ca.logic_and(is_e, dwell_ok), soft_done),
+                                    ca.logic_not(any_cm))
     mode_e = ca.if_else(to_e, 1.0, ca.if_else(to_n, 0.0, s["mode_e"]))
     changed = ca.logic_or(to_e, to_n)
 
@@ -119,28 +176,84 @@ def supervisor_function(p: SystemParams) -> ca.Function:
                              t - s["t_ael"] >= sup.dwell - 1e-9)
     want_on = ca.if_else(in_e, ca.if_else(was_on, p_avail >= p_min, may_start), 1.0)
     target = ca.if_else(want_on, ca.fmin(p_rated, p_avail), 0.0)
-    step = ramp_limit_pu_s(p) * dt
     limited = ca.fmin(ca.fmax(target, ref0 - step), ref0 + step)
     target = ca.if_else(ramp_on > 0.5, limited, target)
     p_ref = ca.if_else(in_e, target, m["p_ael_pu"])
     ext_on = ext["ael_on_ext"] > 0.5
     mode_e = ca.if_else(use_ext, 1.0, mode_e)
     p_ref = ca.if_else(use_ext, ext["p_ael_ext"] * ext_on, p_ref)
-
     want_on = ca.if_else(use_ext, ext_on, want_on)
+    beta_sched = ca.if_else(use_ext, ext["beta_ext"], 0.0)
+    floor_down = ca.fmax(s["beta_floor"] - env.feather_rate * dt, 0.0)
     code = c[0] * 1 + c[1] * 2 + c[2] * 4
-    new = {
+    run = {
         "mode_e": mode_e, "ael_on": want_on, "dfig_on": 1.0, "p_ael_ref": p_ref,
-        "beta_ext": ca.if_else(use_ext, ext["beta_ext"], 0.0),
+        "beta_ext": ca.fmax(beta_sched, floor_down),
         "t_last": ca.if_else(changed, t, s["t_last"]), "ov_t": ov_t, "p_prev": m["p_dfig_pu"],
         "t_ael": ca.if_else((want_on > 0.5) != was_on, t, s["t_ael"]),
-        **flags, "trip_code": 0.0, "cond_code": ca.if_else(to_e, code, 0.0),
+        **flags, "trip_code": 0.0, "cond_code": ca.if_else(to_e, code, 0.0), "v_f": v_f,
+        "stop": 0.0, "stop_code": 0.0, "t_stop": s["t_stop"], "beta_floor": floor_down,
+        "brake_on": 0.0, "t_feather": s["t_feather"],
+        "p_lim": ca.fmin(s["p_lim"] + dt / env.t_soft_start, P_LIM_OFF),
     }
-    tripped = dict(s, dfig_on=0.0, ael_on=0.0, ov_t=ov_t, beta_ext=0.0,
-                   trip_code=ca.if_else(trip_ov, 1.0, 2.0))
+
+    # --- envelope: leave the running state below cut-in or above cut-out
+    cut_out = v_f > env.v_cut_out
+    low = v_f < env.v_cut_in
+    leave = ca.logic_or(cut_out, low)
+    # --- stopping / parked (stop = 1): ramp the electrolyzer down, then feather, then brake
+    ref_dn = ca.fmax(s["p_ael_ref"] - step, 0.0)
+    ael_stays = ca.logic_and(s["ael_on"] > 0.5, ref_dn > p_min)
+    ael_dn = ca.if_else(ael_stays, 1.0, 0.0)
+    floor_up = ca.if_else(ael_stays, s["beta_floor"],
+                          ca.fmin(s["beta_floor"] + env.feather_rate * dt, tb.pitch_max))
+    connected = ca.logic_and(s["dfig_on"] > 0.5, w >= 0.9 * tb.omega_A)
+    feathered = floor_up >= tb.pitch_max - 1e-9
+    t_feather = ca.if_else(ca.logic_and(feathered, s["beta_floor"] < tb.pitch_max - 1e-9), t,
+                           s["t_feather"])
+    brake = _brake(s, w, t, feathered, t_feather, env)
+    stopping = dict(run, mode_e=1.0, ael_on=ael_dn, p_ael_ref=ca.if_else(ael_stays, ref_dn, 0.0),
+                    dfig_on=ca.if_else(connected, 1.0, 0.0), beta_floor=floor_up,
+                    beta_ext=floor_up, brake_on=ca.if_else(brake, 1.0, 0.0), stop=1.0,
+                    t_feather=t_feather,
+                    stop_code=s["stop_code"], t_stop=s["t_stop"], t_last=s["t_last"],
+                    cond_code=0.0, t_ael=ca.if_else(ael_stays, s["t_ael"], t))
+    # entering the stop from the running state (the first sample of the sequence)
+    entering = dict(stopping, stop_code=ca.if_else(cut_out, 1.0, 2.0), t_stop=t,
+                    ael_on=s["ael_on"], p_ael_ref=ca.if_else(is_e, s["p_ael_ref"], m["p_ael_pu"]),
+                    beta_floor=s["beta_floor"], beta_ext=s["beta_floor"], brake_on=0.0,
+                    dfig_on=s["dfig_on"], t_last=ca.if_else(is_e, s["t_last"], t),
+                    cond_code=ca.if_else(is_e, 0.0, float(_SHUTDOWN_BIT)))
+    # --- restart (stop = 2) once the wind is back inside the band after the delay
+    back = ca.logic_and(v_f >= env.v_cut_in + env.v_cut_in_hyst,
+                        v_f <= env.v_cut_out - env.v_cut_out_hyst)
+    may_restart = ca.logic_and(back, t - s["t_stop"] >= env.restart_delay - 1e-9)
+    may_restart = ca.logic_and(may_restart, s["stop_code"] < 2.5)   # never after a trip
+    floor_start = ca.fmax(floor_down, _start_pitch(p, w, m["v_wind_mps"]))
+    starting = dict(stopping, ael_on=0.0, p_ael_ref=0.0, stop=2.0, brake_on=0.0,
+                    beta_floor=floor_start, beta_ext=floor_start,
+                    dfig_on=ca.if_else(s["dfig_on"] > 0.5, 1.0, 0.0))
+    # the generator connects above omega_connect: running again, E-mode, electrolyzer off
+    connect = ca.logic_or(s["dfig_on"] > 0.5, w >= env.omega_connect)
+    reconnect = dict(run, mode_e=1.0, ael_on=0.0, p_ael_ref=0.0, t_last=t, t_ael=t,
+                     cond_code=0.0, t_stop=s["t_stop"], p_lim=0.0)
+    # --- tripped (latched): disconnected, feather at once, brake below omega_brake
+    t_trip = ca.if_else(was_tripped, s["t_stop"], t)
+    tripped = dict(s, dfig_on=0.0, ael_on=0.0, p_ael_ref=0.0, ov_t=ov_t, v_f=v_f,
+                   beta_floor=tb.pitch_max, beta_ext=tb.pitch_max, stop=1.0, stop_code=3.0,
+                   t_stop=t_trip, t_feather=t_trip,
+                   brake_on=ca.if_else(_brake(s, w, t, True, t_trip, env), 1.0, 0.0),
+                   trip_code=ca.if_else(was_tripped, s["trip_code"],
+                                        ca.if_else(trip_ov, 1.0, 2.0)))
+
+    phase = s["stop"]
     out = []
     for k in SUP_STATES:
-        out.append(ca.if_else(run, new[k], ca.if_else(trip, tripped[k], s[k])))
+        running = ca.if_else(leave, entering[k], run[k])
+        stop1 = ca.if_else(may_restart, starting[k], stopping[k])
+        stop2 = ca.if_else(connect, reconnect[k], starting[k])
+        normal = ca.if_else(phase < 0.5, running, ca.if_else(phase < 1.5, stop1, stop2))
+        out.append(ca.if_else(ca.logic_or(trip, was_tripped), tripped[k], normal))
     return ca.Function("supervisor", [s_sym, m_sym, t, fl, ext_sym], [ca.vertcat(*out)],
                        ["s", "meas", "t", "flags", "ext"], ["s_next"])
 
@@ -150,48 +263,100 @@ def plant_inputs(v_wind, s, ramp_on) -> list:
     state ``s`` (sequence in :data:`SUP_STATES` order; numbers or CasADi) and ``ramp_on``."""
     si = dict(zip(SUP_STATES, s, strict=True))
     vals = {"v_wind": v_wind, "ramp_on": ramp_on,
-            **{k: si[k] for k in ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext")}}
+            **{k: si[k] for k in ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext",
+                                  "brake_on")}, "p_dfig_max": si["p_lim"]}
     return [vals[k] for k in SUPERVISORY_INPUTS]
 
 
 def initial_supervisor_state(p: SystemParams, mode: str, ael_on: bool, p_ael_ref: float,
-                             meas: dict) -> np.ndarray:
-    """Supervisor state at t = 0: limits already active are armed silently (no events)."""
+                             meas: dict, parked: bool = False) -> np.ndarray:
+    """Supervisor state at t = 0: limits already active are armed silently (no events).
+
+    ``parked``: the run starts with the turbine stopped (feathered, braked, disconnected);
+    the stop counts as a low-wind stop below cut-in (or a cut-out above it) that happened long
+    ago, so a restart needs no delay.
+    """
     s = dict.fromkeys(SUP_STATES, 0.0)
     s.update(mode_e=1.0 if mode == "E" else 0.0, ael_on=1.0 if ael_on else 0.0, dfig_on=1.0,
              p_ael_ref=p_ael_ref, t_last=-1e9, t_ael=-1e9, ov_t=-1.0,
-             p_prev=meas["p_dfig_pu"])
+             p_prev=meas["p_dfig_pu"], v_f=meas["v_wind_mps"], t_stop=-1e9, p_lim=P_LIM_OFF)
+    if parked:
+        beta = p.turbine.pitch_max
+        code = 1.0 if meas["v_wind_mps"] > p.envelope.v_cut_out else 2.0
+        s.update(mode_e=1.0, ael_on=0.0, dfig_on=0.0, p_ael_ref=0.0, stop=1.0, stop_code=code,
+                 beta_floor=beta, beta_ext=beta, brake_on=1.0)
     for key, (on, _) in _limit_bounds(p).items():
         s[key] = 1.0 if on(meas) else 0.0
     return np.array([s[k] for k in SUP_STATES], dtype=float)
 
 
-def decode_events(t_s: np.ndarray, S: np.ndarray) -> list[Event]:
-    """Events from recorded supervisor states ``S`` (samples x :data:`SUP_STATES`)."""
+def _envelope_events(t: float, prev, cur, idx, env) -> list[Event]:
+    """Events of the shutdown / restart sequence between two supervisor states."""
+    out = []
+    st0, st1 = prev[idx["stop"]], cur[idx["stop"]]
+    code = int(round(cur[idx["stop_code"]]))
+    v_f = cur[idx["v_f"]]
+    if st0 < 0.5 <= st1 and code == 1:
+        out.append(Event(t, "cut_out", f"filtered wind {v_f:.2f} m/s above {env.v_cut_out:g} m/s"))
+        out.append(Event(t, "shutdown", "cut-out: electrolyzer ramp-down, then feather"))
+    elif st0 < 0.5 <= st1 and code == 2:
+        out.append(Event(t, "shutdown", f"below cut-in: filtered wind {v_f:.2f} m/s under "
+                         f"{env.v_cut_in:g} m/s; electrolyzer ramp-down, then feather"))
+    elif st0 < 0.5 <= st1 and code == 3:
+        out.append(Event(t, "shutdown", "trip: feather at once, brake"))
+    if prev[idx["brake_on"]] < 0.5 < cur[idx["brake_on"]]:
+        out.append(Event(t, "shutdown", "parked: feathered, brake on"))
+    if st0 < 1.5 < st1:
+        if code == 2:
+            out.append(Event(t, "cut_in", f"filtered wind {v_f:.2f} m/s above "
+                             f"{env.v_cut_in + env.v_cut_in_hyst:g} m/s"))
+        else:
+            out.append(Event(t, "restart", f"filtered wind {v_f:.2f} m/s back below "
+                             f"{env.v_cut_out - env.v_cut_out_hyst:g} m/s"))
+        out.append(Event(t, "restart", "brake released, pitch to fine"))
+    if st0 > 1.5 and st1 < 0.5:
+        out.append(Event(t, "restart", "generator connected, E-mode"))
+    return out
+
+
+def decode_events(t_s: np.ndarray, S: np.ndarray, p: SystemParams | None = None) -> list[Event]:
+    """Events from recorded supervisor states ``S`` (samples x :data:`SUP_STATES`); ``p``
+    (for the envelope's speeds in the details) defaults to the base set."""
+    if p is None:
+        from ..params import load_params
+
+        p = load_params()
+    env = p.envelope
     idx = {k: i for i, k in enumerate(SUP_STATES)}
     events: list[Event] = []
     prev = S[0]
     for k in range(1, len(t_s)):
         cur, t = S[k], round(float(t_s[k]), 9)
-        if prev[idx["dfig_on"]] > 0.5 and cur[idx["dfig_on"]] < 0.5:
+        if prev[idx["trip_code"]] < 0.5 < cur[idx["trip_code"]]:
             why = _TRIPS.get(int(round(cur[idx["trip_code"]])), "protection")
             events.append(Event(t, "trip", why))
             if prev[idx["ael_on"]] > 0.5:
                 events.append(Event(t, "ael_off", f"trip: {why}"))
+            events += _envelope_events(t, prev, cur, idx, env)
             prev = cur
             continue
+        events += _envelope_events(t, prev, cur, idx, env)
         for key, name in _LIMITS:
-            if prev[idx[key]] < 0.5 and cur[idx[key]] > 0.5:
+            if prev[idx[key]] < 0.5 < cur[idx[key]] and cur[idx["stop"]] < 0.5:
                 events.append(Event(t, "limit", name))
         if prev[idx["mode_e"]] < 0.5 < cur[idx["mode_e"]]:
             code = int(round(cur[idx["cond_code"]]))
-            reason = ",".join(n for b, n in zip((1, 2, 4), CONDITIONS, strict=True) if code & b)
+            names = (*CONDITIONS, "shutdown")
+            reason = ",".join(n for b, n in zip((1, 2, 4, _SHUTDOWN_BIT), names, strict=True)
+                              if code & b)
             events.append(Event(t, "mode", f"N->E: {reason}"))
         elif prev[idx["mode_e"]] > 0.5 > cur[idx["mode_e"]]:
             events.append(Event(t, "mode", "E->N: eqs. 8-9 hold"))
+        stopping = cur[idx["stop"]] > 0.5 or prev[idx["stop"]] > 0.5
         if prev[idx["ael_on"]] < 0.5 < cur[idx["ael_on"]]:
             events.append(Event(t, "ael_on", "P_MPPT above minimum load"))
         elif prev[idx["ael_on"]] > 0.5 > cur[idx["ael_on"]]:
-            events.append(Event(t, "ael_off", "P_MPPT below minimum load"))
+            events.append(Event(t, "ael_off", "shutdown: minimum load reached" if stopping
+                                else "P_MPPT below minimum load"))
         prev = cur
     return events

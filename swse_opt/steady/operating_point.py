@@ -16,12 +16,17 @@ from ..components import turbine as wt
 from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
 from ..components.losses import ael_power_from_dfig_pu, chain_loss_pu, dfig_power_for_ael_pu
 from ..components.rectifier import dc_per_ac
+from ..errors import WindDataError
 from ..params import SystemParams
 from .droop import droop_voltage_pu
 from .modes import ael_limits_pu
 
 __all__ = ["OperatingPoint", "operating_point", "operating_points", "turbine_equilibrium",
-           "stack_state"]
+           "stack_state", "check_wind_speed", "BINDING_LIMITS"]
+
+BINDING_LIMITS = ("cut-in", "cut-out", "speed", "pitch", "tracking maximum")
+"""What ``OperatingPoint.reason`` starts with (then ``:``) when an auto-mode point does not
+exist."""
 
 COLUMNS = ["v_wind_mps", "omega_pu", "p_mppt_pu", "p_dfig_pu", "p_ael_pu", "u_ac_pu", "duty",
            "beta_deg", "mode", "h2_kg_per_h", "exists", "reason"]
@@ -132,12 +137,20 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
         if g(t.omega_C) < 0.0:   # right flank of Cp below omega_C
             return brentq(g, w_opt, t.omega_C, xtol=1e-12), 0.0, p_e
         w = t.omega_C
-    # pitch to balance at the speed limit
+    # pitch to balance at the speed limit: the first crossing from fine pitch towards feather
+    # (there dP/dbeta < 0, the sign the overspeed PI needs; a fitted Cp surface may cross again
+    # on a stall branch)
     def gb(b):
         return _net_aero_pu(w, v_mps, b, p) - p_e
-    if gb(t.pitch_max) > 0.0:
+    grid = np.linspace(0.0, t.pitch_max, max(2, int(np.ceil(t.pitch_max)) + 1))
+    vals = np.array([gb(b) for b in grid])
+    neg = np.flatnonzero(vals <= 0.0)
+    if neg.size == 0:
         return w, t.pitch_max, float(_net_aero_pu(w, v_mps, t.pitch_max, p))
-    return w, brentq(gb, 0.0, t.pitch_max, xtol=1e-10), p_e
+    k = int(neg[0])
+    if k == 0:
+        return w, 0.0, p_e
+    return w, brentq(gb, grid[k - 1], grid[k], xtol=1e-10), p_e
 
 
 def stack_state(p: SystemParams, p_ael_pu: float):
@@ -152,41 +165,80 @@ def stack_state(p: SystemParams, p_ael_pu: float):
     return i, u, float(h2_rate_kg_s(i, e.n_cells, eta)) * 3600.0
 
 
+def check_wind_speed(p: SystemParams, v, where: str = "wind speed") -> None:
+    """Raise :class:`~swse_opt.errors.WindDataError` (one line) unless every speed in ``v``
+    (m/s) is finite, >= 0 and at most ``envelope.v_physical_max``."""
+    arr = np.atleast_1d(np.asarray(v, dtype=float))
+    vmax = p.envelope.v_physical_max
+    bad = np.flatnonzero(~np.isfinite(arr) | (arr < 0.0) | (arr > vmax))
+    if bad.size:
+        i = int(bad[0])
+        at = f" (sample {i})" if arr.size > 1 else ""
+        raise WindDataError(f"{where} {arr[i]:g} m/s{at} is not a physical wind speed: allowed "
+                            f"0-{vmax:g} m/s ([envelope] v_physical_max of {p.name})")
+
+
 def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
-                    x_droop: float | None = None) -> OperatingPoint:
+                    x_droop: float | None = None, envelope: bool = True) -> OperatingPoint:
     """Steady operating point at ``wind_speed`` (m/s).
 
     Parameters
     ----------
     p : SystemParams
     wind_speed : float
-        Hub wind speed (m/s).
+        Hub wind speed (m/s), 0 to ``envelope.v_physical_max``.
     mode : {"auto", "N", "E"}
         ``"auto"`` applies eqs. (9)-(10); ``"N"`` forces MPPT with the IPBC voltage control (no
         intersection once the electrolyzer is full: the paper's case 3); ``"E"`` forces the droop.
     x_droop : float, optional
         Override of eq. (18)'s x.
+    envelope : bool
+        True (default): outside ``[v_cut_in, v_cut_out]`` the turbine is parked and there is no
+        operating point (reason ``cut-in`` / ``cut-out``). False: the point the plant would hold
+        if it kept running (a run that starts above cut-out and then shuts down starts there).
 
     Returns
     -------
     OperatingPoint
+        When ``exists`` is False, ``reason`` starts with the binding limit
+        (:data:`BINDING_LIMITS`, e.g. ``"cut-out: ..."``, ``"speed: ..."``; in a forced mode also
+        ``"electrolyzer rating"`` or ``"minimum load"``).
+
+    Raises
+    ------
+    WindDataError
+        For a wind speed that is not physical (NaN, negative, above ``v_physical_max``).
     """
     if mode not in ("auto", "N", "E"):
         raise ValueError(f"mode must be 'auto', 'N' or 'E', got {mode!r}")
-    v = float(wind_speed)
-    if not np.isfinite(v) or v < 0.0:
-        raise ValueError(f"wind speed must be a finite number >= 0 m/s, got {wind_speed!r}")
+    try:
+        v = float(wind_speed)
+    except (TypeError, ValueError):
+        raise WindDataError(f"wind speed {wind_speed!r} is not a number") from None
+    check_wind_speed(p, v)
     nan = float("nan")
     p_min, p_rated = ael_limits_pu(p)
-    mp = turbine_equilibrium(p, v)
+    t, env = p.turbine, p.envelope
 
     def missing(m, reason, p_mppt=nan, w=nan):
         return OperatingPoint(v, w, p_mppt, nan, nan, nan, nan, nan, nan, m, nan, nan, nan,
                               False, False, reason)
 
+    if envelope and v > env.v_cut_out:
+        return missing("E", f"cut-out: wind {v:g} m/s is above the cut-out speed "
+                       f"{env.v_cut_out:g} m/s: the turbine is shut down (feathered, braked)")
+    if envelope and v < env.v_cut_in:
+        return missing("E", f"cut-in: wind {v:g} m/s is below the cut-in speed "
+                       f"{env.v_cut_in:g} m/s: the turbine is parked")
+    mp = turbine_equilibrium(p, v)
     if mp is None:
-        return missing("E", f"wind {v:g} m/s cannot drive the rotor up to the tracking curve")
+        return missing("E", f"speed: wind {v:g} m/s cannot hold the rotor on the tracking "
+                       f"curve above its lowest speed omega_A = {t.omega_A:g} pu")
     w_mppt, b_mppt, p_mppt = mp
+    if b_mppt >= t.pitch_max - 1e-9 and p_mppt > float(wt.mppt_power_pu(w_mppt, p)) + 1e-9:
+        return missing("E", f"pitch: at the pitch limit {t.pitch_max:g} deg the rotor still "
+                       f"takes {p_mppt:.3f} pu at {w_mppt:.3f} pu speed, above the tracking "
+                       f"maximum {t.P_track_max:g} pu", p_mppt, w_mppt)
     p_avail = float(ael_power_from_dfig_pu(p_mppt, p.losses))
     if mode == "auto":
         mode = "N" if p_min <= p_avail <= p_rated else "E"
@@ -194,19 +246,28 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
     reasons = []
     if mode == "N":
         if p_avail > p_rated + 1e-12:
-            return missing("N", f"MPPT power {p_mppt:.3f} pu leaves {p_avail:.3f} pu for the AEL, "
-                           f"above its rating {p_rated:.3f} pu: the P-U curves are parallel and "
-                           "do not intersect (paper case 3)", p_mppt, w_mppt)
+            return missing("N", f"electrolyzer rating: MPPT power {p_mppt:.3f} pu leaves "
+                           f"{p_avail:.3f} pu for the AEL, above its rating {p_rated:.3f} pu: the "
+                           "P-U curves are parallel and do not intersect (paper case 3)",
+                           p_mppt, w_mppt)
         if p_avail < p_min:
-            return missing("N", f"MPPT power {p_mppt:.3f} pu leaves {p_avail:.3f} pu, below the "
-                           f"AEL minimum {p_min:.3f} pu", p_mppt, w_mppt)
+            return missing("N", f"minimum load: MPPT power {p_mppt:.3f} pu leaves {p_avail:.3f} "
+                           f"pu, below the AEL minimum {p_min:.3f} pu", p_mppt, w_mppt)
         w, beta, p_dfig, p_ael, u_ac = w_mppt, b_mppt, p_mppt, p_avail, 1.0
     else:
         p_ael = min(p_avail, p_rated) if p_avail >= p_min else 0.0
         p_dfig = float(dfig_power_for_ael_pu(p_ael, p.losses)) if p_ael > 0 else 0.0
+        if p_dfig > t.P_track_max + 1e-9:
+            return missing("E", f"tracking maximum: the electrolyzer's {p_ael:.3f} pu needs "
+                           f"{p_dfig:.3f} pu from the DFIG, above its tracking maximum "
+                           f"{t.P_track_max:g} pu", p_mppt, w_mppt)
         eq = turbine_equilibrium(p, v, p_dfig)
         if eq is None:
-            return missing("E", f"wind {v:g} m/s cannot supply {p_dfig:.3f} pu", p_mppt, w_mppt)
+            return missing("E", f"speed: wind {v:g} m/s cannot supply {p_dfig:.3f} pu within "
+                           "the rotor's speed range", p_mppt, w_mppt)
+        if eq[1] >= t.pitch_max - 1e-9 and _net_aero_pu(eq[0], v, eq[1], p) > p_dfig + 1e-9:
+            return missing("E", f"pitch: at the pitch limit {t.pitch_max:g} deg the rotor "
+                           f"still takes more than the {p_dfig:.3f} pu drawn", p_mppt, w_mppt)
         w, beta, _ = eq
         u_ac = float(droop_voltage_pu(p_dfig, p, p_ael if p_ael > 0 else 0.0, x_droop))
         if p_ael == 0.0:
@@ -229,12 +290,12 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
 
 
 def operating_points(p: SystemParams, wind_speeds, mode: str = "auto",
-                     x_droop: float | None = None):
+                     x_droop: float | None = None, envelope: bool = True):
     """Operating points for several wind speeds as a pandas DataFrame (columns ``COLUMNS`` +
     ``p_loss_pu, i_stack_A, u_stack_V, within_limits``)."""
     import pandas as pd
 
-    rows = [operating_point(p, v, mode, x_droop).as_dict() for v in wind_speeds]
+    rows = [operating_point(p, v, mode, x_droop, envelope).as_dict() for v in wind_speeds]
     df = pd.DataFrame(rows)
     extra = [c for c in df.columns if c not in COLUMNS]
     return df[COLUMNS + extra]
