@@ -155,7 +155,7 @@ def test_linear_model_predicts_the_simulated_small_step(params60):
     step of the electrolyzer reference in the nonlinear closed loop (scheduler in the loop,
     E-mode, 12.5 m/s) against the linear model's response. The reference set at a sample takes
     effect in the next output sample, hence the one-sample shift."""
-    from swse_opt.scheduling.base import Scheduler, Setpoint
+    from swse_opt.scheduling import Scheduler, Setpoint
     from swse_opt.scheduling.in_the_loop import run_in_the_loop
     from swse_opt.wind import constant_wind
 
@@ -182,7 +182,8 @@ def test_linear_model_predicts_the_simulated_small_step(params60):
     u = np.zeros((lm.ss.ninputs, tt.size))
     u[lm.ss.input_labels.index("p_ael_ref")] = dp
     lin = ct.forced_response(lm.ss, tt, u)
-    for name, tol in (("u_ac_pu", 0.02), ("p_dfig_pu", 0.005), ("p_ael_pu", 0.005)):
+    # measured 0.36 % (U_ac), 0.011 % and 0.007 % of the peak (the README says 0.4 % / 0.01 %)
+    for name, tol in (("u_ac_pu", 0.005), ("p_dfig_pu", 2e-4), ("p_ael_pu", 2e-4)):
         y_lin = lin.outputs[lm.ss.output_labels.index(name)]
         y_sim = df[name].to_numpy()[sel] - lm.y0[name]
         assert np.max(np.abs(y_sim - y_lin)) <= tol * np.max(np.abs(y_lin)), name

@@ -1,6 +1,6 @@
 """Interleaved parallel buck converter (the paper's 16-IPBC), averaged CCM model.
 
-Per phase k (reference-facts §4): ``L di_k/dt = d_k u_in - u_o - R_L i_k``; input node (the paper's
+Per phase k (averaged model, Erickson & Maksimovic, Fundamentals of Power Electronics): ``L di_k/dt = d_k u_in - u_o - R_L i_k``; input node (the paper's
 ``u_dc2``): ``C_in du_in/dt = i_rect - sum_k d_k i_k``. The 16-IPBC is ``groups`` x
 ``phases_per_group`` phases (4 x 4). The phases of one group share one duty, so the group is lumped
 into one inductor of ``L_phase / n`` and ``R_L / n`` (n = phases per group) carrying the group
@@ -11,7 +11,7 @@ The load is taken as an input voltage ``u_stack`` (the electrolyzer terminal vol
 internal ``E + R i``: the output current is a state, so the electrolyzer component (current in,
 voltage out, :func:`swse_opt.components.electrolyzer.ael_model`) closes the loop without an
 algebraic loop and works with both U-I models. A fixed linear load ``E + R i`` can be requested
-with ``load=(E, R)`` for stand-alone use (plant for tuning, reference-facts §4 ``G_id``).
+with ``load=(E, R)`` for stand-alone use (plant for tuning, ``G_id``).
 Averaged over a switching period. The freewheeling diode (and the switch) conduct one way only, so
 the inductor current cannot reverse: with ``diode=True`` (the default) the electrolyzer cannot feed
 the DC node. In the averaged model this is a smooth one-way clamp of the current's rate of fall::
@@ -34,6 +34,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from .base import Component, Signals
 
 __all__ = ["output_voltage", "input_current", "clip_duty", "phase_ripple", "ipbc_model"]
@@ -109,9 +110,9 @@ def clip_duty(d, d_min: float, d_max: float, smooth: float = 0.0):
         The limited duty cycle (-).
     """
     if not d_min < d_max:
-        raise ValueError(f"d_min = {d_min} must be below d_max = {d_max}")
+        raise InputError(f"d_min = {d_min} must be below d_max = {d_max}")
     if smooth < 0:
-        raise ValueError(f"smooth must be >= 0, got {smooth}")
+        raise InputError(f"smooth must be >= 0, got {smooth}")
     sym = isinstance(d, _SYMBOLIC)
     if smooth == 0.0:
         return ca.fmax(ca.fmin(d, d_max), d_min) if sym else np.clip(d, d_min, d_max)
@@ -126,7 +127,7 @@ def clip_duty(d, d_min: float, d_max: float, smooth: float = 0.0):
 def phase_ripple(u_o, d, L, f_sw):
     """Peak-to-peak inductor current ripple of one buck phase in CCM.
 
-    ``Delta i_L = u_o (1 - d) / (L f_sw)`` (reference-facts §4).
+    ``Delta i_L = u_o (1 - d) / (L f_sw)`` (textbook buck ripple).
 
     Parameters
     ----------

@@ -10,8 +10,8 @@ Conventions (all SI; rotor quantities referred to the stator)
   Under stator-voltage orientation (SVO, ``u_sq = 0``) the Park angle is the angle of the
   *sine* of phase a (``u_a = |u| sin(theta)``): that is a 90 deg shift of the PLL angle with
   respect to a cosine-based Park, not a sign change of the dq relations.
-* **Machine equations**: MATLAB Asynchronous Machine, **motor convention** (reference-facts
-  section 2.1). Currents flow *into* the windings; ``P_s``, ``Q_s``, ``P_r``, ``Q_r`` are powers
+* **Machine equations**: MATLAB Asynchronous Machine, **motor convention** (MathWorks
+  Asynchronous Machine block documentation). Currents flow *into* the windings; ``P_s``, ``Q_s``, ``P_r``, ``Q_r`` are powers
   *absorbed* by the stator/rotor windings; ``T_e > 0`` is motoring. In generator operation
   ``P_s < 0`` and ``T_e < 0``. Outputs ``P_s_gen = -P_s``, ``Q_s_gen = -Q_s``,
   ``P_r_gen = -P_r`` and ``T_e_gen = -T_e`` give the generator convention (power delivered).
@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from ..params import DfigParams, DrivetrainParams
 from .base import Component, Signals
 
@@ -117,7 +118,7 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
     """Fifth-order dq model of the DFIG (flux linkages + shaft speed), SI units.
 
     States ``psi_qs, psi_ds, psi_qr, psi_dr`` (V s, peak, amplitude-invariant dq) and
-    ``omega_m`` (rad/s, mechanical). Equations (reference-facts section 2.1, motor convention)::
+    ``omega_m`` (rad/s, mechanical). Equations (MATLAB Asynchronous Machine block, motor convention)::
 
         dpsi_qs/dt = u_qs - R_s i_qs - w psi_ds
         dpsi_ds/dt = u_ds - R_s i_ds + w psi_qs
@@ -161,15 +162,15 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
         Unknown ``frame``, or neither ``J`` nor ``drivetrain`` given, or ``J <= 0``.
     """
     if frame not in ("synchronous", "stationary", "rotor"):
-        raise ValueError(f"frame {frame!r} is not one of 'synchronous', 'stationary', 'rotor'")
+        raise InputError(f"frame {frame!r} is not one of 'synchronous', 'stationary', 'rotor'")
     if J is None:
         if drivetrain is None:
-            raise ValueError("dfig_model needs the shaft inertia: pass J (kg m^2) or drivetrain")
+            raise InputError("dfig_model needs the shaft inertia: pass J (kg m^2) or drivetrain")
         J = drivetrain.J_turbine + drivetrain.J_gen
     if F is None:
         F = drivetrain.F_friction if drivetrain is not None else 0.0
     if not J > 0.0:
-        raise ValueError(f"inertia J = {J!r} kg m^2 must be positive")
+        raise InputError(f"inertia J = {J!r} kg m^2 must be positive")
     d = dfig_params
     p = d.pole_pairs
     sig = Signals()
@@ -234,7 +235,7 @@ def dfig_model(dfig_params: DfigParams, frame: str = "synchronous", J: float | N
 
 # ----------------------------------------------------------------------------- SVO relations
 # Synchronous frame, d-axis on the stator voltage (u_sq = 0), R_s neglected, steady stator flux
-# (reference-facts 2.2): psi_sd = 0, psi_sq = -u_sd/w_s, i_sd = -(L_m/L_s) i_rd,
+# (stator-voltage orientation, e.g. Abad et al., Doubly Fed Induction Machine, Wiley-IEEE 2011): psi_sd = 0, psi_sq = -u_sd/w_s, i_sd = -(L_m/L_s) i_rd,
 # i_sq = -u_sd/(w_s L_s) - (L_m/L_s) i_rq. All arguments may be floats, arrays or CasADi
 # expressions; powers are absorbed (motor convention: generation has P_s < 0).
 
@@ -319,7 +320,7 @@ class SvoRelations:
 
 
 def svo_relations(dfig: DfigParams, u_sd, omega_s) -> SvoRelations:
-    """Gains of the SVO power relations (control facts 3.2: ``|K_P| = 1.5 u_sd L_m/L_s``).
+    """Gains of the SVO power relations (SVO, amplitude-invariant Park: ``|K_P| = 1.5 u_sd L_m/L_s``).
 
     Parameters
     ----------
@@ -469,9 +470,9 @@ def dfig_steady_state(dfig_params: DfigParams, U_s_ll: float, f: float, slip: fl
         ``U_s_ll <= 0``, ``f <= 0`` or an unknown ``convention``.
     """
     if not U_s_ll > 0.0 or not f > 0.0:
-        raise ValueError(f"U_s_ll = {U_s_ll!r} V and f = {f!r} Hz must be positive")
+        raise InputError(f"U_s_ll = {U_s_ll!r} V and f = {f!r} Hz must be positive")
     if convention not in ("motor", "generator"):
-        raise ValueError(f"convention {convention!r} is not 'motor' or 'generator'")
+        raise InputError(f"convention {convention!r} is not 'motor' or 'generator'")
     if convention == "generator":
         P_s, Q_s = -P_s, -Q_s
     d = dfig_params

@@ -3,7 +3,7 @@
 The AC side of the rectifier is fed by the DFIG acting as a *current source* (paper sec. II-D):
 the line currents are sinusoidal, the DC voltage ``u_dc2`` is held by the input capacitor of the
 buck converter, and the AC line voltage is made of 120-degree blocks of ``+-u_dc`` (one bridge).
-For ideal diodes and no commutation overlap (reference-facts §3, eqs. 2-4 of the paper):
+For ideal diodes and no commutation overlap (eqs. 2-4 of the paper):
 
 * ``I_dc = (3 sqrt 2 / pi) I_ac = 1.3505 I_ac``         (:data:`K_IDC`, eq. 2)
 * ``U_ac = sqrt(2/3) U_dc = 0.8165 U_dc``               (:data:`K_UAC`, eq. 3, line RMS)
@@ -13,8 +13,8 @@ For ideal diodes and no commutation overlap (reference-facts §3, eqs. 2-4 of th
 A p-pulse arrangement (p = 6 x mutually shifted bridges; 24-pulse = 4 bridges 15 degrees apart)
 leaves only the characteristic harmonics ``h = k p +- 1`` in the AC voltage, see
 :func:`characteristic_harmonics`. The averaged relations above are per bridge and hold for the
-aggregate of all bridges when they carry equal DC currents at one DC voltage (reference-facts §3,
-last bullet: a control requirement of the paper's topology).
+aggregate of all bridges when they carry equal DC currents at one DC voltage (a control
+requirement of the paper's topology).
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
 from .base import Component, Signals
 
 __all__ = [
@@ -80,7 +81,7 @@ def ac_voltage(u_dc, pulses: int = 6):
         Line-to-line RMS AC voltage (V).
     """
     if pulses < 6 or pulses % 6:
-        raise ValueError(f"pulses must be a positive multiple of 6, got {pulses!r}")
+        raise InputError(f"pulses must be a positive multiple of 6, got {pulses!r}")
     x = math.pi / pulses
     return K_UAC1 * (x / math.sin(x)) * u_dc
 
@@ -105,7 +106,7 @@ def ac_fundamental(u_dc):
 def dc_per_ac(form: str) -> float:
     """DC voltage per volt of AC line RMS voltage, ``u_dc2 / U_ac``.
 
-    The paper is inconsistent here (reference-facts §8.1). Its eq. (6), ``U_AEL = 1.225 d U_ac``,
+    The paper is inconsistent here. Its eq. (6), ``U_AEL = 1.225 d U_ac``,
     is the inverse of eq. (3) for the current-source-fed bridge (``1/sqrt(2/3) = 1.2247``) and is
     the consistent form. Its eq. (7), ``P_AEL = (2.34 d u_ac)^2 / R_AEL``, uses 2.34 = ``3 sqrt 6 /
     pi``, the factor ``U_dc / U_phase,RMS`` of a *voltage-source*-fed bridge, which does not apply
@@ -127,7 +128,7 @@ def dc_per_ac(form: str) -> float:
         return 1.0 / K_UAC
     if form == "paper-eq7":
         return K_PAPER_EQ7
-    raise ValueError(f"rectifier form {form!r} is not one of {', '.join(map(repr, _FORMS))}")
+    raise InputError(f"rectifier form {form!r} is not one of {', '.join(map(repr, _FORMS))}")
 
 
 def characteristic_harmonics(pulses: int, h_max: int) -> list[int]:
@@ -146,7 +147,7 @@ def characteristic_harmonics(pulses: int, h_max: int) -> list[int]:
         Sorted orders up to ``h_max`` (24-pulse: 23, 25, 47, 49, ...).
     """
     if pulses < 6 or pulses % 6:
-        raise ValueError(f"pulses must be a positive multiple of 6, got {pulses!r}")
+        raise InputError(f"pulses must be a positive multiple of 6, got {pulses!r}")
     out = []
     k = 1
     while k * pulses - 1 <= h_max:
@@ -182,7 +183,7 @@ def ideal_waveforms(kind: str, n: int = 36000):
         The waveform at ``theta``.
     """
     if n < 12 or n % 12:
-        raise ValueError(f"n must be a positive multiple of 12, got {n!r}")
+        raise InputError(f"n must be a positive multiple of 12, got {n!r}")
     theta = (np.arange(n) + 0.5) * (2.0 * np.pi / n)
     i = [math.sqrt(2.0) * np.sin(theta - 2.0 * np.pi * k / 3.0) for k in range(3)]
     if kind == "line_current":
@@ -193,7 +194,7 @@ def ideal_waveforms(kind: str, n: int = 36000):
         return theta, 0.5 * (np.sign(i[0]) - np.sign(i[1]))
     if kind == "dc_current":
         return theta, 0.5 * (np.abs(i[0]) + np.abs(i[1]) + np.abs(i[2]))
-    raise ValueError(f"unknown waveform kind {kind!r}; one of 'line_current', 'phase_voltage', "
+    raise InputError(f"unknown waveform kind {kind!r}; one of 'line_current', 'phase_voltage', "
                      "'line_voltage', 'dc_current'")
 
 
@@ -234,7 +235,7 @@ def rectifier_model(rect_params, drive: str = "power") -> Component:
             "i_rect": ("A", "rectifier DC output current (all bridges)")}
     names = {"power": "p_ac", "ac_current": "i_ac", "dc_current": "i_rect"}
     if drive not in names:
-        raise ValueError(f"drive must be one of {', '.join(map(repr, names))}, got {drive!r}")
+        raise InputError(f"drive must be one of {', '.join(map(repr, names))}, got {drive!r}")
     src = sig(names[drive], *desc[names[drive]])
     if drive == "power":
         i_rect = src / u_dc2

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from ..errors import InputError
 from ..params import CpCoefficients, SystemParams, TurbineParams
 from .base import Component, Signals
 
@@ -169,7 +170,7 @@ def mppt_power_pu(omega_pu, p: SystemParams, K: float | None = None):
 
     Zero below ``omega_A``, linear A-B, the eq. (1) cubic ``K omega^3`` between ``omega_B`` and
     ``omega_C`` (the speed limit), linear C-D up to ``P_track_max`` and flat above ``omega_D``
-    (the MATLAB DFIG tracking-characteristic construction, reference-facts 1.3).
+    (the tracking-characteristic construction of the MATLAB DFIG (Phasor Type) block).
     """
     t = p.turbine
     K = mppt_gain_pu(p) if K is None else K
@@ -218,7 +219,7 @@ def cp_table_interpolant(c: CpCoefficients, lam_grid=None, beta_grid=None,
         values = cp(L, B, c)
     values = np.asarray(values, float)
     if values.shape != (lam_grid.size, beta_grid.size):
-        raise ValueError(f"Cp table has shape {values.shape}, expected "
+        raise InputError(f"Cp table has shape {values.shape}, expected "
                          f"({lam_grid.size}, {beta_grid.size})")
     interp = ca.interpolant("cp_table", "bspline", [lam_grid, beta_grid],
                             values.ravel(order="F"))
@@ -237,7 +238,7 @@ def turbine_model(p: SystemParams, cp_source: str = "analytic",
     sampled from the coefficient set, or ``cp_table`` if given) instead of the formula.
     """
     if cp_source not in ("analytic", "table"):
-        raise ValueError(f"cp_source must be 'analytic' or 'table', got {cp_source!r}")
+        raise InputError(f"cp_source must be 'analytic' or 'table', got {cp_source!r}")
     sig = Signals()
     v = sig("v_wind", "m/s", "wind speed at hub")
     beta = sig("beta", "deg", "pitch angle")

@@ -2,7 +2,7 @@
 
 Every scheduler step (``scheduler.dt_s``) the runner measures the simulated plant (rotor speed,
 electrolyzer power and connection, wind), asks ``scheduler.step(state, forecast)`` for a
-:class:`~swse_opt.scheduling.base.Setpoint` and holds it over the next step as external
+:class:`~swse_opt.scheduling.types.Setpoint` and holds it over the next step as external
 references of the closed loop (:data:`swse_opt.simulation.supervisor.EXTERNAL`): the IPBC runs
 its power-current controller on ``p_ael_ref_pu`` and the DFIG holds the bus on the
 load-following droop, i.e. it delivers ``p_dfig_ref_pu`` (the electrolyzer power plus the chain
@@ -19,12 +19,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import SchedulerError
 from ..params import SystemParams, load_params
 from ..simulation import SimulationResult, build_closed_loop, initial_state, simulate
 from ..simulation.run import Stepper, Trajectory
 from ..simulation.scenario import Scenario
 from ..steady.operating_point import operating_point
-from .base import PlantState, Setpoint, perfect_forecast, persistence_forecast
+from .forecast import perfect_forecast, persistence_forecast
+from .types import PlantState, Setpoint
 
 __all__ = ["InTheLoopResult", "run_in_the_loop", "compare_in_the_loop"]
 
@@ -89,7 +91,7 @@ def _forecast(kind, v_sched: np.ndarray, j: int, n: int) -> np.ndarray:
         return perfect_forecast(v_sched, j, n)
     if isinstance(kind, str) and kind == "persistence":
         return persistence_forecast(v_sched, j, n)
-    raise ValueError(f"forecast must be 'perfect' or 'persistence', got {kind!r}")
+    raise SchedulerError(f"forecast must be 'perfect' or 'persistence', got {kind!r}")
 
 
 def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | None = None,
@@ -103,7 +105,7 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     wind : WindSeries
         True wind (m/s) seen by the simulated turbine.
     scheduler : Scheduler
-        Any :class:`swse_opt.scheduling.base.Scheduler`; its ``dt_s`` must be a multiple of the
+        Any :class:`swse_opt.scheduling.scheduler.Scheduler`; its ``dt_s`` must be a multiple of the
         supervisory sample.
     t_end : float, optional
         Run length (s); default the end of the wind series.
@@ -122,7 +124,7 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     dt = p.supervisor.sample
     per = int(round(scheduler.dt_s / dt))
     if per < 1 or abs(per * dt - scheduler.dt_s) > 1e-9:
-        raise ValueError(f"scheduler step {scheduler.dt_s} s is not a multiple of the "
+        raise SchedulerError(f"scheduler step {scheduler.dt_s} s is not a multiple of the "
                          f"supervisory sample {dt} s")
     t_end = float(wind.t_s[-1]) if t_end is None else float(t_end)
     n_sched = int(np.floor(t_end / scheduler.dt_s + 1e-9))

@@ -16,7 +16,7 @@ from ..components import turbine as wt
 from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
 from ..components.losses import ael_power_from_dfig_pu, chain_loss_pu, dfig_power_for_ael_pu
 from ..components.rectifier import dc_per_ac
-from ..errors import WindDataError
+from ..errors import InputError, WindDataError
 from ..params import SystemParams
 from .droop import droop_voltage_pu
 from .modes import ael_limits_pu
@@ -210,7 +210,7 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
         For a wind speed that is not physical (NaN, negative, above ``v_physical_max``).
     """
     if mode not in ("auto", "N", "E"):
-        raise ValueError(f"mode must be 'auto', 'N' or 'E', got {mode!r}")
+        raise InputError(f"mode must be 'auto', 'N' or 'E', got {mode!r}")
     try:
         v = float(wind_speed)
     except (TypeError, ValueError):
