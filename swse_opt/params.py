@@ -25,10 +25,10 @@ from typing import Any
 from .errors import ParameterError
 
 __all__ = [
-    "GridParams", "CpCoefficients", "TurbineParams", "DrivetrainParams", "DfigParams",
+    "GridParams", "CpCoefficients", "CpTable", "TurbineParams", "DrivetrainParams", "DfigParams",
     "ConverterParams", "RectifierParams", "BuckParams", "ElectrolyzerParams", "UllebergParams",
-    "LossParams", "ControlParams", "ProtectionParams", "SupervisorParams", "EnvelopeParams",
-    "SystemParams",
+    "OnOffParams", "LossParams", "ComponentLossParams", "ControlParams", "ProtectionParams",
+    "SupervisorParams", "EnvelopeParams", "SystemParams",
     "load_params", "list_param_sets", "resolve_model_file",
 ]
 
@@ -48,6 +48,13 @@ def choice(*allowed: str, doc: str = ""):
 def count(lo: int, hi: int, doc: str = ""):
     """Declare an integer field with an inclusive range."""
     return field(metadata={"lo": lo, "hi": hi, "doc": doc, "kind": "count"})
+
+
+def array(unit: str, ndim: int = 1, lo: float | None = None, hi: float | None = None,
+          doc: str = ""):
+    """Declare a numeric array field (a TOML list, or a list of lists for ``ndim=2``)."""
+    return field(metadata={"unit": unit, "ndim": ndim, "lo": lo, "hi": hi, "doc": doc,
+                           "kind": "array"})
 
 
 def _range_text(md: dict) -> str:
@@ -80,6 +87,8 @@ class _Checked:
                     raise ParameterError(
                         f"{where} = {v!r} {md['unit']} is outside its allowed range "
                         f"{_range_text(md)} {md['unit']}")
+            elif kind == "array":
+                _check_array(v, md, where)
             elif kind == "choice":
                 if v not in md["allowed"]:
                     raise ParameterError(
@@ -90,6 +99,21 @@ class _Checked:
                 if not md["lo"] <= v <= md["hi"]:
                     raise ParameterError(
                         f"{where} = {v} is outside its allowed range [{md['lo']}, {md['hi']}]")
+
+
+def _check_array(v, md: dict, where: str) -> None:
+    rows = v if md["ndim"] == 2 else (v,)
+    if not isinstance(v, tuple) or not v or any(not isinstance(r, tuple) or not r for r in rows):
+        raise ParameterError(f"{where}: expected a non-empty {md['ndim']}-D list of numbers")
+    for r in rows:
+        for x in r:
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise ParameterError(f"{where}: {x!r} is not a finite number")
+            if (md["lo"] is not None and x < md["lo"]) or (md["hi"] is not None and x > md["hi"]):
+                raise ParameterError(f"{where}: {x!r} {md['unit']} is outside its allowed "
+                                     f"range {_range_text(md)} {md['unit']}")
+    if md["ndim"] == 2 and len({len(r) for r in rows}) != 1:
+        raise ParameterError(f"{where}: rows of different length")
 
 
 @dataclass(frozen=True)
@@ -124,6 +148,33 @@ class CpCoefficients(_Checked):
     c8: float = q("-", -1.0, 1.0, doc="c8 (linear lambda term) of the Cp formula")
     c9: float = q("-", -1.0, 1.0, doc="c9 (pitch term in 1/li)")
     c10: float = q("-", -1.0, 1.0, doc="c10 (the b^3 + 1 term of 1/li)")
+    table: CpTable | None = None  # optional [turbine.cp.table]: Cp is then read from it
+
+
+@dataclass(frozen=True)
+class CpTable(_Checked):
+    """Tabulated Cp(lambda, beta) on a rectangular grid (``[turbine.cp.table]``, optional).
+
+    When present, every Cp evaluation of the set (steady solver, closed loop, schedulers) uses
+    a cubic B-spline through this table instead of the coefficient formula.
+    """
+
+    _section = "turbine.cp.table"
+    lam: tuple = array("-", 1, 0.0, 30.0, "tip-speed-ratio grid, strictly increasing")
+    beta: tuple = array("deg", 1, -10.0, 90.0, "pitch grid, strictly increasing")
+    cp: tuple = array("-", 2, -10.0, 0.593, "Cp values, one row per lam, one column per beta")
+
+    def __post_init__(self):
+        super().__post_init__()
+        for name in ("lam", "beta"):
+            g = getattr(self, name)
+            if len(g) < 4 or any(b <= a for a, b in zip(g, g[1:], strict=False)):
+                raise ParameterError(f"[turbine.cp.table] {name}: needs at least 4 strictly "
+                                     "increasing values")
+        if len(self.cp) != len(self.lam) or len(self.cp[0]) != len(self.beta):
+            raise ParameterError(
+                f"[turbine.cp.table] cp: shape ({len(self.cp)}, {len(self.cp[0])}) does not "
+                f"match (len(lam), len(beta)) = ({len(self.lam)}, {len(self.beta)})")
 
 
 @dataclass(frozen=True)
@@ -239,6 +290,18 @@ class UllebergParams(_Checked):
 
 
 @dataclass(frozen=True)
+class OnOffParams(_Checked):
+    """On/off limits of the stack: dwell times, restart times, hot-standby power."""
+
+    _section = "electrolyzer.onoff"
+    min_on_s: float = q("s", 0.0, 86400.0, "minimum on time before a planned stop")
+    min_off_s: float = q("s", 0.0, 86400.0, "minimum off time before a restart")
+    restart_hot_s: float = q("s", 0.0, 86400.0, "hot standby -> production")
+    restart_cold_s: float = q("s", 0.0, 86400.0, "cold stack -> production")
+    standby_frac: float = q("-", 0.0, 1.0, "hot-standby power, fraction of P_rated")
+
+
+@dataclass(frozen=True)
 class ElectrolyzerParams(_Checked):
     """Alkaline electrolyzer stack and its operating limits."""
 
@@ -256,6 +319,7 @@ class ElectrolyzerParams(_Checked):
     A_cell: float = q("m^2", 0.0, 100.0, lo_open=True, doc="active area of one cell")
     T: float = q("degC", 0.0, 120.0, "stack temperature")
     ulleberg: UllebergParams = None  # type: ignore[assignment]
+    onoff: OnOffParams = None  # type: ignore[assignment]
 
 
 @dataclass(frozen=True)
@@ -269,6 +333,38 @@ class LossParams(_Checked):
     c0: float = q("pu", 0.0, 0.5, doc="constant chain loss (while the AEL is on)")
     c1: float = q("-", 0.0, 0.9, doc="loss proportional to the DFIG power")
     c2: float = q("1/pu", 0.0, 0.9, doc="loss quadratic in the DFIG power")
+    model: str = choice("paper-fit", "components",
+                        doc="paper-fit: c0..c2 fitted to the paper; components: c0..c2 are "
+                            "swse_opt.components.loss_models.chain_loss_coefficients of "
+                            "[losses.components] (a test keeps the shipped sets consistent)")
+    components: ComponentLossParams | None = None  # required when model = "components"
+
+
+@dataclass(frozen=True)
+class ComponentLossParams(_Checked):
+    """Component loss data (``[losses.components]``, used with ``losses.model = "components"``).
+
+    The DFIG's copper and core losses come from its equivalent circuit (``[dfig]``); the
+    numbers here are the semiconductor, transformer and buck data.
+    """
+
+    _section = "losses.components"
+    P_core: float = q("W", 0.0, 1e6, "DFIG iron (core) loss at rated voltage and frequency")
+    igbt_V0: float = q("V", 0.0, 5.0, "B2B IGBT/diode threshold voltage")
+    igbt_r: float = q("ohm", 0.0, 1.0, "B2B IGBT/diode slope resistance (one device)")
+    E_sw: float = q("J", 0.0, 10.0, "B2B switching energy (on + off + diode recovery) per "
+                    "device and pulse at the reference current and voltage")
+    I_sw_ref: float = q("A", 0.0, 1e5, "reference current of E_sw", lo_open=True)
+    U_sw_ref: float = q("V", 0.0, 1e5, "reference voltage of E_sw", lo_open=True)
+    f_sw_b2b: float = q("Hz", 0.0, 1e5, "B2B switching frequency")
+    diode_V0: float = q("V", 0.0, 5.0, "rectifier diode threshold voltage")
+    diode_r: float = q("ohm", 0.0, 1.0, "rectifier diode slope resistance")
+    tr_P0: float = q("W", 0.0, 1e6, "transformer no-load loss")
+    tr_Pk: float = q("W", 0.0, 1e6, "transformer load (copper) loss at rated current")
+    tr_S_n: float = q("VA", 1e3, 1e9, "transformer rating", lo_open=True)
+    buck_V0: float = q("V", 0.0, 5.0, "buck switch + freewheeling diode threshold voltage")
+    buck_E_sw: float = q("J", 0.0, 10.0, "buck switching energy per phase and pulse at the "
+                         "rated phase current and rated DC voltage")
 
 
 @dataclass(frozen=True)
@@ -372,6 +468,10 @@ class SystemParams:
     envelope: EnvelopeParams
 
     def __post_init__(self):
+        if self.losses.model == "components" and self.losses.components is None:
+            raise ParameterError(
+                f"{self.source}: [losses.components]: missing section (needed by losses.model = "
+                "\"components\"; see models/realistic-1p5mw.toml for its keys)")
         _check_consistency(self)
 
     @property
@@ -461,6 +561,9 @@ _SECTIONS: dict[str, type] = {
 _SUBSECTIONS: dict[tuple[str, str], type] = {
     ("turbine", "cp"): CpCoefficients,
     ("electrolyzer", "ulleberg"): UllebergParams,
+    ("turbine.cp", "table"): CpTable,
+    ("losses", "components"): ComponentLossParams,
+    ("electrolyzer", "onoff"): OnOffParams,
 }
 _TOP_KEYS = {"extends", "description", *_SECTIONS}
 
@@ -552,6 +655,9 @@ def _build_section(cls, raw: Any, where: str, fname: str):
         raise ParameterError(f"{fname}: [{where}] {k}: unknown key; allowed keys: {allowed}")
     kwargs = {}
     for name, f in flds.items():
+        if name in subs and name not in raw and f.default is None:
+            kwargs[name] = None          # optional subsection
+            continue
         if name not in raw:
             raise ParameterError(f"{fname}: [{where}] {name}: missing key"
                                  + (f" ({f.metadata['unit']})" if "unit" in f.metadata else ""))
@@ -561,6 +667,20 @@ def _build_section(cls, raw: Any, where: str, fname: str):
             kwargs[name] = _build_section(_SUBSECTIONS[(where, name)], v, f"{where}.{name}", fname)
             continue
         kind = md.get("kind")
+        if kind == "array":
+            if not isinstance(v, dict) or set(v) != {"value", "unit", "source"}:
+                raise ParameterError(f"{fname}: [{where}] {name}: needs exactly the keys value, "
+                                     "unit and source")
+            if v["unit"] != md["unit"]:
+                raise ParameterError(
+                    f"{fname}: [{where}] {name}: unit {v['unit']!r} given, {md['unit']!r} expected")
+            val = v["value"]
+            ok = isinstance(val, list) and (md["ndim"] == 1 or all(isinstance(r, list) for r in val))
+            if not ok:
+                raise ParameterError(f"{fname}: [{where}] {name}: value must be a "
+                                     f"{md['ndim']}-D list of numbers")
+            kwargs[name] = (tuple(tuple(r) for r in val) if md["ndim"] == 2 else tuple(val))
+            continue
         if kind == "quantity":
             if not isinstance(v, dict):
                 raise ParameterError(
