@@ -99,8 +99,9 @@ def cp_formula(lam, beta_deg, c: CpCoefficients):
       ``Cq = B c C_L / (2 pi R)`` for a constant chord, solidity ``B c / (pi R) = 0.05`` (a
       typical three-blade rotor). Cp is 0 for ``lambda <= 0``.
 
-    At high pitch the surface is negative (the braking region: a feathered rotor decelerates);
-    ``tests/test_envelope.py`` checks ``Cp <= 0`` for 35-90 deg over lambda in [0, 16].
+    At high pitch the surface is negative once the rotor turns (the braking region: a feathered
+    rotor decelerates); ``tests/test_envelope.py`` checks ``Cp <= 2e-3`` for 60-90 deg and
+    ``lambda >= 2``, and no driving power at feather for any lambda in [0, 16].
 
     Parameters
     ----------
@@ -292,11 +293,15 @@ def turbine_model(p: SystemParams, cp_source: str | None = None,
     lam = tip_speed_ratio(w, v, p)
     if cp_source == "table":
         table = cp_table if cp_table is not None else cp_table_interpolant(p.turbine.cp)
-        c_p = table(lam, beta)
+        c_p = _standstill_blend(lam, beta, table(lam, beta))
     else:
         c_p = cp_formula(lam, beta, p.turbine.cp)
-    P_m = 0.5 * p.turbine.rho * math.pi * p.turbine.R ** 2 * v ** 3 * c_p
-    T_m = P_m / (ca.fmax(w, 1e-3) * p.base.omega_m)
+    t = p.turbine
+    P_m = 0.5 * t.rho * math.pi * t.R ** 2 * v ** 3 * c_p
+    # at standstill P = T omega = 0 but the torque is the starting torque (Cp ~ lambda Cq0)
+    T_start = 0.5 * t.rho * math.pi * t.R ** 3 * v ** 2 * starting_torque_coefficient(beta) \
+        / t.gear_ratio
+    T_m = ca.if_else(w < 1e-3, T_start, P_m / (ca.fmax(w, 1e-3) * p.base.omega_m))
     y = {"P_m": P_m, "T_m": T_m, "lam": lam, "cp": c_p, "p_mppt": mppt_power_pu(w, p)}
     for name, unit, label in (("P_m", "W", "aerodynamic power"),
                               ("T_m", "N*m", "aerodynamic torque (HSS)"),

@@ -26,6 +26,7 @@ from .tuning import (
     imc_pi,
     implied_second_order,
     loop_margins,
+    pitch_gain_factor,
     pitch_gain_schedule,
     pitch_plant,
     second_order_pi,
@@ -35,7 +36,8 @@ from .verify import VerificationReport, step_metrics, verify
 
 __all__ = ["LinearModel", "linearize", "linearize_at", "DEFAULT_INPUTS", "DEFAULT_OUTPUTS",
            "imc_pi", "symmetric_optimum_pi", "second_order_pi", "implied_second_order",
-           "pitch_plant", "pitch_gain_schedule", "loop_margins", "droop_sweep", "LOOPS",
+           "pitch_plant", "pitch_gain_factor", "pitch_gain_schedule", "loop_margins",
+           "droop_sweep", "LOOPS",
            "LoopSpec", "LoopPlant", "loop_plant", "register_loop", "tune", "TuningResult",
            "LoopTuning", "parse_targets", "verify", "VerificationReport", "step_metrics",
            "droop_rows", "feasible_band", "plot_sweep", "COLUMNS", "droop_sweep_grid",

@@ -69,6 +69,7 @@ T_AW = 0.05      # s, anti-windup back-calculation time constant of every PI
 TAU_RAMP = 0.01  # s, time constant of the ramp limiter's tracking (tanh-smoothed rate limit)
 OMEGA_BRAKE_EPS = 0.005  # pu, speed over which the brake's torque reverses (tanh smoothing)
 GAIN_KNOT_DEG = 5.0      # deg, knot spacing of the pitch gain schedule in the closed loop
+P_GATE_OFF = 2e-3        # pu, electrolyzer power command below which an off IPBC blocks its gates
 
 
 def _smoothstep(x, lo, hi):
@@ -100,7 +101,11 @@ def _pitch_gain(p: SystemParams, beta):
     from ..control.tuning import pitch_gain_factor
 
     grid, factor = pitch_gain_factor(p)
-    knots = np.unique(np.r_[np.arange(grid[0], grid[-1], GAIN_KNOT_DEG), grid[-1]])
+    # a knot where the factor leaves 1, so the schedule stays flat at fine pitch (no kink of
+    # the PI's Jacobian where the pitch rests)
+    below = np.flatnonzero(factor < 1.0 - 1e-12)
+    flat_end = grid[max(int(below[0]) - 1, 0)] if below.size else grid[-1]
+    knots = np.unique(np.r_[np.arange(grid[0], grid[-1], GAIN_KNOT_DEG), grid[-1], flat_end])
     return piecewise_linear(beta, knots, np.interp(knots, grid, factor))
 
 
@@ -207,7 +212,10 @@ def control_model(p: SystemParams, audit: bool = False) -> Component:
     e_i = i_ref - i_stack
     d_i = (u_stack + R_eq * i_stack) / u_dc_safe + c.i_kp * e_i + x_i
     sel_i = ca.fmax(mode_e, 1 - ael_on)
-    d = _clip(sel_i * d_i + (1 - sel_i) * d_vc, p.buck.d_min, p.buck.d_max)
+    # an electrolyzer switched off is brought to zero current by the current PI (i_ref follows
+    # p_cmd down), then the IPBC's gates block (d = 0): the diode holds the current at zero
+    gate = ca.fmax(ael_on, _smoothstep(p_cmd, 0.0, P_GATE_OFF))
+    d = _clip(gate * (sel_i * d_i + (1 - sel_i) * d_vc), p.buck.d_min, p.buck.d_max)
     dx_v = c.v_ki * e_v + (d - d_v) / T_AW
     dx_i = c.i_ki * e_i + (d - d_i) / T_AW
 

@@ -234,6 +234,15 @@ def _settle(model: ClosedLoopModel, x0: np.ndarray, u: np.ndarray, free: np.ndar
                 np.asarray(J)[np.ix_(free, free)] * scale[free])
 
     z, resid = _solve_steady(fun, x0[free] / scale[free], scale[free])
+    for _ in range(3):      # Newton polish (least squares): the last digits hybr/LM leave
+        if not np.isfinite(resid) or resid <= 0.1 * _STEADY_TOL:
+            break
+        r, J = fun(z)
+        z_new = z - np.linalg.lstsq(J, r, rcond=None)[0]
+        r_new = float(np.max(np.abs(fun(z_new)[0] / scale[free])))
+        if not r_new < resid:
+            break
+        z, resid = z_new, r_new
     x0[free] = z * scale[free]
     return x0, resid
 

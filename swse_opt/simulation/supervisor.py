@@ -100,6 +100,19 @@ def _start_pitch(p: SystemParams, w, v):
     return piecewise_linear(lam, grid, beta)
 
 
+def _steady_mppt(p: SystemParams, v):
+    """Steady MPPT DFIG power (pu) at wind ``v`` (m/s): the tracking-curve equilibrium of
+    :func:`~swse_opt.steady.operating_point.turbine_equilibrium` on a 0.25 m/s grid."""
+    from ..steady.operating_point import turbine_equilibrium
+
+    grid = np.arange(0.0, p.envelope.v_cut_out + 1e-9, 0.25)
+    vals = []
+    for vi in grid:
+        eq = turbine_equilibrium(p, float(vi)) if vi > 0 else None
+        vals.append(0.0 if eq is None else min(eq[2], p.turbine.P_track_max))
+    return piecewise_linear(v, grid, np.array(vals))
+
+
 def _brake(s, w, t, feathered, t_feather, env):
     """The parking brake engages, once feathered, below ``omega_brake`` or ``brake_delay``
     after feathering whatever the speed (a rotor the feathered blades do not slow); it stays
@@ -149,10 +162,15 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     for key, (on, off) in _limit_bounds(p).items():
         flags[key] = ca.if_else(on(m), 1.0, ca.if_else(off(m), 0.0, s[key]))
 
-    # --- running: mode logic, Fig. 8
+    # --- running: mode logic, Fig. 8. With the electrolyzer off, the MPPT power at the
+    # measured speed overstates what the wind gives (an unloaded rotor speeds up on the right
+    # flank of Cp): the start decisions take the smaller of it and the steady MPPT power at the
+    # anemometer's wind, so a light wind does not chatter the electrolyzer on and off
+    p_mppt = ca.if_else(s["ael_on"] > 0.5, m["p_mppt_pu"],
+                        ca.fmin(m["p_mppt_pu"], _steady_mppt(p, m["v_wind_mps"])))
     dp = (m["p_dfig_pu"] - s["p_prev"]) / dt
-    c = mode_flags(m["p_mppt_pu"], p, dp, ramp_on)
-    cm = mode_flags(m["p_mppt_pu"], p, dp, ramp_on, sup.hysteresis)
+    c = mode_flags(p_mppt, p, dp, ramp_on)
+    cm = mode_flags(p_mppt, p, dp, ramp_on, sup.hysteresis)
     any_c = ca.logic_or(ca.logic_or(c[0], c[1]), c[2])
     any_cm = ca.logic_or(ca.logic_or(cm[0], cm[1]), cm[2])
     dwell_ok = t - s["t_last"] >= sup.dwell - 1e-9
@@ -167,7 +185,7 @@ def supervisor_function(p: SystemParams) -> ca.Function:
 
     # electrolyzer reference and connection
     ref0 = ca.if_else(to_e, m["p_ael_pu"], s["p_ael_ref"])
-    p_avail = ael_power_from_dfig_pu(m["p_mppt_pu"], p.losses)
+    p_avail = ael_power_from_dfig_pu(p_mppt, p.losses)
     in_e = mode_e > 0.5
     # connection with hysteresis and a minimum off time, so a rotor recovering from a lull
     # does not chatter the electrolyzer on and off

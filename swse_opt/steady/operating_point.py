@@ -256,7 +256,8 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
         w, beta, p_dfig, p_ael, u_ac = w_mppt, b_mppt, p_mppt, p_avail, 1.0
     else:
         p_ael = min(p_avail, p_rated) if p_avail >= p_min else 0.0
-        p_dfig = float(dfig_power_for_ael_pu(p_ael, p.losses)) if p_ael > 0 else 0.0
+        # with the electrolyzer off the DFIG still feeds the no-load losses of the bus
+        p_dfig = float(dfig_power_for_ael_pu(p_ael, p.losses))
         if p_dfig > t.P_track_max + 1e-9:
             return missing("E", f"tracking maximum: the electrolyzer's {p_ael:.3f} pu needs "
                            f"{p_dfig:.3f} pu from the DFIG, above its tracking maximum "
@@ -265,11 +266,23 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
         if eq is None:
             return missing("E", f"speed: wind {v:g} m/s cannot supply {p_dfig:.3f} pu within "
                            "the rotor's speed range", p_mppt, w_mppt)
+        if eq[0] < t.omega_B:
+            return missing("E", f"speed: at {v:g} m/s the rotor carrying {p_dfig:.3f} pu "
+                           f"would sit at {eq[0]:.3f} pu, below the tracking curve's "
+                           f"omega_B = {t.omega_B:g} pu (the generator's speed floor)",
+                           p_mppt, w_mppt)
         if eq[1] >= t.pitch_max - 1e-9 and _net_aero_pu(eq[0], v, eq[1], p) > p_dfig + 1e-9:
             return missing("E", f"pitch: at the pitch limit {t.pitch_max:g} deg the rotor "
                            f"still takes more than the {p_dfig:.3f} pu drawn", p_mppt, w_mppt)
         w, beta, _ = eq
         u_ac = float(droop_voltage_pu(p_dfig, p, p_ael if p_ael > 0 else 0.0, x_droop))
+        # the no-load loss is a conductance (c0 u^2 at the DC node): above U_rated the closed
+        # loop draws a little more than p_dfig; the wind must carry that too
+        extra = p.losses.c0 * (u_ac ** 2 - 1.0) / (1.0 - p.losses.c1)
+        if extra > 0 and turbine_equilibrium(p, v, p_dfig + extra) is None:
+            return missing("E", f"speed: wind {v:g} m/s cannot supply {p_dfig + extra:.3f} pu "
+                           "(with the no-load loss at the droop voltage) within the rotor's "
+                           "speed range", p_mppt, w_mppt)
         if p_ael == 0.0:
             reasons.append("electrolyzer off: MPPT power below its minimum load")
     i, u_stack, h2 = stack_state(p, p_ael)
