@@ -58,7 +58,8 @@ from ..steady.modes import ramp_limit_pu_s
 from ..system import compose
 
 __all__ = ["ClosedLoopModel", "build_closed_loop", "SUPERVISORY_INPUTS", "PlantInputs",
-           "RUNNING_INTEGRALS", "OMEGA_BRAKE_EPS", "piecewise_linear"]
+           "RUNNING_INTEGRALS", "OMEGA_BRAKE_EPS", "P_GATE_OFF", "piecewise_linear", "pitch_gain",
+           "smoothstep"]
 
 SUPERVISORY_INPUTS = ("v_wind", "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref",
                       "beta_ext", "brake_on", "p_dfig_max")
@@ -72,7 +73,7 @@ GAIN_KNOT_DEG = 5.0      # deg, knot spacing of the pitch gain schedule in the c
 P_GATE_OFF = 2e-3        # pu, electrolyzer power command below which an off IPBC blocks its gates
 
 
-def _smoothstep(x, lo, hi):
+def smoothstep(x, lo, hi):
     """C1 step from 0 (x <= lo) to 1 (x >= hi)."""
     s = _clip((x - lo) / (hi - lo), 0.0, 1.0)
     return s * s * (3.0 - 2.0 * s)
@@ -95,7 +96,7 @@ def piecewise_linear(x, grid, values):
     return out
 
 
-def _pitch_gain(p: SystemParams, beta):
+def pitch_gain(p: SystemParams, beta):
     """The pitch PI's gain-correction factor at pitch ``beta`` (deg): the table of
     :func:`swse_opt.control.tuning.pitch_gain_factor` on knots ``GAIN_KNOT_DEG`` apart."""
     from ..control.tuning import pitch_gain_factor
@@ -174,7 +175,7 @@ def control_model(p: SystemParams, audit: bool = False) -> Component:
     # the generator delivers only while connected (a trip opens its breaker at once) and above
     # 0.9 omega_A (no DFIG generates at standstill)
     t = p.turbine
-    p_gen = dfig_on * _smoothstep(w, 0.9 * t.omega_A, t.omega_A) * p_dfig
+    p_gen = dfig_on * smoothstep(w, 0.9 * t.omega_A, t.omega_A) * p_dfig
     T_gen = p_gen * p.P_base / (ca.fmax(w, 0.05) * base.omega_m)
     env = p.envelope
     T_brake = brake_on * env.T_brake * ca.tanh(w / OMEGA_BRAKE_EPS)
@@ -189,7 +190,7 @@ def control_model(p: SystemParams, audit: bool = False) -> Component:
 
     # --- pitch PI on overspeed (speed limit omega_C), gains scheduled over the measured pitch,
     # back-calculation anti-windup
-    gk = _pitch_gain(p, beta)
+    gk = pitch_gain(p, beta)
     e_w = w - t.omega_C
     beta_u = gk * c.pitch_kp * e_w + x_p
     beta_pi = _clip(beta_u, t.pitch_min, t.pitch_max)
@@ -214,7 +215,7 @@ def control_model(p: SystemParams, audit: bool = False) -> Component:
     sel_i = ca.fmax(mode_e, 1 - ael_on)
     # an electrolyzer switched off is brought to zero current by the current PI (i_ref follows
     # p_cmd down), then the IPBC's gates block (d = 0): the diode holds the current at zero
-    gate = ca.fmax(ael_on, _smoothstep(p_cmd, 0.0, P_GATE_OFF))
+    gate = ca.fmax(ael_on, smoothstep(p_cmd, 0.0, P_GATE_OFF))
     d = _clip(gate * (sel_i * d_i + (1 - sel_i) * d_vc), p.buck.d_min, p.buck.d_max)
     dx_v = c.v_ki * e_v + (d - d_v) / T_AW
     dx_i = c.i_ki * e_i + (d - d_i) / T_AW
