@@ -254,7 +254,7 @@ def test_energy_balance_closes_across_the_case3_trip(case3_audit):
 
     flows = {n: (s[n][i1] - s[n][i0]) * p.P_base for n in ("e_aero", "e_loss", "e_ael")}
     gap = flows["e_aero"] - flows["e_loss"] - flows["e_ael"] - (stored(i1) - stored(i0))
-    assert abs(gap) < 50.0          # J, against the 29 kJ that vanished before
+    assert abs(gap) < 5.0           # J, against the 29 kJ that vanished before
     # the clamp's share is small and the generator delivers nothing once tripped
     dt = np.diff(t[i0:i1 + 1])
     block = np.sum(0.5 * (s["p_block_pu"][i0 + 1:i1 + 1] + s["p_block_pu"][i0:i1]) * dt)
@@ -288,3 +288,17 @@ def test_ipbc_current_stays_non_negative_under_rk4(d, u_in, u_o, i0):
         assert i >= -1e-9
     if d * u_in < u_o:       # the stack cannot push current back: it decays to zero
         assert i < 1e-3 * max(i0, 1.0) + 1e-6
+
+
+def test_constant_25_mps_runs_and_curves_say_why(params, capsys):
+    """The old symptoms: simulate at a constant 25 m/s failed ("initial steady state not found");
+    curves at 25, 30 m/s reported E-mode points above the tracking maximum; 100 m/s was accepted."""
+    res = simulate(params, _scenario(constant_wind(25.0, 5.0), 5.0))
+    assert res.success and not res.events_of("shutdown") and not res.tripped
+    assert np.max(np.abs(res.signals["omega_pu"] - params.turbine.omega_C)) < 0.01
+    assert main(["curves", "--wind", "25,30"]) == 0
+    out = capsys.readouterr().out
+    assert "cut-out" in out
+    assert main(["curves", "--wind", "25,30,100"]) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("swse-opt: error:") and "100" in err[0]
