@@ -121,7 +121,7 @@ def _k_table(p: SystemParams, k_nodes) -> CpTable:
     lam_opt, _ = cp_optimum(dataclasses.replace(p.turbine.cp, table=None))
     L, B = np.meshgrid(LAM_GRID, BETA_GRID, indexing="ij")
     k = np.interp(L, lam_opt * np.asarray(_K_NODES), np.asarray(k_nodes))
-    vals = np.round(k * cp_formula(L, B, p.turbine.cp), 6)
+    vals = np.round(k * cp_formula(L, B, p.turbine.cp, standstill=False), 6)
     vals = np.clip(vals, -10.0, 0.593)
     return CpTable(lam=LAM_GRID, beta=BETA_GRID, cp=tuple(tuple(float(x) for x in r) for r in vals))
 

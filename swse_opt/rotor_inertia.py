@@ -47,4 +47,4 @@ def stretched_cp_values(c, lam_opt_target: float, lam_grid, beta_grid):
 
     lam_c, _ = cp_optimum(c)
     L, B = np.meshgrid(np.asarray(lam_grid, float), np.asarray(beta_grid, float), indexing="ij")
-    return np.round(cp_formula(L * lam_c / lam_opt_target, B, c), 6)
+    return np.round(cp_formula(L * lam_c / lam_opt_target, B, c, standstill=False), 6)

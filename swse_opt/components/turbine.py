@@ -93,7 +93,7 @@ def _table_function(table) -> ca.Function:
                         np.asarray(table.cp, float))
 
 
-def cp_formula(lam, beta_deg, c: CpCoefficients):
+def cp_formula(lam, beta_deg, c: CpCoefficients, standstill: bool = True):
     """Power coefficient Cp(lambda, beta) of the generic Heier form, valid over 0-90 deg pitch.
 
     Two guards keep the fitted surface physical where it was never fitted (feathering, a parked
@@ -123,6 +123,9 @@ def cp_formula(lam, beta_deg, c: CpCoefficients):
         Pitch angle (deg), >= 0.
     c : CpCoefficients
         Coefficient set.
+    standstill : bool
+        False: the fitted formula without the blend below ``LAMBDA_TAPER`` (raw values for a
+        table, which :func:`cp` blends where it is evaluated).
 
     Returns
     -------
@@ -135,7 +138,7 @@ def cp_formula(lam, beta_deg, c: CpCoefficients):
     bx = b ** c.x if c.c5 != 0.0 else 0.0
     raw = (c.c1 * (c.c2 * inv_li - c.c3 * b - c.c4 * li * b - c.c5 * bx - c.c6)
            * _exp(-c.c7 * inv_li) + c.c8 * lam_c)
-    return _standstill_blend(lam, b, raw)
+    return _standstill_blend(lam, b, raw) if standstill else raw
 
 
 def _standstill_blend(lam, beta_deg, raw):
@@ -264,7 +267,7 @@ def cp_table_interpolant(c: CpCoefficients, lam_grid=None, beta_grid=None,
     beta_grid = np.linspace(0.0, 90.0, 91) if beta_grid is None else np.asarray(beta_grid, float)
     if values is None:
         L, B = np.meshgrid(lam_grid, beta_grid, indexing="ij")
-        values = cp_formula(L, B, c)
+        values = cp_formula(L, B, c, standstill=False)
     return _interpolant(lam_grid, beta_grid, np.asarray(values, float))
 
 

@@ -58,7 +58,7 @@ from ..steady.modes import ramp_limit_pu_s
 from ..system import compose
 
 __all__ = ["ClosedLoopModel", "build_closed_loop", "SUPERVISORY_INPUTS", "PlantInputs",
-           "RUNNING_INTEGRALS", "OMEGA_BRAKE_EPS", "P_GATE_OFF", "piecewise_linear", "pitch_gain",
+           "RUNNING_INTEGRALS", "OMEGA_BRAKE_EPS", "P_GATE_OFF", "P_CLIP_MARGIN", "piecewise_linear", "pitch_gain",
            "smoothstep"]
 
 SUPERVISORY_INPUTS = ("v_wind", "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref",
@@ -71,6 +71,8 @@ TAU_RAMP = 0.01  # s, time constant of the ramp limiter's tracking (tanh-smoothe
 OMEGA_BRAKE_EPS = 0.005  # pu, speed over which the brake's torque reverses (tanh smoothing)
 GAIN_KNOT_DEG = 5.0      # deg, knot spacing of the pitch gain schedule in the closed loop
 P_GATE_OFF = 2e-3        # pu, electrolyzer power command below which an off IPBC blocks its gates
+P_CLIP_MARGIN = 1e-6     # pu, the MSC clip sits this far above the tracking maximum: a point on
+                         # the capped tracking curve is then not on the clip's kink (steady solve)
 
 
 def smoothstep(x, lo, hi):
@@ -170,7 +172,7 @@ def control_model(p: SystemParams, audit: bool = False) -> Component:
     dp_rl = (1 - mode_e) * dp_n + mode_e * (p_dfig - p_rl) / TAU_RAMP
     p_droop = droop_power_pu(u_ac, p, p_ref_ael * ael_on)
     p_ref = dfig_on * _clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0,
-                            ca.fmin(p.turbine.P_track_max, p_max))
+                            ca.fmin(p.turbine.P_track_max + P_CLIP_MARGIN, p_max))
     dp_dfig = (p_ref - p_dfig) / p.dfig.tau_P
     # the generator delivers only while connected (a trip opens its breaker at once) and above
     # 0.9 omega_A (no DFIG generates at standstill)

@@ -22,7 +22,7 @@ from ..components.rectifier import dc_per_ac
 from ..params import SystemParams
 from ..steady.droop import droop_power_pu
 from ..steady.modes import ramp_limit_pu_s
-from .closed_loop import OMEGA_BRAKE_EPS, P_GATE_OFF, pitch_gain, smoothstep
+from .closed_loop import OMEGA_BRAKE_EPS, P_CLIP_MARGIN, P_GATE_OFF, pitch_gain, smoothstep
 
 __all__ = ["CentralLaws", "central_laws", "T_AW", "TAU_RAMP", "clip"]
 
@@ -122,7 +122,7 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
         u_ac = u_dc2 / U_b
     p_droop = droop_power_pu(u_ac, p, p_ref_ael * ael_on)
     p_ref = dfig_on * clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0,
-                           ca.fmin(p.turbine.P_track_max, p_max))
+                           ca.fmin(p.turbine.P_track_max + P_CLIP_MARGIN, p_max))
     p_noload = p.losses.c0 * (u_dc2 / U_b) ** 2
 
     # --- pitch PI on overspeed (speed limit omega_C), back-calculation anti-windup

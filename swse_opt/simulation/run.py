@@ -321,7 +321,37 @@ def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, f
                 z, resid = lm.x, r
             if resid <= _STEADY_TOL:
                 break
+    if not (np.isfinite(resid) and resid <= _STEADY_TOL):
+        z, resid = _pseudo_transient(fun, z, z0, scale, resid_of)
     return z, resid
+
+
+def _pseudo_transient(fun, z, z0, scale, resid_of):
+    """Pseudo-transient continuation (implicit Euler on ``dz/dt = r(z)/scale`` with a growing
+    step, switched evolution relaxation): follows the stable closed loop into its equilibrium
+    where Newton-type methods stall on a kink or an ill-conditioned Jacobian."""
+    best = (z, resid_of(z)) if np.all(np.isfinite(z)) else (z0, resid_of(z0))
+    zk, rk, h = best[0].copy(), best[1], 1e-3
+    n = zk.size
+    for _ in range(300):
+        r, J = fun(zk)
+        Jz = J / scale[:, None]
+        try:
+            dz = np.linalg.solve(np.eye(n) / h - Jz, r / scale)
+        except np.linalg.LinAlgError:
+            break
+        z_new = zk + dz
+        r_new = resid_of(z_new)
+        if not np.isfinite(r_new):
+            h *= 0.1
+            continue
+        h = min(h * min(10.0, max(rk / max(r_new, 1e-300), 0.5)), 1e8)
+        zk, rk = z_new, r_new
+        if rk < best[1]:
+            best = (zk.copy(), rk)
+        if rk <= 0.1 * _STEADY_TOL:
+            break
+    return best
 
 
 _STEADY_TOL = 1e-6   # largest scaled residual of an accepted initial steady state

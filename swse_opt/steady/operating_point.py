@@ -232,7 +232,7 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
                        f"{env.v_cut_in:g} m/s: the turbine is parked")
     mp = turbine_equilibrium(p, v)
     if mp is None:
-        return missing("E", f"speed: wind {v:g} m/s cannot hold the rotor on the tracking "
+        return missing("E", f"speed: wind {v:g} m/s cannot drive the rotor up to the tracking "
                        f"curve above its lowest speed omega_A = {t.omega_A:g} pu")
     w_mppt, b_mppt, p_mppt = mp
     if b_mppt >= t.pitch_max - 1e-9 and p_mppt > float(wt.mppt_power_pu(w_mppt, p)) + 1e-9:
