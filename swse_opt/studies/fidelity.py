@@ -67,7 +67,8 @@ def cross_validate(case: str, params=None, **sim) -> dict:
     dict
         ``case``, ``switches`` (count, full / reduced), ``dt_switch_s`` (largest event-time
         difference, inf if the counts differ), ``h2_rel`` (relative hydrogen difference),
-        ``d_omega_pu`` (largest speed difference), ``d_u_ac_pu`` (largest bus-voltage
+        ``d_omega_pu`` (largest speed difference while both are energised: after a trip both
+        rotors feather and brake, from trip times that differ), ``d_u_ac_pu`` (largest bus-voltage
         difference outside the settling windows), ``f_dev_hz`` (largest PLL frequency
         deviation from the reference), and the two results ``full``, ``reduced``.
     """
@@ -86,6 +87,6 @@ def cross_validate(case: str, params=None, **sim) -> dict:
     f = full["f_hz"][live[:len(full.t_s)]] - p.grid.f
     return {"case": case, "switches": f"{len(ta)} / {len(tb)}", "dt_switch_s": float(dt),
             "h2_rel": float(full["h2_kg"][-1] / red["h2_kg"][-1] - 1.0),
-            "d_omega_pu": float(np.max(np.abs(full["omega_pu"][:n] - red["omega_pu"][:n]))),
+            "d_omega_pu": float(np.max(np.abs(full["omega_pu"][:n] - red["omega_pu"][:n])[live])),
             "d_u_ac_pu": float(np.max(du)) if du.size else float("nan"),
             "f_dev_hz": float(np.max(np.abs(f))), "full": full, "reduced": red}
