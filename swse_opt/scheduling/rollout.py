@@ -6,12 +6,13 @@ import math
 
 import numpy as np
 
+from ..components.losses import dfig_power_for_ael_pu
 from ..errors import SchedulerError
 from ..progress import StepProgress
 from ..steady.operating_point import turbine_equilibrium
 from .bound import clairvoyant_bound
 from .forecast import forecaster, perfect_forecast
-from .plant import SchedulingPlant
+from .plant import SchedulingPlant, initial_pitch
 from .problem import available_at_speed_pu, h2_rate_kg_s_of_pu
 from .result import ScheduleResult
 from .types import PlantState
@@ -48,7 +49,7 @@ def wind_samples(wind, dt: float, t_end, n_extra: int):
 
 
 def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=False,
-            bound=True, ael_on0=False):
+            bound=True, ael_on0=False, offline=None):
     """Step the scheduling plant forward with ``sched``'s setpoints (:meth:`Scheduler.run`).
 
     Parameters
@@ -56,7 +57,7 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     sched : Scheduler
         Anything with ``params``, ``dt_s``, ``n_horizon``, ``limits``, ``name``, ``reset()`` and
         ``step(state, forecast) -> Setpoint``.
-    wind, forecast, t_end, omega0, progress, bound, ael_on0
+    wind, forecast, t_end, omega0, progress, bound, ael_on0, offline
         As in :meth:`swse_opt.scheduling.scheduler.Scheduler.run`.
 
     Returns
@@ -64,8 +65,9 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     ScheduleResult
     """
     p, dt, n_h = sched.params, sched.dt_s, sched.n_horizon
-    t0, n, v = wind_samples(wind, dt, t_end, n_h + 1)
-    fc_of = forecaster(forecast, v, n, n_h)
+    n_fc = int(getattr(sched, "forecast_steps", n_h))
+    t0, n, v = wind_samples(wind, dt, t_end, n_fc + 1)
+    fc_of = forecaster(forecast, v, n, n_fc)
     if omega0 is None:
         eq = turbine_equilibrium(p, float(v[0])) if v[0] > 0 else None
         omega0 = eq[0] if eq is not None else p.turbine.omega_B
@@ -76,14 +78,22 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
                            sched.limits.p_max_pu))
     on_prev = bool(ael_on0)
     p0, on0 = p_prev, on_prev
-    plant = SchedulingPlant(p, dt, omega0)
-    sched.reset()
+    d0 = float(dfig_power_for_ael_pu(p_prev, p.losses)) if on_prev else 0.0
+    plant = SchedulingPlant(p, dt, omega0, beta0_deg=initial_pitch(p, omega0, float(v[0]), d0))
+    start = getattr(sched, "start_run", None)
+    if start is not None:
+        start(forecast)
+    else:
+        sched.reset()
+    dwell = 10 ** 9
     cols = {k: [] for k in ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu",
                             "omega_end_pu", "beta_deg", "ael_on", "curtailed_pu_s",
                             "pitch_rate_ok", "status", "message", "solve_time_s", "mode")}
     with StepProgress(n, sched.name, progress) as bar:
         for k in range(n):
-            _advance(sched, plant, fc_of, cols, t0 + k * dt, float(v[k]), k, p_prev, on_prev)
+            _advance(sched, plant, fc_of, cols, t0 + k * dt, float(v[k]), k, p_prev, on_prev,
+                     dwell)
+            dwell = dwell + 1 if bool(cols["ael_on"][-1]) == bool(on_prev) else 1
             p_prev, on_prev = cols["p_ael_pu"][-1], cols["ael_on"][-1]
             bar.advance()
 
@@ -95,12 +105,19 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     if bound:
         res_bound = clairvoyant_bound(p, v[:n], dt, omega0_pu=omega0, p0_pu=p0, on0=on0,
                                       limits=sched.limits)
-    return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound)
+    res_off = offline if (offline is not None and not isinstance(offline, bool)) else None
+    if offline is True:
+        from .offline import offline_optimum
+
+        res_off = offline_optimum(p, v[:n], dt, limits=sched.limits, omega0_pu=omega0, p0_pu=p0,
+                                  on0=on0, onoff=getattr(sched, "onoff", None), bound=False)
+    return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound, res_off)
 
 
-def _advance(sched, plant, fc_of, cols, t, v, k, p_prev, on_prev) -> None:
-    """One scheduler decision applied to the plant, appended to ``cols``."""
-    state = PlantState(t, plant.omega_pu, p_prev, on_prev, v)
+def _advance(sched, plant, fc_of, cols, t, v, k, p_prev, on_prev, dwell=10 ** 9) -> None:
+    """One scheduler decision applied to the plant, appended to ``cols``; ``dwell``: steps
+    in the present on/off state."""
+    state = PlantState(t, plant.omega_pu, p_prev, on_prev, v, dwell)
     sp = sched.step(state, fc_of(k))
     w_start = plant.omega_pu
     smp = plant.step(sp.p_ael_ref_pu, sp.ael_on, v, sp.beta_ref_deg)

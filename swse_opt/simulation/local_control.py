@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from ..components.base import Signals
 from ..components.electrolyzer import stack_current_for_power
@@ -22,12 +23,50 @@ from ..components.rectifier import dc_per_ac
 from ..params import SystemParams
 from ..steady.droop import droop_power_pu
 from ..steady.modes import ramp_limit_pu_s
-from .closed_loop import OMEGA_BRAKE_EPS, P_CLIP_MARGIN, P_GATE_OFF, pitch_gain, smoothstep
 
-__all__ = ["CentralLaws", "central_laws", "T_AW", "TAU_RAMP", "clip"]
+__all__ = ["CentralLaws", "central_laws", "T_AW", "TAU_RAMP", "clip", "smoothstep",
+           "piecewise_linear", "pitch_gain", "OMEGA_BRAKE_EPS", "P_GATE_OFF", "P_CLIP_MARGIN"]
 
 T_AW = 0.05      # s, anti-windup back-calculation time constant of every PI
 TAU_RAMP = 0.01  # s, time constant of the ramp limiter's tracking (tanh-smoothed rate limit)
+OMEGA_BRAKE_EPS = 0.005  # pu, speed over which the brake's torque reverses (tanh smoothing)
+GAIN_KNOT_DEG = 5.0      # deg, knot spacing of the pitch gain schedule in the closed loop
+P_GATE_OFF = 2e-3        # pu, electrolyzer power command below which an off IPBC blocks its gates
+P_CLIP_MARGIN = 1e-6     # pu, the MSC clip sits this far above the tracking maximum: a point on
+                         # the capped tracking curve is then not on the clip's kink (steady solve)
+
+
+def smoothstep(x, lo, hi):
+    """C1 step from 0 (x <= lo) to 1 (x >= hi)."""
+    s = clip((x - lo) / (hi - lo), 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def piecewise_linear(x, grid, values):
+    """``np.interp(x, grid, values)`` (held beyond the ends) as plain CasADi operations, a sum of
+    hinges (cheaper inside the RK4 map than an interpolant call)."""
+    grid, values = np.asarray(grid, float), np.asarray(values, float)
+    slopes = np.diff(values) / np.diff(grid)
+    out = values[0] + slopes[0] * clip(x - grid[0], 0.0, grid[-1] - grid[0])
+    for k in range(1, slopes.size):
+        ds = slopes[k] - slopes[k - 1]
+        if abs(ds) > 1e-12:
+            out += ds * clip(x - grid[k], 0.0, grid[-1] - grid[k])
+    return out
+
+
+def pitch_gain(p: SystemParams, beta):
+    """The pitch PI's gain-correction factor at pitch ``beta`` (deg): the table of
+    :func:`swse_opt.control.tuning.pitch_gain_factor` on knots ``GAIN_KNOT_DEG`` apart."""
+    from ..control.tuning import pitch_gain_factor
+
+    grid, factor = pitch_gain_factor(p)
+    # a knot where the factor leaves 1, so the schedule stays flat at fine pitch (no kink of
+    # the PI's Jacobian where the pitch rests)
+    below = np.flatnonzero(factor < 1.0 - 1e-12)
+    flat_end = grid[max(int(below[0]) - 1, 0)] if below.size else grid[-1]
+    knots = np.unique(np.r_[np.arange(grid[0], grid[-1], GAIN_KNOT_DEG), grid[-1], flat_end])
+    return piecewise_linear(beta, knots, np.interp(knots, grid, factor))
 
 
 def clip(x, lo, hi):
