@@ -65,7 +65,7 @@ def e_mode_state(model, p: SystemParams, v: float, ael_ref: float = 1.0):
     -------
     (x0, u0) : state vector and supervisory inputs, or raises :class:`SwseError` with the reason.
     """
-    from ..simulation.closed_loop import SUPERVISORY_INPUTS
+    from ..simulation.closed_loop import RUNNING_INTEGRALS, SUPERVISORY_INPUTS, PlantInputs
 
     comp = model.component
     mp = turbine_equilibrium(p, v)
@@ -88,10 +88,10 @@ def e_mode_state(model, p: SystemParams, v: float, ael_ref: float = 1.0):
     for k in range(p.buck.groups):
         guess[f"i_L{k + 1}"] = i_stack / p.buck.groups
     x0 = np.array([guess.get(n, 0.0) for n in comp.x], dtype=float)
-    vals = {"v_wind": v, "mode_e": 1.0, "ael_on": 1.0, "dfig_on": 1.0, "ramp_on": 0.0,
-            "p_ael_ref": p_ael, "beta_ext": 0.0}
+    vals = {**vars(PlantInputs()), "v_wind": v, "mode_e": 1.0, "ael_on": 1.0, "dfig_on": 1.0,
+            "ramp_on": 0.0, "p_ael_ref": p_ael, "beta_ext": 0.0}
     u0 = np.array([vals[n] for n in SUPERVISORY_INPUTS])
-    free = [i for i, n in enumerate(comp.x) if n not in ("h2", "e_dfig")]
+    free = [i for i, n in enumerate(comp.x) if n not in RUNNING_INTEGRALS]
     x0, resid = solve_steady(model, x0, u0, free)
     if not np.isfinite(resid) or resid > 1e-6:
         raise SwseError(f"no steady E-mode state at {v:g} m/s (residual {resid:.3g})")

@@ -11,7 +11,8 @@ from ..errors import InputError
 __all__ = ["Event", "SimulationResult", "EVENT_KINDS", "PANDAS_COLUMNS", "COLUMN_UNITS",
            "UNIT_SUFFIX", "unit_column_name"]
 
-EVENT_KINDS = ("mode", "trip", "ael_on", "ael_off", "limit", "interrupted")
+EVENT_KINDS = ("mode", "trip", "ael_on", "ael_off", "limit", "interrupted", "cut_out", "cut_in",
+               "shutdown", "restart")
 
 #: The documented columns written by default, in order (``docs/outputs.md``).
 PANDAS_COLUMNS = ["t_s", "v_wind_mps", "omega_pu", "beta_deg", "p_mech_pu", "p_mppt_pu",
@@ -30,7 +31,8 @@ UNIT_SUFFIX = {"s": "s", "m/s": "mps", "deg": "deg", "pu": "pu", "Hz": "hz", "kg
 
 #: Units of the supervisor's states (written as ``sup_<name>``).
 SUP_UNITS = {"p_ael_ref": "pu", "beta_ext": "deg", "t_last": "s", "t_ael": "s", "ov_t": "s",
-             "p_prev": "pu"}
+             "p_prev": "pu", "v_f": "m/s", "t_stop": "s", "beta_floor": "deg", "t_feather": "s",
+             "p_lim": "pu"}
 
 
 def unit_column_name(name: str, unit: str) -> str:
@@ -51,7 +53,9 @@ class Event:
     t_s : float
         Time (s).
     kind : str
-        One of ``mode``, ``trip``, ``ael_on``, ``ael_off``, ``limit``.
+        One of ``mode``, ``trip``, ``ael_on``, ``ael_off``, ``limit``, and the wind
+        envelope's ``cut_out``, ``cut_in``, ``shutdown``, ``restart``
+        (:mod:`swse_opt.simulation.supervisor`).
     detail : str
         E.g. ``N->E``, ``overvoltage``, ``omega_max``; a reason may follow after ``:``.
     """
