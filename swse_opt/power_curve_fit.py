@@ -38,7 +38,7 @@ from .power_curves import PowerCurve
 __all__ = ["PowerCurveFit", "fit_power_curve", "model_power_curve", "turbulent_average",
            "fitted_set", "write_override"]
 
-LAM_GRID = tuple(float(x) for x in np.round(np.arange(1.0, 20.01, 0.5), 6))
+LAM_GRID = tuple(float(x) for x in np.round(np.arange(2.0, 20.01, 0.5), 6))  # clamped below
 BETA_GRID = (0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 18.0, 21.0, 24.0, 27.0, 30.0,
              35.0, 40.0, 50.0, 60.0, 75.0, 90.0)
 _K_NODES = (1.0, 1.5, 2.5)   # k(lambda) nodes, times lambda_opt (k constant outside)
