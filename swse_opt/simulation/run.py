@@ -4,7 +4,8 @@ Structure (chosen by measurement, ``benchmarks/bench_simulation.py``): the reduc
 one SX ODE; one supervisory sample (default 10 ms) is a CasADi ``integrator`` built once — by
 default the fixed-step ``"rk"`` plugin (RK4, 1 ms substeps) expanded to SX, which agrees with a
 tight-tolerance ``"cvodes"`` reference to ~1e-5 pu; ``method="cvodes"`` is available for
-verification. The central controller and protection are a discrete-time CasADi function
+verification; the RK4 sample map runs as a C library from the on-disk cache of
+:mod:`swse_opt.simulation.compiled_cache` (compiled once per parameter set and model). The central controller and protection are a discrete-time CasADi function
 (:mod:`swse_opt.simulation.supervisor`) evaluated at the end of every sample, so plant and
 supervisor form one sample map that runs ``chunk`` samples per ``mapaccum`` call: the Python loop
 is per chunk, not per sample (a per-sample Python loop measured 3x slower). Every mode change,
@@ -25,7 +26,7 @@ from ..errors import InputError, SimulationError
 from ..params import SystemParams, load_params
 from ..steady.operating_point import operating_point, stack_state
 from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, PlantInputs, build_closed_loop
-from .full_run import DEFAULT_METHOD, DEFAULT_TOL
+from .compiled_cache import compiled
 from .result import Event, SimulationResult
 from .scenario import Scenario, load_scenario
 from .supervisor import (
@@ -62,6 +63,11 @@ class Stepper:
         ``ext`` external references (:data:`swse_opt.simulation.supervisor.EXTERNAL`).
     dt : float
         Sample period (s).
+    compiled : str
+        How ``loop`` runs: ``"cached"`` / ``"loaded"`` / ``"compiled"`` (a C library of
+        :mod:`.compiled_cache`), ``"jit"``, or ``"uncompiled: <reason>"``.
+    compile_s : float
+        Compilation time spent by this build (s).
     """
 
     model: ClosedLoopModel
@@ -69,21 +75,32 @@ class Stepper:
     outputs: ca.Function
     loop: ca.Function
     dt: float
+    compiled: str = "uncompiled"
+    compile_s: float = 0.0
     _maps: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def build(cls, model: ClosedLoopModel, dt: float, method: str = "rk", substep: float = 1e-3,
-              tol: float = 1e-10, jit: bool = False) -> Stepper:
+              tol: float = 1e-10, jit: bool = False, cache: bool = True,
+              integrator_options: dict | None = None) -> Stepper:
         """Build the per-sample integrator.
 
         Parameters
         ----------
-        method : {"rk", "cvodes", "idas"}
-            Fixed-step RK4 (``substep`` s) or variable-step BDF with ``tol`` relative and
-            absolute tolerance on states scaled by their nominal values.
+        method : {"rk", "cvodes", "idas", "collocation"}
+            Fixed-step RK4 (``substep`` s), variable-step BDF with ``tol`` relative and
+            absolute tolerance on states scaled by their nominal values, or fixed-step implicit
+            Radau IIA collocation (degree 3, ``substep`` s elements, Newton).
         jit : bool
-            Compile the sample map to C with the system C compiler (``"rk"`` only): measured
-            about 4x faster per sample, for 1.5-3.5 s of compilation per stepper.
+            Compile the sample map to C in this process only (CasADi JIT, ``"rk"`` only).
+        cache : bool
+            With ``"rk"`` (and no ``jit``): run the sample map as a C library from the on-disk
+            cache of :mod:`.compiled_cache`, compiled on the first use of a parameter set and
+            model (a few seconds, once), about 3x faster per sample and with results identical
+            to the uncompiled map; without a C compiler (or with ``SWSE_OPT_CACHE=off``) the
+            uncompiled map, the reason in :attr:`compiled`.
+        integrator_options : dict, optional
+            Extra options of the CasADi integrator plugin (e.g. cvodes ``step0``).
         """
         comp = model.component
         scale = np.array([model.x_nominal[n] for n in comp.x])
@@ -98,9 +115,17 @@ class Stepper:
                                   {"number_of_finite_elements": n, "simplify": True}).expand()
         elif method in ("cvodes", "idas"):
             integ = ca.integrator("F", method, dae, 0.0, dt,
-                                  {"abstol": tol, "reltol": tol, "max_num_steps": 100000})
+                                  {"abstol": tol, "reltol": tol, "max_num_steps": 100000,
+                                   **(integrator_options or {})})
+        elif method == "collocation":
+            n = max(1, int(round(dt / substep)))
+            integ = ca.integrator("F", "collocation", dae, 0.0, dt,
+                                  {"number_of_finite_elements": n, "interpolation_order": 3,
+                                   "collocation_scheme": "radau", "rootfinder": "newton",
+                                   "rootfinder_options": {"abstol": tol}})
         else:
-            raise InputError(f"method must be 'rk', 'cvodes' or 'idas', got {method!r}")
+            raise InputError(f"method must be 'rk', 'cvodes', 'idas' or 'collocation', got "
+                             f"{method!r}")
         xk = ca.MX.sym("x", len(comp.x))
         uk = ca.MX.sym("u", len(comp.u))
         xf = integ(x0=xk / scale, p=uk)["xf"] * scale
@@ -116,7 +141,15 @@ class Stepper:
                                loop.name_in(), loop.name_out(),
                                {"jit": True, "compiler": "shell",
                                 "jit_options": {"flags": ["-O2"], "verbose": False}})
-        return cls(model=model, step=step, outputs=yfun, loop=loop, dt=dt)
+            how, t_c = "jit", 0.0
+        elif cache and method == "rk":
+            c = compiled(loop)
+            loop, t_c = c.function, c.compile_s
+            how = c.status + (f": {c.note}" if c.note else "")
+        else:
+            how, t_c = "uncompiled: " + ("cache=False" if method == "rk" else f"method {method!r}"), 0.0
+        return cls(model=model, step=step, outputs=yfun, loop=loop, dt=dt, compiled=how,
+                   compile_s=t_c)
 
     def run(self, z0: np.ndarray, t_next: np.ndarray, v: np.ndarray, flags,
             ext=(0.0, 0.0, 0.0, 0.0)) -> tuple:
@@ -167,31 +200,29 @@ def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
 
 def build_stepper(p: SystemParams, fidelity: str = "reduced", method: str | None = None,
                   **options) -> Stepper:
-    """The per-sample stepper of ``fidelity`` for ``p`` (default method per fidelity: ``"rk"``
-    for the reduced model, the full model's own choice, see
-    :func:`full_stepper`)."""
+    """The per-sample stepper of ``fidelity`` for ``p``.
+
+    Default method: ``"rk"`` for the reduced model; for the full model
+    :data:`swse_opt.simulation.full_run.DEFAULT_METHOD` at ``tol =``
+    :data:`~swse_opt.simulation.full_run.DEFAULT_TOL` (chosen by measurement). ``options`` go
+    to :meth:`Stepper.build`.
+    """
     if fidelity == "full":
-        return full_stepper(p, method, **options)
+        from .full_loop import build_full_loop
+        from .full_run import DEFAULT_METHOD, DEFAULT_OPTIONS, DEFAULT_TOL
+
+        options.setdefault("tol", DEFAULT_TOL)
+        if (method or DEFAULT_METHOD) in ("cvodes", "idas"):
+            options.setdefault("integrator_options", dict(DEFAULT_OPTIONS))
+        return Stepper.build(build_full_loop(p), p.supervisor.sample, method or DEFAULT_METHOD,
+                             **options)
     return Stepper.build(build_closed_loop(p), p.supervisor.sample, method or "rk", **options)
 
 
-def full_stepper(p: SystemParams, method: str | None = None, tol: float = DEFAULT_TOL,
-                 **options) -> Stepper:
-    """Stepper of the full-fidelity closed loop of ``p``.
-
-    Parameters
-    ----------
-    method : {"cvodes", "idas", "rk"}, optional
-        Default :data:`swse_opt.simulation.full_run.DEFAULT_METHOD`.
-    tol : float
-        Relative and absolute tolerance (scaled states) of the variable-step methods.
-    options
-        Passed to :meth:`Stepper.build` (e.g. ``substep`` for ``"rk"``).
-    """
-    from .full_loop import build_full_loop
-
-    return Stepper.build(build_full_loop(p), p.supervisor.sample, method or DEFAULT_METHOD,
-                         tol=tol, **options)
+def full_stepper(p: SystemParams, method: str | None = None, **options) -> Stepper:
+    """Stepper of the full-fidelity closed loop of ``p``: ``build_stepper(p, "full", ...)``
+    with the measured defaults of :mod:`swse_opt.simulation.full_run`."""
+    return build_stepper(p, "full", method, **options)
 
 
 def _inputs_vector(v_wind: float, inp: PlantInputs) -> np.ndarray:
@@ -314,7 +345,7 @@ def _pitch_integrator_guess(p: SystemParams, omega_pu: float, beta_deg: float) -
     others and the solver stalls (a rotor far below its speed limit, e.g. the Slootweg surface's
     0.77 pu MPPT speed at 9 m/s).
     """
-    from .closed_loop import T_AW
+    from .local_control import T_AW
 
     t, c = p.turbine, p.control
     if beta_deg > t.pitch_min + 1e-9:
