@@ -6,7 +6,7 @@ __all__ = ["specific_energy_table", "PUBLISHED"]
 
 #: Published alkaline electrolysis system figures (kWh/kg H2), with their source.
 PUBLISHED = {
-    "IRENA 2020, Green Hydrogen Cost Reduction, Table 1: alkaline system, 2020": (50.0, 78.0),
+    "IRENA 2020, Green Hydrogen Cost Reduction, key performance indicators: alkaline system, 2020": (50.0, 78.0),
 }
 
 
