@@ -103,7 +103,9 @@ def loss_breakdown_w(p, p_dfig_pu, omega_pu=None) -> dict:
     P_term = P - cu - core - rsc_c - rsc_s - gsc_c - gsc_s
     # transformer, rectifier, buck downstream of the AC bus (at rated bus voltage)
     tr = c.tr_P0 + c.tr_Pk * (np.maximum(P_term, 0.0) / c.tr_S_n) ** 2
-    u_dc2 = math.sqrt(1.5) * g.U_rated
+    from .rectifier import dc_per_ac
+
+    u_dc2 = dc_per_ac(p.rectifier.form) * g.U_rated
     P_dc = np.maximum(P_term - tr, 0.0)
     I_dc = P_dc / u_dc2
     n_par = p.rectifier.bridges * p.rectifier.parallel_per_bridge
