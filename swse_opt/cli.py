@@ -321,7 +321,7 @@ def cmd_simulate(args) -> int:
     if isinstance(args.columns, list):
         _check_columns(p, args.columns)
     try:
-        res = simulate(p, sc, t_end=args.t_end, progress=not args.quiet)
+        res = simulate(p, sc, fidelity=args.fidelity, t_end=args.t_end, progress=not args.quiet)
     except SimulationError as exc:
         if exc.partial is not None and outs:   # keep what was computed, then the one error
             write_outputs(_simulation_outputs(exc.partial, outs, args))
@@ -375,6 +375,12 @@ def _simulation_outputs(res, outs: dict, args) -> list:
     return todo
 
 
+def _add_fidelity(parser, what: str = "") -> None:
+    parser.add_argument("--fidelity", choices=("reduced", "full"), default="reduced",
+                        help=what + "reduced (electromechanical) or full (averaged electrical: "
+                             "DFIG dq, B2B converter, PLL, bus)")
+
+
 def register_simulate(sub) -> None:
     s = _add_subcommand(
         sub, "simulate", "closed-loop simulation of a case or scenario",
@@ -397,6 +403,7 @@ def register_simulate(sub) -> None:
     s.add_argument("--every", type=_positive_float, default=None, metavar="DT",
                    help="write one row per DT seconds (default: every 10 ms sample)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_fidelity(s)
     s.set_defaults(func=cmd_simulate)
 
 
@@ -582,7 +589,7 @@ def cmd_schedule(args) -> int:
     res = schedule(args.params, scenario=sc, wind=wind, method=args.method,
                    horizon_s=args.horizon, dt_s=args.dt, forecast=args.forecast,
                    t_end=args.t_end, in_the_loop=args.in_the_loop,
-                   bound=not args.no_bound, progress=not args.quiet)
+                   bound=not args.no_bound, progress=not args.quiet, fidelity=args.fidelity)
     for line in summary_lines(res):
         print(line)
 
@@ -622,6 +629,7 @@ def register_schedule(sub) -> None:
     add_output_options(s, out="setpoints / trajectory table (.csv or .parquet)",
                        plot="figure of the schedule (.png, .pdf or .svg)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_fidelity(s, "closed-loop model of --in-the-loop: ")
     s.set_defaults(func=cmd_schedule)
 
 

@@ -1,5 +1,6 @@
 """Strict loading of parameter sets: every kind of bad input names the file and the key."""
 
+import math
 import subprocess
 import sys
 import tomllib
@@ -46,7 +47,7 @@ def test_base_values_are_derived(params):
     assert b.P == 1.5e6
     assert b.Z == pytest.approx(575.0 ** 2 / params.dfig.S_n)
     assert b.omega_m == pytest.approx(2 * 3.141592653589793 * 50 / 3)
-    assert b.U_dc2 == pytest.approx(1.2247449 * 575.0)
+    assert b.U_dc2 == pytest.approx(math.pi / math.sqrt(6.0) * 575.0)  # U_ac = fundamental, eq. 4
 
 
 def _write(tmp_path, text, name="bad.toml"):
@@ -130,3 +131,16 @@ def test_every_subpackage_is_installed():
     found = {".".join(p.parent.relative_to(root).parts)
              for p in (root / "swse_opt").rglob("__init__.py")}
     assert found <= listed, f"not in pyproject packages: {sorted(found - listed)}"
+
+
+@pytest.mark.parametrize("section", ["turbine.cp", "electrolyzer.ulleberg"])
+def test_required_subsection_missing_is_refused(tmp_path, section):
+    """A set without [turbine.cp] or [electrolyzer.ulleberg] is refused by the loader (it used
+    to load with None there and fail later with an AttributeError)."""
+    text = (Path(__file__).resolve().parents[1] / "models" / "paper-1p5mw.toml").read_text()
+    i = text.index(f"[{section}]")
+    j = text.index("\n[", i + 1)
+    f = tmp_path / "cut.toml"
+    f.write_text(text[:i] + text[j + 1:])
+    with pytest.raises(ParameterError, match=section.split(".")[1] + ": missing"):
+        load_params(f)

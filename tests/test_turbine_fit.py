@@ -123,6 +123,18 @@ def test_missing_windpowerlib_is_one_line(monkeypatch, tmp_path, capsys):
 
 # ------------------------------------------------------------------ tabulated Cp everywhere
 
+def test_numeric_table_is_the_casadi_spline(tparams):
+    """Numeric evaluation (scipy) and symbolic (CasADi interpolant) give one function."""
+    import casadi as ca
+
+    rng = np.random.default_rng(1)
+    lam, beta = rng.uniform(0.5, 22.0, 300), rng.uniform(-1.0, 32.0, 300)
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function("f", [x, y], [wt.cp(x, y, tparams.turbine.cp)])
+    sym = np.array([float(f(a, b)) for a, b in zip(lam, beta, strict=True)])
+    assert wt.cp(lam, beta, tparams.turbine.cp) == pytest.approx(sym, abs=1e-10)
+
+
 def test_table_steady_solver_matches_formula(params, tparams):
     assert wt.cp_optimum(tparams.turbine.cp) == pytest.approx(wt.cp_optimum(params.turbine.cp),
                                                               rel=1e-3)
@@ -162,3 +174,18 @@ def test_table_schedulers_match_formula(params, tparams, cls):
     a = cls(params).run(wind, bound=False).totals.h2_kg
     b = cls(tparams).run(wind, bound=False).totals.h2_kg
     assert b == pytest.approx(a, rel=5e-3)
+
+
+def test_table_fit_refines_the_scale_fit_and_round_trips(params, tmp_path):
+    """cp_source="table" starts from the scale fit (k = 1 at every node) and can only lower the
+    RMSE; its override carries a [turbine.cp.table] that load_params reads back, and a base
+    given as a file is referred to by its path."""
+    base = tmp_path / "base.toml"
+    base.write_text('extends = "paper-1p5mw"\n')
+    curve = oedb_power_curve("V100/1800")
+    fs = fit_power_curve(curve, base, dv_mps=0.5)
+    ft = fit_power_curve(curve, base, cp_source="table", dv_mps=0.5)
+    assert ft.rmse_pct <= fs.rmse_pct + 1e-9
+    q = load_params(write_override(ft, tmp_path / "t.toml"))
+    assert q.turbine.cp.table is not None
+    assert model_power_curve(q, ft.v_mps) == pytest.approx(ft.p_steady_pu, abs=1e-9)

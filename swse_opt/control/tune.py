@@ -8,7 +8,7 @@ target keys                               rule (:mod:`swse_opt.control.rules`)
 ========================================  ===============================================
 ``bandwidth_rad_s``                       internal model: crossover = bandwidth, PM 90 deg
 ``crossover_rad_s`` [, ``pm_deg``]        crossover with phase margin (default 60 deg)
-``pm_deg`` [, ``gm_min``]                 pidtune-like: largest crossover meeting PM, GM
+``pm_deg`` [, ``gm_min_db``]              pidtune-like: largest crossover meeting PM, GM
 ``a``                                     symmetric optimum with symmetry factor ``a``
 ``zeta``, ``omega_n_rad_s``               closed-loop pole pair (ROSCO second-order rule)
 ========================================  ===============================================
@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import SwseError
 from ..params import SystemParams, list_param_sets, load_params
-from .loops import FIDELITIES, LoopPlant, LoopSpec, gain_of, loop_plant, loops_of, with_gains
+from .loops import FIDELITIES, LoopPlant, LoopSpec, loop_plant, loops_of, with_gains
 from .rules import (
     pi_crossover_pm,
     pi_imc,
@@ -46,7 +46,7 @@ __all__ = ["tune", "TuningResult", "LoopTuning", "parse_targets", "RULES"]
 
 RULES = {"bandwidth_rad_s": "imc", "crossover_rad_s": "crossover-pm", "a": "symmetric-optimum",
          "zeta": "pole-placement", "omega_n_rad_s": "pole-placement", "pm_deg": "pidtune",
-         "gm_min": "pidtune"}
+         "gm_min_db": "pidtune"}
 _KEYS = {**dict.fromkeys(RULES), "wind_mps": None}
 SEPARATION = 5.0
 """Default required bandwidth ratio of an inner loop to its outer loop (5-10 is common
@@ -187,6 +187,10 @@ class TuningResult:
         by_section: dict[str, list[str]] = {}
         for t in self.loops.values():
             spec = t.plant.spec
+            if spec.kp is None:
+                lines.insert(-1, f"# {t.loop}: gains derived by the model from its bandwidth "
+                                 "data, not written")
+                continue
             for key, new, old, unit in ((spec.kp, t.kp, t.kp_before, t.units[0]),
                                         (spec.ki, t.ki, t.ki_before, t.units[1])):
                 if new == old:
@@ -277,14 +281,14 @@ def _rule_of(loop: str, target: dict) -> str:
         rule = "symmetric-optimum"
     elif keys & {"zeta", "omega_n_rad_s"}:
         rule = "pole-placement"
-    elif keys & {"pm_deg", "gm_min"}:
+    elif keys & {"pm_deg", "gm_min_db"}:
         rule = "pidtune"
     else:
         raise SwseError(f"loop {loop}: target {target} names no rule; give one of "
                         f"{', '.join(RULES)}")
     allowed = {"imc": {"bandwidth_rad_s"}, "crossover-pm": {"crossover_rad_s", "pm_deg"},
                "symmetric-optimum": {"a"}, "pole-placement": {"zeta", "omega_n_rad_s"},
-               "pidtune": {"pm_deg", "gm_min"}}[rule]
+               "pidtune": {"pm_deg", "gm_min_db"}}[rule]
     if keys - allowed:
         raise SwseError(f"loop {loop}: target keys {sorted(keys)} mix rules; {rule} takes "
                         f"{sorted(allowed)}")
@@ -331,7 +335,7 @@ def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float) -> tupl
             return _cl_stable(plant, kp, ki)
 
         kp, ki, _ = pi_pidtune(P, tgt.get("pm_deg", 60.0), w_max=min(hi, 1e6),
-                               w_min=max(lo, 1e-2), gm_min=10 ** (tgt.get("gm_min", 6.0) / 20),
+                               w_min=max(lo, 1e-2), gm_min=10 ** (tgt.get("gm_min_db", 6.0) / 20),
                                stable=stable)
     return kp, ki
 
@@ -345,17 +349,72 @@ def _cl_stable(plant: LoopPlant, kp: float, ki: float) -> bool:
     return bool(np.all(np.linalg.eigvals(Acl).real < -1e-9))
 
 
-def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
-    import control as ct
+def closed_loop_bandwidth(plant: LoopPlant, kp: float, ki: float) -> float:
+    """-3 dB bandwidth (rad/s) of ``T = L/(1 + L)``: the first frequency where ``|T|`` falls
+    below ``|T(0)|/sqrt(2)`` (grid, then bisection); the same definition as python-control's
+    ``bandwidth``, which is slower on these 12-state loops."""
+    def T(w):
+        L = -plant.freqresp(w) * (kp + ki / (1j * np.asarray(w)))
+        return np.abs(L / (1.0 + L))
 
-    L = _loop_tf(plant, kp, ki)
-    m = loop_margins(L)
+    w = np.logspace(-4, 6, 1001)
+    Tw = T(w)
+    ref = Tw[0] / math.sqrt(2.0)
+    below = np.flatnonzero(Tw < ref)
+    if below.size == 0 or below[0] == 0:
+        return float("nan")
+    lo, hi = math.log(w[below[0] - 1]), math.log(w[below[0]])
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if T(np.array([math.exp(mid)]))[0] >= ref else (lo, mid)
+    return float(math.exp(0.5 * (lo + hi)))
+
+
+def grid_margins(plant: LoopPlant, kp: float, ki: float, n: int = 4000) -> dict:
+    """Margins of ``L = -P K`` from its frequency response on a dense grid (1e-3 .. 1e6 rad/s),
+    each crossing refined by bisection: the gain crossover with the smallest phase margin,
+    the phase crossover with the smallest gain margin, and ``sm = min |1 + L|`` (the keys of
+    :func:`~swse_opt.control.tuning.loop_margins`, stability left to the caller)."""
+    def L(w):
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+        return -plant.freqresp(w) * (kp + ki / (1j * w))
+
+    def refine(f, a, b):
+        fa = f(a)
+        for _ in range(40):
+            m = math.sqrt(a * b)
+            fm = f(m)
+            a, b, fa = (m, b, fm) if np.sign(fm) == np.sign(fa) else (a, m, fa)
+        return math.sqrt(a * b)
+
+    w = np.logspace(-3, 6, n)
+    Lw = L(w)
+    mag = np.abs(Lw)
+    out = {"gm": math.inf, "gm_db": math.inf, "pm_deg": math.inf, "wpc_rad_s": math.nan,
+           "wgc_rad_s": math.nan, "sm": float(np.min(np.abs(1.0 + Lw)))}
+    for k in np.flatnonzero(np.diff(np.sign(mag - 1.0)) != 0):
+        wc = refine(lambda x: abs(L(x)[0]) - 1.0, w[k], w[k + 1])
+        pm = (math.degrees(math.pi + np.angle(L(wc)[0])) + 180.0) % 360.0 - 180.0
+        if pm < out["pm_deg"]:
+            out.update(pm_deg=pm, wgc_rad_s=wc)
+    for k in np.flatnonzero((np.diff(np.sign(Lw.imag)) != 0) & (Lw.real[:-1] < 0)):
+        wp = refine(lambda x: L(x)[0].imag, w[k], w[k + 1])
+        g = 1.0 / abs(L(wp)[0])
+        if g < out["gm"]:
+            out.update(gm=g, gm_db=20.0 * math.log10(g), wpc_rad_s=wp)
+    return out
+
+
+def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
+    if plant.ss.nstates > 15:
+        # python-control's margins go through a transfer function, whose polynomial
+        # coefficients overflow for the full model's ~30 states: margins from dense frequency
+        # data of the same loop instead, stability from the closed-loop eigenvalues below
+        m = grid_margins(plant, kp, ki)
+    else:
+        m = loop_margins(_loop_tf(plant, kp, ki))
     m["closed_loop_stable"] = _cl_stable(plant, kp, ki)
-    try:
-        bw = float(ct.bandwidth(ct.feedback(L)))
-    except Exception:  # noqa: BLE001 - python-control raises on a non-finite DC gain
-        bw = float("nan")
-    m["bandwidth_rad_s"] = bw
+    m["bandwidth_rad_s"] = closed_loop_bandwidth(plant, kp, ki)
     return m
 
 
@@ -435,7 +494,7 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
     achieved: dict[str, float] = {}
     for name in names:
         spec = specs[name]
-        tgt = {**(targets.get(name) or spec.default_target)}
+        tgt = {**(targets.get(name) or spec.target_for(p))}
         rule = _rule_of(name, tgt)
         lo, hi, why_lo, why_hi = _limits(p, spec, achieved, separation)
         for key in ("bandwidth_rad_s", "crossover_rad_s", "omega_n_rad_s"):
@@ -464,8 +523,15 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
             unstable = sched.loc[sched.closed_loop_stable.eq(False), "v_mps"].tolist()
             if unstable:
                 notes.append(f"schedule unstable at {unstable} m/s")
+        kp0, ki0 = spec.gains(p0)
+        if spec.kp is None:
+            m0 = _metrics(plant, kp0, ki0)
+            notes.append(f"the model's own gains (from its bandwidth data) on this plant: "
+                         f"crossover {m0['wgc_rad_s']:.4g} rad/s, PM {m0['pm_deg']:.1f} deg, "
+                         f"{'stable' if m0['closed_loop_stable'] else 'UNSTABLE'}; the tuned "
+                         "ones are reported, not written")
         t = LoopTuning(loop=name, rule=rule, target=tgt, kp=kp, ki=ki,
-                       kp_before=gain_of(p0, spec.kp), ki_before=gain_of(p0, spec.ki),
+                       kp_before=kp0, ki_before=ki0,
                        units=spec.gain_units, gm=m["gm"], gm_db=m["gm_db"], pm_deg=m["pm_deg"],
                        wgc_rad_s=m["wgc_rad_s"], wpc_rad_s=m["wpc_rad_s"],
                        bandwidth_rad_s=m["bandwidth_rad_s"],
@@ -475,7 +541,8 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
             t.notes.append("closed loop UNSTABLE at the design point")
         done[name] = t
         achieved[name] = t.wgc_rad_s
-        p = with_gains(p, spec, kp, ki)
+        if spec.kp is not None:
+            p = with_gains(p, spec, kp, ki)
     rows = []
     fixed = FIDELITIES[fidelity].fixed_bandwidths(p)
     for name in names:

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SwseError
-from .loops import FIDELITIES, LoopPlant, gain_of, loop_plant, loops_of
+from .loops import LoopPlant, build_model, loop_plant, loops_of
 
 __all__ = ["verify", "VerificationReport", "step_metrics"]
 
@@ -98,7 +98,6 @@ def _linear_step(plant: LoopPlant, kp: float, ki: float, t: np.ndarray) -> np.nd
     import control as ct
 
     A, B, C = (np.asarray(m, float) for m in (plant.ss.A, plant.ss.B, plant.ss.C))
-    n = A.shape[0]
     if ki != 0.0:
         Acl = np.block([[A + kp * B @ C, B], [ki * C, np.zeros((1, 1))]])
         Bcl = np.vstack([kp * B, [[ki]]])
@@ -106,14 +105,13 @@ def _linear_step(plant: LoopPlant, kp: float, ki: float, t: np.ndarray) -> np.nd
     else:
         Acl, Bcl, Ccl = A + kp * B @ C, kp * B, -C
     sys = ct.ss(Acl, Bcl, Ccl, np.zeros((1, 1)))
-    del n
     return np.asarray(ct.forced_response(sys, t, np.ones_like(t)).outputs).ravel()
 
 
 def _nonlinear_step(params, plant: LoopPlant, kp, ki, delta, t, method="cvodes"):
     """Normalised nonlinear response, error offset ``delta`` on the PI of ``plant.spec``."""
     spec = plant.spec
-    model = FIDELITIES[spec.fidelity].build(params)
+    model = build_model(spec.fidelity, params)
     comp = model.component
     names = list(comp.x)
     scale = np.array([model.x_nominal[n] for n in names])
@@ -122,8 +120,7 @@ def _nonlinear_step(params, plant: LoopPlant, kp, ki, delta, t, method="cvodes")
     ode = ca.vertcat(*[comp.ode[n] + (ki * delta if n == spec.integrator else 0.0)
                        for n in names])
     ode = ca.substitute(ode, U, ca.DM(plant.inputs_op))
-    err = spec.error(params, {**{n: comp.sym[n] for n in names}, **comp.y})
-    err = ca.substitute(err, U, ca.DM(plant.inputs_op))
+    err = ca.substitute(spec.error_expr(params, comp), U, ca.DM(plant.inputs_op))
     xs = ca.SX.sym("xs", len(names))
     dae = {"x": xs, "ode": ca.substitute(ode, X, xs * scale) / scale}
     x0 = plant.x_op.copy()
@@ -156,7 +153,7 @@ def verify(params, fidelity: str = "reduced", loops=None, step_frac: float | Non
     tol : float
         Largest allowed difference of the normalised responses (fraction of the step).
     t_end : dict, optional
-        Loop -> simulated time (s); default 15 / crossover, at least 10 ms.
+        Loop -> simulated time (s); default 15 / (lowest gain crossover), at least 10 ms.
     n_points : int
         Samples of the response.
     design : dict, optional
@@ -168,7 +165,6 @@ def verify(params, fidelity: str = "reduced", loops=None, step_frac: float | Non
     """
     import pandas as pd
 
-    from .rules import quick_margins
     from .tune import _resolve_params
 
     if step_frac is not None and not (0.0 < step_frac < 0.2):
@@ -180,12 +176,14 @@ def verify(params, fidelity: str = "reduced", loops=None, step_frac: float | Non
     for name in names:
         spec = specs[name]
         plant = loop_plant(p, spec, (design or {}).get(name))
-        kp, ki = gain_of(p, spec.kp), gain_of(p, spec.ki)
+        kp, ki = spec.gains(p)
         w = np.logspace(-3, 5, 1600)
-        wc = quick_margins(-plant.freqresp(w) * (kp + ki / (1j * w)), w)["wc"]
+        mag = np.abs(-plant.freqresp(w) * (kp + ki / (1j * w)))
+        cross = np.flatnonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0))
+        wc = float(w[cross[0]]) if cross.size else math.nan    # the slowest crossover
         T = (t_end or {}).get(name, max(15.0 / wc, 0.01) if math.isfinite(wc) else 1.0)
         t = np.linspace(0.0, T, n_points)
-        model = FIDELITIES[spec.fidelity].build(p)
+        model = build_model(spec.fidelity, p)
         comp = model.component
         sig0 = {n: float(v) for n, v in zip(comp.x, plant.x_op, strict=True)}
         if spec.reference is not None:

@@ -67,7 +67,7 @@ def _check_t_end(t_end) -> None:
 
 def schedule(params=None, *, case=None, wind=None, scenario=None, method="greedy",
              horizon_s=None, dt_s=1.0, forecast="perfect", t_end=None, in_the_loop=False,
-             bound=True, progress=False):
+             bound=True, progress=False, fidelity="reduced"):
     """Run one scheduler; the library function behind ``swse-opt schedule``.
 
     Parameters
@@ -92,6 +92,8 @@ def schedule(params=None, *, case=None, wind=None, scenario=None, method="greedy
     bound : bool
         Compute the clairvoyant bound (of the scheduling model, also for in-the-loop runs).
     progress : bool
+    fidelity : {"reduced", "full"}
+        Closed-loop model of an in-the-loop run.
 
     Returns
     -------
@@ -115,12 +117,15 @@ def schedule(params=None, *, case=None, wind=None, scenario=None, method="greedy
     p = params if isinstance(params, SystemParams) else load_params(params)
     if t_end is None and sc is not None:
         t_end = sc.t_end
+    if fidelity != "reduced" and not in_the_loop:
+        raise SchedulerError(f"fidelity {fidelity!r} applies to the closed-loop simulator: "
+                             "add --in-the-loop")
     sched = make_scheduler(method, p, dt_s, horizon_s)
     if in_the_loop:
         from .in_the_loop import run_in_the_loop
 
         return run_in_the_loop(p, series, sched, t_end=t_end, forecast=forecast,
-                               progress=progress, bound=bound)
+                               progress=progress, bound=bound, fidelity=fidelity)
     return sched.run(series, forecast=forecast, t_end=t_end, progress=progress, bound=bound)
 
 

@@ -24,7 +24,7 @@ from ..errors import SchedulerError
 from ..params import SystemParams, load_params
 from ..progress import StepProgress
 from ..simulation import SimulationResult, build_closed_loop, initial_state, simulate
-from ..simulation.run import Stepper, Trajectory
+from ..simulation.run import Stepper, Trajectory, build_stepper
 from ..simulation.scenario import Scenario
 from ..steady.operating_point import operating_point
 from .bound import clairvoyant_bound
@@ -157,7 +157,8 @@ def _forecast(kind, v_sched: np.ndarray, j: int, n: int) -> np.ndarray:
 
 def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | None = None,
                     forecast: str = "perfect", progress: bool = False,
-                    stepper: Stepper | None = None, bound: bool = True) -> InTheLoopResult:
+                    stepper: Stepper | None = None, bound: bool = True,
+                    fidelity: str = "reduced") -> InTheLoopResult:
     """Drive the closed-loop simulator with ``scheduler``'s setpoints.
 
     Parameters
@@ -179,6 +180,8 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     bound : bool
         Compute the clairvoyant bound of the scheduling model on the same wind (for
         ``totals.bound_pct``).
+    fidelity : {"reduced", "full"}
+        Closed-loop model (ignored when ``stepper`` is given).
 
     Returns
     -------
@@ -193,32 +196,38 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     t_end = float(wind.t_s[-1]) if t_end is None else float(t_end)
     n_sched = int(np.floor(t_end / scheduler.dt_s + 1e-9))
     n = n_sched * per
-    st = stepper or Stepper.build(build_closed_loop(p), dt)
+    st = stepper or build_stepper(p, fidelity)
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
-    v_sched = np.asarray(wind.at(np.arange(n_sched + scheduler.n_horizon) * scheduler.dt_s))
+    n_fc = int(getattr(scheduler, "forecast_steps", scheduler.n_horizon))
+    v_sched = np.asarray(wind.at(np.arange(n_sched + n_fc) * scheduler.dt_s))
     # start from the built-in steady state at the first wind; from the first sample on the
     # scheduler's references take over (E-mode structure)
     op0 = operating_point(p, float(v[0]), mode="auto")
     x0, inp0 = initial_state(st.model, p, float(v[0]), op0.mode)
     tr = Trajectory.start(st, t, v, x0, inp0, op0.mode)
-    scheduler.reset()
+    start = getattr(scheduler, "start_run", None)
+    if start is not None:
+        start(forecast)
+    else:
+        scheduler.reset()
     setpoints, t_sp = [], []
     t0 = time.perf_counter()
     on = op0.p_ael_pu > 0
     meas0 = tr.measured(0)
     p0, on0 = (float(meas0["p_ael_pu"]), True) if on else (0.0, False)
+    dwell = 10 ** 9
     with StepProgress(n_sched, f"{scheduler.name} in the loop", progress) as bar:
         for j in range(n_sched):
             k = j * per
             meas = tr.measured(k)
             state = PlantState(t_s=float(t[k]), omega_pu=meas["omega_pu"],
                                p_ael_pu=meas["p_ael_pu"], ael_on=bool(on),
-                               v_wind_mps=float(v[k]))
-            sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j,
-                                                           scheduler.n_horizon))
+                               v_wind_mps=float(v[k]), steps_in_state=dwell)
+            sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j, n_fc))
             setpoints.append(sp)
             t_sp.append(float(t[k]))
+            dwell = dwell + 1 if bool(sp.ael_on) == bool(on) else 1
             on = sp.ael_on
             ext = (1.0, sp.p_ael_ref_pu, 1.0 if sp.ael_on else 0.0, sp.beta_ref_deg)
             if not tr.advance(per, (0.0, 0.0), ext):

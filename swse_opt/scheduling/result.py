@@ -38,7 +38,8 @@ def count_violations(limits, p_ael_pu, ael_on, p0_pu: float = 0.0, on0: bool = F
     dict
         ``starts``, ``stops``, ``trips`` (stops from above the shut-down allowance),
         ``ramp_violations`` (on-to-on changes above ``ramp dt``, starts above the start-up
-        allowance), ``range_violations`` (on outside ``[P_min, P_max]``, off with p != 0).
+        allowance, and trips: a trip is an instantaneous ramp-down), ``range_violations`` (on
+        outside ``[P_min, P_max]``, off with p != 0).
     """
     p = np.asarray(p_ael_pu, dtype=float)
     on = np.asarray(ael_on, dtype=bool)
@@ -48,10 +49,11 @@ def count_violations(limits, p_ael_pu, ael_on, p0_pu: float = 0.0, on0: bool = F
     both = on & op
     start = on & ~op
     stop = ~on & op
-    ramp = (both & (np.abs(p - pp) > r + tol)) | (start & (p > limits.startup_pu + tol))
+    trip = stop & (pp > limits.shutdown_pu + tol)
+    ramp = (both & (np.abs(p - pp) > r + tol)) | (start & (p > limits.startup_pu + tol)) | trip
     rng = (on & ((p < limits.p_min_pu - tol) | (p > limits.p_max_pu + tol))) | (~on & (p != 0))
     return {"starts": int(start.sum()), "stops": int(stop.sum()),
-            "trips": int((stop & (pp > limits.shutdown_pu + tol)).sum()),
+            "trips": int(trip.sum()),
             "ramp_violations": int(ramp.sum()), "range_violations": int(rng.sum())}
 
 
@@ -70,13 +72,18 @@ class ScheduleTotals:
     starts, stops, trips : int
         Electrolyzer starts, stops, and stops from above the shut-down allowance.
     ramp_violations, range_violations, balance_violations, pitch_rate_violations : int
-        Steps violating the ramp limit, the range (eq. 15), the rotor speed floor ``omega_B``
-        at the end of a step, and the pitch rate.
+        Steps violating the ramp limit (trips included), the range (eq. 15), the rotor speed
+        floor ``omega_B`` at the end of a step, and steps where the pitch rate limit (enforced
+        by the plant) kept the pitch from holding ``omega_C``.
     fallbacks, infeasible_instants : int
         Steps answered by the fallback, and infeasible instants: the plan's first step needed
         slack (``"infeasible-soft"``) or no setpoint met every limit (``"infeasible-safe"``).
     bound_h2_kg, bound_pct : float
-        Clairvoyant bound (kg) and hydrogen as % of it (NaN when not computed).
+        Clairvoyant (valid upper) bound (kg) and hydrogen as % of it (NaN when not computed).
+    offline_h2_kg, pct_of_offline : float
+        Offline optimum (:func:`~.offline.offline_optimum`, a local optimum with perfect
+        foresight) of the same wind and initial state (kg), and hydrogen as % of it (NaN when
+        not computed).
     solve_time_median_s, solve_time_p95_s : float
         Solve-time statistics (s).
     n_steps : int
@@ -100,6 +107,8 @@ class ScheduleTotals:
     infeasible_instants: int
     bound_h2_kg: float
     bound_pct: float
+    offline_h2_kg: float
+    pct_of_offline: float
     solve_time_median_s: float
     solve_time_p95_s: float
     n_steps: int
@@ -119,7 +128,8 @@ def fallback_reasons(status, message) -> tuple[tuple[str, int], ...]:
 def schedule_totals(params: SystemParams, limits, dt_s: float, p_ael_pu, ael_on, status,
                     message, solve_time_s, h2_kg: float, energy_ael_mwh: float,
                     curtailed_pu_s: float, balance_violations: int, pitch_rate_violations: int,
-                    bound=None, p0_pu: float = 0.0, on0: bool = False) -> ScheduleTotals:
+                    bound=None, p0_pu: float = 0.0, on0: bool = False, offline=None
+                    ) -> ScheduleTotals:
     """:class:`ScheduleTotals` of a run from its per-step setpoints and the plant's totals.
 
     Parameters
@@ -132,11 +142,14 @@ def schedule_totals(params: SystemParams, limits, dt_s: float, p_ael_pu, ael_on,
     bound : BoundResult, optional
     p0_pu, on0 : float, bool
         State before the first step.
+    offline : OfflineResult, optional
+        The offline optimum of the same wind and initial state.
     """
     v = count_violations(limits, p_ael_pu, ael_on, p0_pu, on0)
     st = np.asarray(status).astype(str)
     ts = np.asarray(solve_time_s, dtype=float)
     b = float(bound.h2_kg) if bound is not None else float("nan")
+    off = float(offline.h2_kg) if offline is not None else float("nan")
     return ScheduleTotals(
         h2_kg=float(h2_kg), energy_ael_mwh=float(energy_ael_mwh),
         curtailed_pu_s=float(curtailed_pu_s),
@@ -147,6 +160,7 @@ def schedule_totals(params: SystemParams, limits, dt_s: float, p_ael_pu, ael_on,
         fallbacks=int(np.sum(st == "fallback")),
         infeasible_instants=int(np.sum((st == "infeasible-safe") | (st == "infeasible-soft"))),
         bound_h2_kg=b, bound_pct=100.0 * h2_kg / b if b > 0 else float("nan"),
+        offline_h2_kg=off, pct_of_offline=100.0 * h2_kg / off if off > 0 else float("nan"),
         solve_time_median_s=float(np.median(ts)) if ts.size else float("nan"),
         solve_time_p95_s=float(np.percentile(ts, 95)) if ts.size else float("nan"),
         n_steps=int(st.size), fallback_reasons=fallback_reasons(st, list(message)))
@@ -209,13 +223,15 @@ class ScheduleResult:
     limits : Limits
     bound : BoundResult or None
         The clairvoyant bound of the same wind and initial state.
+    offline : OfflineResult or None
+        The offline optimum of the same wind and initial state.
     """
 
     COLUMNS = ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu", "beta_deg", "ael_on",
                "h2_kg", "status", "solve_time_s")
 
     def __init__(self, scheduler: str, params: SystemParams, dt_s: float, columns: dict,
-                 limits, p0_pu: float = 0.0, on0: bool = False, bound=None):
+                 limits, p0_pu: float = 0.0, on0: bool = False, bound=None, offline=None):
         self.scheduler = scheduler
         self.params = params
         self.dt_s = float(dt_s)
@@ -223,6 +239,7 @@ class ScheduleResult:
         self.limits = limits
         self.p0_pu, self.on0 = p0_pu, on0
         self.bound = bound
+        self.offline = offline
         self._totals = None
 
     def __len__(self) -> int:
@@ -244,7 +261,7 @@ class ScheduleResult:
             int(np.sum((c["omega_end_pu"] < self.params.turbine.omega_B - 1e-6)
                        & np.asarray(c["ael_on"], dtype=bool))),
             int(np.sum(~np.asarray(c["pitch_rate_ok"], dtype=bool))), self.bound, self.p0_pu,
-            self.on0)
+            self.on0, self.offline)
 
     def to_pandas(self):
         """DataFrame with the columns ``COLUMNS`` first, then the others."""
