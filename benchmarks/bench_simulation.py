@@ -145,11 +145,11 @@ def main() -> int:
     t_model = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as cache:     # first run: an empty cache folder
         os.environ[compiled_cache.ENV] = cache
-        compiled_cache._LOADED.clear()
+        compiled_cache.forget_loaded()
         t0 = time.perf_counter()
         st_first = Stepper.build(model, dt, method="rk")
         t_build_first = time.perf_counter() - t0
-        compiled_cache._LOADED.clear()                  # as a new process would
+        compiled_cache.forget_loaded()                  # as a new process would
         t0 = time.perf_counter()
         st_rk = Stepper.build(model, dt, method="rk")
         t_build_rk = time.perf_counter() - t0

@@ -41,7 +41,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["Compiled", "compiled", "cache_dir", "FLAGS", "ENV"]
+__all__ = ["Compiled", "compiled", "cache_dir", "forget_loaded", "FLAGS", "ENV"]
 
 ENV = "SWSE_OPT_CACHE"
 """Environment variable naming the cache folder (``off``, ``0`` or ``none``: do not compile)."""
@@ -79,6 +79,12 @@ class Compiled:
     note: str = ""
     path: Path | None = None
     compile_s: float = 0.0
+
+
+def forget_loaded() -> None:
+    """Forget the libraries loaded in this process: the next :func:`compiled` reads the disk,
+    as a new process would (benchmarks of the cached build)."""
+    _LOADED.clear()
 
 
 def cache_dir() -> Path | None:
