@@ -208,7 +208,7 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     tr = Trajectory.start(st, t, v, x0, inp0, op0.mode)
     start = getattr(scheduler, "start_run", None)
     if start is not None:
-        start(forecast)
+        start(forecast, closed_loop=True)
     else:
         scheduler.reset()
     setpoints, t_sp = [], []

@@ -28,6 +28,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
+from ..components import turbine as wt
 from ..components.losses import dfig_power_for_ael_pu
 from ..components.rotor import (
     OMEGA_FLOOR_PU,
@@ -41,11 +44,13 @@ from ..components.rotor import (
     rotor_constants,
     rotor_dynamics,
 )
+from ..memo import cached
 from ..params import SystemParams
 
 __all__ = ["RotorConstants", "rotor_constants", "rotor_dynamics", "rotor_step", "curtail_pitch",
            "net_aero_pu", "kinetic_energy_J", "kinetic_energy_pu_s", "omega_from_ke_pu_s",
-           "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "initial_pitch"]
+           "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "initial_pitch", "power_pitch",
+           "cp_max_over_pitch"]
 
 
 def rotor_step(params: SystemParams, omega_pu: float, v_mps: float, beta_deg: float,
@@ -108,6 +113,37 @@ class PlantSample:
     p_dfig_pu: float
     curtailed_pu_s: float
     pitch_rate_ok: bool
+
+
+def _pitch_table(params: SystemParams):
+    lam = np.linspace(0.0, 30.0, 3001)
+    beta = np.linspace(max(params.turbine.pitch_min, 0.0), 10.0, 201)
+    cp = wt.cp(np.maximum(lam, 0.05)[:, None], beta[None, :], params.turbine.cp)
+    j = np.argmax(cp, axis=1)
+    return lam, beta[j], cp[np.arange(lam.size), j]
+
+
+def power_pitch(params: SystemParams, omega_pu, v_mps):
+    """Pitch (deg) that maximises the aerodynamic power at the present tip-speed ratio.
+
+    With the generic Cp the fine pitch is the best only near the optimal tip-speed ratio: above
+    it (a rotor held at omega_B in a lull, or running fast in light wind) 1-2 deg of pitch
+    raise Cp (at lambda = 11.4, omega_B at 5 m/s: 0.436 at 1.5 deg against 0.312 at 0 deg).
+    Tabulated once per parameter set over lambda in [0, 30] (0.01 steps, pitch 0-10 deg in
+    0.05 deg steps); the schedulers request it as their minimum pitch.
+    """
+    lam, b, _ = cached(params, "power_pitch", _pitch_table, on=(params.turbine,))
+    c = rotor_constants(params)
+    x = c.lam_per_omega_v * np.asarray(omega_pu, dtype=float) / np.maximum(v_mps, wt.V_MIN)
+    out = np.interp(x, lam, b)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def cp_max_over_pitch(params: SystemParams, lam):
+    """Largest Cp (-) over the pitch at tip-speed ratio ``lam`` (the table of
+    :func:`power_pitch`)."""
+    lt, _, cp = cached(params, "power_pitch", _pitch_table, on=(params.turbine,))
+    return np.interp(np.asarray(lam, dtype=float), lt, cp)
 
 
 def initial_pitch(params: SystemParams, omega_pu: float, v_mps: float, p_dfig_pu: float = 0.0

@@ -49,10 +49,13 @@ def danger_reason(params: SystemParams, omega_pu: float, v_mps: float) -> str:
     """Why the plant is in danger (a stop from any power allowed), or ``""``.
 
     Overspeed: the speed at or above ``protection.omega_trip``; cut-out: the wind at or above
-    the turbine's cut-out speed when the parameter set has one (``turbine.v_cut_out``).
+    the turbine's cut-out speed when the parameter set has one (``turbine.v_cut_out``);
+    stall: the speed at or below ``omega_A``, where the tracking curve delivers nothing.
     """
     if omega_pu >= params.protection.omega_trip:
         return f"overspeed: {omega_pu:.4g} pu >= omega_trip = {params.protection.omega_trip:.4g} pu"
+    if omega_pu <= params.turbine.omega_A:
+        return f"stall: {omega_pu:.4g} pu <= omega_A = {params.turbine.omega_A:.4g} pu"
     v_out = getattr(params.turbine, "v_cut_out", None)
     if v_out is not None and v_mps >= v_out:
         return f"cut-out: wind {v_mps:.3g} m/s >= {v_out:.3g} m/s"
@@ -78,9 +81,11 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
        under the pessimistic ``reserve_winds`` (:class:`ReserveBand`); when none exists the
        electrolyzer descends at the ramp limit ("reserve exhausted");
     3. a stop only from SD (minimum on time served, or the rotor cannot carry P_min for one
-       more step: "forced stop", recorded) -- or from any power in danger (:func:`danger_reason`)
-       or when one step at the lowest allowed power would pull the rotor below ω_B ("trip",
-       ``feasible = False``; impossible with a perfect forecast on the scheduling plant);
+       more step: "forced stop", recorded) -- or from any power in danger (:func:`danger_reason`:
+       overspeed, cut-out, stall at omega_A). Never a trip otherwise: when even the lowest
+       allowed power would pull the rotor below ω_B for a step, the descent goes on at the
+       ramp limit and the dip shows as a balance violation (impossible with a perfect forecast
+       on the scheduling plant);
     4. a start only once the restart time has passed and P_min can be held for the minimum on
        time under the nominal forecast and one step under the reserve winds.
 
@@ -169,11 +174,12 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
             why = (f"ramp-down reserve: from {p:.6g} pu a descent at the ramp limit would pull "
                    f"the rotor below omega_B; lowered to {ps:.6g} pu")
         return out(ps, True, True, why)
-    if _one_step_ok(params, w0, v0, lo, dt_s):
-        return out(lo, True, True, f"reserve exhausted: descending at the limit to {lo:.6g} pu")
-    if at_sd:
+    if at_sd and not _one_step_ok(params, w0, v0, lo, dt_s):
         return out(0.0, False, True, f"forced stop from {p_prev:.4g} pu: the rotor cannot carry "
                                      f"P_min at {v0:.3g} m/s ({steps * dt_s:g} s on)")
-    return out(0.0, False, False,
-               f"infeasible instant: the ramp-down limit needs >= {lo:.4g} pu but the rotor "
-               f"cannot carry it at {w0:.4f} pu speed, {v0:.3g} m/s: electrolyzer tripped")
+    # no trip: descend at the limit even where the model says the rotor dips below omega_B
+    # for a step (a balance violation, counted); a stop from above SD only in danger
+    why = f"reserve exhausted: descending at the limit to {lo:.6g} pu"
+    if not _one_step_ok(params, w0, v0, lo, dt_s):
+        why += f" (the rotor may dip below omega_B at {v0:.3g} m/s)"
+    return out(lo, True, True, why)

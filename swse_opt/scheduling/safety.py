@@ -14,8 +14,8 @@ its own descent passes it now, so a safe setpoint always exists -- exactly with 
 forecast on the scheduling plant (the check's aerodynamic power is the plant's less a margin,
 and a rotor with more energy stays above one with less), approximately otherwise. The margin
 (``margin``, a fraction of the aerodynamic power not counted on) covers the check's own
-integration error on the scheduling plant and, in the closed loop, the scheduling model's error
-against the simulated rotor (see :data:`RESERVE_MARGIN`).
+integration error on the scheduling plant (:data:`RESERVE_MARGIN`) and, in the closed loop, the
+turbulence within a step that the held wind leaves out (:data:`RESERVE_MARGIN_LOOP`).
 
 The check integrates the kinetic energy ``K`` (pu s) with forward Euler on sub-steps and the
 net aerodynamic power interpolated linearly on a speed grid (concave between grid points:
@@ -28,21 +28,28 @@ import math
 
 import numpy as np
 
+from ..components import turbine as wt
 from ..components.losses import dfig_power_for_ael_pu
-from ..components.rotor import net_aero_pu, rotor_constants
+from ..components.rotor import rotor_constants
 from ..params import SystemParams
+from .plant import cp_max_over_pitch
 from .problem import Limits
 
-__all__ = ["RESERVE_MARGIN", "RESERVE_Z", "ReserveBand", "descent_is_safe", "largest_safe_power",
+__all__ = ["RESERVE_MARGIN", "RESERVE_MARGIN_LOOP", "RESERVE_Z", "ReserveBand", "descent_is_safe", "largest_safe_power",
            "descent_powers"]
 
 RESERVE_MARGIN = 0.02
-"""Default fraction of the modelled aerodynamic power the reserve does not count on.
+"""Fraction of the modelled aerodynamic power the reserve does not count on, on the scheduling
+plant (whose rotor *is* the model, wind held over each step): it covers only the check's own
+Euler sub-steps and linear interpolation (a hypothesis test checks every descent called safe on
+the RK4 rotor)."""
 
-Derivation (``studies/reserve_margin.py``): on the scheduling plant the check's own error
-(Euler sub-steps, interpolation) is below 0.1 % of the aerodynamic power; against the simulated
-rotor of the closed loop the scheduling model's aerodynamic power is high by the turbulence
-within a step and the pitch and drive-train dynamics it leaves out -- measured there."""
+RESERVE_MARGIN_LOOP = 0.09
+"""The margin in the closed loop (:func:`~.in_the_loop.run_in_the_loop`), derived from the
+turbulence within a step (:func:`swse_opt.studies.reserve_margin.within_step_deficit`): the
+held sample over-states the power of the true wind within the step by up to 36 % in single
+steps (99 % quantile, class A, 8-12 m/s), and the 99 % quantile of its mean over 10 steps (the
+length of a descent from half load) is 6.2-9.3 % on the README's winds; 0.09 covers that."""
 
 RESERVE_Z = 3.0
 """Default multiple of the measured wind-drop spread (:class:`ReserveBand`) the reserve
@@ -74,7 +81,10 @@ def _aero_rows(params: SystemParams, winds, n: int, margin: float):
     w_lo, w_hi = 0.9 * c.omega_min, c.omega_max
     wg = np.linspace(w_lo, w_hi, _GRID)
     uniq, inv = np.unique(wj, return_inverse=True)
-    a_u = np.asarray(net_aero_pu(params, wg[None, :], uniq[:, None]), dtype=float)
+    # the schedulers request the power-maximising pitch (plant.power_pitch): Cp at its best
+    vv = np.maximum(uniq, wt.V_MIN)[:, None]
+    cp = cp_max_over_pitch(params, c.lam_per_omega_v * wg[None, :] / vv)
+    a_u = c.aero_k * uniq[:, None] ** 3 * cp - c.f_pu * wg[None, :] ** 2
     a_u = a_u - margin * np.maximum(a_u, 0.0)
     return a_u.tolist(), inv.tolist(), w_lo, (w_hi - w_lo) / (_GRID - 1)
 

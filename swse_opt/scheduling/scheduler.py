@@ -26,10 +26,11 @@ from ..params import SystemParams
 from .forecast import check_forecast
 from .greedy_rule import greedy_reference
 from .onoff import onoff_limits
+from .plant import power_pitch
 from .problem import available_at_speed_pu, limits_from_params
 from .projection import project_setpoint
 from .rollout import rollout
-from .safety import RESERVE_MARGIN, RESERVE_Z, ReserveBand
+from .safety import RESERVE_MARGIN, RESERVE_MARGIN_LOOP, RESERVE_Z, ReserveBand
 from .types import ACCEPTED_STATUS, PlantState, Setpoint, fallback_message
 
 __all__ = ["Scheduler"]
@@ -57,7 +58,8 @@ class Scheduler:
         ``reserve_z`` (multiple of the measured wind-drop spread the ramp-down reserve assumes,
         :class:`~.safety.ReserveBand`; default None: 0 with a perfect forecast in :meth:`run`,
         :data:`~.safety.RESERVE_Z` otherwise), ``reserve_margin`` (fraction of the aerodynamic
-        power the reserve does not count on, default :data:`~.safety.RESERVE_MARGIN`) and the
+        power the reserve does not count on; default None: :data:`~.safety.RESERVE_MARGIN` on the
+        scheduling plant, :data:`~.safety.RESERVE_MARGIN_LOOP` in the closed loop) and the
         subclass's own options (``cls.default_options()``). Unknown names raise
         :class:`SchedulerError`.
 
@@ -71,7 +73,7 @@ class Scheduler:
     name = "scheduler"
     _options = {"max_solve_time_s": None, "startup_frac": None, "shutdown_frac": None,
                 "delta_wind_pu_s": float("inf"), "onoff": None, "reserve_z": None,
-                "reserve_margin": RESERVE_MARGIN}
+                "reserve_margin": None}
     project = True
 
     def __init__(self, params: SystemParams, dt_s: float = 1.0, horizon_s: float | None = None,
@@ -111,6 +113,8 @@ class Scheduler:
         z = allowed["reserve_z"]
         self.reserve = ReserveBand(self.reserve_steps, dt, RESERVE_Z if z is None else z)
         self._last_t = None
+        m = allowed["reserve_margin"]
+        self._margin = RESERVE_MARGIN if m is None else float(m)
         self._setup()
 
     @classmethod
@@ -135,13 +139,17 @@ class Scheduler:
     def reset(self) -> None:
         """Forget warm starts and internal memory (called at the start of :meth:`run`)."""
 
-    def start_run(self, forecast) -> None:
+    def start_run(self, forecast, closed_loop: bool = False) -> None:
         """Prepare a run: :meth:`reset`, a fresh measured wind history for the ramp-down
-        reserve, and its band (option ``reserve_z``; by default none for ``"perfect"``, else
-        :data:`~.safety.RESERVE_Z`). Called by :meth:`run` and the in-the-loop runner."""
+        reserve, its band (option ``reserve_z``; by default none for ``"perfect"``, else
+        :data:`~.safety.RESERVE_Z`) and its margin (option ``reserve_margin``; by default
+        :data:`~.safety.RESERVE_MARGIN_LOOP` when ``closed_loop``). Called by :meth:`run` and
+        the in-the-loop runner."""
         self.reset()
         self.reserve.reset()
         self._last_t = None
+        m = self.options["reserve_margin"]
+        self._margin = (RESERVE_MARGIN_LOOP if closed_loop else RESERVE_MARGIN) if m is None else m
         if self.options["reserve_z"] is None:
             perfect = isinstance(forecast, str) and forecast == "perfect"
             self.reserve.z = 0.0 if perfect else RESERVE_Z
@@ -201,14 +209,18 @@ class Scheduler:
             pr = project_setpoint(self.params, state, raw.p_ael_ref_pu, self.dt_s,
                                   want_on=raw.ael_on, limits=self.limits, forecast=fc_all,
                                   reserve_winds=self.reserve.winds(fc_all, state.v_wind_mps),
-                                  onoff=self.onoff, margin=self.options["reserve_margin"])
+                                  onoff=self.onoff, margin=self._margin)
             p, on = pr.p_ael_pu, pr.ael_on
             if not pr.feasible:
                 status = "infeasible-safe"
             if pr.reason:
                 message = f"{message}; {pr.reason}" if message else pr.reason
         p_dfig = float(dfig_power_for_ael_pu(p, self.params.losses)) if on else 0.0
+        beta = raw.beta_ref_deg
+        if self.project:     # below the speed limit the power-maximising pitch (generic Cp)
+            beta = max(float(beta), power_pitch(self.params, state.omega_pu, state.v_wind_mps))
         return replace(raw, p_ael_ref_pu=float(p), p_dfig_ref_pu=p_dfig, ael_on=bool(on),
+                       beta_ref_deg=beta,
                        mode=self._mode(state, p, on), status=status, message=message,
                        solve_time_s=elapsed)
 

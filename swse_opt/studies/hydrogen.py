@@ -78,9 +78,9 @@ def hydrogen_table(params: SystemParams | str = "paper-1p5mw", winds=README_WIND
     methods = list(makers) if methods is None else list(methods)
     rows = []
     for seed, mean in winds:
-        w = stochastic_wind(duration_s + 200.0, mean_mps=mean, seed=seed)
-        v = np.asarray(w.at(np.arange(int(duration_s) + 200)), dtype=float)
-        vn = v[:int(duration_s)]
+        w = stochastic_wind(duration_s, mean_mps=mean, seed=seed)   # the README's series
+        vn = np.asarray(w.at(np.arange(int(duration_s))), dtype=float)
+        v = np.r_[vn, np.full(400, vn[-1])]       # forecasts beyond the end: last value held
         off = offline_optimum(p, vn, bound=False)
         bnd = clairvoyant_bound(p, vn, 1.0)
         base = {"seed": seed, "mean_mps": mean}
