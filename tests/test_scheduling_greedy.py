@@ -77,13 +77,14 @@ def test_default_variant_holds_the_descent_with_kinetic_energy(params):
 def test_kinetic_energy_runs_out_on_a_deep_drop(params):
     # 11 -> 8.5 m/s: the small rotor inertia (about 1.8 s of rated power between the speed
     # limits) carries two steps at the ramp limit. Unforeseen (persistence, a history without
-    # such a drop) the electrolyzer is then tripped, reported; with the drop in the forecast
-    # the ramp-down reserve brings the power down ahead of it and nothing trips
+    # such a drop) the rotor then dips below omega_B (an infeasible instant, reported) while
+    # the electrolyzer descends at the limit; with the drop in the forecast the ramp-down
+    # reserve brings the power down ahead of it and nothing is violated
     v = np.r_[np.full(60, 11.0), np.full(20, 8.5)]
     res = GreedyScheduler(params).run(v, forecast="persistence", bound=False, ael_on0=True)
     st = res.to_pandas().status.to_numpy()
     assert "infeasible-safe" in st[60:66]
-    assert res.totals.balance_violations == 0
+    assert res.totals.balance_violations >= 1
     ok = GreedyScheduler(params).run(v, forecast="perfect", bound=False, ael_on0=True).totals
     assert ok.trips == 0 and ok.infeasible_instants == 0 and ok.balance_violations == 0
 

@@ -106,14 +106,17 @@ def test_projection_below_half_minimum_means_off(params):
     assert not pr.ael_on and pr.p_ael_pu == 0.0
 
 
-def test_infeasible_instant_trips_instead_of_raising(params):
-    # full power, rotor just above omega_B, wind gone: the ramp-down limit cannot be met
+def test_infeasible_instant_descends_instead_of_tripping(params):
+    # full power, rotor just above omega_B, wind gone: the ramp-down limit cannot be met; the
+    # electrolyzer descends at the limit (the rotor dips below omega_B) rather than trip
+    lim = limits_from_params(params, 1.0)
     state = _state(0.8, True, omega=params.turbine.omega_B + 0.005, v=3.0)
     pr = project_setpoint(params, state, 0.8, 1.0)
-    assert not pr.feasible and not pr.ael_on and pr.p_ael_pu == 0.0
-    assert "infeasible instant" in pr.reason
+    assert not pr.feasible and pr.ael_on
+    assert pr.p_ael_pu == pytest.approx(0.8 - lim.ramp_step_pu)
+    assert "infeasible instant" in pr.reason and "no trip" in pr.reason
     sp = GreedyScheduler(params).step(state, [3.0])
-    assert sp.status == "infeasible-safe" and sp.p_ael_ref_pu == 0.0 and not sp.ael_on
+    assert sp.status == "infeasible-safe" and sp.ael_on
 
 
 def test_wind_collapse_in_a_run_is_reported(params):
@@ -122,10 +125,16 @@ def test_wind_collapse_in_a_run_is_reported(params):
     v = np.r_[np.full(40, 12.0), np.full(30, 3.0)]
     res = GreedyScheduler(params, reserve_z=0.0).run(v, forecast="persistence", bound=False)
     t = res.totals
-    assert t.infeasible_instants >= 1 and t.trips >= 1
+    assert t.infeasible_instants >= 1 and t.balance_violations >= 1
     assert t.ramp_violations >= t.trips     # a trip is a ramp violation
-    assert t.range_violations == 0 and t.balance_violations == 0
-    assert "infeasible-safe" in set(res.to_pandas().status)
+    assert t.range_violations == 0
+    df = res.to_pandas()
+    assert "infeasible-safe" in set(df.status)
+    # a stop from above the shut-down allowance only in danger (here: stall at omega_A)
+    lim = limits_from_params(params, 1.0)
+    p_prev = np.r_[0.0, df.p_ael_pu.to_numpy()[:-1]]
+    stops = ~df.ael_on.to_numpy() & (p_prev > lim.shutdown_pu + 1e-9)
+    assert df.message[stops].str.contains("danger").all()
     # with the collapse in the forecast the power comes down ahead of it: no trip
     t2 = GreedyScheduler(params).run(v, forecast="perfect", bound=False).totals
     assert t2.trips == 0 and t2.infeasible_instants == 0 and t2.balance_violations == 0

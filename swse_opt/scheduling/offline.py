@@ -41,7 +41,7 @@ from ..components.losses import dfig_power_for_ael_pu
 from ..components.rotor import rotor_dynamics
 from ..errors import SchedulerError
 from ..params import SystemParams
-from .plant import OMEGA_FLOOR_PU, SchedulingPlant, initial_pitch, rotor_constants
+from .plant import OMEGA_FLOOR_PU, SchedulingPlant, initial_pitch, power_pitch, rotor_constants
 from .problem import Limits, h2_rate_kg_s_of_pu, hydrogen_rate_function, limits_from_params
 
 __all__ = ["OfflineResult", "offline_optimum", "pattern_intervals", "replay_schedule"]
@@ -201,9 +201,11 @@ class _PatternNLP:
 
         tab = availability_table(params)
         t = params.turbine
+        w_guess = np.clip(tab.omega_mppt(self.v), t.omega_B, t.omega_C)
+        # start at the power-maximising pitch: with the generic Cp the power rises with 1-2 deg
+        # of pitch at high tip-speed ratios, and from fine pitch IPOPT stays on the lower branch
         self.x_guess = np.r_[np.clip(tab.p_avail(self.v), lim.p_min_pu, lim.p_max_pu),
-                             np.zeros(T), np.clip(tab.omega_mppt(self.v), t.omega_B, t.omega_C),
-                             np.zeros(T)]
+                             power_pitch(params, w_guess, self.v), w_guess, np.zeros(T)]
         self.ng = g.numel()
 
     def bounds(self, u, p0, on0):

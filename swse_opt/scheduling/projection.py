@@ -84,8 +84,8 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
        more step: "forced stop", recorded) -- or from any power in danger (:func:`danger_reason`:
        overspeed, cut-out, stall at omega_A). Never a trip otherwise: when even the lowest
        allowed power would pull the rotor below ω_B for a step, the descent goes on at the
-       ramp limit and the dip shows as a balance violation (impossible with a perfect forecast
-       on the scheduling plant);
+       ramp limit and the dip shows as a balance violation (``feasible = False``, an infeasible
+       instant; impossible with a perfect forecast on the scheduling plant);
     4. a start only once the restart time has passed and P_min can be held for the minimum on
        time under the nominal forecast and one step under the reserve winds.
 
@@ -179,7 +179,8 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
                                      f"P_min at {v0:.3g} m/s ({steps * dt_s:g} s on)")
     # no trip: descend at the limit even where the model says the rotor dips below omega_B
     # for a step (a balance violation, counted); a stop from above SD only in danger
-    why = f"reserve exhausted: descending at the limit to {lo:.6g} pu"
-    if not _one_step_ok(params, w0, v0, lo, dt_s):
-        why += f" (the rotor may dip below omega_B at {v0:.3g} m/s)"
-    return out(lo, True, True, why)
+    if _one_step_ok(params, w0, v0, lo, dt_s):
+        return out(lo, True, True, f"reserve exhausted: descending at the limit to {lo:.6g} pu")
+    return out(lo, True, False, f"infeasible instant: descending at the limit to {lo:.6g} pu, the "
+                                f"rotor dips below omega_B at {w0:.4f} pu speed, {v0:.3g} m/s "
+                                "(no trip)")
