@@ -110,3 +110,22 @@ def test_droop_sweep_cli_bad_input_and_resume(tmp_path, capsys):
     assert main(["droop-sweep", "--x", "0.2,0.6,0.9", "--wind", "12", "--quiet", "--resume",
                  "--out", str(out)]) == 0
     assert "1 computed, 2 from" in capsys.readouterr().out and len(read_rows(out)) == 3
+
+
+def test_resume_refuses_rows_of_other_settings(tmp_path, capsys):
+    """A resume under another parameter set or --verify is refused (one line, exit 2)."""
+    out = tmp_path / "d.csv"
+    base = ["droop-sweep", "--x", "0.3", "--wind", "12", "--quiet", "--out", str(out)]
+    assert main(base + ["--params", "paper-1p5mw-ael60"]) == 0
+    capsys.readouterr()
+    assert main(base + ["--params", "paper-1p5mw", "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "params 'paper-1p5mw-ael60' -> 'paper-1p5mw'" in err[0]
+    assert main(base + ["--params", "paper-1p5mw-ael60", "--resume", "--verify"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "verify False -> True" in err[0]
+    assert main(base + ["--params", "paper-1p5mw-ael60", "--resume"]) == 0
+    assert "0 computed, 1 from" in capsys.readouterr().out
+    (tmp_path / "d.csv.settings.json").unlink()
+    assert main(base + ["--params", "paper-1p5mw-ael60", "--resume"]) == 2
+    assert "no settings record" in capsys.readouterr().err

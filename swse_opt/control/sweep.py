@@ -11,6 +11,11 @@ computes those rows again (the last row of a point counts). Process-pool workers
 pending, keeps the rows written and leaves a marker file ``<out>.incomplete``; a completed
 sweep removes it.
 
+The settings that define a row (parameter-set name, file and a SHA-256 of the loaded set,
+whether the transition is simulated, the ``droop_rows`` options) are written next to the CSV
+file as ``<out>.settings.json``; a resume under other settings (or of a file without that
+record) is refused, naming what differs.
+
 The workers rebuild the CasADi functions from the parameter set rather than receiving them
 serialized: measured in ``benchmarks/bench_control.py`` (README).
 """
@@ -18,6 +23,8 @@ serialized: measured in ``benchmarks/bench_control.py`` (README).
 from __future__ import annotations
 
 import csv
+import hashlib
+import json
 import math
 import time
 from concurrent.futures import Executor, as_completed
@@ -29,7 +36,8 @@ import numpy as np
 from ..errors import SwseError
 from .droop_design import COLUMNS, check_x, droop_rows
 
-__all__ = ["droop_sweep_grid", "SweepResult", "make_executor", "read_rows", "EXECUTORS"]
+__all__ = ["droop_sweep_grid", "SweepResult", "make_executor", "read_rows", "EXECUTORS",
+           "row_settings", "settings_path"]
 
 EXECUTORS = ("local", "processes", "dask")
 _FAILED = "task failed"
@@ -94,6 +102,53 @@ def read_rows(path) -> object:
     for c in ("certified", "stable", "tripped", "feasible"):
         df[c] = df[c].astype(str).str.lower().eq("true")
     return df
+
+
+def settings_path(out) -> Path:
+    """The settings record of the sweep file ``out``: ``<out>.settings.json``."""
+    out = Path(out)
+    return out.with_name(out.name + ".settings.json")
+
+
+def row_settings(p, simulate: bool, row_kw: dict) -> dict:
+    """The settings that define a sweep row (compared by a resume).
+
+    Parameters
+    ----------
+    p : SystemParams
+        The loaded parameter set (its name, file and a SHA-256 of its full ``repr``).
+    simulate : bool
+        Whether the N->E transition is simulated (``--verify``).
+    row_kw : dict
+        Further :func:`droop_rows` options (``v_start``, ``t_end``).
+    """
+    import inspect
+
+    from . import droop_design
+
+    kw = {k: v.default for k, v in inspect.signature(droop_design.droop_rows).parameters.items()
+          if k in ("v_start", "t_end")}
+    kw.update(row_kw)
+    return {"params": p.name, "params_file": str(p.source),
+            "params_sha256": hashlib.sha256(repr(p).encode()).hexdigest(),
+            "verify": bool(simulate), **{k: float(kw[k]) for k in sorted(kw)}}
+
+
+def _check_resume_settings(out: Path, want: dict) -> None:
+    side = settings_path(out)
+    if not side.exists():
+        raise SwseError(f"{out}: no settings record {side.name} (the settings its rows were "
+                        "computed under are unknown); drop --resume or use another --out")
+    try:
+        have = json.loads(side.read_text())
+    except (OSError, ValueError) as exc:
+        raise SwseError(f"{side}: unreadable settings record ({exc}); drop --resume or use "
+                        "another --out") from None
+    diff = [f"{k} {have.get(k)!r} -> {want.get(k)!r}" for k in sorted(set(have) | set(want))
+            if have.get(k) != want.get(k)]
+    if diff:
+        raise SwseError(f"{out}: rows were computed under other settings ({'; '.join(diff)}); "
+                        "drop --resume or use another --out")
 
 
 def _failed_rows(x, winds, refs, exc) -> list[dict]:
@@ -210,6 +265,10 @@ def droop_sweep_grid(params, x_values, winds, ael_refs=(1.0,), simulate: bool = 
     t0 = time.perf_counter()
     out = Path(out) if out is not None else None
     marker = out.with_name(out.name + ".incomplete") if out is not None else None
+    settings = row_settings(p, simulate, row_kw)
+    fresh = not (out is not None and resume and out.exists() and out.stat().st_size > 0)
+    if not fresh:
+        _check_resume_settings(out, settings)
     old = read_rows(out) if (out is not None and resume) else pd.DataFrame(columns=COLUMNS)
     # rows of failed tasks are results of nothing: a resume computes them again
     done = {_key(r.x, r.v_wind_mps, r.ael_ref) for r in old.itertuples()
@@ -220,12 +279,12 @@ def droop_sweep_grid(params, x_values, winds, ael_refs=(1.0,), simulate: bool = 
     n_skipped = len(want & done)
     fh = writer = None
     if out is not None:
-        fresh = not (resume and out.exists() and out.stat().st_size > 0)
         fh = open(out, "w" if fresh else "a", newline="")  # noqa: SIM115 - closed below
         writer = csv.writer(fh)
         if fresh:
             writer.writerow(COLUMNS)
             fh.flush()
+            settings_path(out).write_text(json.dumps(settings, indent=1) + "\n")
         marker.write_text("sweep running or interrupted: rows so far are in "
                           f"{out.name}; rerun with --resume to finish\n")
     bar = None
