@@ -594,12 +594,19 @@ def cmd_schedule(args) -> int:
         print(line)
 
     def write_table_out(path):
+        from .outputs import write_table
+
         df = res.to_pandas() if hasattr(res, "to_pandas") else res.setpoints_to_pandas()
-        _write_df(df, path)
+        write_table(df, path, res.incomplete_note)
     todo = [Output("out", outs.get("out"), write_table_out)]
     if "plot" in outs:
         todo.append(Output("plot", outs["plot"], lambda path: _save_figure(res.plot(), 120)(path)))
-    return write_outputs(todo)
+    rc = write_outputs(todo)
+    if not res.complete:
+        print(f"{PROG}: {res.incomplete_note}; the outputs hold the run so far, marked "
+              "incomplete", file=sys.stderr)
+        return 130
+    return rc
 
 
 def register_schedule(sub) -> None:
@@ -666,11 +673,13 @@ def cmd_fit_turbine(args) -> int:
     """``swse-opt fit-turbine``: fit the turbine to a power curve, write an extends override."""
     from .turbine import fit_power_curve, load_power_curve_csv, oedb_power_curve, write_override
 
+    check_output_path(args.out, (".toml",), "--out")   # before the fit, which takes a while
     if args.oedb:
         curve = oedb_power_curve(args.oedb)
     else:
-        curve = load_power_curve_csv(args.power_curve, rated_w=args.rated_kw and args.rated_kw * 1e3,
-                                     rotor_diameter_m=args.diameter)
+        curve = load_power_curve_csv(
+            args.power_curve, rated_w=None if args.rated_kw is None else args.rated_kw * 1e3,
+            rotor_diameter_m=args.diameter)
     fit = fit_power_curve(curve, base=args.params, cp_source=args.cp,
                           turbulence_intensity=args.ti, efficiency=args.efficiency)
     v = fit.values
@@ -700,8 +709,10 @@ def register_fit_turbine(sub) -> None:
     ft.add_argument("--params", default="paper-1p5mw", metavar="NAME|FILE",
                     help="base parameter set")
     ft.add_argument("--cp", choices=("scale", "table"), default="scale", help="Cp scale or table")
-    ft.add_argument("--diameter", type=float, help="rotor diameter (m) of a CSV curve")
-    ft.add_argument("--rated-kw", type=float, help="rated power (kW) of a CSV curve")
+    ft.add_argument("--diameter", type=_positive_float,
+                    help="rotor diameter (m, > 0) of a CSV curve")
+    ft.add_argument("--rated-kw", type=_positive_float,
+                    help="rated power (kW, > 0) of a CSV curve")
     ft.add_argument("--ti", type=float, default=0.10, help="turbulence intensity of the curve")
     ft.add_argument("--efficiency", type=float, default=1.0,
                     help="drive-train x generator efficiency multiplying Cp")

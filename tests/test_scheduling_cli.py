@@ -35,3 +35,40 @@ def test_schedule_errors_are_one_line_exit_2(tmp_path, capsys):
     assert main(["schedule", "--case", "2", "--horizon", "2.5", "--method", "convex",
                  "--quiet"]) == 2
     assert "2.5" in capsys.readouterr().err
+
+
+def _interrupt_at_step(monkeypatch, k_stop: int):
+    """Make the greedy scheduler's step raise KeyboardInterrupt at its step ``k_stop``."""
+    from swse_opt.scheduling.greedy import GreedyScheduler
+
+    real, calls = GreedyScheduler.step, []
+
+    def step(self, state, fc):
+        calls.append(state.t_s)
+        if len(calls) == k_stop + 1:
+            raise KeyboardInterrupt
+        return real(self, state, fc)
+
+    monkeypatch.setattr(GreedyScheduler, "step", step)
+
+
+def test_schedule_ctrl_c_keeps_rows_marked_incomplete(tmp_path, capsys, monkeypatch):
+    """Ctrl-C at step 5 of 1 s: the 5 steps done are written with the incomplete line, exit 130."""
+    _interrupt_at_step(monkeypatch, 5)
+    out, fig = tmp_path / "sp.csv", tmp_path / "fig.png"
+    assert main(["schedule", "--case", "2", "--quiet", "--out", str(out), "--plot",
+                 str(fig)]) == 130
+    assert out.read_text().splitlines()[0] == "# incomplete: interrupted at t = 5.0000 s"
+    df = pd.read_csv(out, comment="#")
+    assert list(df.t_s) == [0.0, 1.0, 2.0, 3.0, 4.0] and fig.stat().st_size > 1000
+    assert "interrupted at t = 5.0000 s" in capsys.readouterr().err
+
+
+def test_schedule_in_the_loop_ctrl_c_keeps_rows(tmp_path, capsys, monkeypatch):
+    """In the loop: the decisions simulated before the interrupt are kept, marked incomplete."""
+    _interrupt_at_step(monkeypatch, 3)
+    out = tmp_path / "sp.csv"
+    assert main(["schedule", "--case", "2", "--quiet", "--in-the-loop", "--t-end", "10",
+                 "--out", str(out)]) == 130
+    assert out.read_text().startswith("# incomplete: interrupted at t = 3.0000 s")
+    assert list(pd.read_csv(out, comment="#").t_s) == [0.0, 1.0, 2.0]

@@ -60,6 +60,17 @@ class InTheLoopResult:
     on0: bool = False
 
     @property
+    def complete(self) -> bool:
+        """False when the run was interrupted (Ctrl-C): the result holds what was simulated."""
+        return self.simulation.complete
+
+    @property
+    def incomplete_note(self) -> str | None:
+        """``"incomplete: interrupted at t = ... s"`` (or why the simulation ended early), else
+        None."""
+        return self.simulation.incomplete_note
+
+    @property
     def dt_s(self) -> float:
         """Scheduler step (s)."""
         t = self.t_setpoint_s
@@ -186,6 +197,8 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     Returns
     -------
     InTheLoopResult
+        After Ctrl-C (``KeyboardInterrupt``) what was simulated, ``complete=False`` (no bound
+        is computed then).
     """
     p = params if isinstance(params, SystemParams) else load_params(params)
     dt = p.supervisor.sample
@@ -216,31 +229,45 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     on = op0.p_ael_pu > 0
     meas0 = tr.measured(0)
     p0, on0 = (float(meas0["p_ael_pu"]), True) if on else (0.0, False)
-    dwell = 10 ** 9
+    complete = True
     with StepProgress(n_sched, f"{scheduler.name} in the loop", progress) as bar:
-        for j in range(n_sched):
-            k = j * per
-            meas = tr.measured(k)
-            state = PlantState(t_s=float(t[k]), omega_pu=meas["omega_pu"],
-                               p_ael_pu=meas["p_ael_pu"], ael_on=bool(on),
-                               v_wind_mps=float(v[k]), steps_in_state=dwell)
-            sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j, n_fc))
-            setpoints.append(sp)
-            t_sp.append(float(t[k]))
-            dwell = dwell + 1 if bool(sp.ael_on) == bool(on) else 1
-            on = sp.ael_on
-            ext = (1.0, sp.p_ael_ref_pu, 1.0 if sp.ael_on else 0.0, sp.beta_ref_deg)
-            if not tr.advance(per, (0.0, 0.0), ext):
-                break
-            bar.advance()
-    res = tr.result(f"{scheduler.name}-in-the-loop", time.perf_counter() - t0)
+        try:
+            _drive(scheduler, tr, forecast, v_sched, n_fc, t, v, per, n_sched, on, setpoints,
+                   t_sp, bar)
+        except KeyboardInterrupt:   # keep what was simulated; the result says it is incomplete
+            complete = False
+            n_done = -(-tr.k // per)   # decisions whose step was (partly) simulated
+            del setpoints[n_done:]
+            del t_sp[n_done:]
+    res = tr.result(f"{scheduler.name}-in-the-loop", time.perf_counter() - t0, complete=complete)
     b = None
-    if bound and setpoints:
+    if bound and setpoints and complete:
         b = clairvoyant_bound(p, v_sched[:len(setpoints)], scheduler.dt_s,
                               omega0_pu=float(meas0["omega_pu"]), p0_pu=p0, on0=on0,
                               limits=scheduler.limits)
     return InTheLoopResult(res, np.array(t_sp), setpoints, scheduler.name, p, scheduler.limits,
                            b, p0, on0)
+
+
+def _drive(scheduler, tr, forecast, v_sched, n_fc, t, v, per, n_sched, on, setpoints, t_sp,
+           bar) -> None:
+    """The decision loop of :func:`run_in_the_loop`, appending to ``setpoints`` / ``t_sp``."""
+    dwell = 10 ** 9
+    for j in range(n_sched):
+        k = j * per
+        meas = tr.measured(k)
+        state = PlantState(t_s=float(t[k]), omega_pu=meas["omega_pu"],
+                           p_ael_pu=meas["p_ael_pu"], ael_on=bool(on),
+                           v_wind_mps=float(v[k]), steps_in_state=dwell)
+        sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j, n_fc))
+        setpoints.append(sp)
+        t_sp.append(float(t[k]))
+        dwell = dwell + 1 if bool(sp.ael_on) == bool(on) else 1
+        on = sp.ael_on
+        ext = (1.0, sp.p_ael_ref_pu, 1.0 if sp.ael_on else 0.0, sp.beta_ref_deg)
+        if not tr.advance(per, (0.0, 0.0), ext):
+            break
+        bar.advance()
 
 
 def compare_in_the_loop(params: SystemParams | str, wind, schedulers, t_end=None,

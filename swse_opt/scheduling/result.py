@@ -16,7 +16,7 @@ from ..params import SystemParams
 from .types import fallback_reason
 
 __all__ = ["ScheduleTotals", "ScheduleResult", "count_violations", "schedule_totals",
-           "fallback_reasons", "plot_schedule", "plot_title"]
+           "fallback_reasons", "plot_schedule", "plot_title", "interrupted_note"]
 
 
 def count_violations(limits, p_ael_pu, ael_on, p0_pu: float = 0.0, on0: bool = False,
@@ -199,6 +199,14 @@ def plot_schedule(fig, title: str, params: SystemParams, limits, wind: tuple, po
     return fig
 
 
+def interrupted_note(complete: bool, t_s, dt_s: float) -> str | None:
+    """The comment line of an interrupted schedule run (time after its last step), or None."""
+    if complete:
+        return None
+    t = np.asarray(t_s, dtype=float)
+    return f"incomplete: interrupted at t = {float(t[-1]) + dt_s if t.size else 0.0:.4f} s"
+
+
 def plot_title(scheduler: str, totals: ScheduleTotals) -> str:
     """``"<scheduler>: <h2> kg H2 (<pct> % of the clairvoyant bound)"``."""
     title = f"{scheduler}: {totals.h2_kg:.3f} kg H2"
@@ -225,13 +233,17 @@ class ScheduleResult:
         The clairvoyant bound of the same wind and initial state.
     offline : OfflineResult or None
         The offline optimum of the same wind and initial state.
+    complete : bool
+        False when the run was interrupted (Ctrl-C): the columns hold the steps done.
     """
 
     COLUMNS = ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu", "beta_deg", "ael_on",
                "h2_kg", "status", "solve_time_s")
 
     def __init__(self, scheduler: str, params: SystemParams, dt_s: float, columns: dict,
-                 limits, p0_pu: float = 0.0, on0: bool = False, bound=None, offline=None):
+                 limits, p0_pu: float = 0.0, on0: bool = False, bound=None, offline=None,
+                 complete: bool = True):
+        self.complete = bool(complete)
         self.scheduler = scheduler
         self.params = params
         self.dt_s = float(dt_s)
@@ -270,13 +282,17 @@ class ScheduleResult:
         rest = [k for k in self.columns if k not in self.COLUMNS]
         return pd.DataFrame({k: self.columns[k] for k in (*self.COLUMNS, *rest)})
 
-    def to_csv(self, path):
-        """Write :meth:`to_pandas` to ``path`` (CSV, no index); returns the path."""
-        from pathlib import Path
+    @property
+    def incomplete_note(self) -> str | None:
+        """``"incomplete: interrupted at t = ... s"`` for an interrupted run, else None."""
+        return interrupted_note(self.complete, self.columns["t_s"], self.dt_s)
 
-        path = Path(path)
-        self.to_pandas().to_csv(path, index=False)
-        return path
+    def to_csv(self, path):
+        """Write :meth:`to_pandas` to ``path`` (CSV, no index; an interrupted run starts with
+        a line ``# incomplete: ...``); returns the path."""
+        from ..outputs import write_table
+
+        return write_table(self.to_pandas(), path, self.incomplete_note, fmt="csv")
 
     def plot(self, fig=None):
         """Wind, powers, speed and cumulative hydrogen against time (:func:`plot_schedule`)."""

@@ -63,6 +63,8 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     Returns
     -------
     ScheduleResult
+        After Ctrl-C (``KeyboardInterrupt``) the steps done so far, ``complete=False`` (no bound
+        or offline optimum is computed then).
     """
     p, dt, n_h = sched.params, sched.dt_s, sched.n_horizon
     n_fc = int(getattr(sched, "forecast_steps", n_h))
@@ -89,29 +91,37 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
     cols = {k: [] for k in ("t_s", "v_wind_mps", "p_ael_pu", "p_dfig_pu", "omega_pu",
                             "omega_end_pu", "beta_deg", "ael_on", "curtailed_pu_s",
                             "pitch_rate_ok", "status", "message", "solve_time_s", "mode")}
+    complete = True
     with StepProgress(n, sched.name, progress) as bar:
-        for k in range(n):
-            _advance(sched, plant, fc_of, cols, t0 + k * dt, float(v[k]), k, p_prev, on_prev,
-                     dwell)
-            dwell = dwell + 1 if bool(cols["ael_on"][-1]) == bool(on_prev) else 1
-            p_prev, on_prev = cols["p_ael_pu"][-1], cols["ael_on"][-1]
-            bar.advance()
+        try:
+            for k in range(n):
+                _advance(sched, plant, fc_of, cols, t0 + k * dt, float(v[k]), k, p_prev,
+                         on_prev, dwell)
+                dwell = dwell + 1 if bool(cols["ael_on"][-1]) == bool(on_prev) else 1
+                p_prev, on_prev = cols["p_ael_pu"][-1], cols["ael_on"][-1]
+                bar.advance()
+        except KeyboardInterrupt:   # keep the steps done; the result says it is incomplete
+            complete = False
+            m = min(len(c) for c in cols.values())
+            cols = {key: c[:m] for key, c in cols.items()}
+    n = len(cols["t_s"])
 
     pa = np.asarray(cols["p_ael_pu"], dtype=float)
     on = np.asarray(cols["ael_on"], dtype=bool)
     rate = np.where(on, h2_rate_kg_s_of_pu(p, np.where(on, pa, 0.0)), 0.0)
     cols["h2_kg"] = np.cumsum(rate * dt)
     res_bound = None
-    if bound:
+    if bound and complete:
         res_bound = clairvoyant_bound(p, v[:n], dt, omega0_pu=omega0, p0_pu=p0, on0=on0,
                                       limits=sched.limits)
     res_off = offline if (offline is not None and not isinstance(offline, bool)) else None
-    if offline is True:
+    if offline is True and complete:
         from .offline import offline_optimum
 
         res_off = offline_optimum(p, v[:n], dt, limits=sched.limits, omega0_pu=omega0, p0_pu=p0,
                                   on0=on0, onoff=getattr(sched, "onoff", None), bound=False)
-    return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound, res_off)
+    return ScheduleResult(sched.name, p, dt, cols, sched.limits, p0, on0, res_bound, res_off,
+                          complete=complete)
 
 
 def _advance(sched, plant, fc_of, cols, t, v, k, p_prev, on_prev, dwell=10 ** 9) -> None:
