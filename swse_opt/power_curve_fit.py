@@ -271,8 +271,15 @@ def write_override(fit: PowerCurveFit, path: str | Path) -> Path:
     """Write the fitted set as an ``extends`` override of its base set (strict TOML).
 
     ``load_params(path)`` reads it back; every value carries its source.
+
+    Raises
+    ------
+    OutputError
+        ``path`` does not end in ``.toml`` or cannot be written there.
     """
-    path = Path(path)
+    from .outputs import check_output_path
+
+    path = check_output_path(path, (".toml",), "override file")
     q, c = fit.params, fit.curve
     src = (f"swse-opt fit-turbine: {c.name} power curve ({c.source}), RMSE "
            f"{fit.rmse_pct:.2f} % of rated (TI {fit.turbulence_intensity:g}), "

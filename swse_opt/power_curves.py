@@ -87,9 +87,14 @@ def load_power_curve_csv(path: str | Path, rated_w: float | None = None,
     Raises
     ------
     PowerCurveError
-        Naming the file and row of a malformed value.
+        Naming the file and row of a malformed value, or a rating or diameter that is not
+        positive.
     """
     path = Path(path)
+    for what, val, unit in (("rated_w", rated_w, "W"), ("rotor_diameter_m", rotor_diameter_m, "m")):
+        if val is not None and not (math.isfinite(float(val)) and float(val) > 0):
+            raise PowerCurveError(f"{what} = {val!r}: must be a positive number of {unit} "
+                                  "(or not given)")
     if not path.is_file():
         raise PowerCurveError(f"power curve file {str(path)!r} does not exist")
     with open(path, newline="") as fh:

@@ -106,6 +106,31 @@ def test_cli_fit_turbine(tmp_path, capsys):
     assert err == ["swse-opt: error: unknown OpenEnergy database turbine 'NOPE/1'"]
 
 
+def test_cli_fit_turbine_bad_options_refused_before_the_fit(tmp_path, capsys, monkeypatch):
+    """Non-positive diameter/rating, a non-.toml --out or a missing folder: one line, exit 2,
+    and the fit never starts."""
+    import swse_opt.turbine as turbine_mod
+
+    def no_fit(*a, **k):
+        raise AssertionError("the fit must not start")
+
+    monkeypatch.setattr(turbine_mod, "fit_power_curve", no_fit)
+    csv = tmp_path / "curve.csv"
+    csv.write_text("wind_speed_mps,power_kw\n3,20\n8,660\n13,1500\n25,1500\n")
+    good = str(tmp_path / "t.toml")
+    for extra, needle in ((["--diameter", "-5", "--out", good], "--diameter"),
+                          (["--diameter", "0", "--out", good], "--diameter"),
+                          (["--rated-kw", "0", "--out", good], "--rated-kw"),
+                          (["--out", str(tmp_path / "x.csv")], ".toml"),
+                          (["--out", str(tmp_path / "nodir" / "t.toml")], "does not exist")):
+        assert main(["fit-turbine", "--power-curve", str(csv), *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("swse-opt: error:") and needle in err[0]
+    assert not (tmp_path / "x.csv").exists()
+    with pytest.raises(PowerCurveError, match="rotor_diameter_m"):
+        load_power_curve_csv(csv, rotor_diameter_m=0.0)
+
+
 def test_missing_windpowerlib_is_one_line(monkeypatch, tmp_path, capsys):
     import builtins
 
