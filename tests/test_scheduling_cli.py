@@ -72,3 +72,19 @@ def test_schedule_in_the_loop_ctrl_c_keeps_rows(tmp_path, capsys, monkeypatch):
                  "--out", str(out)]) == 130
     assert out.read_text().startswith("# incomplete: interrupted at t = 3.0000 s")
     assert list(pd.read_csv(out, comment="#").t_s) == [0.0, 1.0, 2.0]
+
+
+def test_in_the_loop_summary_states_a_plant_protection_trip(params60):
+    """An overspeed trip of the simulated plant is reported with its time and reason, apart
+    from the electrolyzer trips (stops above the shut-down allowance)."""
+    from swse_opt.wind import step_wind
+
+    p = params60.replace(protection__omega_trip=params60.turbine.omega_C + 0.001)
+    res = schedule(p, wind=step_wind([12.0, 22.0], [0.5], 3.0), method="greedy",
+                   in_the_loop=True, t_end=3.0, bound=False)
+    trip = res.simulation.events_of("trip")[0]
+    lines = summary_lines(res)
+    assert f"plant          plant protection trip at t = {trip.t_s:.3f} s: {trip.detail}" in lines
+    assert any("electrolyzer trips (stops above the allowance)" in s for s in lines)
+    ok = schedule(params60, case="2", method="greedy", in_the_loop=True, t_end=2.0, bound=False)
+    assert "plant          no plant protection trip" in summary_lines(ok)

@@ -129,10 +129,25 @@ def schedule(params=None, *, case=None, wind=None, scenario=None, method="greedy
     return sched.run(series, forecast=forecast, t_end=t_end, progress=progress, bound=bound)
 
 
+def _protection_lines(result) -> list[str]:
+    """In the loop: the simulated plant's protection trips (time and reason), or that there was
+    none; nothing for a run on the scheduling plant (which has no protection)."""
+    sim = getattr(result, "simulation", None)
+    if sim is None:
+        return []
+    trips = sim.events_of("trip")
+    if not trips:
+        return ["plant          no plant protection trip"]
+    return [f"plant          plant protection trip at t = {e.t_s:.3f} s: {e.detail}"
+            for e in trips]
+
+
 def summary_lines(result) -> list[str]:
     """Human-readable summary of a :class:`ScheduleResult` or an ``InTheLoopResult`` (their
-    :class:`~.result.ScheduleTotals`): hydrogen and % of the bound, energies, starts, limit
-    violations, fallbacks with their reasons counted, solve times."""
+    :class:`~.result.ScheduleTotals`): hydrogen and % of the bound, energies, starts,
+    electrolyzer trips (stops from above the shut-down allowance), in the loop the plant's
+    protection trips (time and reason), limit violations, fallbacks with their reasons counted,
+    solve times."""
     t = result.totals
     why = ", ".join(f"{n} x {r}" for r, n in t.fallback_reasons)
     name = result.scheduler + (" in the loop" if hasattr(result, "simulation") else "")
@@ -140,11 +155,11 @@ def summary_lines(result) -> list[str]:
              if t.bound_h2_kg == t.bound_h2_kg else "bound not computed")
     return [f"scheduler      {name}, {t.n_steps} steps of {result.dt_s:g} s",
             f"hydrogen       {t.h2_kg:.4f} kg, {bound}",
-            f"electrolyzer   {t.energy_ael_mwh:.4f} MWh, {t.starts} starts, {t.stops} stops "
-            f"({t.trips} trips)",
+            f"electrolyzer   {t.energy_ael_mwh:.4f} MWh, {t.starts} starts, {t.stops} stops, "
+            f"{t.trips} electrolyzer trips (stops above the allowance)",
             f"curtailed      {t.curtailed_mwh:.4f} MWh ({t.curtailed_pu_s:.2f} pu s)",
             f"violations     ramp {t.ramp_violations}, range {t.range_violations}, "
             f"balance {t.balance_violations}, infeasible instants {t.infeasible_instants}, "
             f"fallbacks {t.fallbacks}" + (f" ({why})" if why else ""),
             f"solve time     median {t.solve_time_median_s * 1e3:.3f} ms, "
-            f"p95 {t.solve_time_p95_s * 1e3:.3f} ms"]
+            f"p95 {t.solve_time_p95_s * 1e3:.3f} ms", *_protection_lines(result)]
