@@ -58,7 +58,9 @@ def test_flat_run_derivatives_per_unit():
     i_base = base.P / base.U_dc2
     pt = rated_point()
     assert BP.d_min < pt["d"] < BP.d_max
-    assert pt["d"] == pytest.approx(0.44, abs=0.01)  # reference-facts 5.2
+    # d = U_stack / U_dc2 (Erickson & Maksimovic, Fundamentals of Power Electronics, ch. 2),
+    # U_dc2 = sqrt(3/2) U_LL of the current-source-fed rectifier
+    assert pt["d"] == pytest.approx(0.44, abs=0.01)
     for kw in ({}, {"common_duty": True}):
         ode, y = evaluate(bk.ipbc_model(BP, **kw), pt)
         assert abs(ode["u_dc2"]) / base.U_dc2 < 1e-9

@@ -235,7 +235,8 @@ def test_svo_relations_against_full_steady_state(P_gen, Q_gen):
 
 
 def test_svo_gain_value():
-    # control facts 3.2: K_P = 1.5 u_sd L_m / L_s
+    # stator-voltage orientation: P_s = 1.5 u_sd i_sd with i_sd = -(L_m/L_s) i_rd, so
+    # K_P = 1.5 u_sd L_m / L_s
     u_sd = math.sqrt(2 / 3) * U_LL
     g = svo_relations(D, u_sd, W_S)
     assert -g.K_P == pytest.approx(1.5 * u_sd * D.L_m / (D.L_ls + D.L_m), rel=1e-12)

@@ -61,9 +61,12 @@ _FORBIDDEN = re.compile(r"ref-facts|reference[- ]facts|control[- ]facts|scheduli
 
 
 def _shipped_files():
-    for d in ("models", "docs", "swse_opt", "notebooks", "examples"):
+    """Every file a user gets: the package, data, docs, examples, and the tests and benchmarks
+    (this file excepted: it holds the list of forbidden strings)."""
+    for d in ("models", "docs", "swse_opt", "notebooks", "examples", "tests", "benchmarks"):
         for p in sorted((REPO / d).rglob("*")):
-            if p.is_file() and p.suffix in {".toml", ".md", ".py", ".ipynb", ".csv", ".txt"}:
+            if p.is_file() and p.suffix in {".toml", ".md", ".py", ".ipynb", ".csv", ".txt"} \
+                    and p.resolve() != Path(__file__).resolve():
                 yield p
     yield REPO / "README.md"
 

@@ -47,7 +47,7 @@ def test_ulleberg_cell_voltage_80C(coeffs, expected):
 
 def test_ulleberg_temperature_trend_of_chosen_t1():
     u20 = el.cell_voltage_ulleberg(DENSITIES[[0, -1]], 20.0, UL)
-    np.testing.assert_allclose(u20, [1.76, 2.19], atol=0.01)  # reference-facts 5.1
+    np.testing.assert_allclose(u20, [1.76, 2.19], atol=0.01)  # Ulleberg 2003 (IJHE 28, 21-33) at 20 C
     assert np.all(u20 > el.cell_voltage_ulleberg(DENSITIES[[0, -1]], 80.0, UL))
 
 
@@ -89,7 +89,8 @@ def test_paper_model_rated_point():
     assert i == pytest.approx(4.8e3, rel=0.01)
     assert u == pytest.approx(311.0, abs=1.0)
     assert u * i == pytest.approx(EP.P_rated, rel=1e-12)
-    assert i / EP.A_cell == pytest.approx(4000.0, rel=0.01)  # reference-facts 5.2
+    # rated 0.4 A/cm^2: within the range of Ulleberg 2003, Int. J. Hydrogen Energy 28, 21-33
+    assert i / EP.A_cell == pytest.approx(4000.0, rel=0.01)
     # closed form vs the textbook root, and the stack SEC about 51.9 kWh/kg
     root = (-EP.E_rev + np.sqrt(EP.E_rev ** 2 + 4 * EP.R_int * EP.P_rated)) / (2 * EP.R_int)
     assert el.current_for_power_paper(EP.P_rated, EP.E_rev, EP.R_int) == pytest.approx(root)

@@ -47,7 +47,8 @@ def test_factors_from_integrated_waveforms():
     # eq. (3): U_ac = 0.816 U_dc (RMS of the block wave), eq. (4): fundamental 0.78 U_dc
     assert abs(math.sqrt(np.mean(u_ab ** 2)) - rc.K_UAC) < 1e-4
     assert abs(fourier_rms(u_ab, 1) - rc.K_UAC1) < 1e-4
-    # 14 % peak-to-peak DC ripple (reference-facts 3)
+    # 14 % peak-to-peak DC ripple: 1 - cos(30 deg) over the mean 3/pi of the six-pulse envelope
+    # (Mohan, Undeland & Robbins, Power Electronics, ch. on line-frequency diode rectifiers)
     assert (i_dc.max() - i_dc.min()) / np.mean(i_dc) == pytest.approx(0.140, abs=1e-3)
     assert np.allclose(rc.dc_current(i_ac), rc.K_IDC) and rc.ac_fundamental(1.0) == rc.K_UAC1
 
@@ -96,7 +97,8 @@ def test_24_pulse_synthesis_matches_ac_voltage():
     assert math.sqrt(np.mean(u_ab ** 2)) == pytest.approx(rc.ac_voltage(1.0, pulses=24), abs=1e-6)
     assert rc.ac_voltage(1.0) == pytest.approx(rc.K_UAC, rel=1e-12)
     thd = math.sqrt(np.mean(u_ab ** 2) / fourier_rms(u_ab, 1) ** 2 - 1)
-    assert thd == pytest.approx(0.0757, abs=1e-4)  # reference-facts 3
+    # ideal 24-pulse staircase: THD = sqrt(sum over h = 24k +- 1 of 1/h^2) = 7.57 %
+    assert thd == pytest.approx(0.0757, abs=1e-4)
     spec = np.abs(np.fft.rfft(u_ab))[:100] / np.abs(np.fft.rfft(u_ab))[1]
     allowed = {1, *rc.characteristic_harmonics(24, 99)}
     assert max(spec[h] for h in range(2, 100) if h not in allowed) < 1e-9
