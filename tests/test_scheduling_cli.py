@@ -35,3 +35,56 @@ def test_schedule_errors_are_one_line_exit_2(tmp_path, capsys):
     assert main(["schedule", "--case", "2", "--horizon", "2.5", "--method", "convex",
                  "--quiet"]) == 2
     assert "2.5" in capsys.readouterr().err
+
+
+def _interrupt_at_step(monkeypatch, k_stop: int):
+    """Make the greedy scheduler's step raise KeyboardInterrupt at its step ``k_stop``."""
+    from swse_opt.scheduling.greedy import GreedyScheduler
+
+    real, calls = GreedyScheduler.step, []
+
+    def step(self, state, fc):
+        calls.append(state.t_s)
+        if len(calls) == k_stop + 1:
+            raise KeyboardInterrupt
+        return real(self, state, fc)
+
+    monkeypatch.setattr(GreedyScheduler, "step", step)
+
+
+def test_schedule_ctrl_c_keeps_rows_marked_incomplete(tmp_path, capsys, monkeypatch):
+    """Ctrl-C at step 5 of 1 s: the 5 steps done are written with the incomplete line, exit 130."""
+    _interrupt_at_step(monkeypatch, 5)
+    out, fig = tmp_path / "sp.csv", tmp_path / "fig.png"
+    assert main(["schedule", "--case", "2", "--quiet", "--out", str(out), "--plot",
+                 str(fig)]) == 130
+    assert out.read_text().splitlines()[0] == "# incomplete: interrupted at t = 5.0000 s"
+    df = pd.read_csv(out, comment="#")
+    assert list(df.t_s) == [0.0, 1.0, 2.0, 3.0, 4.0] and fig.stat().st_size > 1000
+    assert "interrupted at t = 5.0000 s" in capsys.readouterr().err
+
+
+def test_schedule_in_the_loop_ctrl_c_keeps_rows(tmp_path, capsys, monkeypatch):
+    """In the loop: the decisions simulated before the interrupt are kept, marked incomplete."""
+    _interrupt_at_step(monkeypatch, 3)
+    out = tmp_path / "sp.csv"
+    assert main(["schedule", "--case", "2", "--quiet", "--in-the-loop", "--t-end", "10",
+                 "--out", str(out)]) == 130
+    assert out.read_text().startswith("# incomplete: interrupted at t = 3.0000 s")
+    assert list(pd.read_csv(out, comment="#").t_s) == [0.0, 1.0, 2.0]
+
+
+def test_in_the_loop_summary_states_a_plant_protection_trip(params60):
+    """An overspeed trip of the simulated plant is reported with its time and reason, apart
+    from the electrolyzer trips (stops above the shut-down allowance)."""
+    from swse_opt.wind import step_wind
+
+    p = params60.replace(protection__omega_trip=params60.turbine.omega_C + 0.001)
+    res = schedule(p, wind=step_wind([12.0, 22.0], [0.5], 3.0), method="greedy",
+                   in_the_loop=True, t_end=3.0, bound=False)
+    trip = res.simulation.events_of("trip")[0]
+    lines = summary_lines(res)
+    assert f"plant          plant protection trip at t = {trip.t_s:.3f} s: {trip.detail}" in lines
+    assert any("electrolyzer trips (stops above the allowance)" in s for s in lines)
+    ok = schedule(params60, case="2", method="greedy", in_the_loop=True, t_end=2.0, bound=False)
+    assert "plant          no plant protection trip" in summary_lines(ok)
