@@ -191,10 +191,14 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
     sel_i = ca.fmax(mode_e, 1 - ael_on)
     # an off electrolyzer's command decays to zero, then the IPBC's gates block
     gate = ca.fmax(ael_on, smoothstep(p_cmd, 0.0, P_GATE_OFF))
-    d = clip(gate * (sel_i * d_i + (1 - sel_i) * d_vc), p.buck.d_min, p.buck.d_max)
+    d_sel = clip(sel_i * d_i + (1 - sel_i) * d_vc, p.buck.d_min, p.buck.d_max)
+    d = clip(gate * d_sel, p.buck.d_min, p.buck.d_max)
     T_brake = brake_on * p.envelope.T_brake * ca.tanh(w / OMEGA_BRAKE_EPS)
-    dx_v = c.v_ki * e_v + (d - d_v) / T_AW
-    dx_i = c.i_ki * e_i + (d - d_i) / T_AW
+    # back-calculation on the selected duty before the gate: while the gates block, the PIs
+    # track the duty that would hold the stack at zero current, so a reconnection is bumpless
+    # (tracking the blocked d = 0 wound the voltage PI to zero and the DC node overshot)
+    dx_v = c.v_ki * e_v + (d_sel - d_v) / T_AW
+    dx_i = c.i_ki * e_i + (d_sel - d_i) / T_AW
 
     ode = {"p_rl": dp_rl, "x_pitch": dx_p, "x_v": dx_v, "x_i": dx_i, "p_cmd": dp_cmd,
            "h2": mdot, "e_dfig": p_dfig}
