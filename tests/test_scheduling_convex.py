@@ -114,9 +114,13 @@ def test_persistence_forecast_reports_instead_of_failing(params):
     res = s.run(_collapse(), forecast="persistence", bound=False)
     t = res.totals
     assert t.ramp_violations == t.trips and t.range_violations == 0   # trips only
-    # the ramp-down reserve (with its wind-drop band: persistence is not trusted) keeps the
-    # power low enough for the rotor to carry the descent
-    assert t.trips == 0 and t.balance_violations == 0 and t.infeasible_instants == 0
+    # unforeseen, the collapse outruns the reserve: the rotor dips below omega_B (infeasible
+    # instants, reported) and a stop from above the allowance happens only in danger (stall)
+    assert t.infeasible_instants >= 1 and t.balance_violations <= t.infeasible_instants
+    df = res.to_pandas()
+    p_prev = np.r_[0.0, df.p_ael_pu.to_numpy()[:-1]]
+    stops = ~df.ael_on.to_numpy() & (p_prev > s.limits.shutdown_pu + 1e-9)
+    assert int(stops.sum()) == t.trips and df.message[stops].str.contains("danger").all()
 
 
 def test_built_once_updated_in_place(params, wind9):
