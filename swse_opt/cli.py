@@ -80,8 +80,13 @@ def print_error(message) -> None:
 
 def wind_speeds(text: str) -> list[float]:
     """argparse type of ``--wind``: a comma list of wind speeds (m/s), e.g. ``9,11,12``."""
+    items = text.split(",")
+    if text.strip() and any(not x.strip() for x in items):
+        raise argparse.ArgumentTypeError(
+            f"malformed wind list {text!r}: empty item; expected comma-separated speeds in m/s, "
+            "e.g. 9,11,12")
     try:
-        vals = [float(x) for x in text.split(",") if x.strip()]
+        vals = [float(x) for x in items if x.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"malformed wind list {text!r}: expected comma-separated speeds in m/s, e.g. 9,11,12 "

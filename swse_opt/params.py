@@ -57,6 +57,11 @@ def array(unit: str, ndim: int = 1, lo: float | None = None, hi: float | None = 
                            "kind": "array"})
 
 
+def _unit_text(md: dict) -> str:
+    """`` <unit>`` for a message, or nothing for a dimensionless ``"-"``."""
+    return "" if md["unit"] == "-" else f" {md['unit']}"
+
+
 def _range_text(md: dict) -> str:
     lo, hi = md.get("lo"), md.get("hi")
     left = "(" if md.get("lo_open") else "["
@@ -85,8 +90,8 @@ class _Checked:
                 bad_hi = hi is not None and (v >= hi if md["hi_open"] else v > hi)
                 if bad_lo or bad_hi:
                     raise ParameterError(
-                        f"{where} = {v!r} {md['unit']} is outside its allowed range "
-                        f"{_range_text(md)} {md['unit']}")
+                        f"{where} = {v!r}{_unit_text(md)} is outside its allowed range "
+                        f"{_range_text(md)}{_unit_text(md)}")
             elif kind == "array":
                 _check_array(v, md, where)
             elif kind == "choice":
@@ -110,8 +115,8 @@ def _check_array(v, md: dict, where: str) -> None:
             if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
                 raise ParameterError(f"{where}: {x!r} is not a finite number")
             if (md["lo"] is not None and x < md["lo"]) or (md["hi"] is not None and x > md["hi"]):
-                raise ParameterError(f"{where}: {x!r} {md['unit']} is outside its allowed "
-                                     f"range {_range_text(md)} {md['unit']}")
+                raise ParameterError(f"{where}: {x!r}{_unit_text(md)} is outside its allowed "
+                                     f"range {_range_text(md)}{_unit_text(md)}")
     if md["ndim"] == 2 and len({len(r) for r in rows}) != 1:
         raise ParameterError(f"{where}: rows of different length")
 
@@ -606,7 +611,12 @@ def _raw_with_extends(path: Path, seen: tuple = ()) -> dict:
         return raw
     if not isinstance(parent, str):
         raise ParameterError(f"{path.name}: extends must be a parameter-set name, got {parent!r}")
-    ppath = resolve_model_file(parent) if not Path(parent).suffix else path.parent / parent
+    try:
+        ppath = resolve_model_file(parent) if not Path(parent).suffix else path.parent / parent
+    except ParameterError as exc:
+        raise ParameterError(f"{path.name}: extends: {exc}") from None
+    if not ppath.is_file():
+        raise ParameterError(f"{path.name}: extends {parent!r}: file {str(ppath)!r} does not exist")
     if ppath.resolve() in seen:
         raise ParameterError(f"{path.name}: extends {parent!r} forms a cycle")
     base = _raw_with_extends(ppath, seen + (path.resolve(),))

@@ -65,6 +65,16 @@ class Event:
             raise ValueError(f"event kind {self.kind!r} is not one of {EVENT_KINDS}")
 
 
+_TINY_DEG = 1e-12
+
+
+def _flush_tiny_deg(name: str, v: np.ndarray) -> np.ndarray:
+    """``v`` with |x| < 1e-12 deg set to 0 for an angle column (``*_deg``), else ``v``."""
+    if name.endswith("_deg") and v.dtype.kind == "f":
+        return np.where(np.abs(v) < _TINY_DEG, 0.0, v)
+    return v
+
+
 @dataclass(frozen=True)
 class SimulationResult:
     """Sampled trajectory of a closed-loop run.
@@ -200,8 +210,9 @@ class SimulationResult:
         ----------
         columns : "default", "all" or list of str
             ``"default"``: :data:`PANDAS_COLUMNS` (see the class docstring); ``"all"``: those and
-            every other signal under its unit-suffixed name; a list: those columns, in order
-            (names from :meth:`column_names`).
+            every other signal under its unit-suffixed name; a list: ``t_s``, then those
+            columns, in order (names from :meth:`column_names`). Angles (``*_deg``) below
+            1e-12 deg in magnitude are written as 0 (integrator round-off, e.g. subnormals).
         every : float, optional
             Decimation step (s): keep one sample per ``every`` seconds
             (:meth:`decimation_index`).
@@ -223,9 +234,10 @@ class SimulationResult:
             if unknown:
                 raise InputError(f"unknown column {unknown[0]!r}; available: "
                                  f"{', '.join(cols)}")
-            cols = {c: cols[c] for c in columns}
+            # time always comes along: a table without it cannot be read back or plotted
+            cols = {c: cols[c] for c in ["t_s", *(c for c in columns if c != "t_s")]}
         idx = self.decimation_index(every)
-        return pd.DataFrame({k: np.asarray(v)[idx] for k, v in cols.items()})
+        return pd.DataFrame({k: _flush_tiny_deg(k, np.asarray(v)[idx]) for k, v in cols.items()})
 
     @property
     def incomplete_note(self) -> str | None:
