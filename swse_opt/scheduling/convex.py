@@ -48,7 +48,7 @@ from .backends.highs import HighsBackend
 from .backends.ipm import IpmBackend
 from .backends.osqp import OsqpBackend
 from .problem import SchedulingProblem, available_at_speed_pu, limits_from_params
-from .scheduler import Scheduler
+from .scheduler import MAX_PROBLEM_STEPS, Scheduler
 from .transcription import Transcription
 from .types import PlantState, Setpoint, slack_status
 
@@ -120,6 +120,7 @@ class ConvexScheduler(Scheduler):
     """
 
     name = "convex"
+    max_problem_steps = MAX_PROBLEM_STEPS
     _options = {"backend": "ipm", "storage": True, "on_off": "none", "eps": 1e-7,
                 "ke_weight": None, "h2_model": "quadratic", "h2_segments": 8,
                 "slack_penalty": 50.0, "slack_quadratic": 0.0, "aero_lines": 7, "on_threshold": 0.5,
@@ -130,6 +131,15 @@ class ConvexScheduler(Scheduler):
     def _default_horizon_steps(self, params, dt_s):
         lim = limits_from_params(params, dt_s)
         return max(2, 2 * int(np.ceil(lim.p_max_pu / lim.ramp_step_pu - 1e-9)))
+
+    def _solved_steps(self) -> int:
+        """Steps of the QP (option ``qp_steps``; the rest of the horizon is the LP tail)."""
+        full = self._default_horizon_steps(self.params, self.dt_s)
+        q = self.options["qp_steps"]
+        if q is not None and (int(q) != q or q < 0):
+            raise SchedulerError(f"qp_steps = {q!r} must be None or an integer >= 0")
+        return (self.n_horizon if q == 0 else
+                min(self.n_horizon, full if q is None else max(int(q), 1)))
 
     def _setup(self) -> None:
         o = self.options
@@ -148,12 +158,7 @@ class ConvexScheduler(Scheduler):
             slack_quadratic=o["slack_quadratic"], aero_lines=o["aero_lines"],
             ke_reserve_pu_s=o["ke_reserve_pu_s"], limits=self.limits,
             pitch_weight=o["pitch_weight"], aero_line_steps=o["aero_line_steps"])
-        full = self._default_horizon_steps(self.params, self.dt_s)
-        q = o["qp_steps"]
-        if q is not None and (int(q) != q or q < 0):
-            raise SchedulerError(f"qp_steps = {q!r} must be None or an integer >= 0")
-        self.qp_steps = (self.n_horizon if q == 0 else
-                         min(self.n_horizon, full if q is None else max(int(q), 1)))
+        self.qp_steps = self._solved_steps()
         self.transcription = Transcription(self.problem, self.qp_steps)
         if o["backend"] == "ipm":
             self.backend = IpmBackend(self.transcription, warm_start=o["warm_start"])

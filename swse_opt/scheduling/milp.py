@@ -15,7 +15,7 @@ import numpy as np
 
 from .backends.highs import HighsBackend
 from .problem import SchedulingProblem, limits_from_params
-from .scheduler import Scheduler
+from .scheduler import MAX_PROBLEM_STEPS, Scheduler
 from .transcription import Transcription
 from .types import PlantState, Setpoint, slack_status
 
@@ -52,6 +52,7 @@ class MILPScheduler(Scheduler):
     """
 
     name = "milp"
+    max_problem_steps = MAX_PROBLEM_STEPS
     _options = {"storage": False, "start_cost_kg": 0.0, "min_up_s": None, "min_down_s": None,
                 "time_limit_s": 10.0, "mip_rel_gap": 1e-6, "h2_segments": 8,
                 "slack_penalty": 1e3}

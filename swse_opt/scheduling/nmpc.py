@@ -62,7 +62,7 @@ from ..errors import SchedulerError
 from ..params import SystemParams
 from .forecast import check_forecast
 from .problem import Limits, availability_table, hydrogen_rate_function
-from .scheduler import Scheduler
+from .scheduler import MAX_PROBLEM_STEPS, Scheduler
 from .types import PlantState, Setpoint
 
 __all__ = ["NMPCModel", "NMPCSolution", "NMPCScheduler", "hydrogen_rate_function",
@@ -239,6 +239,7 @@ class NMPCScheduler(Scheduler):
     """
 
     name = "nmpc"
+    max_problem_steps = MAX_PROBLEM_STEPS
     _options = {"solver": "sqpmethod", "soft": True, "slack_penalty": 100.0,
                 "pitch_model": "shed", "pitch_weight": 1e-3, "rate_weight": 1e-4, "n_sub": None,
                 "ke_reward": 1e-3,

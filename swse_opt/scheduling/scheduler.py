@@ -32,7 +32,11 @@ from .rollout import rollout
 from .safety import RESERVE_MARGIN, RESERVE_Z, ReserveBand
 from .types import ACCEPTED_STATUS, PlantState, Setpoint, fallback_message
 
-__all__ = ["Scheduler"]
+__all__ = ["Scheduler", "MAX_PROBLEM_STEPS"]
+
+#: Node limit of the optimizing schedulers (NMPC, convex, MILP): a solve over more steps than
+#: this takes minutes per decision, so such a horizon is refused before anything is built.
+MAX_PROBLEM_STEPS = 2000
 
 
 class Scheduler:
@@ -65,7 +69,8 @@ class Scheduler:
     ------
     SchedulerError
         For a step or horizon that is not positive and finite, a horizon that is not a multiple
-        of the step, or an unknown option, naming the value.
+        of the step, a problem longer than ``max_problem_steps`` (:data:`MAX_PROBLEM_STEPS` for
+        the NMPC, convex and MILP schedulers), or an unknown option, naming the value.
     """
 
     name = "scheduler"
@@ -73,6 +78,8 @@ class Scheduler:
                 "delta_wind_pu_s": float("inf"), "onoff": None, "reserve_z": None,
                 "reserve_margin": RESERVE_MARGIN}
     project = True
+    max_problem_steps: int | None = None
+    """Largest optimization problem (steps per solve) the scheduler builds; None: no limit."""
 
     def __init__(self, params: SystemParams, dt_s: float = 1.0, horizon_s: float | None = None,
                  fallback=None, **options):
@@ -111,7 +118,21 @@ class Scheduler:
         z = allowed["reserve_z"]
         self.reserve = ReserveBand(self.reserve_steps, dt, RESERVE_Z if z is None else z)
         self._last_t = None
+        self._check_problem_size()
         self._setup()
+
+    def _solved_steps(self) -> int:
+        """Steps of the optimization problem solved each decision (default: the horizon)."""
+        return self.n_horizon
+
+    def _check_problem_size(self) -> None:
+        """Refuse a problem larger than :attr:`max_problem_steps` before it is built."""
+        n, cap = self._solved_steps(), self.max_problem_steps
+        if cap is not None and n > cap:
+            raise SchedulerError(
+                f"{self.name}: horizon of {n} steps ({n * self.dt_s:g} s at dt = {self.dt_s:g} s) "
+                f"exceeds the limit of {cap} steps per solve; use a larger dt or a shorter "
+                "horizon")
 
     @classmethod
     def default_options(cls) -> dict:
