@@ -16,6 +16,11 @@ Composed by signal name (:func:`swse_opt.system.compose`) from
   E-mode), the pitch PI and the IPBC voltage / power-current PIs of the reduced model
   (:mod:`swse_opt.simulation.local_control`), and the chain losses as DC-node currents.
 
+Losses: the machine's copper losses, the converters' conduction losses and the rectifier
+transformer's resistance are physical here; the ``[losses]`` polynomial is applied on top, as in
+the reduced model. With ``losses.model = "components"`` that polynomial already contains the
+DFIG and B2B losses of the component models, which the full model then counts twice.
+
 The supervisory inputs are those of the reduced model (:data:`SUPERVISORY_INPUTS`, by name), so
 the same central controller, protection, events and result columns drive both fidelities. The
 supervisor's ``p_dfig_pu`` is the line-side power through a first-order transducer of time
@@ -67,6 +72,7 @@ def central_model(p: SystemParams) -> Component:
     u_meas = sig("u_ac_meas", "pu", "PLL-measured bus voltage")
     i_rect_ac = sig("i_rect_ac", "A", "rectifier DC current")
     p_f = sig("p_meas", "pu", "DFIG power measurement (first-order transducer, tau_P)")
+    T_gen = sig("T_e_gen", "N*m", "DFIG electromagnetic torque")
     laws = central_laws(p, sig, p_l / p.P_base, u_meas)
     lo = p.losses
     u_dc2 = sig.sym["u_dc2"]
@@ -79,7 +85,8 @@ def central_model(p: SystemParams) -> Component:
               "omega_m": sig.sym["omega"] * p.base.omega_m,
               "omega_frame": 2.0 * math.pi * p.grid.f + 0 * u_dc2,
               "u_ac_pu": on * u_meas, "p_dfig_pu": p_f, "p_l_pu": p_l / p.P_base,
-              "p_loss_pu": on * p_dep + laws.p_noload})
+              "p_loss_pu": on * p_dep + laws.p_noload,
+              "T_e_shaft": T_gen + laws.y["T_brake"]})
     for name, unit, label in (("i_rect", "A", "net current into the DC node"),
                               ("p_msc_ref", "W", "MSC line-side power reference"),
                               ("omega_m", "rad/s", "generator shaft speed"),
@@ -87,9 +94,10 @@ def central_model(p: SystemParams) -> Component:
                               ("u_ac_pu", "pu", "AC bus voltage fundamental (PLL)"),
                               ("p_dfig_pu", "pu", "DFIG power as measured (tau_P filter)"),
                               ("p_l_pu", "pu", "DFIG line-side power, block (3)"),
-                              ("p_loss_pu", "pu", "chain losses")):
+                              ("p_loss_pu", "pu", "chain losses"),
+                              ("T_e_shaft", "N*m", "generator and parking-brake torque")):
         sig.describe(name, unit, label)
-    u = ("p_l", "u_ac_meas", "i_rect_ac", *laws.inputs)
+    u = ("p_l", "u_ac_meas", "i_rect_ac", "T_e_gen", *laws.inputs)
     ode = dict(laws.ode, p_meas=(p_l / p.P_base - p_f) / p.dfig.tau_P)
     return Component.build("central", sig, x=(*laws.states, "p_meas"), u=u, ode=ode, y=y)
 
@@ -172,7 +180,7 @@ def build_full_loop(p: SystemParams) -> FullLoopModel:
              lsc_control_model(p.converter, gains, fp.lsc, w0),
              ipbc_model(p.buck, per_group=True, common_duty=True), ael_model(p.electrolyzer),
              central_model(p)]
-    connect = {"drivetrain.T_e": "T_e_gen", "dfig_synchronous.omega": "omega_frame",
+    connect = {"drivetrain.T_e": "T_e_shaft", "dfig_synchronous.omega": "omega_frame",
                "b2b.omega": "omega_frame"}
     if p.drivetrain.model == "two-mass":
         connect["turbine.omega"] = "omega_t"

@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from ..components.base import Signals
 from ..components.electrolyzer import stack_current_for_power
@@ -23,10 +24,49 @@ from ..params import SystemParams
 from ..steady.droop import droop_power_pu
 from ..steady.modes import ramp_limit_pu_s
 
-__all__ = ["CentralLaws", "central_laws", "T_AW", "TAU_RAMP", "clip"]
+__all__ = ["CentralLaws", "central_laws", "T_AW", "TAU_RAMP", "clip", "smoothstep",
+           "piecewise_linear", "pitch_gain", "OMEGA_BRAKE_EPS", "P_GATE_OFF", "P_CLIP_MARGIN"]
 
 T_AW = 0.05      # s, anti-windup back-calculation time constant of every PI
 TAU_RAMP = 0.01  # s, time constant of the ramp limiter's tracking (tanh-smoothed rate limit)
+OMEGA_BRAKE_EPS = 0.005  # pu, speed over which the brake's torque reverses (tanh smoothing)
+GAIN_KNOT_DEG = 5.0      # deg, knot spacing of the pitch gain schedule in the closed loop
+P_GATE_OFF = 2e-3        # pu, electrolyzer power command below which an off IPBC blocks its gates
+P_CLIP_MARGIN = 1e-6     # pu, the MSC clip sits this far above the tracking maximum: a point on
+                         # the capped tracking curve is then not on the clip's kink (steady solve)
+
+
+def smoothstep(x, lo, hi):
+    """C1 step from 0 (x <= lo) to 1 (x >= hi)."""
+    s = clip((x - lo) / (hi - lo), 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def piecewise_linear(x, grid, values):
+    """``np.interp(x, grid, values)`` (held beyond the ends) as plain CasADi operations, a sum of
+    hinges (cheaper inside the RK4 map than an interpolant call)."""
+    grid, values = np.asarray(grid, float), np.asarray(values, float)
+    slopes = np.diff(values) / np.diff(grid)
+    out = values[0] + slopes[0] * clip(x - grid[0], 0.0, grid[-1] - grid[0])
+    for k in range(1, slopes.size):
+        ds = slopes[k] - slopes[k - 1]
+        if abs(ds) > 1e-12:
+            out += ds * clip(x - grid[k], 0.0, grid[-1] - grid[k])
+    return out
+
+
+def pitch_gain(p: SystemParams, beta):
+    """The pitch PI's gain-correction factor at pitch ``beta`` (deg): the table of
+    :func:`swse_opt.control.tuning.pitch_gain_factor` on knots ``GAIN_KNOT_DEG`` apart."""
+    from ..control.tuning import pitch_gain_factor
+
+    grid, factor = pitch_gain_factor(p)
+    # a knot where the factor leaves 1, so the schedule stays flat at fine pitch (no kink of
+    # the PI's Jacobian where the pitch rests)
+    below = np.flatnonzero(factor < 1.0 - 1e-12)
+    flat_end = grid[max(int(below[0]) - 1, 0)] if below.size else grid[-1]
+    knots = np.unique(np.r_[np.arange(grid[0], grid[-1], GAIN_KNOT_DEG), grid[-1], flat_end])
+    return piecewise_linear(beta, knots, np.interp(knots, grid, factor))
 
 
 def clip(x, lo, hi):
@@ -96,7 +136,11 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
     dfig_on = sig("dfig_on", "-", "0 after a trip")
     ramp_on = sig("ramp_on", "-", "1 when the eq. (8) ramp limit is enforced")
     p_ref_ael = sig("p_ael_ref", "pu", "E-mode electrolyzer power reference")
-    beta_ext = sig("beta_ext", "deg", "minimum pitch requested by a scheduler")
+    beta_ext = sig("beta_ext", "deg", "minimum pitch: scheduler request or feathering ramp")
+    beta = sig("beta", "deg", "pitch angle")
+    brake_on = sig("brake_on", "-", "1 when the parking brake is applied")
+    p_max = sig("p_dfig_max", "pu", "upper limit of the MSC reference (soft start)")
+    v_w = sig("v_wind", "m/s", "hub wind (the nacelle anemometer)")
 
     U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated
     n_ph = p.buck.groups * p.buck.phases_per_group
@@ -116,19 +160,21 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
     if u_ac is None:
         u_ac = u_dc2 / U_b
     p_droop = droop_power_pu(u_ac, p, p_ref_ael * ael_on)
-    p_ref = dfig_on * clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0, p.turbine.P_track_max)
+    p_ref = dfig_on * clip((1 - mode_e) * p_rl + mode_e * p_droop, 0.0,
+                           ca.fmin(p.turbine.P_track_max + P_CLIP_MARGIN, p_max))
     p_noload = p.losses.c0 * (u_dc2 / U_b) ** 2
 
     # --- pitch PI on overspeed (speed limit omega_C), back-calculation anti-windup
     t = p.turbine
     e_w = w - t.omega_C
-    beta_u = c.pitch_kp * e_w + x_p
+    gk = pitch_gain(p, beta)      # gains scheduled over the measured pitch (0 - feather)
+    beta_u = gk * c.pitch_kp * e_w + x_p
     beta_pi = clip(beta_u, t.pitch_min, t.pitch_max)
     beta_ref = ca.fmin(ca.fmax(beta_pi, beta_ext), t.pitch_max)
     # back-calculation keeps beta_u just below fine pitch while omega < omega_C, so the pitch
     # starts moving as the rotor approaches the limit: with the 10 deg/s rate limit this is what
     # keeps a fast-accelerating (light) rotor from overshooting omega_C
-    dx_p = c.pitch_ki * e_w + (beta_pi - beta_u) / T_AW
+    dx_p = gk * c.pitch_ki * e_w + (beta_pi - beta_u) / T_AW
 
     # --- IPBC: voltage PI (N), power-current PI (E / off), selector, AEL-rating duty cap
     e_v = u_dc2 - U_b
@@ -143,7 +189,10 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
     e_i = i_ref - i_stack
     d_i = (u_stack + R_eq * i_stack) / u_dc_safe + c.i_kp * e_i + x_i
     sel_i = ca.fmax(mode_e, 1 - ael_on)
-    d = clip(sel_i * d_i + (1 - sel_i) * d_vc, p.buck.d_min, p.buck.d_max)
+    # an off electrolyzer's command decays to zero, then the IPBC's gates block
+    gate = ca.fmax(ael_on, smoothstep(p_cmd, 0.0, P_GATE_OFF))
+    d = clip(gate * (sel_i * d_i + (1 - sel_i) * d_vc), p.buck.d_min, p.buck.d_max)
+    T_brake = brake_on * p.envelope.T_brake * ca.tanh(w / OMEGA_BRAKE_EPS)
     dx_v = c.v_ki * e_v + (d - d_v) / T_AW
     dx_i = c.i_ki * e_i + (d - d_i) / T_AW
 
@@ -151,16 +200,19 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
            "h2": mdot, "e_dfig": p_dfig}
     y = {"beta_ref": beta_ref, "d": d, "p_ref_pu": p_ref, "p_ael_pu": p_ael / p.P_base,
          "p_mech_pu": P_m / p.P_base, "p_mppt_pu": p_mppt, "h2_kg": h2, "u_dc2_V": u_dc2,
-         "omega_pu": w}
+         "omega_pu": w, "T_brake": T_brake, "pitch_gain": gk, "v_wind_mps": v_w}
     for name, unit, label in (
             ("beta_ref", "deg", "pitch reference"), ("d", "-", "IPBC duty"),
             ("p_ael_pu", "pu", "electrolyzer power"), ("p_mech_pu", "pu", "aerodynamic power"),
             ("p_mppt_pu", "pu", "MPPT power"), ("p_ref_pu", "pu", "MSC power reference"),
             ("h2_kg", "kg", "hydrogen produced"), ("u_dc2_V", "V", "rectifier DC voltage"),
-            ("omega_pu", "pu", "generator speed")):
+            ("omega_pu", "pu", "generator speed"), ("T_brake", "N*m", "parking-brake torque"),
+            ("pitch_gain", "-", "pitch PI gain-correction factor"),
+            ("v_wind_mps", "m/s", "hub wind")):
         sig.describe(name, unit, label)
     states = ("p_rl", "x_pitch", "x_v", "x_i", "p_cmd", "h2", "e_dfig")
     inputs = ("omega", "p_mppt", "P_m", "u_dc2", "i_stack", "u_stack", "p_ael", "mdot_h2",
-              "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref", "beta_ext")
+              "mode_e", "ael_on", "dfig_on", "ramp_on", "p_ael_ref", "beta_ext", "beta",
+              "brake_on", "p_dfig_max", "v_wind")
     return CentralLaws(states, inputs, ode, y, p_ref, p_noload)
 

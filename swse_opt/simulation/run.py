@@ -24,8 +24,14 @@ from scipy.optimize import root
 from ..components.losses import ael_power_from_dfig_pu
 from ..errors import InputError, SimulationError
 from ..params import SystemParams, load_params
-from ..steady.operating_point import operating_point, stack_state
-from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel, PlantInputs, build_closed_loop
+from ..steady.operating_point import check_wind_speed, operating_point, stack_state
+from .closed_loop import (
+    RUNNING_INTEGRALS,
+    SUPERVISORY_INPUTS,
+    ClosedLoopModel,
+    PlantInputs,
+    build_closed_loop,
+)
 from .compiled_cache import compiled
 from .result import Event, SimulationResult
 from .scenario import Scenario, load_scenario
@@ -39,10 +45,11 @@ from .supervisor import (
     supervisor_function,
 )
 
-__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "solve_steady", "build_stepper",
+__all__ = ["simulate", "Stepper", "Trajectory", "initial_state", "parked_state", "solve_steady",
+           "build_stepper",
            "full_stepper"]
 
-_INTEGRATED = ("h2", "e_dfig")   # running integrals: not part of the steady state
+_INTEGRATED = RUNNING_INTEGRALS   # running integrals: not part of the steady state
 
 
 @dataclass(frozen=True)
@@ -244,7 +251,7 @@ def initial_state(model: ClosedLoopModel, p: SystemParams, v_wind: float, mode: 
     (x0, inputs) : the state vector and the supervisory inputs it is in equilibrium with.
     """
     comp = model.component
-    op = operating_point(p, v_wind, mode=mode)
+    op = operating_point(p, v_wind, mode=mode, envelope=False)
     if not op.exists:
         raise SimulationError(f"no steady initial state at {v_wind:g} m/s in {mode}-mode: "
                               f"{op.reason}", 0.0, {})
@@ -310,6 +317,20 @@ def solve_steady(model: ClosedLoopModel, x_guess: np.ndarray, u: np.ndarray, fre
     return x0, resid
 
 
+def parked_state(model: ClosedLoopModel, p: SystemParams, v_wind: float
+                 ) -> tuple[np.ndarray, PlantInputs]:
+    """Initial state of a parked turbine at ``v_wind`` (m/s): feathered, braked, generator
+    disconnected, electrolyzer off, DC node discharged (the controllers' integrators settled)."""
+    comp = model.component
+    beta = p.turbine.pitch_max
+    inp = PlantInputs(mode_e=1.0, ael_on=0.0, dfig_on=0.0, p_ael_ref=0.0, beta_ext=beta,
+                      brake_on=1.0)
+    x0 = np.array([beta if n == "beta" else 0.0 for n in comp.x], dtype=float)
+    free = [i for i, n in enumerate(comp.x) if n in ("x_pitch", "x_v", "x_i")]
+    x_s, resid = solve_steady(model, x0, _inputs_vector(v_wind, inp), free)
+    return (x_s if np.isfinite(resid) and resid < _STEADY_TOL else x0), inp
+
+
 def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
     """Root of ``fun`` (residual, Jacobian) from ``z0``: Powell's hybrid method, polished by
     Levenberg-Marquardt when it stalls short of the tolerance (the clipped PI outputs make the
@@ -331,7 +352,37 @@ def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, f
                 z, resid = lm.x, r
             if resid <= _STEADY_TOL:
                 break
+    if not (np.isfinite(resid) and resid <= _STEADY_TOL):
+        z, resid = _pseudo_transient(fun, z, z0, scale, resid_of)
     return z, resid
+
+
+def _pseudo_transient(fun, z, z0, scale, resid_of):
+    """Pseudo-transient continuation (implicit Euler on ``dz/dt = r(z)/scale`` with a growing
+    step, switched evolution relaxation): follows the stable closed loop into its equilibrium
+    where Newton-type methods stall on a kink or an ill-conditioned Jacobian."""
+    best = (z, resid_of(z)) if np.all(np.isfinite(z)) else (z0, resid_of(z0))
+    zk, rk, h = best[0].copy(), best[1], 1e-3
+    n = zk.size
+    for _ in range(300):
+        r, J = fun(zk)
+        Jz = J / scale[:, None]
+        try:
+            dz = np.linalg.solve(np.eye(n) / h - Jz, r / scale)
+        except np.linalg.LinAlgError:
+            break
+        z_new = zk + dz
+        r_new = resid_of(z_new)
+        if not np.isfinite(r_new):
+            h *= 0.1
+            continue
+        h = min(h * min(10.0, max(rk / max(r_new, 1e-300), 0.5)), 1e8)
+        zk, rk = z_new, r_new
+        if rk < best[1]:
+            best = (zk.copy(), rk)
+        if rk <= 0.1 * _STEADY_TOL:
+            break
+    return best
 
 
 _STEADY_TOL = 1e-6   # largest scaled residual of an accepted initial steady state
@@ -416,9 +467,16 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     n = int(round(t_end / dt))
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
-    op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
-    x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
-    tr = Trajectory.start(st, t, v, x, inp0, op0.mode)
+    check_wind_speed(p, v, f"wind of scenario {sc.name!r}:")
+    # outside the envelope the run starts from the point the plant would hold if it kept
+    # running (the supervisor then shuts it down), or parked where there is none
+    op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N",
+                          envelope=False)
+    if op0.exists:
+        x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
+    else:
+        x, inp0 = parked_state(st.model, p, float(v[0]))
+    tr = Trajectory.start(st, t, v, x, inp0, op0.mode if op0.exists else "E")
     flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0)
     report = _progress_reporter(progress, n, sc.name)
     t0 = time.perf_counter()
@@ -506,7 +564,7 @@ class Trajectory:
         tr.X[0] = x0
         tr.Y[0] = np.asarray(st.outputs(x0, _inputs_vector(tr.v[0], inp0))).ravel()
         tr.S[0] = initial_supervisor_state(p, mode, inp0.ael_on > 0, inp0.p_ael_ref,
-                                           tr.measured(0))
+                                           tr.measured(0), parked=inp0.brake_on > 0.5)
         return tr
 
     def measured(self, k: int) -> dict:
@@ -570,7 +628,7 @@ class Trajectory:
         units["v_wind_mps"] = "m/s"
         mode_e = self.S[:m, SUP_STATES.index("mode_e")] > 0.5
         err = self.error
-        events = decode_events(self.t[:m], self.S[:m])
+        events = decode_events(self.t[:m], self.S[:m], p)
         if not complete:
             events.append(Event(float(self.t[m - 1]), "interrupted",
                                 f"Ctrl-C at t = {self.t[m - 1]:.4f} s of {self.t[-1]:g} s"))
