@@ -491,8 +491,9 @@ def register_droop_sweep(sub) -> None:
         "steady E-mode point with a certificate that U_ac lies in [U_rated, U_max] (or the "
         "reason not), the damping of the linearized closed loop and, with --verify, a "
         "simulated N->E transition (peak U_ac, settling, curtailed energy, trip). Rows are "
-        "appended to --out as they finish; --resume skips those already there; Ctrl-C keeps "
-        "them.",
+        "appended to --out as they finish; --resume skips those already there (refused when "
+        "they were computed under other settings, recorded in OUT.settings.json); Ctrl-C "
+        "keeps them.",
         ["swse-opt droop-sweep --params paper-1p5mw-ael60 --x 0:0.95:21 --wind 11,12,14 "
          "--verify --jobs 2 --out sweep.csv --plot sweep.png",
          "swse-opt droop-sweep --x 0:0.95:21 --wind 11,12,14 --verify --executor dask "

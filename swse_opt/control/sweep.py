@@ -244,7 +244,8 @@ def droop_sweep_grid(params, x_values, winds, ael_refs=(1.0,), simulate: bool = 
     Raises
     ------
     SwseError
-        Bad grid values.
+        Bad grid values, or ``resume`` of a file whose rows were computed under other settings
+        (or that has no ``<out>.settings.json`` record), naming what differs.
     KeyboardInterrupt
         Re-raised after the rows written are kept and the output is marked incomplete.
     """
