@@ -568,7 +568,7 @@ def register_tune(sub) -> None:
          "swse-opt tune --target ipbc_current.bandwidth_rad_s=628 --target pitch.zeta=0.8 "
          "--target pitch.omega_n_rad_s=3"])
     add_params_option(t, "paper-1p5mw")
-    t.add_argument("--fidelity", choices=("reduced", "full"), default="reduced")
+    _add_fidelity(t, "loops to tune: ")
     t.add_argument("--target", action="append", default=[], metavar="LOOP.KEY=VALUE",
                    help="a loop target, e.g. ipbc_voltage.bandwidth_rad_s=50, "
                         "pitch.zeta=0.7, ipbc_voltage.pm_deg=60 (repeatable)")

@@ -55,7 +55,7 @@ from ..components.rectifier import dc_per_ac
 from ..components.turbine import pitch_actuator_model, turbine_model
 from ..params import SystemParams
 from ..system import compose
-from .closed_loop import SUPERVISORY_INPUTS
+from .closed_loop import SUPERVISORY_INPUTS, ClosedLoopModel
 from .full_params import FullParams, full_fidelity_params
 from .local_control import central_laws
 
@@ -103,7 +103,7 @@ def central_model(p: SystemParams) -> Component:
 
 
 @dataclass(frozen=True)
-class FullLoopModel:
+class FullLoopModel(ClosedLoopModel):
     """The composed full-fidelity closed loop (same interface as the reduced
     :class:`~swse_opt.simulation.closed_loop.ClosedLoopModel`).
 
@@ -121,21 +121,9 @@ class FullLoopModel:
         States without a restoring equation (angles): held by the steady-state solver.
     """
 
-    component: Component
-    f: ca.Function
-    x_nominal: dict
-    params: SystemParams = field(repr=False, default=None)
     full: FullParams = field(repr=False, default=None)
     neutral: tuple = ()
     fidelity: str = "full"
-
-    @property
-    def x(self):
-        return self.component.x
-
-    @property
-    def y(self):
-        return tuple(self.component.y)
 
     def electrical_guess(self, omega_pu: float, p_l_pu: float, u_ac_pu: float) -> dict:
         """Steady values of the electrical states for a guess (SVO, lossless estimates)."""
