@@ -26,6 +26,7 @@ stayed below ``U_max``.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 
@@ -148,6 +149,11 @@ def _transition(p: SystemParams, v: float, v_start: float, t_end: float, stepper
     return out
 
 
+_CASADI_LOCK = threading.Lock()
+"""CasADi's symbolic layer is not thread-safe: rows built by threads of one process (a
+thread pool, a Dask worker with several threads) take turns; processes run in parallel."""
+
+
 def droop_rows(params: SystemParams, x: float, winds, ael_refs=(1.0,), simulate: bool = True,
                v_start: float = 9.0, t_end: float = 6.0) -> list[dict]:
     """The design rows of one droop parameter ``x`` (all winds and references).
@@ -177,6 +183,11 @@ def droop_rows(params: SystemParams, x: float, winds, ael_refs=(1.0,), simulate:
     list of dict
         Rows with the keys of :data:`COLUMNS`.
     """
+    with _CASADI_LOCK:
+        return _droop_rows(params, x, winds, ael_refs, simulate, v_start, t_end)
+
+
+def _droop_rows(params, x, winds, ael_refs, simulate, v_start, t_end) -> list[dict]:
     from ..simulation import Stepper, build_closed_loop
 
     x = float(check_x([x])[0])
