@@ -107,18 +107,22 @@ def test_no_scheduler_trips_on_turbulent_winds_with_lulls(params, seed, mean, de
             assert _runs_respect_dwell(res.columns["ael_on"], n_on, n_off), s.name
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: greedy starts the electrolyzer into a lull it "
-                   "cannot carry for the 60-s minimum on time (forced stop after 9 s), and the "
-                   "convex scheduler meets 6 infeasible instants in the same lull")
 def test_start_decisions_hold_the_minimum_on_time_into_a_lull(params):
-    """Found by the property above (seed 0, mean 7 m/s, depth 0.609375): a start should be made
-    only when the forecast carries the minimum load for ``min_on_s``."""
+    """Found by the property above (seed 0, mean 7 m/s, depth 0.609375), a former strict xfail:
+    greedy started into the lull (legal: the rotor at 1.15 pu carries P_min for the minimum on
+    time), then ramped up on a reserve that ignored the minimum on time and was forced to stop
+    9 s later; the convex QP's fine-pitch aerodynamic lines called P_min infeasible at 6
+    instants that the power-maximising pitch carries. Now the reserve holds P_min for the rest
+    of the minimum on time (recursive) and the lines are at the power pitch: no forced stop, no
+    infeasible instant, and no stop at all in this lull (the rotor bridges it)."""
     v = _lull_wind(0, 7.0, depth=0.609375)
     n_on, n_off = onoff_limits(params).steps(1.0)
-    greedy = GreedyScheduler(params).run(v, bound=False)
-    convex = ConvexScheduler(params, horizon_s=20.0).run(v, bound=False)
-    assert _runs_respect_dwell(greedy.columns["ael_on"], n_on, n_off)
-    assert convex.totals.infeasible_instants <= 1
+    for s in (GreedyScheduler(params), ConvexScheduler(params, horizon_s=20.0)):
+        res = s.run(v, bound=False)
+        assert _runs_respect_dwell(res.columns["ael_on"], n_on, n_off), s.name
+        assert not any("forced stop" in str(m) for m in res.columns["message"]), s.name
+        assert res.totals.infeasible_instants == 0, s.name
+        assert res.totals.trips == 0 and res.totals.stops == 0, s.name
 
 
 def test_on_off_limits_in_the_projection(params):

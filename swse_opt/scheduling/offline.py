@@ -38,7 +38,7 @@ import casadi as ca
 import numpy as np
 
 from ..components.losses import dfig_power_for_ael_pu
-from ..components.rotor import rotor_dynamics
+from ..components.rotor import kinetic_energy_pu_s, rotor_dynamics
 from ..errors import SchedulerError
 from ..params import SystemParams
 from .plant import OMEGA_FLOOR_PU, SchedulingPlant, initial_pitch, power_pitch, rotor_constants
@@ -59,7 +59,8 @@ class OfflineResult:
         Hydrogen of the NLP's own trajectory (kg); equal to ``h2_kg`` up to the replay's
         rounding when the replay meets every limit.
     p_ael_pu, beta_deg : numpy.ndarray
-        Electrolyzer power (pu) and pitch request (deg) per step.
+        Electrolyzer power (pu; as applied by the replay, which tracks the plan's speed, see
+        :func:`replay_schedule`) and pitch request (deg) per step.
     ael_on : numpy.ndarray of bool
         The on/off pattern.
     omega_pu : numpy.ndarray
@@ -229,11 +230,24 @@ class _PatternNLP:
                     np.full(T, inf), ramp_hi, np.full(T, pr)]
         return lbx, ubx, lbg, ubg
 
+    def guess(self, beta0: float) -> np.ndarray:
+        """The default initial point, its pitch reachable from ``beta0`` at the rate limit."""
+        T, x = self.T, self.x_guess.copy()
+        reach = self.params.turbine.pitch_rate_max * self.lim.dt_s
+        x[T:2 * T] = np.maximum(x[T:2 * T], beta0 - reach * np.arange(1, T + 1))
+        return x
+
+    def point(self, p, beta, omega_end) -> np.ndarray:
+        """An initial point from a schedule: power, pitch and speed at each step end."""
+        s = np.maximum(self.c.omega_min - np.asarray(omega_end, dtype=float), 0.0)
+        return np.r_[np.asarray(p, dtype=float), np.asarray(beta, dtype=float),
+                     np.asarray(omega_end, dtype=float), s]
+
     def solve(self, u, w0, p0, on0, beta0, x0=None, lam=None):
         T = self.T
         lbx, ubx, lbg, ubg = self.bounds(u, p0, on0)
         par = np.r_[w0, p0 if on0 else 0.0, beta0, self.v, np.asarray(u, dtype=float)]
-        x0 = np.clip(self.x_guess if x0 is None else x0, lbx, ubx)
+        x0 = np.clip(self.guess(beta0) if x0 is None else x0, lbx, ubx)
         solver = self.solver if lam is None else self.warm_solver
         kw = {} if lam is None else {"lam_x0": lam[0], "lam_g0": lam[1]}
         sol = solver(x0=x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **kw)
@@ -252,15 +266,24 @@ class _PatternNLP:
 # --------------------------------------------------------------------------- replay
 def replay_schedule(params: SystemParams, wind, p_ael_pu, ael_on, beta_deg=None,
                     dt_s: float = 1.0, omega0_pu: float | None = None, p0_pu: float = 0.0,
-                    on0: bool = False, limits: Limits | None = None, n_sub: int = 4) -> dict:
+                    on0: bool = False, limits: Limits | None = None, n_sub: int = 4,
+                    omega_plan=None, track_gain: float = 0.5) -> dict:
     """Replay an electrolyzer schedule on :class:`~.plant.SchedulingPlant`, count violations.
+
+    With ``omega_plan`` (the planned speed at the start of each step, pu, length >= T) the
+    power tracks the plan's kinetic energy: ``p_k + g (K(omega_k) - K(omega_plan_k)) / dt``
+    (``g = track_gain``), kept within the range and the ramp from the last applied power. An
+    open-loop replay of a rotor run on the stall side of the Cp curve (below its MPPT speed,
+    which the offline optimum uses at full load) is unstable: the NLP's 1e-10 errors grow to a
+    collapse within minutes; the tracking keeps them at that size, as any implementation of the
+    plan would.
 
     Returns
     -------
     dict
-        ``h2_kg``, ``omega_pu`` (T + 1), ``beta_deg`` (the plant's pitch per step) and the counts
-        of :func:`~.result.count_violations` plus ``balance_violations`` and
-        ``pitch_rate_violations``.
+        ``h2_kg``, ``p_ael_pu`` (the applied power per step), ``omega_pu`` (T + 1), ``beta_deg``
+        (the plant's pitch per step) and the counts of :func:`~.result.count_violations` plus
+        ``balance_violations`` and ``pitch_rate_violations``.
     """
     from .result import count_violations
 
@@ -278,7 +301,23 @@ def replay_schedule(params: SystemParams, wind, p_ael_pu, ael_on, beta_deg=None,
                             beta0_deg=initial_pitch(params, omega0_pu, float(v[0]), d0))
     w = [plant.omega_pu]
     beta, rate_ok, bal = [], [], []
+    p = np.where(on, p, 0.0)
+    if omega_plan is not None:
+        p = p.copy()
+        k_plan = kinetic_energy_pu_s(params, np.asarray(omega_plan, dtype=float))
+    prev, prev_on = (float(p0_pu) if on0 else 0.0), bool(on0)
     for k in range(p.size):
+        if omega_plan is not None and on[k]:
+            corr = track_gain * (kinetic_energy_pu_s(params, plant.omega_pu) - k_plan[k]) / dt_s
+            lo, hi = lim.p_min_pu, lim.p_max_pu
+            if prev_on and prev > 0.0:
+                lo, hi = max(lo, prev - lim.ramp_step_pu), min(hi, prev + lim.ramp_step_pu)
+            else:
+                hi = min(hi, lim.startup_pu)
+            if k + 1 < p.size and not on[k + 1]:
+                hi = min(hi, lim.shutdown_pu)
+            p[k] = min(max(p[k] + corr, lo), max(hi, lo)) if abs(corr) > 0.0 else p[k]
+        prev, prev_on = float(p[k]), bool(on[k])
         smp = plant.step(float(p[k]) if on[k] else 0.0, bool(on[k]), float(v[k]), float(b[k]))
         w.append(smp.omega_pu)
         beta.append(smp.beta_deg)
@@ -291,6 +330,7 @@ def replay_schedule(params: SystemParams, wind, p_ael_pu, ael_on, beta_deg=None,
                                          0.0)) * dt_s)
     out["omega_pu"] = np.asarray(w)
     out["beta_deg"] = np.asarray(beta)
+    out["p_ael_pu"] = p
     return out
 
 
@@ -385,7 +425,7 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
                     pattern=None, search: bool = True, max_solves: int = 60,
                     time_budget_s: float | None = 45.0, milp_time_limit_s: float = 20.0,
                     slack_weight: float = 1e3, n_sub: int = 4, bound: bool = True,
-                    ipopt_options: dict | None = None) -> OfflineResult:
+                    ipopt_options: dict | None = None, guesses=()) -> OfflineResult:
     """Whole-series nonlinear optimum with perfect foresight, on/off pattern searched.
 
     Parameters
@@ -426,6 +466,11 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
         Also compute the valid upper bound (:func:`~.bound.clairvoyant_bound`, LP).
     ipopt_options : dict, optional
         Extra CasADi/IPOPT options.
+    guesses : sequence of (p_ael_pu, ael_on, beta_deg), optional
+        Further starts: schedules (e.g. a rolling scheduler's run on the same wind) whose on/off
+        pattern and trajectory, replayed on the plant, are an initial point; the NLP from the
+        best start (hydrogen less the slack penalty) is searched. A feasible start keeps IPOPT
+        out of the infeasible branches it can meet from the default guess in deep lulls.
 
     Returns
     -------
@@ -469,9 +514,24 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
     best = solve(u)
     n_solves = 1
     history = [("initial", best["h2_kg"])]
+    for i, (gp, gon, gb) in enumerate(guesses):
+        gon = np.asarray(gon, dtype=bool)
+        gb = np.zeros(T) if gb is None else np.asarray(gb, dtype=float)
+        if gon.shape != (T,) or not _dwell_ok(gon, min_on, min_off, on0, big):
+            continue
+        rep = replay_schedule(params, v, gp, gon, gb, dt_s, omega0_pu, p0_pu, on0, lim, n_sub)
+        s = nlp.solve(gon, omega0_pu, p0_pu, on0, beta0,
+                      nlp.point(rep["p_ael_pu"], rep["beta_deg"], rep["omega_pu"][1:]))
+        n_solves += 1
+        if score(s) > score(best):
+            u, best = gon, s
+            history.append((f"start {i + 1} of the guesses", s["h2_kg"]))
     while search:
         improved = False
-        for name, cand in _moves(u, best, min_on, min_off):
+        moves = _moves(u, best, min_on, min_off)
+        if best["slack"] > 1e-7:      # an unusable schedule: splits first
+            moves.sort(key=lambda m: not m[0].startswith("split"))
+        for name, cand in moves:
             if n_solves >= max_solves or (time_budget_s is not None and
                                           time.perf_counter() - t_start > time_budget_s):
                 search = False
@@ -488,7 +548,7 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
         if not improved:
             break
     rep = replay_schedule(params, v, best["p"], u, best["beta"], dt_s, omega0_pu, p0_pu, on0,
-                          lim, n_sub)
+                          lim, n_sub, omega_plan=np.r_[omega0_pu, best["w"]])
     viol = {k: rep[k] for k in ("starts", "stops", "trips", "ramp_violations",
                                 "range_violations", "balance_violations",
                                 "pitch_rate_violations")}
@@ -499,6 +559,6 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
 
         bres = clairvoyant_bound(params, v, dt_s, omega0_pu=omega0_pu, p0_pu=p0_pu, on0=on0,
                                  limits=lim)
-    return OfflineResult(rep["h2_kg"], best["h2_kg"], best["p"], best["beta"], u,
+    return OfflineResult(rep["h2_kg"], best["h2_kg"], rep["p_ael_pu"], best["beta"], u,
                          rep["omega_pu"], viol, best["slack"], n_solves, history, bres,
                          time.perf_counter() - t_start, float(dt_s))

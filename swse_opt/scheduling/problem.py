@@ -55,6 +55,7 @@ from ..memo import cached
 from ..params import SystemParams
 from ..steady.modes import ael_limits_pu, ramp_limit_pu_s
 from ..steady.operating_point import turbine_equilibrium
+from .plant import cp_max_over_pitch
 
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
            "HydrogenMap", "hydrogen_map", "hydrogen_rate_function", "AvailabilityTable", "availability_table",
@@ -652,7 +653,8 @@ def tail_ramp_bound(table: AvailabilityTable, limits: Limits, v_tail) -> float:
 
 def aero_upper_lines(params: SystemParams, table: AvailabilityTable, m: int
                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Fixed-slope upper lines of the net aerodynamic power in the kinetic energy.
+    """Fixed-slope upper lines of the net aerodynamic power in the kinetic energy, at the
+    power-maximising pitch (:func:`~.plant.cp_max_over_pitch`).
 
     Slopes ``sigma_j`` (1/s) span the range of ``dA/dK`` over the table's winds (0 included);
     intercepts ``b_j(v) = max_K (A(K, v) - sigma_j K)`` over ``K_min..K_max`` (the concave
@@ -665,7 +667,13 @@ def aero_upper_lines(params: SystemParams, table: AvailabilityTable, m: int
     c = rotor_constants(params)
     w = np.linspace(c.omega_min, c.omega_max, 241)
     K = kinetic_energy_pu_s(params, w)
-    A = net_aero_pu(params, w[None, :], table.v_mps[:, None])          # (nv, nK)
+    # at the power-maximising pitch the schedulers request (plant.power_pitch): with the
+    # generic Cp a few degrees raise the power of a slow rotor in light wind (high lambda)
+    vv = np.maximum(table.v_mps, wt.V_MIN)[:, None]
+    A = (c.aero_k * table.v_mps[:, None] ** 3 * cp_max_over_pitch(params, c.lam_per_omega_v
+                                                                  * w[None, :] / vv)
+         - c.f_pu * w[None, :] ** 2)                                   # (nv, nK)
+    A = np.maximum(A, net_aero_pu(params, w[None, :], table.v_mps[:, None]))
     dA = np.gradient(A, K, axis=1)
     sel = (table.v_mps >= 3.0) & (table.v_mps <= 20.0)
     lo, hi = float(np.min(dA[sel])), float(np.max(dA[sel]))

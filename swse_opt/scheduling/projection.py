@@ -16,7 +16,7 @@ from ..components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from ..components.rotor import kinetic_energy_pu_s, net_aero_pu, rotor_constants
 from ..params import SystemParams
 from .onoff import onoff_limits
-from .plant import rotor_step
+from .plant import power_pitch, rotor_step
 from .problem import Limits, limits_from_params
 from .safety import RESERVE_MARGIN, largest_safe_power
 from .types import PlantState, Projection
@@ -40,9 +40,11 @@ def balance_limit_pu(params: SystemParams, omega_pu: float, v_mps: float, dt_s: 
 
 def _one_step_ok(params: SystemParams, omega_pu: float, v_mps: float, p_pu: float,
                  dt_s: float) -> bool:
-    """One step at ``p_pu`` on the scheduling rotor (RK4, fine pitch) ends at or above ω_B."""
+    """One step at ``p_pu`` on the scheduling rotor (RK4, at the power-maximising pitch the
+    schedulers request, :func:`~.plant.power_pitch`) ends at or above ω_B."""
     d = float(dfig_power_for_ael_pu(p_pu, params.losses))
-    return rotor_step(params, omega_pu, v_mps, 0.0, d, dt_s) >= params.turbine.omega_B - 1e-9
+    beta = float(power_pitch(params, omega_pu, v_mps))
+    return rotor_step(params, omega_pu, v_mps, beta, d, dt_s) >= params.turbine.omega_B - 1e-9
 
 
 def danger_reason(params: SystemParams, omega_pu: float, v_mps: float) -> str:
@@ -168,7 +170,9 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
         if ps is not None and ps < p - 1e-12:
             p, why = ps, (f"bridge: lowered to {ps:.6g} pu, from where the descent and P_min "
                           "over the restart time keep the rotor above omega_B")
-    ps = largest(lo, p, pes, 0)
+    # the descent ends in a stop from SD, allowed once the minimum on time is served: the
+    # rest of it is held at P_min (recursive: the next step's check is this one's continuation)
+    ps = largest(lo, p, pes, max(n_on - steps, 0))
     if ps is not None:
         if ps < p - 1e-12:
             why = (f"ramp-down reserve: from {p:.6g} pu a descent at the ramp limit would pull "

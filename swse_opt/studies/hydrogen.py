@@ -14,7 +14,8 @@ import numpy as np
 from ..params import SystemParams, load_params
 from ..wind import stochastic_wind
 
-__all__ = ["README_WINDS", "noisy_forecast", "hydrogen_table", "default_schedulers"]
+__all__ = ["README_WINDS", "noisy_forecast", "hydrogen_table", "default_schedulers", "readme_wind",
+           "schedule_of", "schedule_totals_of"]
 
 README_WINDS = ((7, 10.0), (1, 8.0), (2, 9.0), (3, 11.0), (4, 12.0))
 """(seed, mean m/s) of the 600-s winds: the README's wind first, then four more."""
@@ -46,9 +47,31 @@ def default_schedulers(params: SystemParams) -> dict:
             "MILP": lambda: MILPScheduler(params)}
 
 
+def readme_wind(seed: int, mean_mps: float, duration_s: float = 600.0) -> np.ndarray:
+    """The 1-s samples (m/s) of the class-A turbulent wind ``(seed, mean)`` of the tables."""
+    w = stochastic_wind(duration_s, mean_mps=mean_mps, seed=seed)
+    return np.asarray(w.at(np.arange(int(duration_s))), dtype=float)
+
+
+def schedule_of(res):
+    """``(p_ael_pu, ael_on, beta_deg)`` of a :class:`ScheduleResult`: a start for
+    :func:`~swse_opt.scheduling.offline_optimum` (``guesses``)."""
+    c = res.columns
+    return (np.asarray(c["p_ael_pu"], dtype=float), np.asarray(c["ael_on"], dtype=bool),
+            np.asarray(c["beta_deg"], dtype=float))
+
+
+def schedule_totals_of(res, off):
+    """``res.totals`` with ``pct_of_offline`` against the offline optimum ``off``."""
+    from dataclasses import replace
+
+    t = res.totals
+    return replace(t, offline_h2_kg=off.h2_kg, pct_of_offline=100.0 * t.h2_kg / off.h2_kg)
+
+
 def hydrogen_table(params: SystemParams | str = "paper-1p5mw", winds=README_WINDS,
                    duration_s: float = 600.0, forecasts=("perfect", "persistence", "noisy"),
-                   methods=None, progress: bool = False):
+                   methods=None, progress: bool = False, max_solves: int = 10):
     """Run the schedulers and the references; one row per (wind, forecast, method).
 
     Parameters
@@ -61,6 +84,10 @@ def hydrogen_table(params: SystemParams | str = "paper-1p5mw", winds=README_WIND
         Keys of :func:`default_schedulers` (default all).
     progress : bool
         Print each row as it is computed.
+    max_solves : int
+        NLP solves of the offline optimum per wind (no wall-time budget: the table does not
+        depend on the machine's load). Its starts: the clairvoyant LP's pattern and the
+        perfect-forecast run of every scheduler (``guesses``).
 
     Returns
     -------
@@ -78,10 +105,12 @@ def hydrogen_table(params: SystemParams | str = "paper-1p5mw", winds=README_WIND
     methods = list(makers) if methods is None else list(methods)
     rows = []
     for seed, mean in winds:
-        w = stochastic_wind(duration_s, mean_mps=mean, seed=seed)   # the README's series
-        vn = np.asarray(w.at(np.arange(int(duration_s))), dtype=float)
+        vn = readme_wind(seed, mean, duration_s)
         v = np.r_[vn, np.full(400, vn[-1])]       # forecasts beyond the end: last value held
-        off = offline_optimum(p, vn, bound=False)
+        perfect = {m: makers[m]().run(vn, bound=False) for m in methods
+                   if "perfect" in forecasts}
+        off = offline_optimum(p, vn, bound=False, time_budget_s=None, max_solves=max_solves,
+                              guesses=[schedule_of(r) for r in perfect.values()])
         bnd = clairvoyant_bound(p, vn, 1.0)
         base = {"seed": seed, "mean_mps": mean}
         for name, ref in (("offline optimum", off.h2_kg), ("bound (LP)", bnd.h2_kg)):
@@ -98,8 +127,8 @@ def hydrogen_table(params: SystemParams | str = "paper-1p5mw", winds=README_WIND
                 s = makers[m]()
                 f = fc if fc != "noisy" else noisy_forecast(v, vn.size, s.forecast_steps,
                                                             seed=seed)
-                res = s.run(vn, forecast=f, bound=False, offline=off)
-                t = res.totals
+                res = perfect[m] if fc == "perfect" else s.run(vn, forecast=f, bound=False)
+                t = schedule_totals_of(res, off)
                 rows.append({**base, "forecast": fc, "method": m, "h2_kg": t.h2_kg,
                              "pct_of_offline": t.pct_of_offline,
                              "pct_of_bound": 100.0 * t.h2_kg / bnd.h2_kg, "trips": t.trips,
