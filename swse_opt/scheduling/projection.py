@@ -66,19 +66,26 @@ def danger_reason(params: SystemParams, omega_pu: float, v_mps: float) -> str:
 
 def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s: float,
                      want_on: bool | None = None, limits: Limits | None = None, forecast=None,
-                     reserve_winds=None, onoff=None, margin: float = RESERVE_MARGIN
-                     ) -> Projection:
+                     reserve_winds=None, onoff=None, margin: float = RESERVE_MARGIN,
+                     bridge_steps: int = 0) -> Projection:
     """Project a power reference onto the ramp, range, on/off and no-trip rules.
 
     Feasible set of the next step (``r = ramp dt``): on before, ``[max(P_min, p_prev - r),
     min(P_max, p_prev + r)]``, plus 0 when ``p_prev <= SD`` and the minimum on time is served;
     off before, 0, or ``[P_min, min(SU, P_max)]`` once the restart time has passed. Within it:
 
+    0. *stop avoidance* (while on): a wish to stop is turned into "stay on at the lowest
+       allowed power" when the rotor can carry that power, the descent and P_min over the bridge
+       window (below) under the nominal forecast: a stop costs the restart time, during which
+       nothing is made, while P_min through a lull makes hydrogen from the rotor's energy;
     1. *bridge* (while on and wanting on): the largest power up to the reference from which the
-       emergency descent of :func:`descent_is_safe`, held at P_min for the restart time after
-       it, keeps the rotor above ω_B under the nominal ``forecast`` -- a lull ahead is met with
+       emergency descent of :func:`descent_is_safe`, held at P_min after it over the *bridge
+       window* (the restart time after the descent, or ``bridge_steps`` from now when longer),
+       keeps the rotor above ω_B under the nominal ``forecast`` -- a lull ahead is met with
        the power lowered early enough to stay on through it (a stop would cost the restart
-       time); when no such power exists the reference is kept;
+       time); when no such power exists the reference is kept. The window must reach past
+       the lull: a window that sees only its first part passes, and one step later, with
+       the deeper part inside, no power passes any more;
     2. *no trip*: the largest power up to that from which the plain emergency descent is safe
        under the pessimistic ``reserve_winds`` (:class:`ReserveBand`); when none exists the
        electrolyzer descends at the ramp limit ("reserve exhausted");
@@ -89,7 +96,7 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
        ramp limit and the dip shows as a balance violation (``feasible = False``, an infeasible
        instant; impossible with a perfect forecast on the scheduling plant);
     4. a start only once the restart time has passed and P_min can be held for the minimum on
-       time under the nominal forecast and one step under the reserve winds.
+       time under the nominal forecast and under the reserve winds.
 
     Parameters
     ----------
@@ -112,6 +119,8 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
         Default :func:`~.onoff.onoff_limits` of ``params``.
     margin : float
         Fraction of the aerodynamic power the reserve does not count on.
+    bridge_steps : int
+        Shortest bridge window (steps from now; the forecast's last value is held beyond it).
 
     Returns
     -------
@@ -132,8 +141,10 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
     pes = nom if reserve_winds is None else np.asarray(reserve_winds, dtype=float)
     w0 = float(state.omega_pu)
 
+    ref_in, on_in = p_ref, want_on
+
     def out(p, on, ok=True, why=""):
-        return Projection(float(p), bool(on), ok, abs(p - p_ref) > 1e-12 or on != want_on, why)
+        return Projection(float(p), bool(on), ok, abs(p - ref_in) > 1e-12 or on != on_in, why)
 
     def largest(lo, hi, winds, hold):
         return largest_safe_power(params, w0, lo, hi, winds, lim, hold, margin)
@@ -148,7 +159,7 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
         lo, hi = lim.p_min_pu, min(lim.startup_pu, lim.p_max_pu)
         p = min(max(p_ref, lo), hi)
         ps = largest(lo, p, nom, n_on)
-        if ps is None or largest(lo, ps, pes, 0) is None:
+        if ps is None or largest(lo, ps, pes, n_on) is None:
             return out(0.0, False, True, f"start refused: P_min cannot be held for the minimum "
                                          f"on time at {v0:.3g} m/s")
         return out(ps, True, True, "" if ps >= p - 1e-12 else f"start at {ps:.6g} pu (reserve)")
@@ -156,6 +167,16 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
     at_sd = p_prev <= lim.shutdown_pu + 1e-9
     if danger:
         return out(0.0, False, True, f"stop in danger ({danger})")
+
+    def bridge_hold(p):
+        n_down = int(math.ceil(max(p - lim.shutdown_pu, 0.0) / r - 1e-12)) + 1
+        return max(n_down + n_off, n_on - steps, int(bridge_steps))
+
+    avoided = ""
+    if not want_on and largest(lo, lo, nom, bridge_hold(lo)) is not None:
+        want_on, p_ref = True, lo
+        avoided = (f"stop avoided: the rotor carries {lo:.4g} pu through the bridge window "
+                   "(a stop would cost the restart time)")
     if not want_on and at_sd and steps >= n_on:
         return out(0.0, False)
     p = min(max(p_ref if want_on else lo, lo), hi)
@@ -164,9 +185,9 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
     if not want_on:
         why = (f"stop deferred: ramping down to {lo:.6g} pu first (stop allowed from "
                f"{lim.shutdown_pu:.4g} pu after {n_on * dt_s:g} s on)")
+    why = avoided or why
     if want_on and p > lo:
-        n_down = int(math.ceil(max(p - lim.shutdown_pu, 0.0) / r - 1e-12)) + 1
-        ps = largest(lo, p, nom, max(n_down + n_off, n_on - steps))
+        ps = largest(lo, p, nom, bridge_hold(p))
         if ps is not None and ps < p - 1e-12:
             p, why = ps, (f"bridge: lowered to {ps:.6g} pu, from where the descent and P_min "
                           "over the restart time keep the rotor above omega_B")

@@ -63,7 +63,10 @@ class Scheduler:
         :class:`~.safety.ReserveBand`; default None: 0 with a perfect forecast in :meth:`run`,
         :data:`~.safety.RESERVE_Z` otherwise), ``reserve_margin`` (fraction of the aerodynamic
         power the reserve does not count on; default None: :data:`~.safety.RESERVE_MARGIN` on the
-        scheduling plant, :data:`~.safety.RESERVE_MARGIN_LOOP` in the closed loop) and the
+        scheduling plant, :data:`~.safety.RESERVE_MARGIN_LOOP` in the closed loop), ``bridge_s``
+        (s, default 120: the shortest window over which the projection checks that the rotor
+        carries P_min through a lull ahead, :func:`~.projection.project_setpoint`; longer than
+        the deep lulls of class-A winds at 8-9 m/s, 20-40 s, plus the descent) and the
         subclass's own options (``cls.default_options()``). Unknown names raise
         :class:`SchedulerError`.
 
@@ -78,7 +81,7 @@ class Scheduler:
     name = "scheduler"
     _options = {"max_solve_time_s": None, "startup_frac": None, "shutdown_frac": None,
                 "delta_wind_pu_s": float("inf"), "onoff": None, "reserve_z": None,
-                "reserve_margin": None}
+                "reserve_margin": None, "bridge_s": 120.0}
     project = True
     max_problem_steps: int | None = None
     """Largest optimization problem (steps per solve) the scheduler builds; None: no limit."""
@@ -117,6 +120,11 @@ class Scheduler:
         n_down = int(math.ceil(max(lim.p_max_pu - lim.shutdown_pu, 0.0) / lim.ramp_step_pu)) + 1
         self.reserve_steps = n_down + max(n_on, n_off) + 1
         """Forecast length (steps) the ramp-down reserve looks at (:meth:`run` supplies it)."""
+        b = allowed["bridge_s"]
+        if not (isinstance(b, (int, float)) and math.isfinite(b) and b >= 0):
+            raise SchedulerError(f"bridge_s = {b!r} must be a finite number of seconds >= 0")
+        self.bridge_steps = int(math.ceil(float(b) / dt - 1e-9))
+        """Bridge window (steps) of the projection."""
         z = allowed["reserve_z"]
         self.reserve = ReserveBand(self.reserve_steps, dt, RESERVE_Z if z is None else z)
         self._last_t = None
@@ -177,9 +185,9 @@ class Scheduler:
 
     @property
     def forecast_steps(self) -> int:
-        """Forecast length (steps) to pass to :meth:`step`: the horizon, or the reserve's look
-        ahead when longer (a shorter forecast is held at its last value)."""
-        return max(self.n_horizon, self.reserve_steps)
+        """Forecast length (steps) to pass to :meth:`step`: the horizon, or the reserve's and
+        the bridge's look ahead when longer (a shorter forecast is held at its last value)."""
+        return max(self.n_horizon, self.reserve_steps, self.bridge_steps + 1)
 
     def _solve(self, state: PlantState, forecast: np.ndarray) -> Setpoint:
         raise NotImplementedError
@@ -230,7 +238,8 @@ class Scheduler:
             pr = project_setpoint(self.params, state, raw.p_ael_ref_pu, self.dt_s,
                                   want_on=raw.ael_on, limits=self.limits, forecast=fc_all,
                                   reserve_winds=self.reserve.winds(fc_all, state.v_wind_mps),
-                                  onoff=self.onoff, margin=self._margin)
+                                  onoff=self.onoff, margin=self._margin,
+                                  bridge_steps=self.bridge_steps)
             p, on = pr.p_ael_pu, pr.ael_on
             if not pr.feasible:
                 status = "infeasible-safe"
