@@ -142,6 +142,7 @@ class _PatternNLP:
                  slack_weight: float, ipopt_options: dict | None, symbolic: str = "MX"):
         c = rotor_constants(params)
         self.params, self.lim, self.c, self.v = params, lim, c, np.asarray(v, dtype=float)
+        self.omega_end_pu = None
         T = self.T = self.v.size
         dt = lim.dt_s
         los = params.losses
@@ -228,6 +229,8 @@ class _PatternNLP:
                     np.where(u, c.omega_min, -inf), ramp_lo, np.full(T, -pr)]
         ubg = np.r_[np.zeros(T), np.full((self.n_sub - 1) * T, c.omega_max),
                     np.full(T, inf), ramp_hi, np.full(T, pr)]
+        if self.omega_end_pu is not None:      # the rotor's energy left at the end
+            lbx[3 * T - 1] = min(max(self.omega_end_pu, lbx[3 * T - 1]), ubx[3 * T - 1])
         return lbx, ubx, lbg, ubg
 
     def guess(self, beta0: float) -> np.ndarray:
@@ -425,7 +428,8 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
                     pattern=None, search: bool = True, max_solves: int = 60,
                     time_budget_s: float | None = 45.0, milp_time_limit_s: float = 20.0,
                     slack_weight: float = 1e3, n_sub: int = 4, bound: bool = True,
-                    ipopt_options: dict | None = None, guesses=()) -> OfflineResult:
+                    ipopt_options: dict | None = None, guesses=(),
+                    omega_end_pu: float | None = None) -> OfflineResult:
     """Whole-series nonlinear optimum with perfect foresight, on/off pattern searched.
 
     Parameters
@@ -471,6 +475,10 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
         pattern and trajectory, replayed on the plant, are an initial point; the NLP from the
         best start (hydrogen less the slack penalty) is searched. A feasible start keeps IPOPT
         out of the infeasible branches it can meet from the default guess in deep lulls.
+    omega_end_pu : float, optional
+        Lowest speed at the end of the series (pu). Default none: the optimum spends the
+        rotor's kinetic energy at the end (up to about 1.8 s of rated power), which a rolling
+        scheduler, not knowing the end, keeps; on short series that is a few % of the hydrogen.
 
     Returns
     -------
@@ -490,6 +498,7 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
     ol = onoff if onoff is not None else onoff_limits(params)
     min_on, min_off = ol.steps(dt_s)
     nlp = _PatternNLP(params, v, lim, n_sub, slack_weight, ipopt_options)
+    nlp.omega_end_pu = None if omega_end_pu is None else float(omega_end_pu)
     if pattern is not None:
         u = np.asarray(pattern, dtype=bool)
         if u.shape != (T,):
