@@ -67,14 +67,14 @@ def danger_reason(params: SystemParams, omega_pu: float, v_mps: float) -> str:
 def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s: float,
                      want_on: bool | None = None, limits: Limits | None = None, forecast=None,
                      reserve_winds=None, onoff=None, margin: float = RESERVE_MARGIN,
-                     bridge_steps: int = 0) -> Projection:
+                     bridge_steps: int = 0, avoid_stops: bool = False) -> Projection:
     """Project a power reference onto the ramp, range, on/off and no-trip rules.
 
     Feasible set of the next step (``r = ramp dt``): on before, ``[max(P_min, p_prev - r),
     min(P_max, p_prev + r)]``, plus 0 when ``p_prev <= SD`` and the minimum on time is served;
     off before, 0, or ``[P_min, min(SU, P_max)]`` once the restart time has passed. Within it:
 
-    0. *stop avoidance* (while on): a wish to stop is turned into "stay on at the lowest
+    0. *stop avoidance* (while on, ``avoid_stops``): a wish to stop is turned into "stay on at the lowest
        allowed power" when the rotor can carry that power, the descent and P_min over the bridge
        window (below) under the nominal forecast: a stop costs the restart time, during which
        nothing is made, while P_min through a lull makes hydrogen from the rotor's energy;
@@ -96,7 +96,9 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
        ramp limit and the dip shows as a balance violation (``feasible = False``, an infeasible
        instant; impossible with a perfect forecast on the scheduling plant);
     4. a start only once the restart time has passed and P_min can be held for the minimum on
-       time under the nominal forecast and under the reserve winds.
+       time under the nominal forecast and one step under the reserve winds; while the
+       minimum on time runs, the power is also kept where the descent and P_min for the rest
+       of it are safe under the nominal forecast (no forced stop after a start into a lull).
 
     Parameters
     ----------
@@ -121,6 +123,8 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
         Fraction of the aerodynamic power the reserve does not count on.
     bridge_steps : int
         Shortest bridge window (steps from now; the forecast's last value is held beyond it).
+    avoid_stops : bool
+        Stop avoidance (step 0); the schedulers turn it on (option ``avoid_stops``).
 
     Returns
     -------
@@ -159,7 +163,7 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
         lo, hi = lim.p_min_pu, min(lim.startup_pu, lim.p_max_pu)
         p = min(max(p_ref, lo), hi)
         ps = largest(lo, p, nom, n_on)
-        if ps is None or largest(lo, ps, pes, n_on) is None:
+        if ps is None or largest(lo, ps, pes, 0) is None:
             return out(0.0, False, True, f"start refused: P_min cannot be held for the minimum "
                                          f"on time at {v0:.3g} m/s")
         return out(ps, True, True, "" if ps >= p - 1e-12 else f"start at {ps:.6g} pu (reserve)")
@@ -173,7 +177,7 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
         return max(n_down + n_off, n_on - steps, int(bridge_steps))
 
     avoided = ""
-    if not want_on and largest(lo, lo, nom, bridge_hold(lo)) is not None:
+    if avoid_stops and not want_on and largest(lo, lo, nom, bridge_hold(lo)) is not None:
         want_on, p_ref = True, lo
         avoided = (f"stop avoided: the rotor carries {lo:.4g} pu through the bridge window "
                    "(a stop would cost the restart time)")
@@ -191,9 +195,16 @@ def project_setpoint(params: SystemParams, state: PlantState, p_ref: float, dt_s
         if ps is not None and ps < p - 1e-12:
             p, why = ps, (f"bridge: lowered to {ps:.6g} pu, from where the descent and P_min "
                           "over the restart time keep the rotor above omega_B")
-    # the descent ends in a stop from SD, allowed once the minimum on time is served: the
-    # rest of it is held at P_min (recursive: the next step's check is this one's continuation)
-    ps = largest(lo, p, pes, max(n_on - steps, 0))
+    # the descent ends in a stop from SD, allowed once the minimum on time is served: under the
+    # nominal forecast (as the start) the rest of it is held at P_min (recursive: the next
+    # step's check is this one's continuation); the pessimistic winds check the plain descent
+    if n_on - steps > 0 and p > lo:
+        pn = largest(lo, p, nom, n_on - steps)
+        pn = lo if pn is None else pn            # none: descend at the limit
+        if pn < p - 1e-12:
+            p, why = pn, (f"minimum-on reserve: lowered to {pn:.6g} pu, from where the descent "
+                          "and P_min for the rest of the minimum on time keep omega_B")
+    ps = largest(lo, p, pes, 0)
     if ps is not None:
         if ps < p - 1e-12:
             why = (f"ramp-down reserve: from {p:.6g} pu a descent at the ramp limit would pull "

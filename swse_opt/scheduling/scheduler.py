@@ -66,7 +66,9 @@ class Scheduler:
         scheduling plant, :data:`~.safety.RESERVE_MARGIN_LOOP` in the closed loop), ``bridge_s``
         (s, default 120: the shortest window over which the projection checks that the rotor
         carries P_min through a lull ahead, :func:`~.projection.project_setpoint`; longer than
-        the deep lulls of class-A winds at 8-9 m/s, 20-40 s, plus the descent) and the
+        the deep lulls of class-A winds at 8-9 m/s, 20-40 s, plus the descent), ``avoid_stops``
+        (default True: a wish to stop is turned into P_min where the rotor carries it through
+        the bridge window) and the
         subclass's own options (``cls.default_options()``). Unknown names raise
         :class:`SchedulerError`.
 
@@ -81,7 +83,7 @@ class Scheduler:
     name = "scheduler"
     _options = {"max_solve_time_s": None, "startup_frac": None, "shutdown_frac": None,
                 "delta_wind_pu_s": float("inf"), "onoff": None, "reserve_z": None,
-                "reserve_margin": None, "bridge_s": 120.0}
+                "reserve_margin": None, "bridge_s": 120.0, "avoid_stops": True}
     project = True
     max_problem_steps: int | None = None
     """Largest optimization problem (steps per solve) the scheduler builds; None: no limit."""
@@ -239,7 +241,8 @@ class Scheduler:
                                   want_on=raw.ael_on, limits=self.limits, forecast=fc_all,
                                   reserve_winds=self.reserve.winds(fc_all, state.v_wind_mps),
                                   onoff=self.onoff, margin=self._margin,
-                                  bridge_steps=self.bridge_steps)
+                                  bridge_steps=self.bridge_steps,
+                                  avoid_stops=bool(self.options["avoid_stops"]))
             p, on = pr.p_ael_pu, pr.ael_on
             if not pr.feasible:
                 status = "infeasible-safe"
