@@ -354,14 +354,15 @@ class LossParams(_Checked):
 class ComponentLossParams(_Checked):
     """Component loss data (``[losses.components]``, used with ``losses.model = "components"``).
 
-    The DFIG's copper and core losses come from its equivalent circuit (``[dfig]``); the
-    numbers here are the semiconductor, transformer and buck data.
+    The DFIG's copper losses come from its equivalent circuit (``[dfig]``) and the converters'
+    resistive conduction from ``[converter] R_on`` (the averaged B2B model's resistance); the
+    numbers here are the core loss and the semiconductor threshold, switching, transformer and
+    buck data.
     """
 
     _section = "losses.components"
     P_core: float = q("W", 0.0, 1e6, "DFIG iron (core) loss at rated voltage and frequency")
     igbt_V0: float = q("V", 0.0, 5.0, "B2B IGBT/diode threshold voltage")
-    igbt_r: float = q("ohm", 0.0, 1.0, "B2B IGBT/diode slope resistance (one device)")
     E_sw: float = q("J", 0.0, 10.0, "B2B switching energy (on + off + diode recovery) per "
                     "device and pulse at the reference current and voltage")
     I_sw_ref: float = q("A", 0.0, 1e5, "reference current of E_sw", lo_open=True)

@@ -65,10 +65,16 @@ def test_missing_full_fidelity_data_names_the_key():
     assert simulate(_without(P, "msc"), "case1", t_end=0.1).success
 
 
-def test_no_initial_state_says_where_and_why():
+def test_no_initial_state_says_where_and_why(monkeypatch):
+    import swse_opt.simulation.run as run
+
     m = build_full_loop(P)
-    with pytest.raises(SimulationError, match=r"12 m/s in E-mode not found.*residual"):
-        initial_state(m, P, 12.0, "E")     # droop clipped at P_track_max: no equilibrium
+    # a solver that stops short (the steady solver and both models share the generator losses,
+    # so no shipped point is inconsistent any more): the message names wind, mode and residual
+    monkeypatch.setattr(run, "solve_steady", lambda model, x, u, free: (x, 0.5))
+    with pytest.raises(SimulationError, match=r"12 m/s in E-mode not found.*residual 0\.5"):
+        initial_state(m, P, 12.0, "E")
+    monkeypatch.undo()
     with pytest.raises(SimulationError, match=r"3 m/s.*cannot drive the rotor"):
         initial_state(m, P, 3.0, "N")
 

@@ -80,18 +80,26 @@ def test_shipped_loss_coefficients_are_the_component_reduction(name):
 
 
 def test_component_losses_no_load_and_at_synchronous_speed(real):
-    """At zero power only the magnetizing-current and no-load terms remain (computed by hand);
-    at synchronous speed the grid-side converter carries no current."""
+    """At zero power and synchronous speed only the magnetizing current (from the rotor) and the
+    filter capacitor's reactive current (absorbed by the stator) flow: copper, threshold and
+    core terms computed by hand from the flux equations."""
     c, d = real.losses.components, real.dfig
     b = loss_breakdown_w(real, 0.0, 1.0)
-    I_m = 575.0 / math.sqrt(3) / (2 * math.pi * 50 * (d.L_ls + d.L_m))
-    assert b["dfig_copper"] == pytest.approx(3 * d.R_r * I_m ** 2, rel=1e-9)
-    i_rot = I_m * d.turns_ratio
-    i_avg = 2 * math.sqrt(2) / math.pi * i_rot
-    assert b["b2b_conduction"] == pytest.approx(3 * (c.igbt_V0 * i_avg + c.igbt_r * i_rot ** 2))
+    w0, u = 2 * math.pi * 50, math.sqrt(2 / 3) * 575.0
+    C_f = real.optional["ac_bus"]["C_f"]["value"]
+    i_sq = -w0 * C_f * u                     # stator absorbs the capacitor's reactive power
+    psi_sq, psi_sd = -u / w0, -d.R_s * i_sq / w0
+    i_rq = (psi_sq - (d.L_ls + d.L_m) * i_sq) / d.L_m
+    i_rd = psi_sd / d.L_m
+    i_r2 = i_rq ** 2 + i_rd ** 2
+    assert b["dfig_copper"] == pytest.approx(1.5 * (d.R_s * i_sq ** 2 + d.R_r * i_r2), rel=1e-9)
+    i_rot = math.sqrt(i_r2 / 2) * d.turns_ratio          # rms, actual rotor side
+    i_gsc = d.R_r * i_r2 / u / math.sqrt(2)              # the GSC feeds the rotor copper loss
+    i_avg = 2 * math.sqrt(2) / math.pi * (i_rot + i_gsc)
+    assert b["b2b_threshold"] == pytest.approx(3 * c.igbt_V0 * i_avg, rel=1e-9)
     assert b["dfig_core"] == c.P_core and b["rectifier"] == 0.0
     loads = np.linspace(0.2, 1.0, 17)
-    tot = sum(v for k, v in loss_breakdown_w(real, loads).items() if k != "terminal_w")
+    tot = sum(v for k, v in loss_breakdown_w(real, loads).items() if k != "shaft_w")
     assert np.all(np.diff(tot) > 0) and np.all(tot / (loads * real.P_base) < 0.1)
 
 

@@ -48,9 +48,9 @@ def test_case2(runs):
     assert s["p_dfig_pu"][_at(r, 3.0)] < s["p_mppt_pu"][_at(r, 3.0)] - 0.05
     assert np.max(np.abs(np.diff(s["p_dfig_pu"]) / np.diff(r.t_s))) <= 0.05 * 1.05
     lim = [e.t_s for e in r.events if e.detail == "omega_max"]
-    # regression band around what the model gives (4.47 s; the paper's 5.3 s is reported by
+    # regression band around what the model gives (4.37 s; the paper's 5.3 s is reported by
     # compare_with_paper, not tested: the timing depends on the undocumented initial state)
-    assert lim and lim[0] == pytest.approx(4.47, abs=0.05)
+    assert lim and lim[0] == pytest.approx(4.37, abs=0.05)
     assert np.max(s["omega_pu"]) <= 1.2 + 0.01 and np.max(s["beta"]) > 0.5  # pitch acts
     assert np.all(np.abs(s["u_ac_pu"] - 1.0) <= 0.02)
     assert not r.tripped
@@ -61,10 +61,10 @@ def test_case3_overvoltage_trip(runs):
     kinds = [(e.kind, e.detail) for e in r.events]
     assert ("limit", "p_ael_rated") in kinds and ("trip", "overvoltage") in kinds
     trip = r.events_of("trip")[0].t_s
-    # regression bands around what the model gives (rating at 4.08 s, trip at 4.38 s)
+    # regression bands around what the model gives (rating at 4.08 s, trip at 4.39 s)
     rated = [e.t_s for e in r.events if e.detail == "p_ael_rated"][0]
     assert rated == pytest.approx(4.08, abs=0.05)
-    assert trip == pytest.approx(4.38, abs=0.05)
+    assert trip == pytest.approx(4.39, abs=0.05)
     before = r.t_s < trip
     assert np.max(r.signals["p_ael_pu"]) <= 0.6 * 1.01
     assert np.max(r.signals["u_ac_pu"][before]) > 1.1
@@ -77,9 +77,9 @@ def test_case4_modes(runs):
     assert [e.detail.split(":")[0] for e in modes] == ["N->E", "E->N"]
     t_ne, t_en = modes[0].t_s, modes[1].t_s
     # N -> E is the calibration target of J_turbine (paper 3.8 s, test_inertia_calibration);
-    # E -> N is a regression band around what the model gives (5.79 s; paper 6.7 s)
+    # E -> N is a regression band around what the model gives (5.80 s; paper 6.7 s)
     assert t_ne == pytest.approx(load_scenario("case4").paper["n_to_e_s"], abs=0.015)
-    assert t_en == pytest.approx(5.79, abs=0.05)
+    assert t_en == pytest.approx(5.80, abs=0.05)
     inside = (r.t_s > t_ne + 0.5) & (r.t_s < t_en)
     u = r.signals["u_ac_pu"][inside]
     assert np.all(u >= 1.0) and np.all(u <= 1.1)

@@ -1,11 +1,16 @@
 """Steady-state P-U analysis, mode boundaries and eq. (16)."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swse_opt.components import turbine as wt
+from swse_opt.components.converters import b2b_steady_state
+from swse_opt.components.dfig import dfig_steady_state
+from swse_opt.components.loss_models import generator_loss_pu
 from swse_opt.steady import (
     droop_power_pu,
     eq16_setpoint,
@@ -26,10 +31,26 @@ def test_case1_operating_point_matches_paper(params):
 
 def test_power_balance_of_operating_point(params):
     op = operating_point(params, 10.0)
-    # the turbine's net aerodynamic power equals the DFIG power (friction included)
-    fric = params.drivetrain.F_friction * (params.base.omega_m * op.omega_pu) ** 2 / 1.5e6
-    assert wt.aero_power(op.omega_pu, 10.0, op.beta_deg, params) / 1.5e6 - fric == \
-        pytest.approx(op.p_dfig_pu, abs=1e-9)
+    # the turbine's net aerodynamic power (friction included) equals the DFIG terminal power
+    # plus the DFIG's and B2B converter's losses; these checked against the machine's and the
+    # converter's own steady-state solvers at that point (stator power P/omega, the bus's
+    # reactive demand; the static model's lossless split is good to 2e-4 pu)
+    w = op.omega_pu
+    fric = params.drivetrain.F_friction * (params.base.omega_m * w) ** 2 / 1.5e6
+    P = op.p_dfig_pu * 1.5e6
+    u_pk = math.sqrt(2 / 3) * 575.0
+    bus = params.optional["ac_bus"]
+    i_t = P / (1.5 * u_pk)
+    q = 1.5 * 2 * math.pi * 50 * (bus["L_t"]["value"] * i_t ** 2 - bus["C_f"]["value"] * u_pk ** 2)
+    ss = dfig_steady_state(params.dfig, 575.0, 50.0, 1.0 - w, P / w, q, convention="generator")
+    b2b = b2b_steady_state(params.converter, params.dfig, ss.u_rq, ss.u_rd, ss.i_rq, ss.i_rd,
+                           u_pk, 0.0, 2 * math.pi * 50)
+    loss = ss.P_mech_gen - (ss.P_s_gen + b2b.P_g)          # shaft in - terminals out (W)
+    assert 0.01 < loss / 1.5e6 < 0.03
+    assert wt.aero_power(w, 10.0, op.beta_deg, params) / 1.5e6 - fric == \
+        pytest.approx(op.p_dfig_pu + loss / 1.5e6, abs=2e-4)
+    assert wt.aero_power(w, 10.0, op.beta_deg, params) / 1.5e6 - fric == pytest.approx(
+        op.p_dfig_pu + float(generator_loss_pu(params, op.p_dfig_pu, w)), abs=1e-9)
     assert op.p_ael_pu == pytest.approx(op.p_dfig_pu - op.p_loss_pu, abs=1e-12)
     # the stack at the IPBC duty draws this power (eq. 6, current-source form)
     assert float(ael_power_pu(1.0, op.duty, params, cap=False)) == \

@@ -36,6 +36,7 @@ from .base import Component, Signals
 
 __all__ = [
     "park", "inv_park", "dfig_model", "DfigSteadyState", "dfig_steady_state",
+    "svo_steady_circuit",
     "i_rd_for_power", "i_rq_for_reactive", "svo_stator_power", "SvoRelations", "svo_relations",
 ]
 
@@ -443,6 +444,50 @@ class DfigSteadyState:
                 "T_m": self.T_m, "omega": self.omega_s}
 
 
+def svo_steady_circuit(dfig_params: DfigParams, u_sd, omega_s, slip, P_s, Q_s) -> dict:
+    """Linear core of :func:`dfig_steady_state`: currents, fluxes and rotor voltage of the
+    steady SVO point (``u_sq = 0``, motor convention, ``R_s`` kept), for floats, arrays or
+    CasADi expressions.
+
+    Parameters
+    ----------
+    dfig_params : DfigParams
+    u_sd : float, ndarray or CasADi expression
+        Stator d voltage = phase peak (V).
+    omega_s : float
+        Stator angular frequency (rad/s).
+    slip : float, ndarray or CasADi expression
+        ``(omega_s - omega_r)/omega_s`` (-).
+    P_s, Q_s : float, ndarray or CasADi expression
+        Stator active (W) and reactive (var) power *absorbed*.
+
+    Returns
+    -------
+    dict
+        ``i_sd, i_sq, i_rd, i_rq`` (A), ``psi_sd, psi_sq, psi_rd, psi_rq`` (V s),
+        ``u_rd, u_rq`` (V), rotor quantities stator-referred.
+    """
+    d = dfig_params
+    L_s, L_r, L_m = d.L_ls + d.L_m, d.L_lr + d.L_m, d.L_m
+    w = omega_s
+    # p = 1.5 u_sd i_sd, q = -1.5 u_sd i_sq (u_sq = 0)
+    i_sd = P_s / (1.5 * u_sd)
+    i_sq = -Q_s / (1.5 * u_sd)
+    # stator equations, d/dt = 0
+    psi_sd = -d.R_s * i_sq / w
+    psi_sq = (d.R_s * i_sd - u_sd) / w
+    # flux equations -> rotor currents and fluxes
+    i_rd = (psi_sd - L_s * i_sd) / L_m
+    i_rq = (psi_sq - L_s * i_sq) / L_m
+    psi_rd = L_r * i_rd + L_m * i_sd
+    psi_rq = L_r * i_rq + L_m * i_sq
+    # rotor equations, d/dt = 0
+    w_sl = slip * w
+    return {"i_sd": i_sd, "i_sq": i_sq, "i_rd": i_rd, "i_rq": i_rq, "psi_sd": psi_sd,
+            "psi_sq": psi_sq, "psi_rd": psi_rd, "psi_rq": psi_rq,
+            "u_rq": d.R_r * i_rq + w_sl * psi_rd, "u_rd": d.R_r * i_rd - w_sl * psi_rq}
+
+
 def dfig_steady_state(dfig_params: DfigParams, U_s_ll: float, f: float, slip: float,
                       P_s: float, Q_s: float, F: float = 0.0,
                       convention: str = "motor") -> DfigSteadyState:
@@ -487,25 +532,13 @@ def dfig_steady_state(dfig_params: DfigParams, U_s_ll: float, f: float, slip: fl
     if convention == "generator":
         P_s, Q_s = -P_s, -Q_s
     d = dfig_params
-    L_s, L_r, L_m = d.L_ls + d.L_m, d.L_lr + d.L_m, d.L_m
     w = 2.0 * math.pi * f
     w_r = (1.0 - slip) * w
     u_sd, u_sq = math.sqrt(2.0 / 3.0) * U_s_ll, 0.0
-    # p = 1.5 u_sd i_sd, q = -1.5 u_sd i_sq (u_sq = 0)
-    i_sd = P_s / (1.5 * u_sd)
-    i_sq = -Q_s / (1.5 * u_sd)
-    # stator equations, d/dt = 0
-    psi_sd = (u_sq - d.R_s * i_sq) / w
-    psi_sq = (d.R_s * i_sd - u_sd) / w
-    # flux equations -> rotor currents and fluxes
-    i_rd = (psi_sd - L_s * i_sd) / L_m
-    i_rq = (psi_sq - L_s * i_sq) / L_m
-    psi_rd = L_r * i_rd + L_m * i_sd
-    psi_rq = L_r * i_rq + L_m * i_sq
-    # rotor equations, d/dt = 0
-    w_sl = w - w_r
-    u_rq = d.R_r * i_rq + w_sl * psi_rd
-    u_rd = d.R_r * i_rd - w_sl * psi_rq
+    c = svo_steady_circuit(d, u_sd, w, slip, P_s, Q_s)
+    i_sd, i_sq, i_rd, i_rq = c["i_sd"], c["i_sq"], c["i_rd"], c["i_rq"]
+    psi_sd, psi_sq, psi_rd, psi_rq = c["psi_sd"], c["psi_sq"], c["psi_rd"], c["psi_rq"]
+    u_rd, u_rq = c["u_rd"], c["u_rq"]
     T_e = 1.5 * d.pole_pairs * (psi_sd * i_sq - psi_sq * i_sd)
     omega_m = w_r / d.pole_pairs
     U_r = math.hypot(u_rd, u_rq)

@@ -7,8 +7,12 @@ Composed by signal name (:func:`swse_opt.system.compose`) from the foundation's 
 * ``ipbc`` (16-IPBC, per-group inductor currents, input capacitor = the rectifier DC node
   ``u_dc2``), ``ael`` (stack U-I, Faraday efficiency, H2 rate);
 * ``control`` (this module): the MSC as a power-controlled current source (first-order closed
-  power loop ``tau_P``) whose reference is the ramp-limited MPPT power (N-mode, eq. 8) or the
-  P-U droop of eqs. (17)-(18) (E-mode); the pitch PI on overspeed with back-calculation anti-windup; the IPBC
+  power loop ``tau_P`` on the power at the DFIG terminals) whose reference is the ramp-limited
+  MPPT power (N-mode, eq. 8) or the P-U droop of eqs. (17)-(18) (E-mode); the generator's
+  braking torque ``T_e = (P_dfig + P_gen) / omega``, with the DFIG's and B2B converter's losses
+  ``P_gen`` a static function of the operating point
+  (:func:`swse_opt.components.loss_models.generator_losses_w`); the pitch PI on overspeed
+  with back-calculation anti-windup; the IPBC
   N-mode ``u_dc2`` voltage PI (with the AEL-rating duty cap) and E-mode power-current PI with
   the selector of paper Fig. 7 and bumpless (back-calculation) transfer; the current-source-fed
   rectifier relations (``i_rect = P_dc/u_dc2``, ``U_ac = u_dc2 / dc_per_ac``); chain losses
@@ -34,7 +38,7 @@ feed the DC node.
 
 Energy audit (``build_closed_loop(p, audit=True)``; off by default, it costs a fifth of the RK4
 map): the running integrals ``e_aero`` (aerodynamic power), ``e_loss`` (friction, brake,
-chain and no-load losses, IPBC conduction, less the diode clamp's ``p_block``) and ``e_ael``
+generator, chain and no-load losses, IPBC conduction, less the diode clamp's ``p_block``) and ``e_ael``
 (stack power), in pu s, close the balance ``e_aero = e_loss + e_ael + Delta(kinetic + DC-node +
 inductor energy)`` to the integrator's accuracy (one-mass drive train).
 """
@@ -49,6 +53,7 @@ from ..components.base import Component, Signals
 from ..components.buck import ipbc_model
 from ..components.drivetrain import drivetrain_model
 from ..components.electrolyzer import ael_model, stack_current_for_power
+from ..components.loss_models import generator_loss_pu
 from ..components.rectifier import dc_per_ac
 from ..components.turbine import pitch_actuator_model, turbine_model
 from ..params import SystemParams
@@ -100,8 +105,11 @@ def control_model(p: SystemParams, audit: bool = False) -> Component:
     # the generator delivers only while connected (a trip opens its breaker at once) and above
     # 0.9 omega_A (no DFIG generates at standstill)
     t = p.turbine
-    p_gen = dfig_on * smoothstep(w, 0.9 * t.omega_A, t.omega_A) * p_dfig
-    T_gen = p_gen * p.P_base / (ca.fmax(w, 0.05) * base.omega_m)
+    gate = dfig_on * smoothstep(w, 0.9 * t.omega_A, t.omega_A)
+    p_gen = gate * p_dfig
+    # the shaft also feeds the DFIG's and B2B converter's own losses (static, at this point)
+    p_gl = gate * generator_loss_pu(p, p_dfig, w, u_ac)
+    T_gen = (p_gen + p_gl) * p.P_base / (ca.fmax(w, 0.05) * base.omega_m)
     T_brake = laws.y["T_brake"]
     # load-dependent chain losses come off the DFIG power; the no-load part c0 is a conductance
     # at the rectifier DC node (c0 P_base at rated voltage), so an unloaded bus (electrolyzer
@@ -114,17 +122,19 @@ def control_model(p: SystemParams, audit: bool = False) -> Component:
     if audit:
         wb = base.omega_m
         p_lost = (p.drivetrain.F_friction * (wb * w) ** 2 / p.P_base + T_brake * wb * w / p.P_base
-                  + p_gen - p_dc + laws.p_noload + (p_cond - p_block) / p.P_base)
+                  + p_gl + p_gen - p_dc + laws.p_noload + (p_cond - p_block) / p.P_base)
         ode.update(e_aero=sig.sym["P_m"] / p.P_base, e_loss=p_lost,
                    e_ael=sig.sym["p_ael"] / p.P_base)
     y = {**laws.y, "T_e": T_gen + T_brake, "i_rect": i_rect, "u_ac_pu": dfig_on * u_ac,
          "f_hz": p.grid.f + 0 * w, "p_dfig_pu": p_gen, "p_loss_pu": p_gen - p_dc + laws.p_noload,
+         "p_gen_loss_pu": p_gl,
          "p_brake_pu": T_brake * base.omega_m * w / p.P_base, "p_block_pu": p_block / p.P_base}
     for name, unit, label in (
             ("T_e", "N*m", "generator and parking-brake torque (HSS)"),
             ("i_rect", "A", "net current into the DC node"),
             ("u_ac_pu", "pu", "AC bus voltage (line RMS)"), ("f_hz", "Hz", "bus frequency"),
             ("p_dfig_pu", "pu", "DFIG power"), ("p_loss_pu", "pu", "chain losses"),
+            ("p_gen_loss_pu", "pu", "DFIG and B2B converter losses (static)"),
             ("p_brake_pu", "pu", "power dissipated in the brake"),
             ("p_block_pu", "pu", "power added by the IPBC's current clamp")):
         sig.describe(name, unit, label)

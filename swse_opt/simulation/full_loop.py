@@ -17,9 +17,13 @@ Composed by signal name (:func:`swse_opt.system.compose`) from
   (:mod:`swse_opt.simulation.local_control`), and the chain losses as DC-node currents.
 
 Losses: the machine's copper losses, the converters' conduction losses and the rectifier
-transformer's resistance are physical here; the ``[losses]`` polynomial is applied on top, as in
-the reduced model. With ``losses.model = "components"`` that polynomial already contains the
-DFIG and B2B losses of the component models, which the full model then counts twice.
+transformer's resistance are simulated here. The ``[losses]`` polynomial is the chain from the
+DFIG terminals to the stack (as in the reduced model); the DC node carries it less the simulated
+transformer loss ``1.5 R_t |i_t|^2``. The generator losses the averaged model does not simulate
+(``losses.model = "components"`` only: core, device thresholds, switching;
+:data:`~swse_opt.components.loss_models.UNSIMULATED_TERMS`) act as a braking torque on the
+shaft. Nothing is counted twice: the reduced model's static generator losses
+(:func:`~swse_opt.components.loss_models.generator_losses_w`) are these same terms.
 
 The supervisory inputs are those of the reduced model (:data:`SUPERVISORY_INPUTS`, by name), so
 the same central controller, protection, events and result columns drive both fidelities. The
@@ -50,6 +54,7 @@ from ..components.converters import b2b_model, b2b_steady_state
 from ..components.dfig import dfig_model, dfig_steady_state
 from ..components.drivetrain import drivetrain_model
 from ..components.electrolyzer import ael_model, stack_current_for_power
+from ..components.loss_models import UNSIMULATED_TERMS, generator_loss_pu
 from ..components.pll import pll_model
 from ..components.rectifier import dc_per_ac
 from ..components.turbine import pitch_actuator_model, turbine_model
@@ -65,28 +70,37 @@ TAU_TRIP = 0.01  # s, relaxation of the electrical states after a trip (blackout
 _ELECTRICAL = ("dfig_synchronous", "b2b", "ac_bus", "pll", "msc", "lsc")
 
 
-def central_model(p: SystemParams) -> Component:
-    """MSC power reference, pitch and IPBC control, chain losses (module doc)."""
+def central_model(p: SystemParams, R_t: float = 0.0) -> Component:
+    """MSC power reference, pitch and IPBC control, chain losses (module doc); ``R_t`` (ohm) is
+    the simulated rectifier-transformer resistance, taken out of the chain-loss polynomial."""
     sig = Signals()
     p_l = sig("p_l", "W", "line-side active power (MSC block 3)")
     u_meas = sig("u_ac_meas", "pu", "PLL-measured bus voltage")
     i_rect_ac = sig("i_rect_ac", "A", "rectifier DC current")
     p_f = sig("p_meas", "pu", "DFIG power measurement (first-order transducer, tau_P)")
     T_gen = sig("T_e_gen", "N*m", "DFIG electromagnetic torque")
+    i_t = sig("i_t_mag", "A", "rectifier branch current, peak")
     laws = central_laws(p, sig, p_l / p.P_base, u_meas)
     lo = p.losses
     u_dc2 = sig.sym["u_dc2"]
     on = sig.sym["dfig_on"]
     p_out = ca.fmax(p_l / p.P_base, 0.0)
     p_dep = lo.c1 * p_out + lo.c2 * p_out ** 2
-    i_rect = i_rect_ac - (p_dep + laws.p_noload) * p.P_base / ca.fmax(u_dc2, 1.0)
+    # the polynomial is the whole chain from the DFIG terminals to the stack; the transformer
+    # resistance is simulated (ac_bus), so the DC node carries the rest
+    p_rt = 1.5 * R_t * i_t ** 2 / p.P_base
+    i_rect = i_rect_ac - (ca.fmax(p_dep - p_rt, 0.0) + laws.p_noload) * p.P_base / ca.fmax(u_dc2, 1.0)
+    # generator losses the averaged model does not simulate (core, device thresholds,
+    # switching; [losses.components] only): a braking torque on the shaft
+    w_safe = ca.fmax(sig.sym["omega"], 0.05) * p.base.omega_m
+    p_gx = on * generator_loss_pu(p, p_out, sig.sym["omega"], u_meas, UNSIMULATED_TERMS)
     y = dict(laws.y)
     y.update({"i_rect": i_rect, "p_msc_ref": laws.p_ref * p.P_base,
               "omega_m": sig.sym["omega"] * p.base.omega_m,
               "omega_frame": 2.0 * math.pi * p.grid.f + 0 * u_dc2,
               "u_ac_pu": on * u_meas, "p_dfig_pu": p_f, "p_l_pu": p_l / p.P_base,
-              "p_loss_pu": on * p_dep + laws.p_noload,
-              "T_e_shaft": T_gen + laws.y["T_brake"]})
+              "p_loss_pu": on * p_dep + laws.p_noload, "p_gen_extra_pu": p_gx,
+              "T_e_shaft": T_gen + laws.y["T_brake"] + p_gx * p.P_base / w_safe})
     for name, unit, label in (("i_rect", "A", "net current into the DC node"),
                               ("p_msc_ref", "W", "MSC line-side power reference"),
                               ("omega_m", "rad/s", "generator shaft speed"),
@@ -95,9 +109,10 @@ def central_model(p: SystemParams) -> Component:
                               ("p_dfig_pu", "pu", "DFIG power as measured (tau_P filter)"),
                               ("p_l_pu", "pu", "DFIG line-side power, block (3)"),
                               ("p_loss_pu", "pu", "chain losses"),
+                              ("p_gen_extra_pu", "pu", "generator losses not simulated"),
                               ("T_e_shaft", "N*m", "generator and parking-brake torque")):
         sig.describe(name, unit, label)
-    u = ("p_l", "u_ac_meas", "i_rect_ac", "T_e_gen", *laws.inputs)
+    u = ("p_l", "u_ac_meas", "i_rect_ac", "T_e_gen", "i_t_mag", *laws.inputs)
     ode = dict(laws.ode, p_meas=(p_l / p.P_base - p_f) / p.dfig.tau_P)
     return Component.build("central", sig, x=(*laws.states, "p_meas"), u=u, ode=ode, y=y)
 
@@ -167,7 +182,7 @@ def build_full_loop(p: SystemParams) -> FullLoopModel:
              msc_control_model(p.dfig, gains, fp.msc, w0, 0.02 * base.I_peak),
              lsc_control_model(p.converter, gains, fp.lsc, w0),
              ipbc_model(p.buck, per_group=True, common_duty=True), ael_model(p.electrolyzer),
-             central_model(p)]
+             central_model(p, fp.ac_bus.R_t)]
     connect = {"drivetrain.T_e": "T_e_shaft", "dfig_synchronous.omega": "omega_frame",
                "b2b.omega": "omega_frame"}
     if p.drivetrain.model == "two-mass":

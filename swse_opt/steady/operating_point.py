@@ -1,7 +1,8 @@
 """Steady operating points of the SWSE microgrid: intersection of the DFIG and AEL P-U curves.
 
-For a wind speed the turbine settles where the aerodynamic power (less friction) equals the MPPT
-tracking characteristic (N-mode) or the power the droop delivers (E-mode, the rotor then speeds
+For a wind speed the turbine settles where the aerodynamic power (less friction and the DFIG's
+and B2B converter's own losses, :func:`swse_opt.components.loss_models.generator_losses_w`)
+equals the MPPT tracking characteristic (N-mode) or the power the droop delivers (E-mode, the rotor then speeds
 up on the right flank of Cp until the pitch holds it at ``omega_C``).
 """
 
@@ -14,6 +15,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from ..components import turbine as wt
 from ..components.electrolyzer import faraday_efficiency, h2_rate_kg_s, stack_current_for_power
+from ..components.loss_models import generator_loss_pu
 from ..components.losses import ael_power_from_dfig_pu, chain_loss_pu, dfig_power_for_ael_pu
 from ..components.rectifier import dc_per_ac
 from ..errors import InputError, WindDataError
@@ -94,6 +96,12 @@ def _net_aero_pu(omega, v, beta, p):
     return wt.aero_power(omega, v, beta, p) / p.P_base - _friction_pu(omega, p)
 
 
+def _shaft_pu(p, p_elec_pu, omega):
+    """Shaft power (pu) the DFIG takes to deliver ``p_elec_pu`` at its terminals at speed
+    ``omega`` (its own and the B2B converter's losses added, at rated bus voltage)."""
+    return p_elec_pu + float(generator_loss_pu(p, p_elec_pu, omega))
+
+
 def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None = None):
     """Rotor speed, pitch and electrical power in equilibrium at wind ``v_mps``.
 
@@ -111,7 +119,8 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
     lo = t.omega_A + 1e-6
     if p_demand_pu is None:
         def g(w):
-            return _net_aero_pu(w, v_mps, 0.0, p) - float(wt.mppt_power_pu(w, p, K))
+            return _net_aero_pu(w, v_mps, 0.0, p) - _shaft_pu(p, float(wt.mppt_power_pu(w, p, K)),
+                                                              w)
 
         if g(t.omega_C) > 0.0:   # above rated: pitch holds the speed limit
             w = t.omega_C
@@ -124,7 +133,7 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
     else:
         p_e = float(p_demand_pu)
         def g(w):
-            return _net_aero_pu(w, v_mps, 0.0, p) - p_e
+            return _net_aero_pu(w, v_mps, 0.0, p) - _shaft_pu(p, p_e, w)
 
         # speed of the largest net (aerodynamic - friction) power: the left end of the flank
         w_opt = float(minimize_scalar(lambda w: -g(w), bounds=(t.omega_A, t.omega_C),
@@ -141,12 +150,13 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
     # (there dP/dbeta < 0, the sign the overspeed PI needs; a fitted Cp surface may cross again
     # on a stall branch)
     def gb(b):
-        return _net_aero_pu(w, v_mps, b, p) - p_e
+        return _net_aero_pu(w, v_mps, b, p) - _shaft_pu(p, p_e, w)
     grid = np.linspace(0.0, t.pitch_max, max(2, int(np.ceil(t.pitch_max)) + 1))
     vals = np.array([gb(b) for b in grid])
     neg = np.flatnonzero(vals <= 0.0)
     if neg.size == 0:
-        return w, t.pitch_max, float(_net_aero_pu(w, v_mps, t.pitch_max, p))
+        net = float(_net_aero_pu(w, v_mps, t.pitch_max, p))
+        return w, t.pitch_max, net - float(generator_loss_pu(p, net, w))
     k = int(neg[0])
     if k == 0:
         return w, 0.0, p_e
@@ -271,7 +281,7 @@ def operating_point(p: SystemParams, wind_speed: float, mode: str = "auto",
                            f"would sit at {eq[0]:.3f} pu, below the tracking curve's "
                            f"omega_B = {t.omega_B:g} pu (the generator's speed floor)",
                            p_mppt, w_mppt)
-        if eq[1] >= t.pitch_max - 1e-9 and _net_aero_pu(eq[0], v, eq[1], p) > p_dfig + 1e-9:
+        if eq[1] >= t.pitch_max - 1e-9 and _net_aero_pu(eq[0], v, eq[1], p) > _shaft_pu(p, p_dfig, eq[0]) + 1e-9:
             return missing("E", f"pitch: at the pitch limit {t.pitch_max:g} deg the rotor "
                            f"still takes more than the {p_dfig:.3f} pu drawn", p_mppt, w_mppt)
         w, beta, _ = eq

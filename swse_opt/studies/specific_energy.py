@@ -11,12 +11,12 @@ PUBLISHED = {
 
 
 def specific_energy_table(p, loads=(0.1, 0.2, 0.4, 0.6, 0.8, 1.0)):
-    """Hydrogen and specific energy at DFIG powers ``loads`` (pu), steady state.
+    """Hydrogen and specific energy at DFIG powers ``loads`` (pu, at the DFIG terminals: the AC
+    bus, after the DFIG's own and the B2B converter's losses), steady state.
 
-    With ``losses.model = "components"`` the DFIG terminals (the AC bus) are after the DFIG's
-    copper and core losses and the B2B converter, and the chain to the stack is taken component
-    by component; with ``"paper-fit"`` the terminal power is ``p_dfig`` and the chain is the
-    fitted ``c0 + c1 p``.
+    The chain from the terminals to the stack is taken component by component with
+    ``losses.model = "components"`` (:data:`~swse_opt.components.loss_models.DOWNSTREAM_TERMS`)
+    and is the fitted ``c0 + c1 p`` with ``"paper-fit"``.
 
     Returns
     -------
@@ -26,21 +26,18 @@ def specific_energy_table(p, loads=(0.1, 0.2, 0.4, 0.6, 0.8, 1.0)):
     """
     import pandas as pd
 
-    from ..components.loss_models import GENERATOR_TERMS, loss_breakdown_w
+    from ..components.loss_models import DOWNSTREAM_TERMS, loss_breakdown_w
     from ..components.losses import ael_power_from_dfig_pu
     from ..steady.operating_point import stack_state
 
     rows = []
     for x in loads:
+        term = x
         if p.losses.model == "components":
             b = loss_breakdown_w(p, x)
-            term = float(b["terminal_w"]) / p.P_base
-            lost = sum(float(v) for k, v in b.items() if k != "terminal_w")
-            gen = sum(float(b[k]) for k in GENERATOR_TERMS)
-            stack = x - lost / p.P_base
-            assert abs(term - (x - gen / p.P_base)) < 1e-12
+            stack = x - sum(float(b[k]) for k in DOWNSTREAM_TERMS) / p.P_base
         else:
-            term, stack = x, float(ael_power_from_dfig_pu(x, p.losses))
+            stack = float(ael_power_from_dfig_pu(x, p.losses))
         stack = min(stack, p.electrolyzer.P_rated / p.P_base)
         _, _, h2 = stack_state(p, stack)
         rows.append({"p_dfig_pu": x, "p_terminal_pu": term, "p_stack_pu": stack,
