@@ -14,7 +14,7 @@ from swse_opt.control.converter_tuning import MIN_SEPARATION, converter_gains, c
 from swse_opt.simulation.full_loop import build_full_loop
 from swse_opt.simulation.run import _inputs_vector, build_stepper, initial_state
 from swse_opt.steady.curves import ael_power_pu
-from swse_opt.studies.fidelity import cross_validate, with_full_options, without_machine_losses
+from swse_opt.studies.fidelity import cross_validate, with_full_options
 from swse_opt.wind import constant_wind, step_wind
 
 P = load_params("paper-1p5mw")
@@ -114,35 +114,24 @@ def test_integrator_failure_returns_the_partial_result(monkeypatch):
 
 @pytest.fixture(scope="module")
 def xval():
-    """Cross-validation, cases 1-5, physical and with the machine losses removed."""
-    out = {}
-    for k in range(1, 6):
-        p = load_params(load_scenario(f"case{k}").params)
-        out[k] = (cross_validate(f"case{k}", p),
-                  cross_validate(f"case{k}", without_machine_losses(p)))
-    return out
+    """Cross-validation, cases 1-5, with the physical resistances."""
+    return {k: cross_validate(f"case{k}") for k in range(1, 6)}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case", [1, 2, 3, 4, 5])
-def test_full_agrees_with_reduced_without_machine_losses(xval, case):
-    """With the DFIG, converter and transformer resistances at 1 % (the reduced model takes the
-    DFIG as lossless) the two fidelities agree within the issue's tolerances."""
-    r = xval[case][1]
+def test_full_agrees_with_reduced(xval, case):
+    """With the real machine, converter and transformer resistances the two fidelities agree
+    within the issue's tolerances: the reduced model's torque balance carries the same DFIG and
+    B2B losses as a static function of the operating point (measured: switches within 0.03 s,
+    hydrogen within 0.3 %, speed within 0.002 pu, U_ac within 0.007 pu after 0.5 s)."""
+    r = xval[case]
+    n_full, n_red = r["switches"].split(" / ")
+    assert n_full == n_red
     assert r["dt_switch_s"] <= 0.2
     assert abs(r["h2_rel"]) <= 0.01
     assert r["d_omega_pu"] <= 0.01
     assert r["d_u_ac_pu"] <= 0.01
-
-
-@pytest.mark.slow
-def test_machine_losses_are_what_separates_the_fidelities(xval):
-    """With the physical resistances the full model converts 1-3 % less and runs its rotor up to
-    0.035 pu away (its MPPT balance includes copper and converter losses); case 4's switches
-    move by a quarter second. Measured, not tuned: see README."""
-    h2 = [xval[k][0]["h2_rel"] for k in (1, 2, 4, 5)]
-    assert all(-0.04 < v < 0.0 for v in h2)
-    assert max(xval[k][0]["d_omega_pu"] for k in range(1, 6)) < 0.04
 
 
 @pytest.mark.slow
@@ -151,12 +140,12 @@ def test_frequency_is_the_pll_output_and_holds_50hz(xval):
     case 1 while the DFIG power moves by more than 0.3 pu. In cases 4 and 5 it does so except
     within 0.3 s of a mode change (the electrolyzer's power steps swing the bus-voltage angle;
     measured peak about 0.44 Hz)."""
-    full = xval[1][0]["full"]
+    full = xval[1]["full"]
     assert np.ptp(full["p_l_pu"]) > 0.3
     assert np.max(np.abs(full["f_hz"] - 50.0)) < 0.05
     assert np.ptp(full["f_hz"]) > 1e-4
     for k, moved in ((4, 0.25), (5, 0.3)):      # case 4's power moves 0.27 pu
-        res = xval[k][0]["full"]
+        res = xval[k]["full"]
         quiet = np.ones(len(res.t_s), bool)
         for e in res.events_of("mode"):
             quiet &= ~((res.t_s >= e.t_s - 0.05) & (res.t_s < e.t_s + 0.3))

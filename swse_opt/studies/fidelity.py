@@ -3,9 +3,9 @@
 :func:`cross_validate` runs both fidelities on the same scenario and reports the differences
 the README quotes: supervisory event times, hydrogen, speed and, once the electrical
 transients have settled (:data:`SETTLE_S` after every mode change, trip or wind step), the bus
-voltage. :func:`without_machine_losses` removes the machine, converter and transformer
-resistances the reduced model does not have (it takes the DFIG as lossless), so that the
-structural difference of the two models can be told from the physical losses.
+voltage. Both fidelities carry the same machine and converter losses: the full model simulates
+the resistances, the reduced model's torque balance takes them as a static function of the
+operating point (:func:`swse_opt.components.loss_models.generator_losses_w`).
 """
 
 from __future__ import annotations
@@ -18,8 +18,7 @@ import numpy as np
 from ..params import SystemParams, load_params
 from ..simulation import load_scenario, simulate
 
-__all__ = ["SETTLE_S", "cross_validate", "without_machine_losses", "with_full_options",
-           "plot_fidelity_comparison"]
+__all__ = ["SETTLE_S", "cross_validate", "with_full_options", "plot_fidelity_comparison"]
 
 SETTLE_S = 0.5
 """s after a mode change, trip or wind step before U_ac is compared."""
@@ -37,15 +36,6 @@ def with_full_options(p: SystemParams, **values) -> SystemParams:
         else:
             opt[sec][key] = v
     return dataclasses.replace(p, optional=opt)
-
-
-def without_machine_losses(p: SystemParams, factor: float = 0.01) -> SystemParams:
-    """``p`` with the DFIG, converter and rectifier-transformer resistances scaled by ``factor``
-    (not zero: the IMC integral gains ``alpha R`` would vanish)."""
-    d, c = p.dfig, p.converter
-    q = p.replace(dfig__R_s=d.R_s * factor, dfig__R_r=d.R_r * factor,
-                  converter__R_on=c.R_on * factor, converter__R_g=c.R_g * factor)
-    return with_full_options(q, ac_bus__R_t=p.optional["ac_bus"]["R_t"]["value"] * factor)
 
 
 def _switch_times(res) -> list:
