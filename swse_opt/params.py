@@ -34,10 +34,12 @@ __all__ = [
 
 
 def q(unit: str, lo: float | None = None, hi: float | None = None, doc: str = "",
-      lo_open: bool = False, hi_open: bool = False):
-    """Declare a numeric field with its unit and physical range (field metadata)."""
-    return field(metadata={"unit": unit, "lo": lo, "hi": hi, "doc": doc,
-                           "lo_open": lo_open, "hi_open": hi_open, "kind": "quantity"})
+      lo_open: bool = False, hi_open: bool = False, optional: bool = False):
+    """Declare a numeric field with its unit and physical range (field metadata); an
+    ``optional`` one may be left out of the file (its value is then None)."""
+    md = {"unit": unit, "lo": lo, "hi": hi, "doc": doc, "lo_open": lo_open, "hi_open": hi_open,
+          "kind": "quantity", "optional": optional}
+    return field(default=None, metadata=md) if optional else field(metadata=md)
 
 
 def choice(*allowed: str, doc: str = ""):
@@ -80,6 +82,8 @@ class _Checked:
             v = getattr(self, f.name)
             where = f"[{self._section}] {f.name}"
             kind = md.get("kind")
+            if v is None and md.get("optional"):
+                continue                 # an optional key left out
             if kind == "quantity":
                 if isinstance(v, bool) or not isinstance(v, (int, float)):
                     raise ParameterError(f"{where}: expected a number, got {v!r}")
@@ -677,8 +681,9 @@ def _build_section(cls, raw: Any, where: str, fname: str):
         raise ParameterError(f"{fname}: [{where}] {k}: unknown key; allowed keys: {allowed}")
     kwargs = {}
     for name, f in flds.items():
-        if name in subs and name not in raw and f.default is None:
-            kwargs[name] = None          # optional subsection
+        optional = f.metadata.get("optional") or (name in subs and f.default is None)
+        if name not in raw and optional:
+            kwargs[name] = None          # optional key or subsection left out
             continue
         if name not in raw:
             raise ParameterError(f"{fname}: [{where}] {name}: missing key"

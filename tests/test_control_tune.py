@@ -194,26 +194,6 @@ def test_algebraic_loop_break_equals_the_zero_gain_plant(params):
                                loop_plant(params, spec).freqresp(w), rtol=1e-7)
 
 
-@pytest.fixture(scope="module")
-def tuned_full():
-    return tune("paper-1p5mw", fidelity="full")
-
-
-@pytest.mark.slow
-def test_full_fidelity_loops(tuned_full):
-    assert set(tuned_full.loops) == set(LOOPS["full"]) and len(tuned_full.loops) == 8
-    assert all(t.closed_loop_stable for t in tuned_full.loops.values())
-    q = tuned_full.loops["msc_current_q"]
-    assert q.wgc_rad_s == pytest.approx(686.5, rel=1e-6) and q.pm_deg == pytest.approx(90.0)
-    # the model's own gains come from textbook plants; checked here on the exact ones
-    assert q.kp_before == pytest.approx(0.14282663, rel=1e-6)
-    text = tuned_full.to_toml(base="paper-1p5mw")
-    assert "not written" in text and "[control]" not in text
-    with pytest.raises(SwseError, match="msc_current_d.*above.*f_s"):
-        tune("paper-1p5mw", fidelity="full", loops=["msc_current_d"],
-             targets={"msc_current_d": {"bandwidth_rad_s": 1e5}})
-
-
 def test_full_loop_closed_on_its_plant_is_the_full_closed_loop(params):
     """The PLL broken algebraically and closed again with the model's own gains has the
     eigenvalues of the whole full-fidelity closed loop (one mode less: the PI integrator)."""

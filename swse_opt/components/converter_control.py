@@ -123,9 +123,9 @@ def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Compone
     ff_d = -w_sl * (gains.sigma_L_r * irq + k_m * psi_sq)
     ff_q = w_sl * (gains.sigma_L_r * ird + k_m * psi_sd)
     v_d = gains.kp_ir * e_d + x_rd + ff_d
-    v_q = gains.kp_ir * e_q + x_rq + ff_q
+    v_q = gains.kp_irq * e_q + x_rq + ff_q
     ode["x_rd"] = gains.ki_ir * e_d
-    ode["x_rq"] = gains.ki_ir * e_q
+    ode["x_rq"] = gains.ki_irq * e_q
     u_dr, u_qr = rotate(v_d, v_q, -th_e) if msc.one_sample_delay == "on" else (v_d, v_q)
     y = {"u_dr": u_dr, "u_qr": u_qr, "p_l": p_l, "q_l": q_l, "delta_svo": delta}
     for name, unit, label in (("u_dr", "V", "rotor d voltage (stator-referred)"),
@@ -172,9 +172,9 @@ def lsc_control_model(converter, gains, lsc, omega_0: float) -> Component:
     e_d, e_q = i_d_ref - i_d, i_q_ref - i_q
     wl = omega_0 * converter.L_g
     v_d = u_d - wl * i_q + gains.kp_ig * e_d + x_gd
-    v_q = u_q + wl * i_d + gains.kp_ig * e_q + x_gq
+    v_q = u_q + wl * i_d + gains.kp_igq * e_q + x_gq
     u_cd, u_cq = rotate(v_d, v_q, -th)
-    ode = {"x_dc": gains.ki_dc * e_v, "x_gd": gains.ki_ig * e_d, "x_gq": gains.ki_ig * e_q}
+    ode = {"x_dc": gains.ki_dc * e_v, "x_gd": gains.ki_ig * e_d, "x_gq": gains.ki_igq * e_q}
     y = {"u_cd": u_cd, "u_cq": u_cq, "i_gd_ref": i_d_ref}
     for name, unit, label in (("u_cd", "V", "LSC AC d voltage"), ("u_cq", "V", "LSC AC q voltage"),
                               ("i_gd_ref", "A", "LSC d current reference (PLL frame)")):

@@ -1,8 +1,11 @@
 """Gains of the full-fidelity converter loops from documented tuning rules.
 
-Nothing here is stored in a parameter set: the bandwidth targets of the optional sections
-``[msc]``, ``[lsc]``, ``[pll]`` (:mod:`swse_opt.simulation.full_params`) go through the rules of
-:mod:`swse_opt.control.tuning` when the full model is built:
+The bandwidth targets of the optional sections ``[msc]``, ``[lsc]``, ``[pll]``
+(:mod:`swse_opt.simulation.full_params`) go through the rules of :mod:`swse_opt.control.tuning`
+when the full model is built, unless the section gives the loop's gains explicitly (the keys
+``current_d_kp`` ... ``dc_ki``, ``kp``/``ki`` of :data:`~swse_opt.simulation.full_params.GAIN_PAIRS`
+plus ``power_ki``, ``orientation_ki``, e.g. written by :func:`swse_opt.control.tune` on the exact
+loop plants): an explicit gain replaces the derived one. The rules:
 
 * rotor-current d/q PI (MSC) on the decoupled plant ``1 / (sigma L_r s + R_r)``: IMC,
   ``Kp = alpha sigma L_r``, ``Ki = alpha R_r`` (:func:`~swse_opt.control.tuning.imc_pi`);
@@ -34,10 +37,23 @@ from dataclasses import dataclass
 from ..params import SystemParams
 from .tuning import imc_pi, loop_margins, second_order_pi, symmetric_optimum_pi
 
-__all__ = ["ConverterGains", "converter_gains", "converter_loops", "MIN_SEPARATION"]
+__all__ = ["ConverterGains", "converter_gains", "converter_loops", "MIN_SEPARATION",
+           "EXPLICIT_GAINS"]
 
 MIN_SEPARATION = 5.0
 """Smallest accepted ratio of an inner to its outer loop's bandwidth (VSC/DFIG practice)."""
+
+
+EXPLICIT_GAINS = {
+    "kp_ir": ("msc", "current_d_kp"), "ki_ir": ("msc", "current_d_ki"),
+    "kp_irq": ("msc", "current_q_kp"), "ki_irq": ("msc", "current_q_ki"),
+    "ki_P": ("msc", "power_ki"), "k_theta": ("msc", "orientation_ki"),
+    "kp_ig": ("lsc", "current_d_kp"), "ki_ig": ("lsc", "current_d_ki"),
+    "kp_igq": ("lsc", "current_q_kp"), "ki_igq": ("lsc", "current_q_ki"),
+    "kp_dc": ("lsc", "dc_kp"), "ki_dc": ("lsc", "dc_ki"),
+    "kp_pll": ("pll", "kp"), "ki_pll": ("pll", "ki"),
+}
+""":class:`ConverterGains` field -> (section, key) of the explicit gain that replaces it."""
 
 
 @dataclass(frozen=True)
@@ -47,19 +63,22 @@ class ConverterGains:
     Attributes
     ----------
     kp_ir, ki_ir : float
-        Rotor-current PI (V/A, V/(A s)), both axes.
+        Rotor-current PI (V/A, V/(A s)), d axis.
     ki_P : float
         Power loop integral gain (A of ``i_rd`` per W per s).
     k_theta : float
         Orientation loop gain ``alpha_theta L_s / L_m`` (1/s; times ``i_ld`` delta gives A/s).
     kp_ig, ki_ig : float
-        LSC current PI (V/A, V/(A s)).
+        LSC current PI (V/A, V/(A s)), d axis.
     kp_dc, ki_dc : float
         DC-link voltage PI (A/V, A/(V s)), output the LSC d current reference.
     kp_pll, ki_pll : float
         PLL PI (rad/s per rad, rad/s^2 per rad) on the normalised q voltage.
     K_P, K_dc, T_eq_dc, sigma_L_r : float
         Plant data the rules used (W/A, A/(V)... see module doc, s, H).
+    kp_irq, ki_irq, kp_igq, ki_igq : float
+        q-axis rotor-current and LSC current PI (V/A, V/(A s)); the d-axis ones unless given
+        explicitly.
     """
 
     kp_ir: float
@@ -76,6 +95,10 @@ class ConverterGains:
     K_dc: float
     T_eq_dc: float
     sigma_L_r: float
+    kp_irq: float
+    ki_irq: float
+    kp_igq: float
+    ki_igq: float
 
 
 def converter_gains(p: SystemParams) -> ConverterGains:
@@ -101,10 +124,16 @@ def converter_gains(p: SystemParams) -> ConverterGains:
     kp_dc, ki_dc = symmetric_optimum_pi(K_dc, c.C_dc, T_eq, fp.lsc.so_a)
     kp_pll, ki_pll = second_order_pi(0.0, 1.0, fp.pll.zeta, fp.pll.omega_n,
                                      error="reference-minus-measured")
-    return ConverterGains(kp_ir=kp_ir, ki_ir=ki_ir, ki_P=fp.msc.alpha_P / K_P,
-                          k_theta=fp.msc.alpha_theta * L_s / d.L_m, kp_ig=kp_ig, ki_ig=ki_ig,
-                          kp_dc=kp_dc, ki_dc=ki_dc, kp_pll=kp_pll, ki_pll=ki_pll, K_P=K_P,
-                          K_dc=K_dc, T_eq_dc=T_eq, sigma_L_r=sigma_L_r)
+    derived = dict(kp_ir=kp_ir, ki_ir=ki_ir, ki_P=fp.msc.alpha_P / K_P,
+                   k_theta=fp.msc.alpha_theta * L_s / d.L_m, kp_ig=kp_ig, ki_ig=ki_ig,
+                   kp_dc=kp_dc, ki_dc=ki_dc, kp_pll=kp_pll, ki_pll=ki_pll, K_P=K_P,
+                   K_dc=K_dc, T_eq_dc=T_eq, sigma_L_r=sigma_L_r)
+    derived.update(kp_irq=kp_ir, ki_irq=ki_ir, kp_igq=kp_ig, ki_igq=ki_ig)
+    for field_name, (sec, key) in EXPLICIT_GAINS.items():
+        value = getattr(getattr(fp, sec), key)
+        if value is not None:
+            derived[field_name] = value
+    return ConverterGains(**derived)
 
 
 def converter_loops(p: SystemParams) -> dict:

@@ -20,7 +20,9 @@ the error (every loop here).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,6 +33,7 @@ import numpy as np
 from ..components.rectifier import dc_per_ac
 from ..errors import SwseError
 from ..params import SystemParams
+from ..simulation.full_params import OPTIONAL_CLASSES
 
 __all__ = ["LoopSpec", "LoopPlant", "LOOPS", "FIDELITIES", "register_loop", "loops_of",
            "loop_plant", "register_fidelity"]
@@ -49,8 +52,9 @@ class LoopSpec:
     description : str
         One line.
     kp, ki : str or None
-        Parameter keys of the gains, ``"section.key"`` (e.g. ``"control.v_kp"``); None for a
-        loop whose model derives its gains from other data (``gains_of``).
+        Parameter keys of the gains, ``"section.key"`` (e.g. ``"control.v_kp"``, or an optional
+        full-fidelity key such as ``"msc.current_q_kp"``); ``kp`` None for an integral-only
+        loop.
     gain_units : (str, str)
         Units of ``kp`` and ``ki``.
     integrator : str
@@ -83,9 +87,12 @@ class LoopSpec:
     step_frac : float
         Default verification step as a fraction of the controlled variable.
     gains_of : callable or None
-        ``gains_of(params) -> (kp, ki)`` for a loop whose gains are not parameter keys (the full
-        model derives them from bandwidths); its plant is then broken algebraically at the PI
-        output (:func:`loop_plant`) and :meth:`TuningResult.to_toml` cannot write its gains.
+        ``gains_of(params) -> (kp, ki)`` for a loop whose model derives its gains from other data
+        (the full model: from bandwidths, unless the optional explicit keys ``kp``/``ki`` are
+        given); its plant is then broken algebraically at the PI output (:func:`loop_plant`).
+    integral_only : bool
+        The controller has no proportional path (``kp`` is None and always 0): rules then set
+        only ``ki``.
     """
 
     name: str
@@ -106,6 +113,7 @@ class LoopSpec:
     reference: Callable | None = None
     step_frac: float = 0.01
     gains_of: Callable | None = None
+    integral_only: bool = False
 
     def gains(self, params: SystemParams) -> tuple[float, float]:
         """``(kp, ki)`` of this loop in ``params``."""
@@ -214,7 +222,8 @@ class LoopPlant:
 
     def at_many(self, s: np.ndarray) -> np.ndarray:
         """``P(s)`` at complex frequencies: through the eigen-decomposition of ``A`` (computed
-        once, O(n) per frequency) when its eigenvectors are well conditioned, else by solves."""
+        once, O(n) per frequency) when it reproduces direct solves at check frequencies
+        (1e-2 .. 1e5 rad/s, to 1e-7 relative), else by solves (a near-defective ``A``)."""
         modal = self.__dict__.get("_modal")
         if modal is None:
             A, B, C, D = (np.asarray(m, dtype=float) for m in (self.ss.A, self.ss.B, self.ss.C,
@@ -223,6 +232,12 @@ class LoopPlant:
             modal = False
             if np.linalg.cond(V) < 1e8:
                 modal = (lam, (C @ V).ravel() * np.linalg.solve(V, B).ravel(), D[0, 0])
+                s_chk = 1j * np.logspace(-2, 5, 15)
+                direct = _freq(self.ss, s_chk)
+                approx = (modal[1][None, :] / (s_chk[:, None] - lam[None, :])).sum(axis=1) \
+                    + modal[2]
+                if np.max(np.abs(approx - direct) / (np.abs(direct) + 1e-300)) > 1e-7:
+                    modal = False
             object.__setattr__(self, "_modal", modal)
         if modal is False:
             return _freq(self.ss, s)
@@ -239,16 +254,35 @@ def _freq(ss, s: np.ndarray) -> np.ndarray:
     return (C[None] @ X)[:, 0, 0] + D[0, 0]
 
 
+def _optional_key(params: SystemParams) -> str:
+    """The optional sections as text: :class:`SystemParams` equality leaves them out, the
+    full model depends on them (bandwidths, explicit gains), so the caches key on both."""
+    return json.dumps(params.optional, sort_keys=True, default=str)
+
+
 @functools.lru_cache(maxsize=128)
-def _steady(fidelity: str, params: SystemParams, v: float, mode: str):
+def _steady_cached(fidelity: str, params: SystemParams, opt: str, v: float, mode: str):
     return FIDELITIES[fidelity].steady(build_model(fidelity, params), params, v, mode)
 
 
+def _steady(fidelity: str, params: SystemParams, v: float, mode: str):
+    """Steady state ``(x0, u0)`` of ``fidelity`` at ``v`` (m/s) in ``mode`` (cached)."""
+    return _steady_cached(fidelity, params, _optional_key(params), v, mode)
+
+
 @functools.lru_cache(maxsize=64)
+def _build_cached(fidelity: str, params: SystemParams, opt: str):
+    return FIDELITIES[fidelity].build(params)
+
+
 def build_model(fidelity: str, params: SystemParams):
     """The closed-loop model of ``fidelity`` for ``params`` (cached: parameter sets are frozen
-    and hashable, the model is immutable)."""
-    return FIDELITIES[fidelity].build(params)
+    and hashable, the model is immutable; the key includes the optional sections)."""
+    return _build_cached(fidelity, params, _optional_key(params))
+
+
+_steady.cache_clear = _steady_cached.cache_clear
+build_model.cache_clear = _build_cached.cache_clear
 
 
 def _plant_zero_gains(params, spec, x0, u0):
@@ -304,6 +338,9 @@ def _plant_algebraic(params, spec, model, x0, u0):
     ik, i = [names.index(n) for n in keep], names.index(spec.integrator)
     B = J[np.ix_(ik, [i])]
     if spec.error is None:
+        if ki == 0.0:
+            raise SwseError(f"loop {spec.name}: integral gain 0 in this set: its error signal "
+                            "is read from the PI integrator, give a positive ki")
         C, D, e0 = J[np.ix_([i], ik)] / ki, J[np.ix_([i], [i])] / ki, float(f[i, 0]) / ki
     else:
         X = ca.vertcat(*[comp.sym[n] for n in comp.x])
@@ -315,20 +352,34 @@ def _plant_algebraic(params, spec, model, x0, u0):
     return J[np.ix_(ik, ik)] - kp * B @ C, B, C, D, e0, keep
 
 
-def _set_gain(params: SystemParams, key: str, value: float) -> SystemParams:
+def _set_gain(params: SystemParams, key: str, value: float, source: str = "") -> SystemParams:
     sec, fld = key.split(".", 1)
-    return params.replace(**{f"{sec}__{fld}": float(value)})
+    if sec not in OPTIONAL_CLASSES:
+        return params.replace(**{f"{sec}__{fld}": float(value)})
+    raw = params.optional.get(sec)
+    if not isinstance(raw, dict):
+        raise SwseError(f"{params.source}: [{sec}]: missing section, needed to set {fld}")
+    unit = {f.name: f.metadata for f in dataclasses.fields(OPTIONAL_CLASSES[sec])}[fld]["unit"]
+    entry = {"value": float(value), "unit": unit,
+             "source": source or "set by swse_opt.control.loops.with_gains"}
+    return dataclasses.replace(params, optional={**params.optional,
+                                                 sec: {**raw, fld: entry}})
 
 
 def gain_of(params: SystemParams, key: str) -> float:
-    """Value of a ``"section.key"`` gain."""
+    """Value of a ``"section.key"`` gain (for an optional full-fidelity key: the one the model
+    uses, see :func:`~swse_opt.control.converter_tuning.converter_gains`)."""
     sec, fld = key.split(".", 1)
     return float(getattr(getattr(params, sec), fld))
 
 
-def with_gains(params: SystemParams, spec: LoopSpec, kp: float, ki: float) -> SystemParams:
-    """``params`` with the loop's gains replaced."""
-    return _set_gain(_set_gain(params, spec.kp, kp), spec.ki, ki)
+def with_gains(params: SystemParams, spec: LoopSpec, kp: float, ki: float,
+               source: str = "") -> SystemParams:
+    """``params`` with the loop's gains replaced (``kp`` ignored for an integral-only loop;
+    ``source`` the text stored with an optional full-fidelity key)."""
+    if spec.kp is not None:
+        params = _set_gain(params, spec.kp, kp, source)
+    return _set_gain(params, spec.ki, ki, source)
 
 
 def loop_plant(params: SystemParams, spec: LoopSpec, v_wind: float | None = None,

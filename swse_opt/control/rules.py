@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import SwseError
 
 __all__ = ["pi_crossover_pm", "pi_imc", "pi_pole_placement", "pi_symmetric_optimum", "pi_pidtune",
-           "loop_response", "quick_margins"]
+           "pi_symmetric_optimum_at", "pi_integral", "loop_response", "quick_margins"]
 
 Freq = Callable[[np.ndarray], np.ndarray]    # w (rad/s) -> P(j w)
 
@@ -65,9 +65,16 @@ def pi_imc(P: Freq, alpha: float) -> tuple[float, float, str]:
     whose feed-forward cancels the resistance) would get no integral action at all; it gets
     Skogestad's SIMC zero for integrating plants at ``alpha/4`` instead (S. Skogestad,
     J. Process Control 13, 2003: ``tau_I = 4 tau_c``), crossover kept at ``alpha``, PM
-    76 deg, so model error still leaves no steady-state error.
+    76 deg, so model error still leaves no steady-state error. Where the plant's phase at
+    ``alpha`` leaves a PI less than 90 deg (proportional only), it gets the SIMC zero at
+    ``alpha/4`` too, and the note says so.
     """
-    kp, ki, _ = pi_crossover_pm(P, alpha, 90.0)
+    kp, ki, pm = pi_crossover_pm(P, alpha, 90.0, clamp=True)
+    if pm < 90.0 - 1e-6 and ki == 0.0:
+        # the plant's phase leaves no room for integral action at PM 90: SIMC zero at alpha/4
+        kp, ki, pm2 = pi_crossover_pm(P, alpha, pm - math.degrees(math.atan(0.25)))
+        return kp, ki, (f"a PI reaches at most PM {pm:.1f} deg at {alpha:.4g} rad/s on this "
+                        f"plant: SIMC integral zero at alpha/4, PM {pm2:.1f} deg")
     if kp > 0 and ki < 1e-3 * alpha * kp:
         pm = 90.0 - math.degrees(math.atan(0.25)) + math.degrees(math.atan2(ki, alpha * kp))
         kp, ki, _ = pi_crossover_pm(P, alpha, pm)
@@ -141,6 +148,24 @@ def pi_symmetric_optimum(P: Freq, a: float = 3.0, w_lo: float = 1e-2, w_hi: floa
                         f"{wc:.4g} rad/s and {pm_so:.1f} deg (the plant is not integrator plus "
                         "lag there; use a crossover/phase-margin target)")
     return float(kp), float(ki), float(wc)
+
+
+def pi_symmetric_optimum_at(P: Freq, a: float, wc: float) -> tuple[float, float]:
+    """``(kp, ki)`` of the symmetric-optimum PI shape (zero a factor ``a`` below the crossover)
+    with the crossover placed at ``wc`` (rad/s) instead of the plant's phase maximum: the
+    generalised symmetric optimum at an allowed crossover (``|L(j wc)| = 1``; the phase margin
+    is whatever the plant leaves there, the caller reports it)."""
+    if not a > 1.0:
+        raise SwseError(f"a = {a!r} must exceed 1 (a = 1 has no phase margin)")
+    Pw = complex(P(np.array([wc]))[0])
+    kp = 1.0 / (abs(Pw) * math.sqrt(1.0 + 1.0 / (a * a)))
+    return float(kp), float(kp * wc / a)
+
+
+def pi_integral(P: Freq, wc: float) -> float:
+    """``ki`` of an integral controller ``ki/s`` with its crossover at ``wc`` (rad/s):
+    ``|P(j wc)| ki / wc = 1`` (the phase margin follows from the plant)."""
+    return float(wc / abs(complex(P(np.array([wc]))[0])))
 
 
 def loop_response(P: Freq, kp: float, ki: float, w: np.ndarray) -> np.ndarray:

@@ -31,13 +31,16 @@ import numpy as np
 
 from ..errors import SwseError
 from ..params import SystemParams, list_param_sets, load_params
+from ..simulation.full_params import OPTIONAL_CLASSES
 from .loops import FIDELITIES, LoopPlant, LoopSpec, loop_plant, loops_of, with_gains
 from .rules import (
     pi_crossover_pm,
     pi_imc,
+    pi_integral,
     pi_pidtune,
     pi_pole_placement,
     pi_symmetric_optimum,
+    pi_symmetric_optimum_at,
     quick_margins,
 )
 from .tuning import loop_margins
@@ -51,6 +54,12 @@ _KEYS = {**dict.fromkeys(RULES), "wind_mps": None}
 SEPARATION = 5.0
 """Default required bandwidth ratio of an inner loop to its outer loop (5-10 is common
 practice; MathWorks' cascade examples use 10)."""
+
+_SEP_TOL = 1e-3
+"""Relative tolerance of the separation check."""
+_INSIDE = 0.98
+"""A crossover the tuner moves to a limit goes 2 % inside it: the final margins, with every
+loop at its tuned gains, move the crossovers by up to ~0.5 % on the full model."""
 
 
 @dataclass
@@ -187,15 +196,12 @@ class TuningResult:
         by_section: dict[str, list[str]] = {}
         for t in self.loops.values():
             spec = t.plant.spec
-            if spec.kp is None:
-                lines.insert(-1, f"# {t.loop}: gains derived by the model from its bandwidth "
-                                 "data, not written")
-                continue
             for key, new, old, unit in ((spec.kp, t.kp, t.kp_before, t.units[0]),
                                         (spec.ki, t.ki, t.ki_before, t.units[1])):
-                if new == old:
+                if key is None or new == old:
                     continue
                 sec, fld = key.split(".", 1)
+                unit = _schema_unit(sec, fld, unit)
                 by_section.setdefault(sec, []).append(
                     f"{fld} = {{ value = {new!r}, unit = {_toml_str(unit)}, "
                     f"source = {_toml_str(t.describe())} }}")
@@ -232,6 +238,14 @@ class TuningResult:
         if path is not None:
             fig.savefig(path, dpi=110)
         return fig
+
+
+def _schema_unit(sec: str, fld: str, default: str) -> str:
+    """Unit the schema expects for ``[sec] fld`` (an optional full-fidelity section's key)."""
+    cls = OPTIONAL_CLASSES.get(sec)
+    if cls is None:
+        return default
+    return {f.name: f.metadata for f in dataclasses.fields(cls)}[fld]["unit"]
 
 
 def _toml_str(s: str) -> str:
@@ -296,7 +310,9 @@ def _rule_of(loop: str, target: dict) -> str:
 
 
 def _limits(params: SystemParams, spec: LoopSpec, achieved: dict, sep: float):
-    """``(lo, hi, why_lo, why_hi)`` crossover range (rad/s) allowed for ``spec``."""
+    """``(lo, hi, why_lo, why_hi)`` crossover range (rad/s) allowed for ``spec``: above
+    ``sep`` times its outer loops', below its absolute limit and ``1/sep`` of every inner loop
+    already tuned (or fixed) whose outer loops include it."""
     hi, why_hi = (spec.max_crossover(params) if spec.max_crossover else (math.inf, ""))
     lo, why_lo = 0.0, ""
     fixed = FIDELITIES[spec.fidelity].fixed_bandwidths(params)
@@ -304,6 +320,10 @@ def _limits(params: SystemParams, spec: LoopSpec, achieved: dict, sep: float):
         w = fixed.get(o, achieved.get(o))
         if w is not None and sep * w > lo:
             lo, why_lo = sep * w, f"{sep:g} x the {o} loop's {w:.4g} rad/s"
+    for inner, other in loops_of(spec.fidelity).items():
+        w = fixed.get(inner, achieved.get(inner))
+        if spec.name in other.outer and w is not None and math.isfinite(w) and w / sep < hi:
+            hi, why_hi = w / sep, f"1/{sep:g} of the inner {inner} loop's {w:.4g} rad/s"
     return lo, hi, why_lo, why_hi
 
 
@@ -320,14 +340,40 @@ def _check_range(loop, key, value, lo, hi, why_lo, why_hi):
                         f"loop ({why_lo}); {_range_text(lo, hi)}")
 
 
-def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float) -> tuple[float, float]:
+def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float, w_abs: float = 1e6
+           ) -> tuple[float, float, str]:
+    """``(kp, ki, note)`` of ``rule`` on ``plant`` within the crossover range ``[lo, hi]``
+    (``w_abs``: where the symmetric optimum's search ends: the absolute limit, or an inner
+    loop's crossover)."""
     P = plant.freqresp
+    note = ""
+    if plant.spec.integral_only:
+        if rule not in ("imc", "crossover-pm") or "pm_deg" in tgt:
+            raise SwseError(f"loop {plant.spec.name} is an integral controller: give "
+                            "bandwidth_rad_s or crossover_rad_s (its phase margin follows from "
+                            "the plant)")
+        wc = tgt.get("bandwidth_rad_s", tgt.get("crossover_rad_s"))
+        return 0.0, pi_integral(P, wc), "integral controller: crossover set, PM from the plant"
     if rule == "imc":
-        kp, ki, _ = pi_imc(P, tgt["bandwidth_rad_s"])
+        kp, ki, note = pi_imc(P, tgt["bandwidth_rad_s"])
     elif rule == "crossover-pm":
         kp, ki, _ = pi_crossover_pm(P, tgt["crossover_rad_s"], tgt.get("pm_deg", 60.0))
     elif rule == "symmetric-optimum":
-        kp, ki, _ = pi_symmetric_optimum(P, tgt["a"], w_hi=min(hi, 1e6))
+        try:
+            kp, ki, wc = pi_symmetric_optimum(P, tgt["a"], w_hi=min(w_abs, 1e6))
+            why = f"puts the crossover at {wc:.4g} rad/s"
+        except SwseError as exc:
+            if not hi < w_abs:          # no inner loop caps it: the rule does not apply
+                raise
+            why = str(exc).split(": ", 1)[-1].split(" (the plant")[0]
+            wc, why = math.inf, f"does not fit ({why})"
+        if wc > hi:
+            # generalised symmetric optimum at the fastest allowed crossover, with a margin
+            w = _INSIDE * hi
+            kp, ki = pi_symmetric_optimum_at(P, tgt["a"], w)
+            note = (f"the symmetric optimum (a = {tgt['a']:g}) on this plant {why}, above the "
+                    f"allowed {hi:.4g} rad/s: crossover placed at {w:.4g} rad/s with the PI "
+                    "zero at crossover/a")
     elif rule == "pole-placement":
         kp, ki = pi_pole_placement(plant.at, tgt.get("zeta", 0.7), tgt.get("omega_n_rad_s", 1.0))
     else:
@@ -337,7 +383,11 @@ def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float) -> tupl
         kp, ki, _ = pi_pidtune(P, tgt.get("pm_deg", 60.0), w_max=min(hi, 1e6),
                                w_min=max(lo, 1e-2), gm_min=10 ** (tgt.get("gm_min_db", 6.0) / 20),
                                stable=stable)
-    return kp, ki
+    return kp, ki, note
+
+
+def _abs_limit(params: SystemParams, spec: LoopSpec) -> float:
+    return spec.max_crossover(params)[0] if spec.max_crossover else 1e6
 
 
 def _cl_stable(plant: LoopPlant, kp: float, ki: float) -> bool:
@@ -418,6 +468,29 @@ def _metrics(plant: LoopPlant, kp: float, ki: float) -> dict:
     return m
 
 
+def _final_margins(p: SystemParams, done: dict, achieved: dict) -> None:
+    """Margins of every loop on the plant of the final set ``p`` (all tuned gains in place):
+    a loop tuned early saw the later loops at their old gains. Updates ``done`` and
+    ``achieved``; a loop whose crossover or phase margin moved says what it was designed to."""
+    for name, t in done.items():
+        plant = loop_plant(p, t.plant.spec, t.v_wind, t.mode)
+        m = _metrics(plant, t.kp, t.ki)
+        moved = (abs(m["wgc_rad_s"] / t.wgc_rad_s - 1) > 0.01 if math.isfinite(t.wgc_rad_s)
+                 else math.isfinite(m["wgc_rad_s"])) or abs(m["pm_deg"] - t.pm_deg) > 1.0
+        if moved:
+            t.notes.append(f"designed with the loops after it at their old gains: crossover "
+                           f"{t.wgc_rad_s:.4g} rad/s, PM {t.pm_deg:.1f} deg")
+        unstable_note = "closed loop UNSTABLE at the design point"
+        t.notes = [n for n in t.notes if n != unstable_note]
+        if not m["closed_loop_stable"]:
+            t.notes.append(unstable_note)
+        t.plant = plant
+        for k in ("gm", "gm_db", "pm_deg", "wgc_rad_s", "wpc_rad_s", "bandwidth_rad_s",
+                  "closed_loop_stable"):
+            setattr(t, k, m[k])
+        achieved[name] = t.wgc_rad_s
+
+
 def _schedule(params, spec, rule, tgt, lo, hi):
     import pandas as pd
 
@@ -426,7 +499,7 @@ def _schedule(params, spec, rule, tgt, lo, hi):
         row = {"v_mps": float(v)}
         try:
             pl = loop_plant(params, spec, v)
-            kp, ki = _gains(pl, rule, tgt, lo, hi)
+            kp, ki, _ = _gains(pl, rule, tgt, lo, hi, _abs_limit(params, spec))
         except SwseError as exc:
             row["note"] = str(exc).splitlines()[0]
             rows.append(row)
@@ -497,23 +570,33 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
         tgt = {**(targets.get(name) or spec.target_for(p))}
         rule = _rule_of(name, tgt)
         lo, hi, why_lo, why_hi = _limits(p, spec, achieved, separation)
+        notes = []
         for key in ("bandwidth_rad_s", "crossover_rad_s", "omega_n_rad_s"):
-            if key in tgt:
+            if key not in tgt:
+                continue
+            if name in targets or lo > hi:
                 _check_range(name, key, tgt[key], lo, hi, why_lo, why_hi)
+            elif not lo <= tgt[key] <= hi:
+                # a default target (from the set's bandwidth data) outside the separation
+                # range: the nearest allowed value, said so
+                new = min(max(tgt[key], lo / _INSIDE), hi * _INSIDE)
+                notes.append(f"default target {key} = {tgt[key]:.4g} rad/s moved to {new:.4g} "
+                             f"({why_hi if new < tgt[key] else why_lo})")
+                tgt[key] = new
         wind = tgt.get("wind_mps", spec.design_wind)
         plant = loop_plant(p, spec, wind)
         try:
-            kp, ki = _gains(plant, rule, tgt, lo, hi)
+            kp, ki, note = _gains(plant, rule, tgt, lo, hi,
+                                  min(_abs_limit(p, spec), hi * separation))
         except SwseError as exc:
             raise SwseError(f"loop {name}: {exc}; {_range_text(lo, hi)}") from None
-        notes = []
+        if note:
+            notes.append(note)
         if kp < 0 or ki < 0:
             raise SwseError(f"loop {name}: target {tgt} needs negative gains (kp = {kp:.3g}, "
                             f"ki = {ki:.3g}); {_range_text(lo, hi)}")
-        if ki == 0.0:
+        if ki == 0.0 and not spec.integral_only:
             notes.append("integral gain 0: the plant already integrates")
-        elif rule == "imc" and pi_imc(plant.freqresp, tgt["bandwidth_rad_s"])[2]:
-            notes.append(pi_imc(plant.freqresp, tgt["bandwidth_rad_s"])[2])
         m = _metrics(plant, kp, ki)
         if spec.schedule_winds and schedule_winds is not None:
             spec = dataclasses.replace(spec, schedule_winds=tuple(float(v) for v in
@@ -524,12 +607,11 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
             if unstable:
                 notes.append(f"schedule unstable at {unstable} m/s")
         kp0, ki0 = spec.gains(p0)
-        if spec.kp is None:
+        if spec.gains_of is not None:
             m0 = _metrics(plant, kp0, ki0)
-            notes.append(f"the model's own gains (from its bandwidth data) on this plant: "
-                         f"crossover {m0['wgc_rad_s']:.4g} rad/s, PM {m0['pm_deg']:.1f} deg, "
-                         f"{'stable' if m0['closed_loop_stable'] else 'UNSTABLE'}; the tuned "
-                         "ones are reported, not written")
+            notes.append(f"the set's gains on this plant: crossover {m0['wgc_rad_s']:.4g} "
+                         f"rad/s, PM {m0['pm_deg']:.1f} deg, "
+                         f"{'stable' if m0['closed_loop_stable'] else 'UNSTABLE'}")
         t = LoopTuning(loop=name, rule=rule, target=tgt, kp=kp, ki=ki,
                        kp_before=kp0, ki_before=ki0,
                        units=spec.gain_units, gm=m["gm"], gm_db=m["gm_db"], pm_deg=m["pm_deg"],
@@ -541,8 +623,10 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
             t.notes.append("closed loop UNSTABLE at the design point")
         done[name] = t
         achieved[name] = t.wgc_rad_s
-        if spec.kp is not None:
-            p = with_gains(p, spec, kp, ki)
+        p = with_gains(p, spec, kp, ki, source=t.describe())
+    _final_margins(p, done, achieved)
+    for t in done.values():
+        p = with_gains(p, specs[t.loop], t.kp, t.ki, source=t.describe())
     rows = []
     fixed = FIDELITIES[fidelity].fixed_bandwidths(p)
     for name in names:
@@ -553,8 +637,9 @@ def tune(params, fidelity: str = "reduced", targets: dict | None = None, loops=N
             w_i = achieved[name]
             ratio = w_i / w_o
             rows.append({"inner": name, "outer": o, "inner_rad_s": w_i, "outer_rad_s": w_o,
-                         "ratio": ratio, "required": separation, "ok": ratio >= separation})
-            if ratio < separation and (name in targets or o in targets):
+                         "ratio": ratio, "required": separation,
+                         "ok": ratio >= separation * (1 - _SEP_TOL)})
+            if ratio < separation * (1 - _SEP_TOL) and (name in targets or o in targets):
                 lo = separation * w_o
                 hi = specs[name].max_crossover(p)[0] if specs[name].max_crossover else math.inf
                 raise SwseError(f"loop {name}: crossover {w_i:.4g} rad/s is only {ratio:.2f} x "
