@@ -151,3 +151,34 @@ def test_pll_default_target_is_the_textbook_loop():
     assert tgt["crossover_rad_s"] == pytest.approx(wc, rel=1e-9)
     assert tgt["pm_deg"] == pytest.approx(pm, rel=1e-9)
     assert math.isclose(tgt["pm_deg"], 65.5, abs_tol=0.1)
+
+
+def test_default_target_outside_the_separation_range_is_moved_into_it():
+    """A [pll] bandwidth whose textbook crossover (466 rad/s) exceeds 1/5 of the LSC current
+    loop's is moved 2 % inside the limit, and the note says so; the separation then holds."""
+    p = _with_optional(load_params("paper-1p5mw"), "pll", omega_n=(300.0, "rad/s"))
+    res = tune(p, fidelity="full", loops=["lsc_current_d", "lsc_current_q", "pll"])
+    t = res.loops["pll"]
+    assert any(n.startswith("default target crossover_rad_s = 466") for n in t.notes), t.notes
+    limit = min(res.loops[n].wgc_rad_s for n in ("lsc_current_d", "lsc_current_q")) / 5.0
+    assert t.wgc_rad_s < limit and res.separation.ok.all()
+
+
+@pytest.mark.slow
+def test_tune_cli_full_writes_a_loadable_set(tuned_full, tmp_path, capsys, monkeypatch):
+    """The CLI path of --fidelity full (the tuning itself is the module fixture's: same call;
+    the Bode figure is checked on the reduced loops)."""
+    import swse_opt.control as control
+    from swse_opt.cli import main
+
+    def fake_tune(params, fidelity="reduced", targets=None, **kw):
+        assert (params, fidelity, targets) == ("paper-1p5mw", "full", {})
+        return tuned_full
+
+    monkeypatch.setattr(control, "tune", fake_tune)
+    out = tmp_path / "tuned.toml"
+    assert main(["tune", "--params", "paper-1p5mw", "--fidelity", "full", "--out", str(out)]) == 0
+    p = load_params(out)
+    assert FULL["msc_current_q"].gains(p) == (tuned_full.loops["msc_current_q"].kp,
+                                              tuned_full.loops["msc_current_q"].ki)
+    assert "loop separation" in capsys.readouterr().out

@@ -222,10 +222,12 @@ class TuningResult:
             wc = t.wgc_rad_s if math.isfinite(t.wgc_rad_s) else 1.0
             w = np.logspace(math.log10(wc) - 3, math.log10(wc) + 3, 600)
             L = -t.plant.freqresp(w) * (t.kp + t.ki / (1j * w))
-            ax[0, j].loglog(w, np.abs(L))
-            ax[0, j].axhline(1.0, color="0.6", lw=0.8)
+            # magnitude in dB on a linear axis: a log axis over the full model's 20+ decades
+            # of |L| spends a minute placing minor ticks
+            ax[0, j].semilogx(w, 20.0 * np.log10(np.abs(L)))
+            ax[0, j].axhline(0.0, color="0.6", lw=0.8)
             ax[0, j].axvline(wc, color="C3", lw=0.8, ls="--")
-            ax[0, j].set(title=f"{t.loop} ({t.rule})", ylabel="|L|")
+            ax[0, j].set(title=f"{t.loop} ({t.rule})", ylabel="|L| (dB)")
             ph = np.degrees(np.unwrap(np.angle(L)))
             k = int(np.argmin(np.abs(w - wc)))
             ph -= 360.0 * np.round((ph[k] - (t.pm_deg - 180.0)) / 360.0)
