@@ -37,7 +37,7 @@ def bench_tune_and_linearize():
     from swse_opt import load_params
     from swse_opt.control import linearize, tune
     from swse_opt.control.loops import build_model
-    from swse_opt.simulation import build_closed_loop
+    from swse_opt.simulation import build_closed_loop, initial_state
     from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
 
     p = load_params("paper-1p5mw")
@@ -58,11 +58,9 @@ def bench_tune_and_linearize():
     comp = model.component
     names = list(comp.x)
     keep = [names.index(n) for n in lm.ss.state_labels]
-    x0 = np.array([lm.x0.get(n, 0.0) for n in names])
-    u0 = np.zeros(len(SUPERVISORY_INPUTS))
-    vals = {"v_wind": 9.0, "ael_on": 1.0, "dfig_on": 1.0, **lm.u0}
-    for n, v in vals.items():
-        u0[SUPERVISORY_INPUTS.index(n)] = v
+    # the operating point linearize used: every supervisory input, not only the kept ones
+    x0, inp = initial_state(model, p, 9.0, "N")
+    u0 = np.array([9.0 if n == "v_wind" else float(getattr(inp, n)) for n in SUPERVISORY_INPUTS])
     f = ca.Function("f", [comp.xs, comp.us], [comp.ode_vec])
     iu = [SUPERVISORY_INPUTS.index(n) for n in lm.ss.input_labels]
 
