@@ -8,8 +8,9 @@ Jacobians at the closed-loop operating point (which does not depend on the gains
 zero there) give ``P(s)`` from the PI output to the PI's error signal, with every other loop
 closed at its own gains. Nothing is hand-derived, so the plant includes the constant-power
 source at the DC node, the stack's incremental resistance, the current controller's
-feed-forward, the MSC tracking curve and the pitch servo. A loop whose gains are not parameter
-keys (the full model's, ``gains_of``) is broken algebraically instead: with ``u = kp e + x_i``
+feed-forward, the MSC tracking curve and the pitch servo. A loop whose model derives its gains
+(the full model's, ``gains_of``: from bandwidths unless the optional explicit keys are given)
+is broken algebraically instead: with ``u = kp e + x_i``
 the integrator's column of the closed-loop Jacobian is the plant's input matrix and the plant's
 ``A`` is the closed-loop one less ``kp B C`` (tested to agree with the zero-gain plant).
 

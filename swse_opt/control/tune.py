@@ -14,10 +14,18 @@ target keys                               rule (:mod:`swse_opt.control.rules`)
 ========================================  ===============================================
 
 plus ``wind_mps`` (design point). Loops are tuned inner (fast) first and each tuned loop's gains
-are used in the plants of the loops after it. Every loop reports python-control's GM, PM and
-crossover of ``L = -P K``, the closed-loop -3 dB bandwidth, and closed-loop stability (the poles
-of ``feedback(L)`` are those of the whole linearized closed loop with the new gains), and each
-inner/outer pair its bandwidth ratio against the required separation.
+are used in the plants of the loops after it. An outer loop's crossover is held below
+``1/separation`` of every inner loop already tuned: the symmetric optimum is then placed 2 %
+inside that limit (zero at crossover/a), a default target outside the range is moved into it
+with a note, an explicit target outside it is refused naming the loop, the target and the
+achievable range. Integral-only loops (``LoopSpec.integral_only``) take a crossover target and
+get ``ki`` only. Every loop reports, on the plant of the final set (every loop at its tuned
+gains), python-control's GM, PM and crossover of ``L = -P K`` (dense frequency data for the
+full model), the closed-loop -3 dB bandwidth, and closed-loop stability (the poles of
+``feedback(L)`` are those of the whole linearized closed loop with the new gains), and each
+inner/outer pair its bandwidth ratio against the required separation. :meth:`TuningResult.to_toml`
+writes the gains of every fidelity: the reduced model's ``[control]`` keys, the full model's
+optional explicit keys of ``[msc]``, ``[lsc]``, ``[pll]``.
 """
 
 from __future__ import annotations
