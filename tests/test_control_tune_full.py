@@ -10,6 +10,8 @@ import math
 import control as ct
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from swse_opt import ParameterError, load_params, simulate
 from swse_opt.control import LOOPS, linearize, loop_plant, tune, verify
@@ -182,3 +184,21 @@ def test_tune_cli_full_writes_a_loadable_set(tuned_full, tmp_path, capsys, monke
     assert FULL["msc_current_q"].gains(p) == (tuned_full.loops["msc_current_q"].kp,
                                               tuned_full.loops["msc_current_q"].ki)
     assert "loop separation" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+@settings(max_examples=25, deadline=None)
+@given(kp=st.floats(1e-6, 1e6), ki=st.floats(1e-6, 1e6),
+       name=st.sampled_from(sorted(FULL)))
+def test_written_gains_load_back_exactly(tuned_full, tmp_path_factory, kp, ki, name):
+    """Property: whatever gains a loop gets, to_toml -> load_params gives the model exactly
+    those (an integral-only loop keeps kp = 0)."""
+    from swse_opt.control import TuningResult
+
+    t = dataclasses.replace(tuned_full.loops[name], kp=kp, ki=ki, notes=[])
+    res = TuningResult(params=tuned_full.params, base=tuned_full.base, base_ref="paper-1p5mw",
+                       fidelity="full", loops={name: t}, separation=tuned_full.separation[:0])
+    path = tmp_path_factory.mktemp("prop") / "g.toml"
+    res.to_toml(path)
+    expect = (0.0 if FULL[name].integral_only else kp, ki)
+    assert FULL[name].gains(load_params(path)) == expect
