@@ -177,7 +177,7 @@ def bench_ship_or_rebuild():
 
     def rebuild():
         m = build_closed_loop(p)
-        return Stepper.build(m, p.supervisor.sample)
+        return Stepper.build(m, p.supervisor.sample, cache=False)   # as the droop rows
 
     import casadi as ca
 

@@ -218,7 +218,9 @@ def _droop_rows(params, x, winds, ael_refs, simulate, v_start, t_end) -> list[di
                 reasons.append(str(exc).splitlines()[0])
             if simulate and ref == 1.0:
                 try:
-                    stepper = stepper or Stepper.build(model, p.supervisor.sample)
+                    # uncompiled: each x is a new sample map, and compiling it to C (the
+                    # on-disk cache, seconds per map) costs more than its few transitions
+                    stepper = stepper or Stepper.build(model, p.supervisor.sample, cache=False)
                     row.update(_transition(p, float(v), v_start, t_end, stepper))
                     if row["tripped"]:
                         reasons.append("protection tripped in the N->E transition")

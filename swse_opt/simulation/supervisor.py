@@ -100,17 +100,33 @@ def _start_pitch(p: SystemParams, w, v):
     return piecewise_linear(lam, grid, beta)
 
 
+_MPPT_TABLES: dict = {}
+
+
+def _steady_mppt_table(p: SystemParams) -> tuple[np.ndarray, np.ndarray]:
+    """``(v grid, pu)`` of :func:`_steady_mppt`, cached on the values of the sections it reads
+    (a droop sweep rebuilds the supervisor once per ``x``: ~100 equilibria each time)."""
+    from ..steady.operating_point import turbine_equilibrium
+
+    key = (p.turbine, p.drivetrain, p.dfig, p.grid, p.rectifier, p.envelope)
+    hit = _MPPT_TABLES.get(key)
+    if hit is None:
+        grid = np.arange(0.0, p.envelope.v_cut_out + 1e-9, 0.25)
+        vals = []
+        for vi in grid:
+            eq = turbine_equilibrium(p, float(vi)) if vi > 0 else None
+            vals.append(0.0 if eq is None else min(eq[2], p.turbine.P_track_max))
+        if len(_MPPT_TABLES) > 32:
+            _MPPT_TABLES.clear()
+        hit = _MPPT_TABLES[key] = (grid, np.array(vals))
+    return hit
+
+
 def _steady_mppt(p: SystemParams, v):
     """Steady MPPT DFIG power (pu) at wind ``v`` (m/s): the tracking-curve equilibrium of
     :func:`~swse_opt.steady.operating_point.turbine_equilibrium` on a 0.25 m/s grid."""
-    from ..steady.operating_point import turbine_equilibrium
-
-    grid = np.arange(0.0, p.envelope.v_cut_out + 1e-9, 0.25)
-    vals = []
-    for vi in grid:
-        eq = turbine_equilibrium(p, float(vi)) if vi > 0 else None
-        vals.append(0.0 if eq is None else min(eq[2], p.turbine.P_track_max))
-    return piecewise_linear(v, grid, np.array(vals))
+    grid, vals = _steady_mppt_table(p)
+    return piecewise_linear(v, grid, vals)
 
 
 def _brake(s, w, t, feathered, t_feather, env):
