@@ -138,7 +138,7 @@ def test_outer_target_above_the_inner_loop_names_the_range():
     with pytest.raises(SwseError, match="msc_current_d.*above.*f_s"):
         tune("paper-1p5mw", fidelity="full", loops=["msc_current_d"],
              targets={"msc_current_d": {"bandwidth_rad_s": 1e5}})
-    with pytest.raises(SwseError, match="msc_power is an integral controller"):
+    with pytest.raises(SwseError, match="loop msc_power: it is an integral controller"):
         tune("paper-1p5mw", fidelity="full", loops=["msc_power"],
              targets={"msc_power": {"zeta": 0.7, "omega_n_rad_s": 50.0}})
 

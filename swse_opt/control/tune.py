@@ -359,7 +359,7 @@ def _gains(plant: LoopPlant, rule: str, tgt: dict, lo: float, hi: float, w_abs: 
     note = ""
     if plant.spec.integral_only:
         if rule not in ("imc", "crossover-pm") or "pm_deg" in tgt:
-            raise SwseError(f"loop {plant.spec.name} is an integral controller: give "
+            raise SwseError("it is an integral controller: give "
                             "bandwidth_rad_s or crossover_rad_s (its phase margin follows from "
                             "the plant)")
         wc = tgt.get("bandwidth_rad_s", tgt.get("crossover_rad_s"))
