@@ -94,7 +94,8 @@ def test_pitch_plant_entries_are_the_rotor_derivatives(params):
     pl = loop_plant(params, RED["pitch"], 14.0)
     names = list(_names(params))
     p_dfig = pl.x_op[names.index("p_dfig")]
-    beta, A, B = pitch_plant(params, 14.0, p_dfig)
+    u_ac = pl.x_op[names.index("u_dc2")] / (dc_per_ac(params.rectifier.form) * params.grid.U_rated)
+    beta, A, B = pitch_plant(params, 14.0, p_dfig, u_ac)
     lab = pl.ss.state_labels
     iw, ib = lab.index("omega"), lab.index("beta")
     assert pl.x_op[names.index("beta")] == pytest.approx(beta, abs=1e-6)

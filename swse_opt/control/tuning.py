@@ -22,6 +22,7 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..components.loss_models import generator_loss_pu
 from ..components.rotor import curtail_pitch, rotor_dynamics
 from ..errors import SwseError
 from ..params import SystemParams
@@ -93,20 +94,24 @@ def implied_second_order(A: float, B: float, kp: float, ki: float) -> tuple[floa
     return w, -(A + B * kp) / (2.0 * w)
 
 
-def pitch_plant(params: SystemParams, v_mps: float, p_dfig_pu: float = 1.0
-                ) -> tuple[float, float, float]:
+def pitch_plant(params: SystemParams, v_mps: float, p_dfig_pu: float = 1.0,
+                u_ac_pu: float = 1.0) -> tuple[float, float, float]:
     """Rotor-speed plant of the pitch loop above rated: ``(beta_op_deg, A, B)``.
 
-    At ``omega_C`` with the DFIG drawing ``p_dfig_pu``, the pitch ``beta_op`` that holds the speed
-    (:func:`~swse_opt.components.rotor.curtail_pitch`) and the exact derivatives of the rotor
-    equation ``d omega/dt`` (pu/s) in the speed, ``A`` (1/s), and in the pitch, ``B``
-    (pu/s/deg), with the DFIG power held (the MSC's power loop is far faster).
+    At ``omega_C`` with the DFIG delivering ``p_dfig_pu`` at its terminals (the shaft also
+    feeds the DFIG's and B2B converter's own losses at bus voltage ``u_ac_pu``,
+    :func:`~swse_opt.components.loss_models.generator_loss_pu`), the pitch ``beta_op`` that
+    holds the speed (:func:`~swse_opt.components.rotor.curtail_pitch`) and the exact
+    derivatives of the rotor equation ``d omega/dt`` (pu/s) in the speed, ``A`` (1/s), and in
+    the pitch, ``B`` (pu/s/deg), with the DFIG power held (the MSC's power loop is far faster).
     """
     t = params.turbine
-    beta = float(curtail_pitch(params, t.omega_C, float(v_mps), float(p_dfig_pu)))
     f = rotor_dynamics(params)
     w, b = ca.SX.sym("w"), ca.SX.sym("b")
-    e = f(w, float(v_mps), b, float(p_dfig_pu))
+    drawn = float(p_dfig_pu) + generator_loss_pu(params, float(p_dfig_pu), w, float(u_ac_pu))
+    beta = float(curtail_pitch(params, t.omega_C, float(v_mps),
+                               float(ca.Function("d", [w], [drawn])(t.omega_C))))
+    e = f(w, float(v_mps), b, drawn)
     g = ca.Function("pitch_plant", [w, b], [ca.jacobian(e, w), ca.jacobian(e, b)])
     A, B = (float(x) for x in g(t.omega_C, beta))
     return beta, A, B
