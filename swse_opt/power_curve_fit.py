@@ -10,9 +10,10 @@ friction, the power cap ``P_track_max``) on a set derived from a base set:
 * speed range: the lower tracking speed ``omega_B`` (``omega_A = omega_B - 0.01``);
 * a Cp scale (``cp_source="scale"``: ``c1`` and ``c8`` of the coefficient set times ``k``) or a
   tabulated Cp (``cp_source="table"``: the formula times a piecewise-linear ``k(lambda)``);
-* drive-train and generator efficiency ``efficiency``: the curve is electrical power, the
-  model's shaft-to-terminal chain is lossless apart from friction, so the efficiency multiplies
-  the Cp. It enters the curve only as the product ``k * efficiency``; it is therefore an input
+* drive-train and generator efficiency ``efficiency``: the curve is electrical power; the
+  model's shaft-to-terminal chain has friction and the DFIG's and converter's own losses
+  (:func:`swse_opt.components.loss_models.generator_losses_w`), any further loss (gearbox) is
+  the efficiency, which multiplies the Cp. It enters the curve only as the product ``k * efficiency``; it is therefore an input
   (default 1: ``k`` is then the product) and the written set carries the effective Cp.
 
 Manufacturer curves are measured as 10-minute bin averages in turbulent wind (IEC 61400-12-1),

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from swse_opt.components import turbine as wt
+from swse_opt.components.loss_models import generator_loss_pu
 from swse_opt.scheduling import (
     SchedulingPlant,
     SchedulingProblem,
@@ -37,7 +38,10 @@ def test_rotor_function_matches_the_swing_equation(params):
 
 def test_equilibrium_is_a_flat_run_and_rk4_converges(params):
     w, beta, p_e = turbine_equilibrium(params, 9.0)
-    assert rotor_step(params, w, 9.0, beta, p_e, 10.0) == pytest.approx(w, abs=1e-9)
+    # the steady solver's terminal power plus the DFIG's and B2B losses is what the shaft gives
+    # (the scheduling plant's p_dfig is the shaft draw: it leaves the generator losses out)
+    p_shaft = p_e + float(generator_loss_pu(params, p_e, w))
+    assert rotor_step(params, w, 9.0, beta, p_shaft, 10.0) == pytest.approx(w, abs=1e-9)
     coarse = rotor_step(params, 1.0, 9.0, 0.0, 0.2, 1.0, n_sub=4)
     fine = rotor_step(params, 1.0, 9.0, 0.0, 0.2, 1.0, n_sub=256)
     assert coarse == pytest.approx(fine, abs=1e-7)

@@ -7,7 +7,11 @@ plant reduces to the one-mass rotor of :mod:`swse_opt.components.rotor` (power f
     M omega domega/dt = p_aero(omega, v, beta) - p_dfig - f omega^2
 
 with ``M = J omega_b^2 / P_base`` (s) and ``f = F omega_b^2 / P_base`` (pu). The DFIG delivers
-``p_dfig = dfig_power_for_ael_pu(p_ael)`` while the electrolyzer is on, else 0. The rotor
+``p_dfig = dfig_power_for_ael_pu(p_ael)`` while the electrolyzer is on, else 0. This planning
+model draws ``p_dfig`` from the shaft: it leaves out the DFIG's and B2B converter's own losses
+(1.2 % of rated at 0.48 pu, 2.8 % at 1 pu) that the simulators' torque balance and the steady
+solver carry (:func:`swse_opt.components.loss_models.generator_losses_w`), a model error the
+closed loop absorbs. The rotor
 functions (:func:`rotor_dynamics`, :func:`curtail_pitch`, the kinetic energies) are defined in
 :mod:`swse_opt.components.rotor` and re-exported here.
 
