@@ -176,8 +176,9 @@ def test_above_cut_out_shuts_down_and_parks(pset):
 
 def test_cut_out_then_restart_when_the_wind_returns():
     p = load_params("paper-1p5mw")
-    wind = ramp_wind([20.0, 28.0, 15.0], [5.0, 25.0], 8.0, 100.0)
-    res = simulate(p, _scenario(wind, 100.0))
+    # 120 s: the stack stopped at 27.9 s restarts after its 60-s hot-restart time (87.9 s)
+    wind = ramp_wind([20.0, 28.0, 15.0], [5.0, 25.0], 8.0, 120.0)
+    res = simulate(p, _scenario(wind, 120.0))
     kinds = [e.kind for e in res.events]
     assert not res.tripped
     for k in ("cut_out", "shutdown", "restart"):

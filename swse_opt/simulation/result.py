@@ -12,7 +12,7 @@ __all__ = ["Event", "SimulationResult", "EVENT_KINDS", "PANDAS_COLUMNS", "COLUMN
            "UNIT_SUFFIX", "unit_column_name"]
 
 EVENT_KINDS = ("mode", "trip", "ael_on", "ael_off", "limit", "interrupted", "cut_out", "cut_in",
-               "shutdown", "restart")
+               "shutdown", "restart", "idle")
 
 #: The documented columns written by default, in order (``docs/outputs.md``).
 PANDAS_COLUMNS = ["t_s", "v_wind_mps", "omega_pu", "beta_deg", "p_mech_pu", "p_mppt_pu",
@@ -53,9 +53,9 @@ class Event:
     t_s : float
         Time (s).
     kind : str
-        One of ``mode``, ``trip``, ``ael_on``, ``ael_off``, ``limit``, and the wind
-        envelope's ``cut_out``, ``cut_in``, ``shutdown``, ``restart``
-        (:mod:`swse_opt.simulation.supervisor`).
+        One of ``mode``, ``trip``, ``ael_on``, ``ael_off``, ``limit``, the wind envelope's
+        ``cut_out``, ``cut_in``, ``shutdown``, ``restart``, and ``idle`` (pitch to idle while
+        the electrolyzer is off, and back) (:mod:`swse_opt.simulation.supervisor`).
     detail : str
         E.g. ``N->E``, ``overvoltage``, ``omega_max``; a reason may follow after ``:``.
     """

@@ -37,6 +37,7 @@ from .result import Event, SimulationResult
 from .scenario import Scenario, load_scenario
 from .supervisor import (
     EXTERNAL,
+    FLAGS,
     MEASURED,
     SUP_STATES,
     decode_events,
@@ -66,7 +67,8 @@ class Stepper:
     loop : casadi.Function
         ``(z, t, v, flags, ext) -> (z_next, y)``: one sample of plant + supervisor,
         ``z = [x; s]`` (:data:`swse_opt.simulation.supervisor.SUP_STATES`), ``t`` the time at the
-        end of the sample (s), ``v`` the wind over it (m/s), ``flags = [ramp_on, switching]``,
+        end of the sample (s), ``v`` the wind over it (m/s), ``flags``
+        (:data:`~swse_opt.simulation.supervisor.FLAGS`),
         ``ext`` external references (:data:`swse_opt.simulation.supervisor.EXTERNAL`).
     dt : float
         Sample period (s).
@@ -168,7 +170,9 @@ class Stepper:
             Plant and supervisor state ``[x; s]``.
         t_next, v : array
             End time (s) and wind (m/s) of each sample.
-        flags : (ramp_on, switching)
+        flags : (ramp_on, switching[, onoff])
+            :data:`~swse_opt.simulation.supervisor.FLAGS`; ``onoff`` defaults to 1 (the
+            electrolyzer's on/off limits and the pitch-to-idle policy on).
         ext : sequence
             External references held over the call (:data:`EXTERNAL`).
 
@@ -177,11 +181,14 @@ class Stepper:
         (Z, Y) : arrays (samples x nz), (samples x ny) at the sample ends.
         """
         n = len(t_next)
+        flags = np.asarray(flags, float).ravel()
+        if flags.size == len(FLAGS) - 1:     # (ramp_on, switching): the on/off limits apply
+            flags = np.r_[flags, 1.0]
         F = self._maps.get(n)
         if F is None:               # flags and ext (one column) are repeated over the samples
             F = self._maps[n] = self.loop.mapaccum(n)
         Z, Y = F(z0, np.asarray(t_next, float).reshape(1, n), np.asarray(v, float).reshape(1, n),
-                 np.asarray(flags, float).reshape(2, 1),
+                 np.asarray(flags, float).reshape(len(FLAGS), 1),
                  np.asarray(ext, float).reshape(len(EXTERNAL), 1))
         return np.asarray(Z).T, np.asarray(Y).T
 
@@ -193,7 +200,7 @@ def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
     nx, ns = len(comp.x), len(SUP_STATES)
     is_sx = step.is_a("SXFunction")
     sym = ca.SX.sym if is_sx else ca.MX.sym
-    z, t, v, fl = sym("z", nx + ns), sym("t"), sym("v"), sym("flags", 2)
+    z, t, v, fl = sym("z", nx + ns), sym("t"), sym("v"), sym("flags", len(FLAGS))
     ext = sym("ext", len(EXTERNAL))
     x, s = z[:nx], z[nx:]
     u = ca.vertcat(*plant_inputs(v, ca.vertsplit(s), fl[0]))
@@ -477,7 +484,8 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     else:
         x, inp0 = parked_state(st.model, p, float(v[0]))
     tr = Trajectory.start(st, t, v, x, inp0, op0.mode if op0.exists else "E")
-    flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0)
+    flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0,
+             0.0 if sc.onoff == "paper-instant" else 1.0)
     report = _progress_reporter(progress, n, sc.name)
     t0 = time.perf_counter()
     complete = True

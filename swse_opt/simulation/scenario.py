@@ -8,6 +8,9 @@ A scenario file (``models/scenarios/case1.toml`` ...) holds::
     t_end = 10.0                 # s
     ramp_limit = false           # enforce eq. (8) on the MSC reference
     mode_switching = true        # false blocks the central controller (case 3)
+    onoff = "limits"             # the electrolyzer's on/off limits ([electrolyzer.onoff]),
+                                 # ramped stops and pitch to idle in the central controller;
+                                 # "paper-instant": the paper's instantaneous on/off (override)
     [wind]                       # kind = "steps" | "ramps" | "constant" | "stochastic" | "csv"
                                  # (kind = "csv": file = "wind.csv", relative to this file)
     kind = "steps"
@@ -28,10 +31,12 @@ from ..errors import ScenarioError, SwseError
 from ..params import _models_dir, resolve_model_file
 from ..wind import WindSeries, constant_wind, load_wind_csv, ramp_wind, step_wind, stochastic_wind
 
-__all__ = ["Scenario", "load_scenario", "list_scenarios"]
+__all__ = ["Scenario", "load_scenario", "list_scenarios", "ONOFF"]
 
-_TOP = {"description", "params", "t_end", "ramp_limit", "mode_switching", "wind", "initial",
-        "paper"}
+_TOP = {"description", "params", "t_end", "ramp_limit", "mode_switching", "onoff", "wind",
+        "initial", "paper"}
+ONOFF = ("limits", "paper-instant")
+"""Values of the scenario key ``onoff``."""
 _WIND = {
     "steps": {"kind", "levels", "times", "dt"},
     "ramps": {"kind", "levels", "times", "ramp_s", "dt"},
@@ -57,6 +62,11 @@ class Scenario:
         Default duration (s).
     ramp_limit, mode_switching : bool
     wind : WindSeries
+    onoff : {"limits", "paper-instant"}
+        ``"limits"`` (default): the central controller respects ``[electrolyzer.onoff]``
+        (minimum on / off and hot-restart time), stops from the shut-down allowance after a
+        ramp-down unless the rotor stalls, and pitches the unloaded rotor to idle;
+        ``"paper-instant"``: the paper's instantaneous on/off, a named override.
     initial : dict
         Optional ``p_dfig_pu`` / ``omega_pu`` overrides of the steady initial state.
     paper : dict
@@ -73,6 +83,7 @@ class Scenario:
     initial: dict = field(default_factory=dict)
     paper: dict = field(default_factory=dict)
     source: str = ""
+    onoff: str = "limits"
     wind_spec: dict = field(default_factory=dict)
 
     def wind_for(self, t_end: float) -> WindSeries:
@@ -182,6 +193,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         if not isinstance(v, bool):
             raise _err(fname, key, f"must be true or false, got {v!r}")
         flags[key] = v
+    onoff = raw.get("onoff", "limits")
+    if onoff not in ONOFF:
+        raise _err(fname, "onoff", f"{onoff!r} is not one of {', '.join(map(repr, ONOFF))}")
     initial = raw.get("initial", {})
     bad = set(initial) - _INITIAL
     if bad:
@@ -193,4 +207,4 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     return Scenario(name=path.stem, description=str(raw.get("description", "")),
                     params=_params_ref(raw["params"], fname, path.parent), t_end=float(t_end), wind=wind,
                     initial=dict(initial), paper=dict(raw.get("paper", {})), source=str(path),
-                    wind_spec=dict(raw["wind"]), **flags)
+                    wind_spec=dict(raw["wind"]), onoff=onoff, **flags)

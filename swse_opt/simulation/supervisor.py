@@ -52,23 +52,31 @@ from ..components.turbine import best_pitch, cp_optimum
 from ..params import SystemParams
 from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, ramp_limit_pu_s
 from .closed_loop import SUPERVISORY_INPUTS, piecewise_linear
+from .idle import hold_pitch_table
 from .result import Event
 
-__all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "supervisor_function", "plant_inputs",
-           "initial_supervisor_state", "decode_events"]
+__all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "FLAGS", "supervisor_function",
+           "plant_inputs", "initial_supervisor_state", "decode_events", "onoff_times"]
 
 SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext", "t_last", "t_ael",
               "ov_t", "p_prev", "f_omega", "f_wmin", "f_ael", "f_umax", "trip_code",
               "cond_code", "v_f", "stop", "stop_code", "t_stop", "beta_floor", "brake_on",
-              "t_feather", "p_lim")
+              "t_feather", "p_lim", "t_ready", "off_code", "idle")
 EXTERNAL = ("use_ext", "p_ael_ext", "ael_on_ext", "beta_ext")
 """External references (a scheduler in the loop): with ``use_ext = 1`` the electrolyzer
 follows ``p_ael_ext`` in power-current control, the DFIG holds the bus on the droop (the E-mode
 structure), no mode logic runs; protection stays active."""
+FLAGS = ("ramp_on", "switching", "onoff")
+"""Run flags: eq. (8) ramp limit, mode switching (0: paper case 3), and ``onoff`` (1: the
+electrolyzer's on/off limits, ramped stops and the pitch-to-idle policy; 0: the paper's
+instantaneous on/off, scenario key ``onoff = "paper-instant"``)."""
 MEASURED = ("omega_pu", "p_dfig_pu", "p_mppt_pu", "p_ael_pu", "u_ac_pu", "v_wind_mps")
 _TRIPS = {1: "overvoltage", 2: "overspeed"}
 _STOPS = {1: "cut-out", 2: "below cut-in", 3: "trip"}
+# off_code: why the electrolyzer last went off (decoded into the ael_off event)
+OFF_LEGAL, OFF_STALL, OFF_SHUTDOWN, OFF_TRIP, OFF_EXTERNAL = 1.0, 2.0, 3.0, 4.0, 5.0
 _SHUTDOWN_BIT = 8   # cond_code bit of an N->E change forced by a shutdown
+IDLE_HELD, IDLE_RESTART = 1.0, 2.0   # idle state: held off at the idle angle / restarting
 P_LIM_OFF = 10.0    # pu, value of the soft-start limit p_lim when it does not act
 _LIMITS = (("f_omega", "omega_max"), ("f_wmin", "omega_min"), ("f_ael", "p_ael_rated"),
            ("f_umax", "u_ac_max"))
@@ -122,27 +130,75 @@ def _brake(s, w, t, feathered, t_feather, env):
                        ca.logic_and(feathered, ca.logic_or(w < env.omega_brake, late)))
 
 
+def onoff_times(p: SystemParams) -> tuple[float, float]:
+    """``(min_on_s, off_s)`` of ``[electrolyzer.onoff]``: the minimum on time before a
+    voluntary stop and the time from a stop to the next start, ``max(min_off_s,
+    restart_hot_s)`` (the stack waits in hot standby)."""
+    o = p.electrolyzer.onoff
+    return float(o.min_on_s), float(max(o.min_off_s, o.restart_hot_s))
+
+
+def _hold_pitch(p: SystemParams, v, p_ael):
+    """Hold angle (deg) at wind ``v`` (m/s) and electrolyzer power ``p_ael`` (pu): the tables
+    of :func:`~swse_opt.simulation.idle.hold_pitch_table`, linear in both."""
+    v_grid, loads, beta = hold_pitch_table(p)
+    out = 0.0
+    for i in range(loads.size):
+        hat = piecewise_linear(p_ael, loads, np.eye(loads.size)[i])
+        out = out + hat * piecewise_linear(v, v_grid, beta[i])
+    return out
+
+
+def _idle_step(p: SystemParams, s, v, p_ael, off, limits_on, n_mode, t_on, floor_down):
+    """``(idle, floor)`` of the pitch-to-idle policy for the next sample.
+
+    From a stop (``off`` and the stack on before, or idle already: a run that starts with the
+    stack off keeps its operating point) the floor moves, at the servo's rate limit, to the idle
+    angle at the measured wind ``v`` (``idle = IDLE_HELD``) while the stack is off; after the restart it follows the
+    hold angle of the stack's power ``p_ael`` (pu) down to fine pitch (``IDLE_RESTART``), for
+    at most the time the stack needs to ramp from its shut-down allowance to its rating
+    (``t_on`` s since the start; a load held below the rotor's power would otherwise hold the
+    rotor at the idle speed for good), or until N-mode's tracking takes over; otherwise
+    ``floor_down``.
+    """
+    p_min, p_rated = ael_limits_pu(p)
+    allowance = max(p_min, p.electrolyzer.startup_frac * p_rated)
+    t_soft = (p_rated - allowance) / ramp_limit_pu_s(p)
+    r = p.turbine.pitch_rate_max * p.supervisor.sample
+    target = _hold_pitch(p, v, ca.if_else(off, 0.0, p_ael))
+    toward = s["beta_floor"] + ca.fmin(ca.fmax(target - s["beta_floor"], -r), r)
+    restarting = ca.logic_and(ca.logic_and(s["idle"] > 0.5, ca.logic_not(n_mode)),
+                              ca.logic_and(toward > p.turbine.pitch_min + 1e-6, t_on < t_soft))
+    held = ca.logic_and(off, ca.logic_or(s["idle"] > 0.5, s["ael_on"] > 0.5))
+    idle = ca.if_else(limits_on, ca.if_else(held, IDLE_HELD,
+                                            ca.if_else(restarting, IDLE_RESTART, 0.0)), 0.0)
+    return idle, ca.if_else(idle > 0.5, toward, floor_down)
+
+
 def supervisor_function(p: SystemParams) -> ca.Function:
     """``sup(s, meas, t, flags, ext) -> s_next`` for one supervisory sample.
 
     Parameters of the returned function: ``s`` supervisor state (:data:`SUP_STATES`), ``meas``
-    measured outputs at time ``t`` (:data:`MEASURED`), ``t`` (s), ``flags = [ramp_on,
-    switching]``, ``ext`` external references (:data:`EXTERNAL`).
+    measured outputs at time ``t`` (:data:`MEASURED`), ``t`` (s), ``flags`` (:data:`FLAGS`),
+    ``ext`` external references (:data:`EXTERNAL`).
     """
     s_sym = ca.SX.sym("s", len(SUP_STATES))
     m_sym = ca.SX.sym("m", len(MEASURED))
     t = ca.SX.sym("t")
-    fl = ca.SX.sym("flags", 2)
+    fl = ca.SX.sym("flags", len(FLAGS))
     ext_sym = ca.SX.sym("ext", len(EXTERNAL))
     ext = dict(zip(EXTERNAL, ca.vertsplit(ext_sym), strict=True))
     use_ext = ext["use_ext"] > 0.5
-    ramp_on, switching = fl[0], fl[1]
+    ramp_on, switching, onoff = fl[0], fl[1], fl[2]
     s = dict(zip(SUP_STATES, ca.vertsplit(s_sym), strict=True))
     m = dict(zip(MEASURED, ca.vertsplit(m_sym), strict=True))
     sup, pr, env, tb = p.supervisor, p.protection, p.envelope, p.turbine
     dt = sup.sample
     p_min, p_rated = ael_limits_pu(p)
     step = ramp_limit_pu_s(p) * dt
+    min_on_s, off_s = onoff_times(p)
+    allowance = max(p_min, p.electrolyzer.startup_frac * p_rated)   # shut-down allowance (pu)
+    limits_on = onoff > 0.5
     w = m["omega_pu"]
 
     # wind filter (exact discretisation of a first-order lag)
@@ -178,6 +234,11 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     switching = switching * ca.logic_not(use_ext)
     to_e = switching * ca.logic_and(ca.logic_and(ca.logic_not(is_e), any_c), dwell_ok)
     soft_done = s["p_lim"] >= tb.P_track_max   # no E -> N during a soft start
+    # nor, with the on/off limits, while the stack is off or restarting (idle): N-mode would
+    # connect it at once at the MPPT power; a start is E-mode's (after the restart time, from
+    # the allowance, ramped while the pitch comes down with the load)
+    held = ca.logic_and(onoff > 0.5, ca.logic_or(s["ael_on"] < 0.5, s["idle"] > 0.5))
+    soft_done = ca.logic_and(soft_done, ca.logic_not(held))
     to_n = switching * ca.logic_and(ca.logic_and(ca.logic_and(is_e, dwell_ok), soft_done),
                                     ca.logic_not(any_cm))
     mode_e = ca.if_else(to_e, 1.0, ca.if_else(to_n, 0.0, s["mode_e"]))
@@ -188,31 +249,58 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     p_avail = ael_power_from_dfig_pu(p_mppt, p.losses)
     in_e = mode_e > 0.5
     # connection with hysteresis and a minimum off time, so a rotor recovering from a lull
-    # does not chatter the electrolyzer on and off
+    # does not chatter the electrolyzer on and off. With the on/off limits: no start before
+    # t_ready (minimum off / hot-restart time after the last stop); a stop for too little wind
+    # first descends to the shut-down allowance at the stack's ramp limit and waits out the
+    # minimum on time at P_min, unless the rotor stalls (omega_A: danger, a stop at once)
     was_on = s["ael_on"] > 0.5
     may_start = ca.logic_and(p_avail >= p_min + sup.hysteresis,
                              t - s["t_ael"] >= sup.dwell - 1e-9)
-    want_on = ca.if_else(in_e, ca.if_else(was_on, p_avail >= p_min, may_start), 1.0)
-    target = ca.if_else(want_on, ca.fmin(p_rated, p_avail), 0.0)
+    may_start = ca.logic_and(may_start, ca.logic_or(ca.logic_not(limits_on),
+                                                    t >= s["t_ready"] - 1e-9))
+    wind_ok = p_avail >= p_min
+    stall = w <= tb.omega_A
+    descend = ca.logic_and(ca.logic_and(limits_on, ca.logic_not(wind_ok)), ca.logic_not(stall))
+    not_yet = ca.logic_or(t - s["t_ael"] < min_on_s - 1e-9, ref0 > allowance + 1e-9)
+    keep_on = ca.logic_or(wind_ok, ca.logic_and(descend, not_yet))
+    want_on = ca.if_else(in_e, ca.if_else(was_on, keep_on, may_start), 1.0)
+    target = ca.if_else(want_on, ca.if_else(descend, ca.fmax(ref0 - step, p_min),
+                                            ca.fmin(p_rated, p_avail)), 0.0)
+    # with the limits a start jumps to the allowance at most, and the restart (idle) phase
+    # ramps at the stack's limit
+    start = ca.logic_and(limits_on, ca.logic_not(was_on))
+    ref0 = ca.if_else(start, allowance - step, ref0)
     limited = ca.fmin(ca.fmax(target, ref0 - step), ref0 + step)
-    target = ca.if_else(ramp_on > 0.5, limited, target)
+    ramped = ca.logic_or(ramp_on > 0.5, ca.logic_and(limits_on, ca.logic_or(start, s["idle"] > 0.5)))
+    target = ca.if_else(ramped, limited, target)
+    # why it goes off: from the allowance after the minimum on time (legal), or a stall
+    off_run = ca.if_else(ca.logic_and(limits_on, ca.logic_and(stall, not_yet)), OFF_STALL,
+                         OFF_LEGAL)
     p_ref = ca.if_else(in_e, target, m["p_ael_pu"])
     ext_on = ext["ael_on_ext"] > 0.5
     mode_e = ca.if_else(use_ext, 1.0, mode_e)
     p_ref = ca.if_else(use_ext, ext["p_ael_ext"] * ext_on, p_ref)
     want_on = ca.if_else(use_ext, ext_on, want_on)
     beta_sched = ca.if_else(use_ext, ext["beta_ext"], 0.0)
+    off_run = ca.if_else(use_ext, OFF_EXTERNAL, off_run)
     floor_down = ca.fmax(s["beta_floor"] - env.feather_rate * dt, 0.0)
+    # pitch to idle while the electrolyzer is off (no load but the no-load losses), then down
+    # with the stack's power as it restarts (module :mod:`.idle`)
+    idle, floor_run = _idle_step(p, s, m["v_wind_mps"], ca.fmax(m["p_ael_pu"], p_ref),
+                                 want_on < 0.5, limits_on,
+                                 ca.logic_and(mode_e < 0.5, ca.logic_not(use_ext)),
+                                 ca.if_else(start, 0.0, t - s["t_ael"]), floor_down)
     code = c[0] * 1 + c[1] * 2 + c[2] * 4
     run = {
         "mode_e": mode_e, "ael_on": want_on, "dfig_on": 1.0, "p_ael_ref": p_ref,
-        "beta_ext": ca.fmax(beta_sched, floor_down),
+        "beta_ext": ca.fmax(beta_sched, floor_run),
         "t_last": ca.if_else(changed, t, s["t_last"]), "ov_t": ov_t, "p_prev": m["p_dfig_pu"],
         "t_ael": ca.if_else((want_on > 0.5) != was_on, t, s["t_ael"]),
         **flags, "trip_code": 0.0, "cond_code": ca.if_else(to_e, code, 0.0), "v_f": v_f,
-        "stop": 0.0, "stop_code": 0.0, "t_stop": s["t_stop"], "beta_floor": floor_down,
+        "stop": 0.0, "stop_code": 0.0, "t_stop": s["t_stop"], "beta_floor": floor_run,
         "brake_on": 0.0, "t_feather": s["t_feather"],
         "p_lim": ca.fmin(s["p_lim"] + dt / env.t_soft_start, P_LIM_OFF),
+        "t_ready": s["t_ready"], "off_code": off_run, "idle": idle,
     }
 
     # --- envelope: leave the running state below cut-in or above cut-out
@@ -235,7 +323,8 @@ def supervisor_function(p: SystemParams) -> ca.Function:
                     beta_ext=floor_up, brake_on=ca.if_else(brake, 1.0, 0.0), stop=1.0,
                     t_feather=t_feather,
                     stop_code=s["stop_code"], t_stop=s["t_stop"], t_last=s["t_last"],
-                    cond_code=0.0, t_ael=ca.if_else(ael_stays, s["t_ael"], t))
+                    cond_code=0.0, t_ael=ca.if_else(ael_stays, s["t_ael"], t),
+                    off_code=OFF_SHUTDOWN, idle=0.0)
     # entering the stop from the running state (the first sample of the sequence)
     entering = dict(stopping, stop_code=ca.if_else(cut_out, 1.0, 2.0), t_stop=t,
                     ael_on=s["ael_on"], p_ael_ref=ca.if_else(is_e, s["p_ael_ref"], m["p_ael_pu"]),
@@ -254,12 +343,13 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     # the generator connects above omega_connect: running again, E-mode, electrolyzer off
     connect = ca.logic_or(s["dfig_on"] > 0.5, w >= env.omega_connect)
     reconnect = dict(run, mode_e=1.0, ael_on=0.0, p_ael_ref=0.0, t_last=t, t_ael=t,
-                     cond_code=0.0, t_stop=s["t_stop"], p_lim=0.0)
+                     cond_code=0.0, t_stop=s["t_stop"], p_lim=0.0,
+                     idle=ca.if_else(limits_on, IDLE_HELD, 0.0))   # idle until the stack starts
     # --- tripped (latched): disconnected, feather at once, brake below omega_brake
     t_trip = ca.if_else(was_tripped, s["t_stop"], t)
     tripped = dict(s, dfig_on=0.0, ael_on=0.0, p_ael_ref=0.0, ov_t=ov_t, v_f=v_f,
                    beta_floor=tb.pitch_max, beta_ext=tb.pitch_max, stop=1.0, stop_code=3.0,
-                   t_stop=t_trip, t_feather=t_trip,
+                   t_stop=t_trip, t_feather=t_trip, off_code=OFF_TRIP, idle=0.0,
                    brake_on=ca.if_else(_brake(s, w, t, True, t_trip, env), 1.0, 0.0),
                    trip_code=ca.if_else(was_tripped, s["trip_code"],
                                         ca.if_else(trip_ov, 1.0, 2.0)))
@@ -272,6 +362,12 @@ def supervisor_function(p: SystemParams) -> ca.Function:
         stop2 = ca.if_else(connect, reconnect[k], starting[k])
         normal = ca.if_else(phase < 0.5, running, ca.if_else(phase < 1.5, stop1, stop2))
         out.append(ca.if_else(ca.logic_or(trip, was_tripped), tripped[k], normal))
+    # a stop (any branch) starts the minimum off / hot-restart time and records its reason
+    nxt = dict(zip(SUP_STATES, out, strict=True))
+    went_off = ca.logic_and(s["ael_on"] > 0.5, nxt["ael_on"] < 0.5)
+    nxt["t_ready"] = ca.if_else(went_off, t + onoff * off_s, s["t_ready"])
+    nxt["off_code"] = ca.if_else(went_off, nxt["off_code"], s["off_code"])
+    out = [nxt[k] for k in SUP_STATES]
     return ca.Function("supervisor", [s_sym, m_sym, t, fl, ext_sym], [ca.vertcat(*out)],
                        ["s", "meas", "t", "flags", "ext"], ["s_next"])
 
@@ -297,7 +393,8 @@ def initial_supervisor_state(p: SystemParams, mode: str, ael_on: bool, p_ael_ref
     s = dict.fromkeys(SUP_STATES, 0.0)
     s.update(mode_e=1.0 if mode == "E" else 0.0, ael_on=1.0 if ael_on else 0.0, dfig_on=1.0,
              p_ael_ref=p_ael_ref, t_last=-1e9, t_ael=-1e9, ov_t=-1.0,
-             p_prev=meas["p_dfig_pu"], v_f=meas["v_wind_mps"], t_stop=-1e9, p_lim=P_LIM_OFF)
+             p_prev=meas["p_dfig_pu"], v_f=meas["v_wind_mps"], t_stop=-1e9, p_lim=P_LIM_OFF,
+             t_ready=-1e9)
     if parked:
         beta = p.turbine.pitch_max
         code = 1.0 if meas["v_wind_mps"] > p.envelope.v_cut_out else 2.0
@@ -337,6 +434,31 @@ def _envelope_events(t: float, prev, cur, idx, env) -> list[Event]:
     return out
 
 
+def _idle_events(t: float, prev: float, cur: float, stop: float) -> list[Event]:
+    """Events of the pitch-to-idle policy between two samples of the ``idle`` state."""
+    if stop > 0.5 or round(prev) == round(cur):
+        return []
+    what = {round(IDLE_HELD): "electrolyzer off: pitch to idle",
+            round(IDLE_RESTART): "restart: pitch follows the load down to fine",
+            0: "pitch back to fine"}[round(cur)]
+    return [Event(t, "idle", what)]
+
+
+def _off_reason(cur, idx, stopping: bool, t: float) -> str:
+    """Detail of an ``ael_off`` event from the recorded ``off_code`` and ``t_ready``."""
+    code = cur[idx["off_code"]]
+    if stopping or abs(code - OFF_SHUTDOWN) < 0.5:
+        why = "shutdown: minimum load reached"
+    elif abs(code - OFF_STALL) < 0.5:
+        why = "danger: stall at omega_A (before the minimum on time or above the allowance)"
+    elif abs(code - OFF_EXTERNAL) < 0.5:
+        why = "external setpoint"
+    else:
+        why = "P_MPPT below minimum load"
+    hold = cur[idx["t_ready"]] - t
+    return why + (f"; restart held {hold:.0f} s" if hold > 1e-6 else "")
+
+
 def decode_events(t_s: np.ndarray, S: np.ndarray, p: SystemParams | None = None) -> list[Event]:
     """Events from recorded supervisor states ``S`` (samples x :data:`SUP_STATES`); ``p``
     (for the envelope's speeds in the details) defaults to the base set."""
@@ -374,7 +496,7 @@ def decode_events(t_s: np.ndarray, S: np.ndarray, p: SystemParams | None = None)
         if prev[idx["ael_on"]] < 0.5 < cur[idx["ael_on"]]:
             events.append(Event(t, "ael_on", "P_MPPT above minimum load"))
         elif prev[idx["ael_on"]] > 0.5 > cur[idx["ael_on"]]:
-            events.append(Event(t, "ael_off", "shutdown: minimum load reached" if stopping
-                                else "P_MPPT below minimum load"))
+            events.append(Event(t, "ael_off", _off_reason(cur, idx, stopping, t)))
+        events += _idle_events(t, prev[idx["idle"]], cur[idx["idle"]], cur[idx["stop"]])
         prev = cur
     return events

@@ -1,0 +1,202 @@
+"""The closed loop's central controller and the electrolyzer's on/off limits: minimum on / off
+and hot-restart time, stops from the shut-down allowance after a ramp-down (no trips), stop
+reasons recorded, and the pitch-to-idle policy that keeps a held-off (unloaded) rotor from
+running away; the paper's instantaneous on/off as a named scenario override."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swse_opt import load_params, load_scenario, simulate
+from swse_opt.components.turbine import aero_power
+from swse_opt.errors import ScenarioError
+from swse_opt.simulation import Stepper, build_closed_loop, initial_state
+from swse_opt.simulation.idle import (
+    hold_pitch_table,
+    hold_power_pu,
+    idle_pitch_table,
+    idle_speed_pu,
+)
+from swse_opt.simulation.run import Trajectory, build_stepper
+from swse_opt.simulation.supervisor import onoff_times
+from swse_opt.steady.modes import ael_limits_pu
+from swse_opt.steady.operating_point import operating_point
+from swse_opt.wind import ramp_wind
+
+
+@pytest.fixture(scope="module")
+def paper():
+    p = load_params("paper-1p5mw")
+    return p, Stepper.build(build_closed_loop(p), p.supervisor.sample)
+
+
+def _scenario(wind, t_end, onoff):
+    return replace(load_scenario("case4"), name="lull", wind=wind, t_end=t_end, wind_spec={},
+                   initial={}, ramp_limit=True, onoff=onoff)
+
+
+@pytest.fixture(scope="module")
+def lull(paper):
+    """Built-in logic (ramp limit on) on 9 m/s: a slow decline to 5 m/s (10-30 s) and back
+    (40-60 s); and a sudden lull to 4.5 m/s (10-20 s), with and without the limits."""
+    p, st = paper
+    slow = ramp_wind([9.0, 5.0, 9.0], [10.0, 40.0], 20.0, 110.0)
+    steep = ramp_wind([9.0, 4.5, 9.0], [10.0, 20.0], 2.0, 40.0)
+    return {"slow": simulate(p, _scenario(slow, 110.0, "limits"), stepper=st),
+            **{k: simulate(p, _scenario(steep, 40.0, k), stepper=st)
+               for k in ("limits", "paper-instant")}}
+
+
+def _on_off_times(res):
+    on = [e.t_s for e in res.events_of("ael_on")]
+    off = [(e.t_s, e.detail) for e in res.events_of("ael_off")]
+    return on, off
+
+
+def test_built_in_logic_waits_the_restart_time_and_records_why_it_stopped(paper, lull):
+    """Default: the restart comes no earlier than max(min_off, restart_hot) = 60 s after the
+    stop, and the stop names its reason. On the slow decline the paper's logic tracks the MPPT
+    curve down to omega_B with the stack at about 0.18 pu, where the curve's power drops to zero
+    within 0.01 pu of speed: no time for a descent to the allowance, the rotor reaches omega_A
+    (danger: a stall), and that is what the event says (a finding, not a tuned pass)."""
+    p, _ = paper
+    res = lull["slow"]
+    on, off = _on_off_times(res)
+    assert off and on and not res.tripped
+    _, off_s = onoff_times(p)
+    t_off, why = off[0]
+    assert why.endswith(f"restart held {off_s:.0f} s")
+    assert why.startswith(("P_MPPT below minimum load", "danger: stall"))
+    assert on[0] >= t_off + off_s - 1e-6
+    k = int(np.searchsorted(res.t_s, t_off))
+    if why.startswith("danger"):
+        assert res.signals["omega_pu"][k] <= p.turbine.omega_A + 0.005
+    else:
+        p_min, p_rated = ael_limits_pu(p)
+        allowance = max(p_min, p.electrolyzer.startup_frac * p_rated)
+        assert res.signals["sup_p_ael_ref"][k - 1] <= allowance + 1e-9
+
+
+def test_a_sudden_lull_descends_at_the_ramp_limit_and_a_stall_is_recorded(paper, lull):
+    """The sudden lull: in E-mode the reference descends at the stack's ramp limit, but the paper's
+    trigger (P_MPPT below P_min) comes when the rotor is already at omega_B: it reaches omega_A
+    within a few samples, from about 0.31 pu, and that stop is recorded as a danger; no trip,
+    and the restart still waits."""
+    p, _ = paper
+    res = lull["limits"]
+    on, off = _on_off_times(res)
+    assert not res.tripped and off and not on
+    t_off, why = off[0]
+    assert why.startswith("danger: stall")
+    k = int(np.searchsorted(res.t_s, t_off)) - 1
+    assert res.signals["omega_pu"][k + 1] <= p.turbine.omega_A + 0.01
+    _, p_rated = ael_limits_pu(p)
+    lim = p.electrolyzer.ramp_frac_per_s * p_rated * p.supervisor.sample
+    ref = res.signals["sup_p_ael_ref"][: k + 1]
+    in_e = (res.mode[1: k + 1] == "E") & (res.mode[:k] == "E")   # N-mode: the measured power
+    assert in_e.any() and np.max(-np.diff(ref)[in_e]) <= lim * (1 + 1e-9)
+
+
+def test_paper_instant_override_restores_the_papers_on_off(paper, lull):
+    """``onoff = "paper-instant"``: the same lull stops the stack at once from above the
+    allowance and restarts it well inside the 60 s (the limits are what change this)."""
+    p, _ = paper
+    on, off = _on_off_times(lull["paper-instant"])
+    t_off = off[0][0]
+    restart = [t for t in on if t > t_off]
+    assert restart and restart[0] - t_off < onoff_times(p)[1] / 2
+    k = int(np.searchsorted(lull["paper-instant"].t_s, t_off)) - 1
+    p_min, p_rated = ael_limits_pu(p)
+    assert lull["paper-instant"].signals["sup_p_ael_ref"][k] > p_min + 0.05
+    assert not lull["paper-instant"].events_of("idle")
+
+
+def test_held_off_rotor_idles_and_returns_to_fine(lull, paper):
+    """While the stack is held off the pitch goes to the idle angle and the rotor settles near
+    the idle speed (an independent check of the table: the simulated unloaded rotor's
+    equilibrium); after the restart the pitch follows the load down to fine."""
+    p, _ = paper
+    res = lull["slow"]
+    kinds = [e.detail.split(":")[0] for e in res.events_of("idle")]
+    # (the paper's logic goes to N-mode as the stack restarts: tracking, the pitch to fine)
+    assert kinds[0] == "electrolyzer off" and kinds[-1] == "pitch back to fine"
+    t_on = res.events_of("ael_on")[0].t_s
+    before = (res.t_s > t_on - 5.0) & (res.t_s < t_on)
+    w = res.signals["omega_pu"][before]
+    assert np.all(np.abs(w - idle_speed_pu(p)) < 0.02)
+    v_grid, beta_idle = idle_pitch_table(p)
+    assert res.signals["beta"][before][-1] == pytest.approx(np.interp(9.0, v_grid, beta_idle),
+                                                            abs=0.3)
+    t_fine = res.events_of("idle")[-1].t_s
+    after = res.t_s > t_fine + 5.0
+    assert np.max(res.signals["beta"][after]) < 0.5
+    # no dip into the stall region at the restart
+    assert np.min(res.signals["omega_pu"][res.t_s > t_on]) > p.turbine.omega_B
+
+
+def test_hold_angle_balances_the_demand_on_the_cp_surface():
+    """At the hold angle the aerodynamic power at the idle speed is at most the demand (friction
+    plus the DFIG power for the load), a quarter degree less pitch gives more (where fine pitch
+    does not already fall short); more wind or less load needs more pitch."""
+    for name in ("paper-1p5mw", "realistic-1p5mw"):
+        p = load_params(name)
+        v_grid, loads, beta = hold_pitch_table(p)
+        w = idle_speed_pu(p)
+        for i, load in enumerate(loads):
+            demand = hold_power_pu(p, load)
+            for v, b in zip(v_grid[::3], beta[i, ::3], strict=True):
+                assert aero_power(w, float(v), float(b), p) / p.P_base <= demand
+                if b > p.turbine.pitch_min:
+                    assert aero_power(w, float(v), float(b) - 0.25, p) / p.P_base > demand
+        assert np.all(np.diff(beta, axis=0) <= 1e-9)
+        assert np.all(np.diff(beta[0][v_grid >= 5.0]) >= -1e-9)
+        assert idle_pitch_table(p)[1] == pytest.approx(beta[0])
+
+
+def _held_off_gust(p, st, onoff: float):
+    """A scheduler-in-the-loop stop: the stack ramps down from its 9 m/s power at the 5 %/s
+    limit, stops at the allowance (about 5 s), is held off; a lull to 6 m/s lets the pitch
+    return towards fine, then a 6 -> 15 m/s gust in 2 s (21-23 s) hits the unloaded rotor."""
+    dt = p.supervisor.sample
+    wind = ramp_wind([9.0, 6.0, 15.0], [16.0, 21.0], 2.0, 31.0)
+    t = np.arange(int(round(30.0 / dt)) + 1) * dt
+    v = wind.at(t)
+    op0 = operating_point(p, 9.0, mode="auto")
+    x0, inp0 = initial_state(st.model, p, 9.0, op0.mode)
+    tr = Trajectory.start(st, t, v, x0, inp0, op0.mode)
+    per = int(round(1.0 / dt))
+    p0 = tr.measured(0)["p_ael_pu"]
+    for j in range(30):
+        pj = p0 - 0.05 * (j + 1)
+        ext = (1.0, max(pj, 0.1), 1.0, 0.0) if pj >= 0.1 else (1.0, 0.0, 0.0, 0.0)
+        if not tr.advance(per, (0.0, 0.0, onoff), ext):
+            break
+    return tr.result("held-off gust", 0.0)
+
+
+@pytest.mark.parametrize("fidelity", ["reduced", pytest.param("full", marks=pytest.mark.slow)])
+def test_pitch_to_idle_stops_the_held_off_runaway(fidelity, paper):
+    """Without the idle policy the unloaded light rotor runs away in the gust and trips on
+    overspeed (the README's in-the-loop regression); with it the speed stays below omega_C."""
+    p = paper[0]
+    st = paper[1] if fidelity == "reduced" else build_stepper(p, "full")
+    bare = _held_off_gust(p, st, 0.0)
+    assert bare.tripped and bare.events_of("trip")[0].detail == "overspeed"
+    res = _held_off_gust(p, st, 1.0)
+    assert not res.tripped
+    assert np.max(res.signals["omega_pu"]) < p.turbine.omega_C
+    assert res.events_of("idle")[0].t_s == res.events_of("ael_off")[0].t_s
+
+
+def test_scenario_onoff_key(tmp_path):
+    """``onoff`` is read from the scenario file; a bad value is a one-line error naming it."""
+    src = Path(load_scenario("case1").source).read_text()
+    good, bad = tmp_path / "good.toml", tmp_path / "bad.toml"
+    good.write_text(src.replace("t_end", 'onoff = "paper-instant"\nt_end', 1))
+    bad.write_text(src.replace("t_end", 'onoff = "instant"\nt_end', 1))
+    assert load_scenario("case1").onoff == "limits"
+    assert load_scenario(good).onoff == "paper-instant"
+    with pytest.raises(ScenarioError, match=r"bad\.toml: onoff: 'instant' is not one of"):
+        load_scenario(bad)
