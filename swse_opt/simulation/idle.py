@@ -14,8 +14,10 @@ the idle speed does not exceed what the rotor must deliver there,
 with ``P_dfig(P_ael)`` the DFIG power that feeds ``P_ael`` through the chain losses
 (:func:`~swse_opt.components.losses.dfig_power_for_ael_pu`, ``c0`` alone when off). The rotor
 then settles at ``omega_idle`` (on the right flank of Cp: faster means less power), whatever the
-wind. On a restart the angle follows the electrolyzer's power as it ramps up, down to fine
-pitch: the aerodynamic power rises with the load instead of accelerating the rotor.
+wind. On a restart the angle is the hold angle of the electrolyzer's power at the speed limit
+``omega_C`` instead, down to fine pitch as the power ramps up: the rotor may bank kinetic energy
+up to the speed the overspeed PI holds, while the aerodynamic power beyond that rises with the
+load instead of accelerating it further.
 
 ``omega_idle`` is the middle of the tracking range ``[omega_B, omega_C]``: the same margin to
 the speed limit (a gust while idle) as to the tracking curve's lowest speed (the load step of a
@@ -44,11 +46,11 @@ def idle_speed_pu(p: SystemParams) -> float:
     return 0.5 * (p.turbine.omega_B + p.turbine.omega_C)
 
 
-def hold_power_pu(p: SystemParams, p_ael_pu: float) -> float:
-    """Power (pu) the rotor delivers at the idle speed with the electrolyzer at ``p_ael_pu``:
-    the drive train's viscous friction plus the DFIG power that feeds the stack through the
-    chain losses (with the stack off, the no-load conductance ``c0`` alone)."""
-    w = idle_speed_pu(p) * p.base.omega_m
+def hold_power_pu(p: SystemParams, p_ael_pu: float, omega_pu: float | None = None) -> float:
+    """Power (pu) the rotor delivers at ``omega_pu`` (default the idle speed) with the
+    electrolyzer at ``p_ael_pu``: the drive train's viscous friction plus the DFIG power that
+    feeds the stack through the chain losses (with the stack off, ``c0`` alone)."""
+    w = (idle_speed_pu(p) if omega_pu is None else float(omega_pu)) * p.base.omega_m
     friction = p.drivetrain.F_friction * w ** 2 / p.P_base
     return float(friction + dfig_power_for_ael_pu(float(p_ael_pu), p.losses))
 
@@ -59,7 +61,8 @@ def _table_v(p: SystemParams, v_max_mps: float | None) -> np.ndarray:
     return np.arange(0.0, v_top + 1e-9, V_STEP_MPS)
 
 
-def hold_pitch_table(p: SystemParams, loads=HOLD_LOADS_PU, v_max_mps: float | None = None):
+def hold_pitch_table(p: SystemParams, loads=HOLD_LOADS_PU, v_max_mps: float | None = None,
+                     omega_pu: float | None = None):
     """Hold angle (deg) against wind (m/s) and electrolyzer power (pu) (module doc).
 
     Parameters
@@ -69,6 +72,8 @@ def hold_pitch_table(p: SystemParams, loads=HOLD_LOADS_PU, v_max_mps: float | No
         Electrolyzer powers (pu).
     v_max_mps : float, optional
         Last wind of the table (m/s); default the cut-out speed plus its hysteresis band.
+    omega_pu : float, optional
+        Speed (pu) the angle holds the rotor at; default :func:`idle_speed_pu`.
 
     Returns
     -------
@@ -79,13 +84,13 @@ def hold_pitch_table(p: SystemParams, loads=HOLD_LOADS_PU, v_max_mps: float | No
     t = p.turbine
     v_grid = _table_v(p, v_max_mps)
     betas = np.arange(t.pitch_min, t.pitch_max + 1e-9, PITCH_STEP_DEG)
-    w = idle_speed_pu(p)
+    w = idle_speed_pu(p) if omega_pu is None else float(omega_pu)
     pw = np.array([[float(aero_power(w, float(v), float(b), p)) for b in betas]
                    for v in v_grid]) / p.P_base
     loads = np.asarray(loads, float)
     out = np.empty((loads.size, v_grid.size))
     for i, load in enumerate(loads):
-        demand = hold_power_pu(p, load)
+        demand = hold_power_pu(p, load, w)
         for j in range(v_grid.size):
             above = np.flatnonzero(pw[j] > demand)
             out[i, j] = (t.pitch_min if above.size == 0

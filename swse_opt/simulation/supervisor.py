@@ -138,10 +138,11 @@ def onoff_times(p: SystemParams) -> tuple[float, float]:
     return float(o.min_on_s), float(max(o.min_off_s, o.restart_hot_s))
 
 
-def _hold_pitch(p: SystemParams, v, p_ael):
-    """Hold angle (deg) at wind ``v`` (m/s) and electrolyzer power ``p_ael`` (pu): the tables
-    of :func:`~swse_opt.simulation.idle.hold_pitch_table`, linear in both."""
-    v_grid, loads, beta = hold_pitch_table(p)
+def _hold_pitch(p: SystemParams, v, p_ael, omega_pu=None):
+    """Hold angle (deg) at wind ``v`` (m/s) and electrolyzer power ``p_ael`` (pu) for the speed
+    ``omega_pu``: the tables of :func:`~swse_opt.simulation.idle.hold_pitch_table`, linear in
+    both."""
+    v_grid, loads, beta = hold_pitch_table(p, omega_pu=omega_pu)
     out = 0.0
     for i in range(loads.size):
         hat = piecewise_linear(p_ael, loads, np.eye(loads.size)[i])
@@ -154,18 +155,18 @@ def _idle_step(p: SystemParams, s, v, p_ael, off, limits_on, n_mode, t_on, floor
 
     From a stop (``off`` and the stack on before, or idle already: a run that starts with the
     stack off keeps its operating point) the floor moves, at the servo's rate limit, to the idle
-    angle at the measured wind ``v`` (``idle = IDLE_HELD``) while the stack is off; after the restart it follows the
-    hold angle of the stack's power ``p_ael`` (pu) down to fine pitch (``IDLE_RESTART``), for
-    at most the time the stack needs to ramp from its shut-down allowance to its rating
-    (``t_on`` s since the start; a load held below the rotor's power would otherwise hold the
-    rotor at the idle speed for good), or until N-mode's tracking takes over; otherwise
-    ``floor_down``.
+    angle at the measured wind ``v`` (``idle = IDLE_HELD``) while the stack is off; after the
+    restart it follows the hold angle at ``omega_C`` of the stack's power ``p_ael`` (pu) down
+    to fine pitch (``IDLE_RESTART``), for at most the time the stack needs to ramp from its
+    shut-down allowance to its rating (``t_on`` s since the start), or until N-mode's tracking
+    takes over; otherwise ``floor_down``.
     """
     p_min, p_rated = ael_limits_pu(p)
     allowance = max(p_min, p.electrolyzer.startup_frac * p_rated)
     t_soft = (p_rated - allowance) / ramp_limit_pu_s(p)
     r = p.turbine.pitch_rate_max * p.supervisor.sample
-    target = _hold_pitch(p, v, ca.if_else(off, 0.0, p_ael))
+    target = ca.if_else(off, _hold_pitch(p, v, 0.0),
+                        _hold_pitch(p, v, p_ael, p.turbine.omega_C))
     toward = s["beta_floor"] + ca.fmin(ca.fmax(target - s["beta_floor"], -r), r)
     restarting = ca.logic_and(ca.logic_and(s["idle"] > 0.5, ca.logic_not(n_mode)),
                               ca.logic_and(toward > p.turbine.pitch_min + 1e-6, t_on < t_soft))
