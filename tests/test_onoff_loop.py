@@ -3,11 +3,14 @@ and hot-restart time, stops from the shut-down allowance after a ramp-down (no t
 reasons recorded, and the pitch-to-idle policy that keeps a held-off (unloaded) rotor from
 running away; the paper's instantaneous on/off as a named scenario override."""
 
+import dataclasses
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from swse_opt import load_params, load_scenario, simulate
 from swse_opt.components.turbine import aero_power
@@ -20,7 +23,14 @@ from swse_opt.simulation.idle import (
     idle_speed_pu,
 )
 from swse_opt.simulation.run import Trajectory, build_stepper
-from swse_opt.simulation.supervisor import onoff_times
+from swse_opt.simulation.supervisor import (
+    EXTERNAL,
+    MEASURED,
+    SUP_STATES,
+    initial_supervisor_state,
+    onoff_times,
+    supervisor_function,
+)
 from swse_opt.steady.modes import ael_limits_pu
 from swse_opt.steady.operating_point import operating_point
 from swse_opt.wind import ramp_wind
@@ -200,3 +210,55 @@ def test_scenario_onoff_key(tmp_path):
     assert load_scenario(good).onoff == "paper-instant"
     with pytest.raises(ScenarioError, match=r"bad\.toml: onoff: 'instant' is not one of"):
         load_scenario(bad)
+
+
+@pytest.fixture(scope="module")
+def short_limits():
+    """paper-1p5mw with 0.5 s minimum on and 0.7 s off / restart time (so that a few hundred
+    supervisor samples cover many cycles) and the supervisor function alone."""
+    p = load_params("paper-1p5mw")
+    o = dataclasses.replace(p.electrolyzer.onoff, min_on_s=0.5, min_off_s=0.7,
+                            restart_hot_s=0.3)
+    p = p.replace(electrolyzer=dataclasses.replace(p.electrolyzer, onoff=o))
+    return p, supervisor_function(p)
+
+
+_MEAS = st.tuples(st.floats(0.6, 1.25), st.floats(0.0, 1.0), st.floats(4.0, 14.0),
+                  st.integers(1, 60))
+
+
+@settings(max_examples=25, deadline=None)
+@given(segments=st.lists(_MEAS, min_size=3, max_size=12), ramp=st.booleans())
+def test_property_supervisor_never_breaks_the_on_off_limits(short_limits, segments, ramp):
+    """On random measurement sequences (speed, MPPT power, wind held for random times; the stack
+    follows its reference), the built-in logic never restarts the stack within the off time of a
+    stop, and every stop within the minimum on time or from above the allowance names a danger
+    (stall, shutdown or trip) -- the supervisor's own invariants, without the plant."""
+    p, sup = short_limits
+    min_on, off_s = onoff_times(p)
+    p_min, p_rated = ael_limits_pu(p)
+    allowance = max(p_min, p.electrolyzer.startup_frac * p_rated)
+    idx = {k: i for i, k in enumerate(SUP_STATES)}
+    meas = {"omega_pu": 0.9, "p_dfig_pu": 0.48, "p_mppt_pu": 0.48, "p_ael_pu": 0.4,
+            "u_ac_pu": 1.0, "v_wind_mps": 9.0}
+    s = initial_supervisor_state(p, "N", True, 0.4, meas)
+    dt = p.supervisor.sample
+    t, t_on, t_off = 0.0, -1e9, -1e9
+    flags = [1.0 if ramp else 0.0, 1.0, 1.0]
+    for w, pm, v, n in segments:
+        for _ in range(n):
+            t += dt
+            meas.update(omega_pu=w, p_mppt_pu=pm, p_dfig_pu=pm, v_wind_mps=v,
+                        p_ael_pu=s[idx["p_ael_ref"]] * s[idx["ael_on"]])
+            m = [meas[k] for k in MEASURED]
+            nxt = np.asarray(sup(s, m, t, flags, [0.0] * len(EXTERNAL))).ravel()
+            was, now = s[idx["ael_on"]] > 0.5, nxt[idx["ael_on"]] > 0.5
+            if now and not was:
+                assert t >= t_off + off_s - 1e-6, (t, t_off)
+                t_on = t
+            if was and not now:
+                legal = nxt[idx["off_code"]] == 1.0
+                if legal:
+                    assert t - t_on >= min_on - 1e-6 and s[idx["p_ael_ref"]] <= allowance + 1e-9
+                t_off = t
+            s = nxt
