@@ -13,6 +13,18 @@ power below its minimum, ramp violated); E -> N only when none holds with the hy
 E-mode electrolyzer reference: ``min(P_rated, P_avail)``, ramp-limited by eq. (14) when the ramp
 limit is on; 0 (disconnected) when the MPPT power is below the minimum load.
 
+On/off limits (flag ``onoff``, :data:`FLAGS`; scenario key ``onoff``, default ``"limits"``): the
+stack's ``[electrolyzer.onoff]`` times (:func:`onoff_times`). A stop for too little wind first
+descends to the shut-down allowance at the stack's ramp limit and comes no earlier than
+``min_on_s`` after the start, unless the rotor stalls at ``omega_A`` (a stop in danger); no start,
+and no E -> N (N-mode would connect the stack at once), before ``max(min_off_s, restart_hot_s)``
+after the stop; a start jumps to the allowance at most and ramps. Each stop records its reason
+(state ``off_code``: legal, stall, shutdown, trip, external setpoint; event ``ael_off``). Pitch to
+idle (:mod:`.idle`, state ``idle``, event ``idle``): from a stop the pitch floor moves at the servo
+rate to the idle angle of the measured wind, and after the restart to the hold angle of the
+stack's power at ``omega_C``, down to fine pitch. ``onoff = 0`` is the paper's instantaneous
+on/off.
+
 Protection (latched): AC overvoltage above ``U_trip`` for ``t_trip`` and rotor overspeed above
 ``omega_trip`` trip both the DFIG and the electrolyzer (blackout); the pitch is commanded to
 feather at once (the servo's rate limit applies) and the parking brake engages below
