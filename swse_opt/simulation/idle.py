@@ -85,8 +85,7 @@ def hold_pitch_table(p: SystemParams, loads=HOLD_LOADS_PU, v_max_mps: float | No
     v_grid = _table_v(p, v_max_mps)
     betas = np.arange(t.pitch_min, t.pitch_max + 1e-9, PITCH_STEP_DEG)
     w = idle_speed_pu(p) if omega_pu is None else float(omega_pu)
-    pw = np.array([[float(aero_power(w, float(v), float(b), p)) for b in betas]
-                   for v in v_grid]) / p.P_base
+    pw = np.asarray(aero_power(w, v_grid[:, None], betas[None, :], p)) / p.P_base
     loads = np.asarray(loads, float)
     out = np.empty((loads.size, v_grid.size))
     for i, load in enumerate(loads):
