@@ -5,12 +5,14 @@ import pytest
 
 from swse_opt.components import turbine as wt
 from swse_opt.scheduling import GreedyScheduler, limits_from_params
+from swse_opt.scheduling.plant import planning_params
 from swse_opt.wind import stochastic_wind
 
 
 def _eq16_independent(params, omega, p_prev, dt):
-    """Eq. (16) written out from the paper, with P_W^MPPT on the electrolyzer side."""
-    loss = params.losses
+    """Eq. (16) written out from the paper, with P_W^MPPT on the electrolyzer side (less the
+    chain losses the schedulers plan with, :func:`planning_params`)."""
+    loss = planning_params(params).losses
     p_mppt = float(wt.mppt_power_pu(omega, params))              # DFIG side, eq. (1)
     p_w = max(p_mppt - (loss.c0 + loss.c1 * p_mppt + loss.c2 * p_mppt ** 2), 0.0)
     rated = params.electrolyzer.P_rated / params.P_base

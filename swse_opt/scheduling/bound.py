@@ -28,6 +28,7 @@ from ..errors import SchedulerError
 from ..params import SystemParams
 from .backends.highs import HighsBackend
 from .onoff import onoff_limits
+from .plant import planning_params
 from .problem import (
     Limits,
     SchedulingProblem,
@@ -160,6 +161,7 @@ def clairvoyant_bound(params: SystemParams, wind, dt_s: float = 1.0, *, method: 
     """
     if method not in ("lp", "milp", "envelope"):
         raise SchedulerError(f"method = {method!r} is not 'lp', 'milp' or 'envelope'")
+    params = planning_params(params)
     lim = limits if limits is not None else limits_from_params(params, dt_s)
     if abs(lim.dt_s - dt_s) > 1e-12:
         raise SchedulerError(f"limits are for dt = {lim.dt_s} s, not {dt_s} s")

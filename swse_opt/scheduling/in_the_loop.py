@@ -24,6 +24,7 @@ from ..errors import SchedulerError
 from ..params import SystemParams, load_params
 from ..progress import StepProgress
 from ..simulation import SimulationResult, build_closed_loop, initial_state, simulate
+from ..simulation.result import Event
 from ..simulation.run import Stepper, Trajectory, build_stepper
 from ..simulation.scenario import Scenario
 from ..steady.operating_point import operating_point
@@ -32,7 +33,8 @@ from .forecast import perfect_forecast, persistence_forecast
 from .result import ScheduleTotals, plot_schedule, plot_title, schedule_totals
 from .types import PlantState, Setpoint
 
-__all__ = ["InTheLoopResult", "run_in_the_loop", "compare_in_the_loop"]
+__all__ = ["InTheLoopResult", "run_in_the_loop", "compare_in_the_loop", "step_winds",
+           "STEP_WIND_POINTS", "local_danger", "PROTECTION_CHECK_SAMPLES"]
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,8 @@ class InTheLoopResult:
         Times of the scheduler decisions (s).
     setpoints : list of Setpoint
     scheduler : str
+    step_winds_mps : ndarray or None
+        The wind of each decision's step the scheduler was told (m/s, :func:`step_winds`).
     """
 
     simulation: SimulationResult
@@ -58,6 +62,8 @@ class InTheLoopResult:
     bound: object = None
     p0_pu: float = 0.0
     on0: bool = False
+    step_winds_mps: np.ndarray | None = None
+    """The wind of each decision's step the scheduler was told (m/s, :func:`step_winds`)."""
 
     @property
     def complete(self) -> bool:
@@ -166,6 +172,47 @@ def _forecast(kind, v_sched: np.ndarray, j: int, n: int) -> np.ndarray:
     raise SchedulerError(f"forecast must be 'perfect' or 'persistence', got {kind!r}")
 
 
+#: Points per scheduler step over which :func:`step_winds` averages the wind.
+STEP_WIND_POINTS = 50
+#: Supervisory samples between two of the runner's :func:`local_danger` checks while on.
+PROTECTION_CHECK_SAMPLES = 5
+
+
+def step_winds(wind, dt_s: float, n: int, kind: str = "perfect") -> np.ndarray:
+    """The wind a scheduler's step stands for: the energy-equivalent mean over the step (m/s).
+
+    The scheduling plant holds one wind over each step, and the rotor takes ``v^3`` from it; the
+    held value that gives the step's aerodynamic energy (at a fixed tip-speed ratio) is the
+    cube-root mean ``(mean v^3)^(1/3)`` of the true wind over the step, not its sample at the
+    step's start (which misses the turbulence within the step by up to a third of the power on
+    a 1-s step). ``"perfect"``: entry ``j`` averages over ``[j dt, (j + 1) dt]``, the step ahead;
+    ``"persistence"``: over the step just past, ``[(j - 1) dt, j dt]`` (an anemometer averaged
+    over the last step; the first entry is the sample at 0).
+
+    Parameters
+    ----------
+    wind : WindSeries
+    dt_s : float
+        Scheduler step (s).
+    n : int
+        Entries.
+    kind : {"perfect", "persistence"}
+
+    Returns
+    -------
+    ndarray
+        ``n`` wind speeds (m/s).
+    """
+    if not (isinstance(kind, str) and kind in ("perfect", "persistence")):
+        raise SchedulerError(f"forecast must be 'perfect' or 'persistence', got {kind!r}")
+    off = 0.0 if kind == "perfect" else -1.0
+    u = np.linspace(0.0, 1.0, STEP_WIND_POINTS + 1)
+    tt = (np.arange(n)[:, None] + off + u[None, :]) * dt_s
+    v3 = np.maximum(np.asarray(wind.at(np.maximum(tt, 0.0)), dtype=float), 0.0) ** 3
+    mean = np.sum(0.5 * (v3[:, 1:] + v3[:, :-1]), axis=1) / STEP_WIND_POINTS
+    return np.cbrt(mean)
+
+
 def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | None = None,
                     forecast: str = "perfect", progress: bool = False,
                     stepper: Stepper | None = None, bound: bool = True,
@@ -213,7 +260,7 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     t = np.arange(n + 1) * dt
     v = np.asarray(wind.at(t), dtype=float)
     n_fc = int(getattr(scheduler, "forecast_steps", scheduler.n_horizon))
-    v_sched = np.asarray(wind.at(np.arange(n_sched + n_fc) * scheduler.dt_s))
+    v_sched = step_winds(wind, scheduler.dt_s, n_sched + n_fc, forecast)
     # start from the built-in steady state at the first wind; from the first sample on the
     # scheduler's references take over (E-mode structure)
     op0 = operating_point(p, float(v[0]), mode="auto")
@@ -230,29 +277,56 @@ def run_in_the_loop(params: SystemParams | str, wind, scheduler, t_end: float | 
     meas0 = tr.measured(0)
     p0, on0 = (float(meas0["p_ael_pu"]), True) if on else (0.0, False)
     complete = True
+    stops: list = []
     with StepProgress(n_sched, f"{scheduler.name} in the loop", progress) as bar:
         try:
             _drive(scheduler, tr, forecast, v_sched, n_fc, t, v, per, n_sched, on, setpoints,
-                   t_sp, bar)
+                   t_sp, bar, stops)
         except KeyboardInterrupt:   # keep what was simulated; the result says it is incomplete
             complete = False
             n_done = -(-tr.k // per)   # decisions whose step was (partly) simulated
             del setpoints[n_done:]
             del t_sp[n_done:]
     res = tr.result(f"{scheduler.name}-in-the-loop", time.perf_counter() - t0, complete=complete)
+    _mark_protection_stops(res, stops)
     b = None
     if bound and setpoints and complete:
-        b = clairvoyant_bound(p, v_sched[:len(setpoints)], scheduler.dt_s,
+        v_true = v_sched if forecast == "perfect" else step_winds(wind, scheduler.dt_s,
+                                                                 len(setpoints))
+        b = clairvoyant_bound(p, v_true[:len(setpoints)], scheduler.dt_s,
                               omega0_pu=float(meas0["omega_pu"]), p0_pu=p0, on0=on0,
                               limits=scheduler.limits)
     return InTheLoopResult(res, np.array(t_sp), setpoints, scheduler.name, p, scheduler.limits,
-                           b, p0, on0)
+                           b, p0, on0, v_sched[:len(setpoints)])
+
+
+def local_danger(params: SystemParams, meas: dict) -> str:
+    """Why the runner stops an electrolyzer at once, between two decisions, or ``""``.
+
+    *Stall*: the speed at or below ``omega_A``, where the tracking curve delivers nothing and
+    the generator's output fades to zero at ``0.9 omega_A``: an electrolyzer still drawing its
+    setpoint then empties the small DC node (the bus fell from 1.05 to 0.39 pu in 0.6 s on
+    the 60 % plant's turbulent wind, before the next decision could stop it).
+    *Undervoltage*: ``U_ac`` below ``grid.U_min`` (the IPBC's input undervoltage lockout).
+    """
+    g, t = params.grid, params.turbine
+    u_min = g.U_min / g.U_rated
+    if meas["omega_pu"] <= t.omega_A:
+        return f"stall: {meas['omega_pu']:.4g} pu <= omega_A = {t.omega_A:.4g} pu"
+    if meas["u_ac_pu"] < u_min:
+        return f"undervoltage: U_ac = {meas['u_ac_pu']:.4g} pu < U_min = {u_min:.4g} pu"
+    return ""
 
 
 def _drive(scheduler, tr, forecast, v_sched, n_fc, t, v, per, n_sched, on, setpoints, t_sp,
-           bar) -> None:
-    """The decision loop of :func:`run_in_the_loop`, appending to ``setpoints`` / ``t_sp``."""
+           bar, protection_stops) -> None:
+    """The decision loop of :func:`run_in_the_loop`, appending to ``setpoints`` / ``t_sp``.
+
+    In a :func:`local_danger` the electrolyzer is not connected whatever the setpoint says, and
+    within each step it is stopped at once (checked every :data:`PROTECTION_CHECK_SAMPLES`
+    samples); each stop appends ``(t_s, reason)`` to ``protection_stops``."""
     dwell = 10 ** 9
+    p = scheduler.params
     for j in range(n_sched):
         k = j * per
         meas = tr.measured(k)
@@ -262,12 +336,39 @@ def _drive(scheduler, tr, forecast, v_sched, n_fc, t, v, per, n_sched, on, setpo
         sp: Setpoint = scheduler.step(state, _forecast(forecast, v_sched, j, n_fc))
         setpoints.append(sp)
         t_sp.append(float(t[k]))
-        dwell = dwell + 1 if bool(sp.ael_on) == bool(on) else 1
-        on = sp.ael_on
-        ext = (1.0, sp.p_ael_ref_pu, 1.0 if sp.ael_on else 0.0, sp.beta_ref_deg)
-        if not tr.advance(per, (0.0, 0.0), ext):
-            break
+        want = bool(sp.ael_on)
+        why = local_danger(p, meas) if want else ""
+        if why:           # not connected (or kept) in a danger, whatever the setpoint says
+            if on:
+                protection_stops.append((float(t[k]), why))
+            want = False
+        dwell = dwell + 1 if want == bool(on) else 1
+        on = want
+        ext = (1.0, sp.p_ael_ref_pu if on else 0.0, 1.0 if on else 0.0, sp.beta_ref_deg)
+        done = 0
+        while done < per:
+            m = min(PROTECTION_CHECK_SAMPLES, per - done) if on else per - done
+            if not tr.advance(m, (0.0, 0.0), ext):
+                return
+            done += m
+            why = local_danger(p, tr.measured(tr.k)) if on else ""
+            if why:
+                protection_stops.append((float(t[tr.k]), why))
+                on, dwell = False, 0
+                ext = (1.0, 0.0, 0.0, sp.beta_ref_deg)
         bar.advance()
+
+
+def _mark_protection_stops(sim: SimulationResult, stops) -> None:
+    """Give the ``ael_off`` events of the runner's protection stops their reason."""
+    for t_stop, why in stops:
+        for i, e in enumerate(sim.events):
+            if e.kind == "ael_off" and t_stop - 1e-9 <= e.t_s <= t_stop + 0.05:
+                sim.events[i] = Event(e.t_s, "ael_off", f"protection: {why}")
+                break
+        else:
+            sim.events.append(Event(t_stop, "ael_off", f"protection: {why}"))
+    sim.events.sort(key=lambda e: e.t_s)
 
 
 def compare_in_the_loop(params: SystemParams | str, wind, schedulers, t_end=None,

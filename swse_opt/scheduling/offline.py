@@ -41,7 +41,14 @@ from ..components.losses import dfig_power_for_ael_pu
 from ..components.rotor import rotor_dynamics
 from ..errors import SchedulerError
 from ..params import SystemParams
-from .plant import OMEGA_FLOOR_PU, SchedulingPlant, initial_pitch, power_pitch, rotor_constants
+from .plant import (
+    OMEGA_FLOOR_PU,
+    SchedulingPlant,
+    initial_pitch,
+    planning_params,
+    power_pitch,
+    rotor_constants,
+)
 from .problem import Limits, h2_rate_kg_s_of_pu, hydrogen_rate_function, limits_from_params
 
 __all__ = ["OfflineResult", "offline_optimum", "pattern_intervals", "replay_schedule"]
@@ -435,6 +442,7 @@ def offline_optimum(params: SystemParams, wind, dt_s: float = 1.0, *,
     from .onoff import onoff_limits
 
     t_start = time.perf_counter()
+    params = planning_params(params)
     lim = limits if limits is not None else limits_from_params(params, dt_s)
     v = _samples(wind, dt_s)
     T = v.size

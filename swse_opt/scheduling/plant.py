@@ -7,7 +7,12 @@ plant reduces to the one-mass rotor of :mod:`swse_opt.components.rotor` (power f
     M omega domega/dt = p_aero(omega, v, beta) - p_dfig - f omega^2
 
 with ``M = J omega_b^2 / P_base`` (s) and ``f = F omega_b^2 / P_base`` (pu). The DFIG delivers
-``p_dfig = dfig_power_for_ael_pu(p_ael)`` while the electrolyzer is on, else 0. The rotor
+``p_dfig = dfig_power_for_ael_pu(p_ael)`` while the electrolyzer is on, else 0, with the chain
+losses of :func:`planning_params`: the set's quadratic with its no-load part at the bus voltage
+the schedulers run at (the E-mode droop's target) and the IPBC winding conduction added
+(:func:`swse_opt.components.losses.operating_losses`), so that a plan at the DFIG's tracking
+cap is one the closed loop can deliver. Every scheduling entry point (the schedulers, this
+plant, the problem builder, the bound, the offline optimum) plans with these losses. The rotor
 functions (:func:`rotor_dynamics`, :func:`curtail_pitch`, the kinetic energies) are defined in
 :mod:`swse_opt.components.rotor` and re-exported here.
 
@@ -26,12 +31,13 @@ the storage the schedulers may use.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..components import turbine as wt
-from ..components.losses import dfig_power_for_ael_pu
+from ..components.losses import dfig_power_for_ael_pu, operating_losses
 from ..components.rotor import (
     OMEGA_FLOOR_PU,
     RotorConstants,
@@ -46,11 +52,36 @@ from ..components.rotor import (
 )
 from ..memo import cached
 from ..params import SystemParams
+from ..steady.droop import droop_anchor_pu
 
 __all__ = ["RotorConstants", "rotor_constants", "rotor_dynamics", "rotor_step", "curtail_pitch",
            "net_aero_pu", "kinetic_energy_J", "kinetic_energy_pu_s", "omega_from_ke_pu_s",
            "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "initial_pitch", "power_pitch",
-           "cp_max_over_pitch"]
+           "cp_max_over_pitch", "planning_params"]
+
+_PLANNING: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
+
+
+def planning_params(params: SystemParams) -> SystemParams:
+    """``params`` with the chain losses the scheduling model plans with (idempotent).
+
+    :func:`~swse_opt.components.losses.operating_losses` at the bus voltage the closed loop
+    holds while a scheduler drives it (the anchor of the E-mode droop,
+    :func:`~swse_opt.steady.droop.droop_anchor_pu`): the no-load conductance at that voltage
+    and the IPBC winding conduction, which the set's quadratic, evaluated at 1 pu, leaves out
+    (on ``realistic-1p5mw`` 0.19 % of rated at full current plus 0.09 % no-load). A set
+    returned by this function is returned as it is.
+    """
+    if _PLANNING.get(id(params)) is params:
+        return params
+    out = cached(params, "planning_params", _planning_params)
+    _PLANNING[id(out)] = out
+    return out
+
+
+def _planning_params(params: SystemParams) -> SystemParams:
+    u_op = float(droop_anchor_pu(params)[1])
+    return params.replace(losses=operating_losses(params, u_op))
 
 
 def rotor_step(params: SystemParams, omega_pu: float, v_mps: float, beta_deg: float,
@@ -175,7 +206,7 @@ class SchedulingPlant:
 
     def __init__(self, params: SystemParams, dt_s: float, omega0_pu: float, n_sub: int = 4,
                  beta0_deg: float = 0.0):
-        self.params = params
+        self.params = planning_params(params)
         self.dt_s = float(dt_s)
         self.n_sub = int(n_sub)
         self.omega_pu = float(omega0_pu)

@@ -55,6 +55,7 @@ from ..memo import cached
 from ..params import SystemParams
 from ..steady.modes import ael_limits_pu, ramp_limit_pu_s
 from ..steady.operating_point import turbine_equilibrium
+from .plant import planning_params
 
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
            "HydrogenMap", "hydrogen_map", "hydrogen_rate_function", "AvailabilityTable", "availability_table",
@@ -103,6 +104,7 @@ def limits_from_params(params: SystemParams, dt_s: float, startup_frac: float | 
     ``electrolyzer.startup_frac``; values below ``P_min_frac`` are refused (the electrolyzer could
     never start or stop under the ramp limit).
     """
+    params = planning_params(params)
     e = params.electrolyzer
     p_min, p_rated = ael_limits_pu(params)
     p_max = min(p_rated, float(ael_power_from_dfig_pu(1.0, params.losses)))
@@ -474,6 +476,7 @@ class SchedulingProblem:
             raise SchedulerError(f"h2_model = {h2_model!r} is not 'pwl' or 'quadratic'")
         if h2_model == "quadratic" and on_off != "none":
             raise SchedulerError("h2_model='quadratic' needs on_off='none'")
+        params = planning_params(params)
         lim = limits if limits is not None else limits_from_params(params, dt_s)
         c = rotor_constants(params)
         h2 = hydrogen_map(params, h2_segments, lim)

@@ -26,7 +26,7 @@ from ..params import SystemParams
 from .forecast import check_forecast
 from .greedy_rule import greedy_reference
 from .onoff import onoff_limits
-from .plant import power_pitch
+from .plant import planning_params, power_pitch
 from .problem import available_at_speed_pu, limits_from_params
 from .projection import project_setpoint
 from .rollout import rollout
@@ -103,6 +103,7 @@ class Scheduler:
         mst = allowed["max_solve_time_s"]
         if mst is not None:
             _positive("max_solve_time_s", mst)
+        params = planning_params(params)
         self.params = params
         self.fallback = greedy_reference if fallback is None else fallback
         self.dt_s = dt
