@@ -54,7 +54,7 @@ def test_model_is_the_plant_rotor(params):
         x = [float(kinetic_energy_pu_s(params, w0)), p_prev]
         K1, p1 = np.asarray(m.step(x, [r, 0.0], v)).ravel()
         assert p1 == pytest.approx(p_prev + r * m.ramp_pu_s * DT, abs=1e-15)
-        d = float(dfig_power_for_ael_pu(p1, params.losses))
+        d = float(dfig_power_for_ael_pu(p1, sched.params.losses))
         w_ref = rotor_step(params, w0, v, 0.0, d, DT, n_sub=16)
         assert np.sqrt(2.0 * K1 / c.M_s) == pytest.approx(w_ref, abs=2e-6)
         Kh = float(np.asarray(tiny.step([x[0], p1], [0.0, 0.0], v))[0, 0])
