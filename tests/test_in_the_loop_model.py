@@ -198,7 +198,7 @@ def test_constant_wind_leaves_no_turbulence_term(params60):
 @pytest.mark.slow
 def test_nmpc_in_the_loop_beats_the_built_in_logic_on_the_readme_wind(params):
     """The 600-s turbulent wind of the README's in-the-loop table (seed 3, 10.5 m/s) on the
-    100 % paper plant: measured 2.904 kg, 1 legal stop, against 2.741 kg for the built-in N/E
+    100 % paper plant: measured 2.900 kg, 1 legal stop, against 2.741 kg for the built-in N/E
     logic (before: 2.454 kg, 3 stops: the plant held the wind's sample at the start of each
     step)."""
     w = stochastic_wind(600.0, mean_mps=10.5, seed=3)
