@@ -48,7 +48,7 @@ def test_model_is_the_plant_rotor(params):
     """K-state RK4 step = plant rotor over 0.2 s, and dK/dt = M omega rotor_dynamics(...)."""
     sched = NMPCScheduler(params, DT, horizon_s=1.0)
     m, c = sched.model, rotor_constants(params)
-    tiny = nmpc_model(params, dataclasses.replace(sched.limits, dt_s=1e-5))
+    tiny = nmpc_model(sched.params, dataclasses.replace(sched.limits, dt_s=1e-5))
     rotor = rotor_dynamics(params)
     for w0, v, p_prev, r in ((0.9, 9.0, 0.4, 0.5), (1.15, 12.0, 0.8, -1.0), (0.75, 7.0, 0.2, 0.0)):
         x = [float(kinetic_energy_pu_s(params, w0)), p_prev]
