@@ -85,7 +85,8 @@ def one_step_errors(res):
         w, b, v = s["omega_pu"][sl], s["beta"][sl], s["v_wind_mps"][sl]
         # the wind the scheduler was told for this step (held over it by the plant)
         v_k = float(v[0] if res.step_winds_mps is None else res.step_winds_mps[j])
-        on = bool(sp.ael_on)
+        # the runner may have refused the setpoint in a danger (local_danger)
+        on = bool(sp.ael_on) and s["sup_ael_on"][min(k + 1, t.size - 1)] > 0.5
         p_ref = float(sp.p_ael_ref_pu) if on else 0.0
         plant = SchedulingPlant(p, dt_s, float(w[0]), beta0_deg=float(b[0]))
         full = plant.step(p_ref, on, v_k, sp.beta_ref_deg)
