@@ -33,7 +33,7 @@ def test_gains_follow_the_documented_rules():
     K = 1.5 * math.sqrt(2 / 3) * 575.0 / c.U_dc
     assert g.kp_dc == pytest.approx(c.C_dc / (K * 3 * T))
     assert g.ki_dc == pytest.approx(g.kp_dc / (9 * T))
-    assert g.kp_pll == pytest.approx(2 * 0.7071 * 94.25) and g.ki_pll == pytest.approx(94.25 ** 2)
+    assert g.kp_pll == pytest.approx(2 * 0.7071 * 15.0) and g.ki_pll == pytest.approx(15.0 ** 2)
 
 
 def test_loop_margins_and_bandwidth_separation():
@@ -139,23 +139,37 @@ def test_machine_losses_are_what_separates_the_fidelities(xval):
     assert max(xval[k][0]["d_omega_pu"] for k in range(1, 6)) < 0.04
 
 
+def _bus_angle(res):
+    return np.unwrap(np.arctan2(res["u_qs"], res["u_ds"]))
+
+
 @pytest.mark.slow
 def test_frequency_is_the_pll_output_and_holds_50hz(xval):
-    """Claim (i): f_hz is measured by the PLL (it moves), and stays within 0.05 Hz of 50 Hz in
-    case 1 while the DFIG power moves by more than 0.3 pu. In cases 4 and 5 it does so except
-    within 0.3 s of a mode change (the electrolyzer's power steps swing the bus-voltage angle;
-    measured peak about 0.44 Hz)."""
-    full = xval[1][0]["full"]
-    assert np.ptp(full["p_l_pu"]) > 0.3
-    assert np.max(np.abs(full["f_hz"] - 50.0)) < 0.05
-    assert np.ptp(full["f_hz"]) > 1e-4
-    for k, moved in ((4, 0.25), (5, 0.3)):      # case 4's power moves 0.27 pu
+    """Claim (i) over the WHOLE run of cases 1, 4 and 5, mode changes included: f_hz is the
+    PLL's own frequency (omega_0 + Kp e + x_pll, it moves), the PLL angle follows the bus
+    voltage's angle, and f_hz stays within 0.05 Hz of 50 Hz. The DFIG power moves 0.34, 0.28
+    and 0.39 pu: case 4's own excursion is below the issue's 0.3 pu (the paper's scenario, not
+    changed; see the wind-step test below for a 0.6 pu swing)."""
+    for k, moved in ((1, 0.3), (4, 0.25), (5, 0.3)):
         res = xval[k][0]["full"]
-        quiet = np.ones(len(res.t_s), bool)
-        for e in res.events_of("mode"):
-            quiet &= ~((res.t_s >= e.t_s - 0.05) & (res.t_s < e.t_s + 0.3))
-        assert np.ptp(res["p_l_pu"]) > moved
-        assert np.max(np.abs(res["f_hz"][quiet] - 50.0)) < 0.05
+        assert np.ptp(res["p_l_pu"]) > moved, k
+        f = res["f_hz"]
+        assert np.max(np.abs(f - 50.0)) < 0.05, k
+        assert np.ptp(f) > 1e-4, k
+        np.testing.assert_allclose(2 * np.pi * f, 2 * np.pi * 50.0 + res["dw_pll"], rtol=1e-12)
+        on = res["sup_dfig_on"] > 0.5
+        lag = res["theta_pll"] - _bus_angle(res)
+        assert np.max(np.abs(lag[on] - lag[on][0])) < 0.01, k         # rad: it tracks the bus
+
+
+def test_frequency_holds_through_a_large_wind_step():
+    """A user scenario stronger than the paper's: wind 7 -> 11 m/s moves the DFIG power by more
+    than 0.5 pu (N-mode MPPT with the eq. (8) ramp); the PLL frequency stays within 0.05 Hz."""
+    sc = load_scenario("case1").with_wind(step_wind([7.0, 11.0], [1.0], 14.0))
+    res = simulate(P, sc, fidelity="full", t_end=14.0)
+    assert res.success and np.ptp(res["p_l_pu"]) > 0.5
+    assert np.max(np.abs(res["f_hz"] - 50.0)) < 0.05
+    assert np.ptp(res["f_hz"]) > 1e-4
 
 
 @pytest.mark.slow

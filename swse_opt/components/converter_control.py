@@ -17,19 +17,30 @@ MSC (:func:`msc_control_model`), Fig. 4:
 * **block (3)**, line-side power: the line currents ``i_l = -i_s + i_g`` (stator + LSC, towards
   the bus) and the bus voltage are Park-transformed with the PLL angle and
   ``P_l = 1.5 (u_d i_d + u_q i_q)``, ``Q_l = 1.5 (u_q i_d - u_d i_q)`` (Akagi p-q).
-* **outer loops**: the active power ``P_l`` follows its reference through the SVO feed-forward
-  ``i_rd = P_ref / (1.5 |u_s| (L_m/L_s) omega_r/omega_s)`` on the measured voltage and speed
-  (so that within the current-loop bandwidth the DFIG acts as a *power* source at the bus: a
-  current source in front of the electrolyzer's constant-power load would make the DC node
-  unstable in E-mode, growth rate ``P / (C U^2)``) plus integral action on the error; the q axis holds **stator-voltage orientation** in the slip-angle frame
-  (``u_sq -> 0``) with the rotor q current. The reactive power is not a free set point in this
-  island: the rectifier's fundamental voltage is in phase with its current and its magnitude is
-  fixed by ``u_dc2``, so ``Q_l`` follows from ``P_l`` and the bus voltage (filter capacitor and
-  transformer leakage); an integrator on a ``Q_l`` error would wind up. ``Q_l`` is an output.
-* **inner loops**: rotor-current d/q PI (IMC) with decoupling and back-EMF feed-forward
-  ``u_rd,ff = -omega_sl (sigma L_r i_rq + (L_m/L_s) psi_sq)``,
-  ``u_rq,ff = omega_sl (sigma L_r i_rd + (L_m/L_s) psi_sd)``, stator flux estimated from the
-  measured voltage (``psi_s = u_s / (j omega_0)``, R_s neglected).
+* **outer loops**: the active power ``P_l`` follows its reference through the power loop's
+  reference model ``alpha_P / (s + alpha_P)`` (two degrees of freedom: the response to a
+  reference step is the tuned loop's, 1/alpha_P = the reduced model's power lag ``tau_P``), then
+  the SVO feed-forward ``i_rd = P_ref / (1.5 |u_s| (L_m/L_s) omega_r/omega_s)`` on the measured
+  voltage and speed (so that within the current-loop bandwidth the DFIG acts as a *power*
+  source at the bus: a current source in front of the electrolyzer's constant-power load would
+  make the DC node unstable in E-mode, growth rate ``P / (C U^2)``) plus integral action on the
+  error; the q axis holds **stator-voltage orientation** in the slip-angle frame
+  (``u_sq -> 0``) with the rotor q current: the magnetizing feed-forward
+  ``i_rq = -|u_s| / (omega_0 L_m)`` (``psi_sq = -|u_s|/omega_0`` under SVO) plus an integrator
+  on the voltage angle that trims the stator's reactive current. The reactive power is not a
+  free set point in this island: the rectifier's fundamental voltage is in phase with its
+  current and its magnitude is fixed by ``u_dc2``, so ``Q_l`` follows from ``P_l`` and the bus
+  voltage (filter capacitor and transformer leakage); an integrator on a ``Q_l`` error would
+  wind up. ``Q_l`` is an output.
+* **inner loops**: rotor-current d/q PI (IMC) with the full back-EMF feed-forward
+  ``u_r,ff = j omega_sl sigma L_r i_r + (L_m/L_s)(u_s - R_s i_s - j omega_r psi_s)``, the stator
+  flux from the measured currents (``psi_s = L_s i_s + L_m i_r``, current model), so that the
+  PI sees ``1 / (sigma L_r s + R_r)`` also while the stator flux moves
+  (:func:`_rotor_back_emf`). The steady form ``psi_s = u_s / (j omega_0)`` omits the transformer
+  EMF ``(L_m/L_s) dpsi_s/dt``; with the IMC PI (integral gain ``alpha R_r``) that disturbance
+  decays only at ``R_r / (sigma L_r)`` = 15 rad/s, and at a mode change, where the bus voltage
+  steps by 4-5 % within 20 ms, it let the rotor q current lag by 5 % and swung the bus-voltage
+  angle.
 
 LSC (:func:`lsc_control_model`), in the PLL frame: DC-link voltage PI (symmetric optimum) ->
 d current reference; power-factor control ``i_gq,ref = -tan_phi i_gd,ref`` (``Q_g = tan_phi
@@ -58,6 +69,26 @@ def _line_power(sig: Signals):
     return 1.5 * (ud * idp + uq * iqp), 1.5 * (uq * idp - ud * iqp), idp
 
 
+def _rotor_back_emf(dfig, sigma_L_r, w_sl, w_r, u_d, u_q, i_sd, i_sq, i_rd, i_rq):
+    """Rotor voltage that is not ``R_r i_r + sigma L_r di_r/dt`` (V, MSC frame).
+
+    With ``psi_r = sigma L_r i_r + (L_m/L_s) psi_s`` and the stator equation
+    ``dpsi_s/dt = u_s - R_s i_s - j omega_0 psi_s`` the rotor equation is
+    ``u_r = R_r i_r + sigma L_r di_r/dt + j w_sl sigma L_r i_r + (L_m/L_s)(u_s - R_s i_s -
+    j w_r psi_s)``, with the stator flux from the measured currents
+    ``psi_s = L_s i_s + L_m i_r`` (current model) and ``w_r = omega_0 - w_sl``. Feeding all of
+    it forward leaves the PI the plant ``1 / (sigma L_r s + R_r)`` also while the stator flux
+    moves (the transformer EMF ``(L_m/L_s) dpsi_s/dt``, which the steady ``psi_s = u_s /
+    (j omega_0)`` form omits). ``j x`` is ``(-x_q, x_d)`` in this Park convention.
+    """
+    L_s = dfig.L_ls + dfig.L_m
+    k_m = dfig.L_m / L_s
+    ps_d, ps_q = L_s * i_sd + dfig.L_m * i_rd, L_s * i_sq + dfig.L_m * i_rq
+    ff_d = -w_sl * sigma_L_r * i_rq + k_m * (u_d - dfig.R_s * i_sd + w_r * ps_q)
+    ff_q = w_sl * sigma_L_r * i_rd + k_m * (u_q - dfig.R_s * i_sq - w_r * ps_d)
+    return ff_d, ff_q
+
+
 def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Component:
     """Machine-side converter control (module doc).
 
@@ -74,8 +105,8 @@ def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Compone
     Returns
     -------
     Component
-        States ``x_P``, ``x_th`` (A, rotor current references), ``x_rd``, ``x_rq`` (V, current
-        PI integrators) and, with the one-sample delay, ``theta_e`` (rad) and ``w_del`` (pu).
+        States ``x_P``, ``x_th`` (A, rotor current reference integrators), ``x_rd``, ``x_rq``
+        (V, current PI integrators), ``p_ff`` (W, reference model output) and, with the one-sample delay, ``theta_e`` (rad) and ``w_del`` (pu).
         Inputs: rotor and stator currents and bus voltage (simulation frame), ``theta_pll``,
         ``omega`` (pu speed), ``p_msc_ref`` (W), ``dfig_on``. Outputs ``u_dr``, ``u_qr`` (V,
         simulation frame), ``p_l`` (W), ``q_l`` (var), ``delta_svo`` (rad).
@@ -108,20 +139,30 @@ def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Compone
     delta = u_q / mag
     L_s = dfig.L_ls + dfig.L_m
     k_m = dfig.L_m / L_s
-    # outer loops; after a trip the references decay to zero
-    ode["x_P"] = on * gains.ki_P * (p_ref - p_l) - (1 - on) * x_P * 50.0
+    # outer loops; after a trip the references decay to zero. The power reference passes the
+    # power loop's reference model alpha_P / (s + alpha_P) (two-degree-of-freedom design): the
+    # feed-forward below then moves the DFIG power at the tuned bandwidth, not in one
+    # current-loop time constant
+    p_f = sig("p_ff", "W", "power reference through the power loop's reference model")
+    states.append("p_ff")
+    ode["p_ff"] = on * msc.alpha_P * (p_ref - p_f) - (1 - on) * p_f * 50.0
+    ode["x_P"] = on * gains.ki_P * (p_f - p_l) - (1 - on) * x_P * 50.0
     ode["x_th"] = (-on * gains.k_theta * ca.fmax(i_ld, i_min) * delta
                    - (1 - on) * x_th * 50.0)
     # power -> current feed-forward on the measured voltage and speed (P_l = 1.5 |u| (L_m/L_s)
     # i_rd omega_r/omega_s under SVO): within the current-loop bandwidth the DFIG is a power
     # source, not a current source, at the bus; the integrator trims the losses
-    i_ff = p_ref / (1.5 * mag * k_m * ca.fmax(w, 0.3))
-    # inner rotor-current PI with decoupling and back-EMF feed-forward
+    i_ff = p_f / (1.5 * mag * k_m * ca.fmax(w, 0.3))
+    # magnetizing feed-forward: under SVO psi_sq = -|u|/omega_0, so the rotor q current that
+    # carries the stator flux follows the measured voltage magnitude; the orientation
+    # integrator trims the stator's reactive current
+    i_m = -mag / (omega_0 * dfig.L_m)
+    e_d, e_q = on * (i_ff + x_P) - ird, on * (i_m + x_th) - irq
+    # inner rotor-current PI (IMC) with decoupling and the full back-EMF feed-forward
     w_sl = omega_0 * (1.0 - w_ctrl)
-    psi_sd, psi_sq = u_q / omega_0, -u_d / omega_0
-    e_d, e_q = on * (i_ff + x_P) - ird, on * x_th - irq
-    ff_d = -w_sl * (gains.sigma_L_r * irq + k_m * psi_sq)
-    ff_q = w_sl * (gains.sigma_L_r * ird + k_m * psi_sd)
+    isd, isq = rotate(sig.sym["i_ds"], sig.sym["i_qs"], th_e)
+    ff_d, ff_q = _rotor_back_emf(dfig, gains.sigma_L_r, w_sl, omega_0 - w_sl, u_d, u_q, isd, isq,
+                                 ird, irq)
     v_d = gains.kp_ir * e_d + x_rd + ff_d
     v_q = gains.kp_ir * e_q + x_rq + ff_q
     ode["x_rd"] = gains.ki_ir * e_d

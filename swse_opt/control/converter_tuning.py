@@ -17,10 +17,19 @@ Nothing here is stored in a parameter set: the bandwidth targets of the optional
 * stator-voltage orientation loop (MSC, outer, q axis): integral control of the voltage angle
   in the slip-angle frame with the rotor q current. The static plant gain is
   ``d(delta)/d(i_rq) = (L_m / L_s) / i_ld`` (rad/A; ``i_ld`` the active line current), so the
-  gain is scheduled on the measured ``i_ld``: ``di_rq/dt = -alpha_theta (L_s / L_m) i_ld delta``;
+  gain is scheduled on the measured ``i_ld``: ``di_rq/dt = -alpha_theta (L_s / L_m) i_ld delta``
+  (on top of the magnetizing feed-forward ``-|u_s| / (omega_0 L_m)``). It holds the bus-voltage
+  angle the PLL measures, so it is made as fast as the inner/outer separation allows
+  (``alpha_theta`` about ``alpha_i / MIN_SEPARATION``);
 * SRF-PLL: second-order placement of ``s^2 + 2 zeta w_n s + w_n^2`` on the linearised angle
   loop (ROSCO's rule with ``A = 0``, ``B = 1``,
-  :func:`~swse_opt.control.tuning.second_order_pi`): ``Kp = 2 zeta w_n``, ``Ki = w_n^2``.
+  :func:`~swse_opt.control.tuning.second_order_pi`): ``Kp = 2 zeta w_n``, ``Ki = w_n^2``;
+  crossover ``w_n sqrt(2 zeta^2 + sqrt(4 zeta^4 + 1))`` (1.554 ``w_n`` at ``zeta = 0.7071``).
+  The PLL measures the frequency the MSC imposes (slip-angle frame, Fig. 4 block 1); the
+  voltage angle is held to that frame by the orientation loop, so the PLL is that loop's
+  *outer* loop: its crossover sits at least :data:`MIN_SEPARATION` below the orientation
+  loop's (and below the LSC current loop it orients), and it reports the frame's frequency,
+  not the orientation loop's transients.
 
 :func:`converter_loops` returns every loop transfer, its :func:`loop_margins` and the
 inner/outer bandwidth ratios, which must be at least :data:`MIN_SEPARATION`.
@@ -138,6 +147,6 @@ def converter_loops(p: SystemParams) -> dict:
     margins = {k: loop_margins(L) for k, L in loops.items()}
     wc = {k: m["wgc_rad_s"] for k, m in margins.items()}
     pairs = (("msc_current", "msc_power"), ("msc_current", "msc_orientation"),
-             ("lsc_current", "dc_voltage"), ("lsc_current", "pll"))
+             ("lsc_current", "dc_voltage"), ("lsc_current", "pll"), ("msc_orientation", "pll"))
     separation = {f"{a}/{b}": wc[a] / wc[b] for a, b in pairs}
     return {"loops": loops, "margins": margins, "separation": separation}

@@ -140,8 +140,10 @@ class FullLoopModel(ClosedLoopModel):
                                u_pk, 0.0, w0)
         g = {**ss.states(), "u_ds": u_pk, "u_qs": 0.0, "i_td": i_t, "i_tq": 0.0,
              "u_dc": p.converter.U_dc, "i_gd": b2b.i_gd, "i_gq": b2b.i_gq,
-             "x_P": 0.0, "x_th": ss.i_rq, "x_dc": b2b.i_gd, "x_gd": b2b.u_cd - u_pk,
-             "x_gq": b2b.u_cq, "x_rd": ss.u_rd, "x_rq": ss.u_rq, "w_del": omega_pu}
+             "x_P": 0.0, "x_th": ss.i_rq + u_pk / (w0 * p.dfig.L_m), "x_dc": b2b.i_gd,
+             "x_gd": b2b.u_cd - u_pk, "x_gq": b2b.u_cq, "w_del": omega_pu, "p_ff": P_l,
+             # the back-EMF feed-forward is exact in steady state: the PIs hold R_r i_r
+             "x_rd": p.dfig.R_r * ss.i_rd, "x_rq": p.dfig.R_r * ss.i_rq}
         g.pop("omega_m", None)
         return g
 
@@ -187,7 +189,7 @@ def build_full_loop(p: SystemParams) -> FullLoopModel:
     U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated
     u_pk, i_pk = base.U_peak_ph, base.I_peak
     scale = {"u_dc2": U_b, "u_dc": p.converter.U_dc, "beta": 10.0, "x_pitch": 10.0,
-             "x_pll": 10.0, "x_rd": 0.1 * u_pk, "x_rq": 0.1 * u_pk}
+             "x_pll": 10.0, "x_rd": 0.1 * u_pk, "x_rq": 0.1 * u_pk, "p_ff": p.P_base}
     for n in ("psi_qs", "psi_ds", "psi_qr", "psi_dr"):
         scale[n] = u_pk / w0
     for n in ("u_ds", "u_qs", "x_gd", "x_gq"):
