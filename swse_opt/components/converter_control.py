@@ -40,7 +40,11 @@ MSC (:func:`msc_control_model`), Fig. 4:
   EMF ``(L_m/L_s) dpsi_s/dt``; with the IMC PI (integral gain ``alpha R_r``) that disturbance
   decays only at ``R_r / (sigma L_r)`` = 15 rad/s, and at a mode change, where the bus voltage
   steps by 4-5 % within 20 ms, it let the rotor q current lag by 5 % and swung the bus-voltage
-  angle.
+  angle. The part beyond the steady form passes a first-order filter at ``MIN_SEPARATION
+  alpha_i`` (5x above the current loop, so it leaves that loop alone; states ``e_fd``,
+  ``e_fq``): unfiltered it fed the filter-capacitor resonance (5.5 krad/s) back into the rotor
+  voltage (damping 0.007, case 5 2-3x slower to integrate); filtered that resonance has damping
+  0.04 (0.016 with the steady form alone).
 
 LSC (:func:`lsc_control_model`), in the PLL frame: DC-link voltage PI (symmetric optimum) ->
 d current reference; power-factor control ``i_gq,ref = -tan_phi i_gd,ref`` (``Q_g = tan_phi
@@ -89,7 +93,8 @@ def _rotor_back_emf(dfig, sigma_L_r, w_sl, w_r, u_d, u_q, i_sd, i_sq, i_rd, i_rq
     return ff_d, ff_q
 
 
-def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Component:
+def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float,
+                      ff_bandwidth: float) -> Component:
     """Machine-side converter control (module doc).
 
     Parameters
@@ -101,12 +106,17 @@ def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Compone
         ``omega_s_ref`` = speed of the simulation frame (rad/s).
     i_min : float
         Floor of the active line current in the orientation loop's gain schedule (A).
+    ff_bandwidth : float
+        Bandwidth of the transformer-EMF feed-forward's filter (rad/s): the full model uses
+        ``MIN_SEPARATION alpha_i`` (5x above the current loop it serves).
 
     Returns
     -------
     Component
         States ``x_P``, ``x_th`` (A, rotor current reference integrators), ``x_rd``, ``x_rq``
-        (V, current PI integrators), ``p_ff`` (W, reference model output) and, with the one-sample delay, ``theta_e`` (rad) and ``w_del`` (pu).
+        (V, current PI integrators), ``p_ff`` (W, reference model output), ``e_fd``, ``e_fq``
+        (V, band-limited transformer-EMF feed-forward) and, with the one-sample delay,
+        ``theta_e`` (rad) and ``w_del`` (pu).
         Inputs: rotor and stator currents and bus voltage (simulation frame), ``theta_pll``,
         ``omega`` (pu speed), ``p_msc_ref`` (W), ``dfig_on``. Outputs ``u_dr``, ``u_qr`` (V,
         simulation frame), ``p_l`` (W), ``q_l`` (var), ``delta_svo`` (rad).
@@ -158,11 +168,22 @@ def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float) -> Compone
     # integrator trims the stator's reactive current
     i_m = -mag / (omega_0 * dfig.L_m)
     e_d, e_q = on * (i_ff + x_P) - ird, on * (i_m + x_th) - irq
-    # inner rotor-current PI (IMC) with decoupling and the full back-EMF feed-forward
+    # inner rotor-current PI (IMC) with decoupling and the full back-EMF feed-forward: its
+    # steady part from the voltage (psi_s = u_s / (j omega_0)), the rest (the transformer EMF)
+    # through a first-order filter 5x above the current loop
     w_sl = omega_0 * (1.0 - w_ctrl)
     isd, isq = rotate(sig.sym["i_ds"], sig.sym["i_qs"], th_e)
-    ff_d, ff_q = _rotor_back_emf(dfig, gains.sigma_L_r, w_sl, omega_0 - w_sl, u_d, u_q, isd, isq,
+    ex_d, ex_q = _rotor_back_emf(dfig, gains.sigma_L_r, w_sl, omega_0 - w_sl, u_d, u_q, isd, isq,
                                  ird, irq)
+    st_d = -w_sl * (gains.sigma_L_r * irq - k_m * u_d / omega_0)
+    st_q = w_sl * (gains.sigma_L_r * ird + k_m * u_q / omega_0)
+    e_fd = sig("e_fd", "V", "rotor transformer-EMF feed-forward, d (band-limited)")
+    e_fq = sig("e_fq", "V", "rotor transformer-EMF feed-forward, q (band-limited)")
+    states += ["e_fd", "e_fq"]
+    a_f = ff_bandwidth
+    ode["e_fd"] = a_f * (ex_d - st_d - e_fd)
+    ode["e_fq"] = a_f * (ex_q - st_q - e_fq)
+    ff_d, ff_q = st_d + e_fd, st_q + e_fq
     v_d = gains.kp_ir * e_d + x_rd + ff_d
     v_q = gains.kp_ir * e_q + x_rq + ff_q
     ode["x_rd"] = gains.ki_ir * e_d

@@ -143,7 +143,8 @@ class FullLoopModel(ClosedLoopModel):
              "x_P": 0.0, "x_th": ss.i_rq + u_pk / (w0 * p.dfig.L_m), "x_dc": b2b.i_gd,
              "x_gd": b2b.u_cd - u_pk, "x_gq": b2b.u_cq, "w_del": omega_pu, "p_ff": P_l,
              # the back-EMF feed-forward is exact in steady state: the PIs hold R_r i_r
-             "x_rd": p.dfig.R_r * ss.i_rd, "x_rq": p.dfig.R_r * ss.i_rq}
+             "x_rd": p.dfig.R_r * ss.i_rd, "x_rq": p.dfig.R_r * ss.i_rq,
+             "e_fd": 0.0, "e_fq": 0.0}
         g.pop("omega_m", None)
         return g
 
@@ -156,7 +157,7 @@ def build_full_loop(p: SystemParams) -> FullLoopModel:
     ParameterError
         If ``p`` lacks a full-fidelity section or key (one line naming it).
     """
-    from ..control.converter_tuning import converter_gains
+    from ..control.converter_tuning import MIN_SEPARATION, converter_gains
 
     fp = full_fidelity_params(p)
     gains = converter_gains(p)
@@ -166,7 +167,8 @@ def build_full_loop(p: SystemParams) -> FullLoopModel:
              pitch_actuator_model(p.turbine),
              dfig_model(p.dfig, frame="synchronous", shaft=False), b2b_model(p.converter, p.dfig),
              ac_bus_model(fp.ac_bus), pll_model(gains.kp_pll, gains.ki_pll, w0, base.U_peak_ph),
-             msc_control_model(p.dfig, gains, fp.msc, w0, 0.02 * base.I_peak),
+             msc_control_model(p.dfig, gains, fp.msc, w0, 0.02 * base.I_peak,
+                               MIN_SEPARATION * fp.msc.alpha_i),
              lsc_control_model(p.converter, gains, fp.lsc, w0),
              ipbc_model(p.buck, per_group=True, common_duty=True), ael_model(p.electrolyzer),
              central_model(p)]
@@ -189,7 +191,8 @@ def build_full_loop(p: SystemParams) -> FullLoopModel:
     U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated
     u_pk, i_pk = base.U_peak_ph, base.I_peak
     scale = {"u_dc2": U_b, "u_dc": p.converter.U_dc, "beta": 10.0, "x_pitch": 10.0,
-             "x_pll": 10.0, "x_rd": 0.1 * u_pk, "x_rq": 0.1 * u_pk, "p_ff": p.P_base}
+             "x_pll": 10.0, "x_rd": 0.1 * u_pk, "x_rq": 0.1 * u_pk, "p_ff": p.P_base,
+             "e_fd": 0.1 * u_pk, "e_fq": 0.1 * u_pk}
     for n in ("psi_qs", "psi_ds", "psi_qr", "psi_dr"):
         scale[n] = u_pk / w0
     for n in ("u_ds", "u_qs", "x_gd", "x_gq"):
