@@ -147,7 +147,8 @@ def _bus_angle(res):
 def test_frequency_is_the_pll_output_and_holds_50hz(xval):
     """Claim (i) over the WHOLE run of cases 1, 4 and 5, mode changes included: f_hz is the
     PLL's own frequency (omega_0 + Kp e + x_pll, it moves), the PLL angle follows the bus
-    voltage's angle, and f_hz stays within 0.05 Hz of 50 Hz. The DFIG power moves 0.34, 0.28
+    voltage's angle, f_hz stays within 0.05 Hz of 50 Hz and the bus voltage's own
+    (unfiltered) frequency within 0.1 Hz. The DFIG power moves 0.34, 0.28
     and 0.39 pu: case 4's own excursion is below the issue's 0.3 pu (the paper's scenario, not
     changed; see the wind-step test below for a 0.6 pu swing)."""
     for k, moved in ((1, 0.3), (4, 0.25), (5, 0.3)):
@@ -160,6 +161,11 @@ def test_frequency_is_the_pll_output_and_holds_50hz(xval):
         on = res["sup_dfig_on"] > 0.5
         lag = res["theta_pll"] - _bus_angle(res)
         assert np.max(np.abs(lag[on] - lag[on][0])) < 0.01, k         # rad: it tracks the bus
+        # not only the PLL: the bus voltage's own frequency (angle derivative over the 10 ms
+        # samples, no PLL) stays within 0.1 Hz (0.051 / 0.054 Hz in cases 4 / 5; 0.27 / 0.28 Hz with
+        # the steady back-EMF form and the 50 rad/s orientation loop)
+        f_bus = 50.0 + np.gradient(_bus_angle(res), res.t_s) / (2 * np.pi)
+        assert np.max(np.abs(f_bus[on] - 50.0)) < 0.1, k
 
 
 def test_frequency_holds_through_a_large_wind_step():
