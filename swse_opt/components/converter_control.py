@@ -180,9 +180,8 @@ def msc_control_model(dfig, gains, msc, omega_0: float, i_min: float,
     e_fd = sig("e_fd", "V", "rotor transformer-EMF feed-forward, d (band-limited)")
     e_fq = sig("e_fq", "V", "rotor transformer-EMF feed-forward, q (band-limited)")
     states += ["e_fd", "e_fq"]
-    a_f = ff_bandwidth
-    ode["e_fd"] = a_f * (ex_d - st_d - e_fd)
-    ode["e_fq"] = a_f * (ex_q - st_q - e_fq)
+    ode["e_fd"] = ff_bandwidth * (ex_d - st_d - e_fd)
+    ode["e_fq"] = ff_bandwidth * (ex_q - st_q - e_fq)
     ff_d, ff_q = st_d + e_fd, st_q + e_fq
     v_d = gains.kp_ir * e_d + x_rd + ff_d
     v_q = gains.kp_ir * e_q + x_rq + ff_q
