@@ -200,6 +200,9 @@ class TurbineParams(_Checked):
     omega_D: float = q("pu", 0.0, 2.5, "tracking curve: speed at P_track_max")
     P_track_max: float = q("pu", 0.0, 1.5, "tracking curve power at omega_D (DFIG base)",
                            lo_open=True)
+    region25_slip: float = q("-", 0.0, 0.5, "constant-speed region 2 1/2 below omega_C: "
+                             "slip of the torque line T ~ omega - omega_C/(1 + slip) that "
+                             "reaches P_track_max at omega_C (FAST VS_SlPc/100); 0: none")
     pitch_min: float = q("deg", -10.0, 10.0, doc="fine-pitch (minimum) blade angle")
     pitch_max: float = q("deg", 0.0, 90.0, lo_open=True, doc="maximum blade pitch angle")
     pitch_rate_max: float = q("deg/s", 0.0, 50.0, lo_open=True,

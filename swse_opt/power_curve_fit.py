@@ -8,6 +8,9 @@ friction, the power cap ``P_track_max``) on a set derived from a base set:
   scale fixed at 1: a power curve alone cannot tell a larger rotor from a better one);
 * gear ratio (the rotor speed at which the DFIG reaches its speed limit ``omega_C``);
 * speed range: the lower tracking speed ``omega_B`` (``omega_A = omega_B - 0.01``);
+* the constant-speed region 2 1/2 below rated (``turbine.region25_slip``): real
+  variable-speed rotors reach their rated speed before rated power and the torque loop then
+  holds the speed while the power rises (FAST's ``VS_SlPc``);
 * a Cp scale (``cp_source="scale"``: ``c1`` and ``c8`` of the coefficient set times ``k``) or a
   tabulated Cp (``cp_source="table"``: the formula times a piecewise-linear ``k(lambda)``);
 * drive-train and generator efficiency ``efficiency``: the curve is electrical power, the
@@ -42,6 +45,11 @@ LAM_GRID = tuple(float(x) for x in np.round(np.arange(2.0, 20.01, 0.5), 6))  # c
 BETA_GRID = (0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 18.0, 21.0, 24.0, 27.0, 30.0,
              35.0, 40.0, 50.0, 60.0, 75.0, 90.0)
 _K_NODES = (1.0, 1.5, 2.5)   # k(lambda) nodes, times lambda_opt (k constant outside)
+# region-2 1/2 slip (turbine.region25_slip): start at the NREL 5-MW baseline's VS_SlPc = 10 %
+# (Jonkman et al. 2009, NREL/TP-500-38060); at least 1 %, a torque line steep enough to hold the
+# speed yet soft enough for the closed loop's 20 ms power loop (slope about 1/(omega_C slip))
+SLIP_START, SLIP_BOUNDS = 0.10, (0.01, 0.30)
+TIP_STARTS_MPS = (60.0, 75.0, 90.0)   # rated tip speeds the fit starts from (bounds 55-95 m/s)
 
 
 @dataclass(frozen=True)
@@ -55,7 +63,8 @@ class PowerCurveFit:
     curve : PowerCurve
         The curve that was fitted.
     values : dict
-        Fitted values: ``R_m, gear_ratio, omega_B_pu, cp_scale`` (or ``k_lambda``),
+        Fitted values: ``R_m, gear_ratio, omega_B_pu, region25_slip, cp_scale`` (or
+        ``k_lambda``),
         ``rotor_rpm_min, rotor_rpm_max, tip_speed_mps, efficiency``.
     rmse_pct : float
         RMSE of the turbulence-averaged model curve, % of rated, cut-in to cut-out.
@@ -87,16 +96,15 @@ class PowerCurveFit:
 def model_power_curve(p: SystemParams, v_mps) -> np.ndarray:
     """Steady N-mode electrical power (pu of ``P_base``) of set ``p`` at each wind speed.
 
-    The toolkit's own steady solver at fine pitch, capped at ``P_track_max`` (above rated the
-    pitch holds the speed limit); 0 where the wind cannot drive the rotor to its tracking curve.
+    The toolkit's own steady solution at fine pitch
+    (:func:`swse_opt.steady.operating_point.tracking_power_pu`, the vectorised
+    :func:`~swse_opt.steady.operating_point.turbine_equilibrium`), capped at ``P_track_max``
+    (above rated the pitch holds the speed limit); 0 where the wind cannot drive the rotor to
+    its tracking curve.
     """
-    from .steady.operating_point import turbine_equilibrium
+    from .steady.operating_point import tracking_power_pu
 
-    out = np.zeros(len(v_mps))
-    for i, v in enumerate(np.asarray(v_mps, dtype=float)):
-        r = turbine_equilibrium(p, float(v))
-        out[i] = 0.0 if r is None else min(r[2], p.turbine.P_track_max)
-    return np.maximum(out, 0.0)
+    return tracking_power_pu(p, np.asarray(v_mps, dtype=float))
 
 
 def turbulent_average(v_fine, p_fine, v_mps, ti: float) -> np.ndarray:
@@ -128,8 +136,11 @@ def _k_table(p: SystemParams, k_nodes) -> CpTable:
 
 def fitted_set(base: SystemParams, rated_w: float, p_track_max: float, R_m: float,
                gear_ratio: float, omega_B: float, cp_scale: float = 1.0,
-               k_nodes=None) -> SystemParams:
+               k_nodes=None, region25_slip: float = 0.0) -> SystemParams:
     """The base set with a new turbine and its rated power (machine scaled, per unit kept).
+
+    ``region25_slip`` sets the tracking curve's constant-speed region 2 1/2 (0: none; see
+    :func:`swse_opt.components.turbine.mppt_power_pu`).
 
     The DFIG impedances and the drive-train constants are scaled with the rating so that their
     per-unit values (and the inertia constant H) stay those of the base set.
@@ -146,7 +157,8 @@ def fitted_set(base: SystemParams, rated_w: float, p_track_max: float, R_m: floa
                                        F_friction=dt.F_friction * s),
         turbine=dataclasses.replace(base.turbine, R=R_m, gear_ratio=gear_ratio,
                                     omega_A=omega_B - 0.01, omega_B=omega_B,
-                                    P_track_max=p_track_max, cp=cp))
+                                    P_track_max=p_track_max, region25_slip=region25_slip,
+                                    cp=cp))
     if k_nodes is not None:
         q = q.replace(turbine=dataclasses.replace(
             q.turbine, cp=dataclasses.replace(cp, name=c.name, c1=c.c1, c8=c.c8,
@@ -202,12 +214,11 @@ def fit_power_curve(curve: PowerCurve, base: str | Path | SystemParams = "paper-
     sync_rpm = 60.0 * bp.base.omega_m / (2.0 * np.pi)
     w_c = bp.turbine.omega_C
     R0 = fixed_R or bp.turbine.R * np.sqrt(curve.rated_w / bp.P_base)
-    # the rotor speed limit: tip speed between 55 and 95 m/s (start 75 m/s)
+    # the rotor speed limit: tip speed between 55 and 95 m/s
 
     def gear(tip_mps):
         return w_c * sync_rpm / (tip_mps / R0 * 60.0 / (2.0 * np.pi))
 
-    G0 = gear(75.0)
 
     def residual_of(build):
         def residual(z):
@@ -216,20 +227,25 @@ def fit_power_curve(curve: PowerCurve, base: str | Path | SystemParams = "paper-
             return turbulent_average(v_fine, pf, v, turbulence_intensity) - y
         return residual
 
-    # 1) radius (or Cp scale), gear ratio, lower speed: one Cp scale
+    # 1) radius (or Cp scale), gear ratio, lower speed, region-2 1/2 slip: one Cp scale, from
+    # several rated tip speeds (the power curve has local minima in the gear ratio)
     if fixed_R is None:
         def build(z):
-            return fitted_set(bp, curve.rated_w, p_track_max, z[2], z[0], z[1], efficiency)
-        z0, lb, ub = [G0, min(0.75, w_c - 0.15), R0], [gear(95.0), 0.3, R0 / 3], \
-            [gear(55.0), w_c - 0.1, R0 * 3]
+            return fitted_set(bp, curve.rated_w, p_track_max, z[2], z[0], z[1], efficiency,
+                              region25_slip=z[3])
+        start, lb, ub = [min(0.75, w_c - 0.15), R0, SLIP_START], \
+            [gear(95.0), 0.3, R0 / 3, SLIP_BOUNDS[0]], [gear(55.0), w_c - 0.1, R0 * 3,
+                                                        SLIP_BOUNDS[1]]
     else:
         def build(z):
             return fitted_set(bp, curve.rated_w, p_track_max, fixed_R, z[0], z[1],
-                              z[2] * efficiency)
-        z0, lb, ub = [G0, min(0.75, w_c - 0.15), 1.0], [gear(95.0), 0.3, 0.3], \
-            [gear(55.0), w_c - 0.1, 1.5]
-    sol = least_squares(residual_of(build), z0, bounds=(lb, ub), diff_step=1e-3, xtol=1e-8)
-    G, wB = float(sol.x[0]), float(sol.x[1])
+                              z[2] * efficiency, region25_slip=z[3])
+        start, lb, ub = [min(0.75, w_c - 0.15), 1.0, SLIP_START], \
+            [gear(95.0), 0.3, 0.3, SLIP_BOUNDS[0]], [gear(55.0), w_c - 0.1, 1.5, SLIP_BOUNDS[1]]
+    sol = min((least_squares(residual_of(build), [gear(tip), *start], bounds=(lb, ub),
+                             diff_step=1e-3, xtol=1e-8) for tip in TIP_STARTS_MPS),
+              key=lambda r: r.cost)
+    G, wB, slip = float(sol.x[0]), float(sol.x[1]), float(sol.x[3])
     R = float(sol.x[2]) if fixed_R is None else fixed_R
     scale = 1.0 if fixed_R is None else float(sol.x[2])
     q = build(sol.x)
@@ -237,7 +253,7 @@ def fit_power_curve(curve: PowerCurve, base: str | Path | SystemParams = "paper-
         # 2) tabulated Cp: the fitted surface times k(lambda), refined at the nodes
         def build_t(z):
             return fitted_set(bp, curve.rated_w, p_track_max, R, G, wB, 1.0,
-                              np.asarray(z) * scale * efficiency)
+                              np.asarray(z) * scale * efficiency, region25_slip=slip)
         sol = least_squares(residual_of(build_t), [1.0] * len(_K_NODES),
                             bounds=([0.5] * len(_K_NODES), [1.5] * len(_K_NODES)),
                             diff_step=1e-3, xtol=1e-6, max_nfev=40)
@@ -245,7 +261,7 @@ def fit_power_curve(curve: PowerCurve, base: str | Path | SystemParams = "paper-
     p_st = model_power_curve(q, v)
     pm = sol.fun + y
     rpm_max = w_c * sync_rpm / G
-    values = {"R_m": R, "gear_ratio": G, "omega_B_pu": wB,
+    values = {"R_m": R, "gear_ratio": G, "omega_B_pu": wB, "region25_slip": slip,
               "rotor_rpm_min": float(wB * sync_rpm / G), "rotor_rpm_max": float(rpm_max),
               "tip_speed_mps": float(rpm_max * 2 * np.pi / 60.0 * R), "efficiency": efficiency,
               "cp_scale": scale}
@@ -298,6 +314,7 @@ def write_override(fit: PowerCurveFit, path: str | Path) -> Path:
              f"omega_A = {_q(t.omega_A, 'pu', 'omega_B - 0.01')}",
              f"omega_B = {_q(t.omega_B, 'pu', src)}",
              f"P_track_max = {_q(t.P_track_max, 'pu', 'maximum of the power curve / rated')}",
+             f"region25_slip = {_q(t.region25_slip, '-', src + '; constant-speed region 2 1/2')}",
              "", "[dfig]", f"P_n = {_q(d.P_n, 'W', 'rated power: ' + c.source)}"]
     for name, unit in (("S_n", "VA"), ("R_s", "ohm"), ("L_ls", "H"), ("R_r", "ohm"),
                        ("L_lr", "H"), ("L_m", "H")):

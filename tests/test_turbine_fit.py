@@ -48,16 +48,19 @@ def test_turbulent_average_of_a_straight_line_is_the_line():
 
 
 def test_fit_recovers_a_known_turbine(params):
-    """A curve computed from known R, gear ratio, omega_B and Cp scale (steady, TI = 0) is
-    fitted back to those values."""
-    truth = fitted_set(params, 2.0e6, 1.0, 45.0, 70.0, 0.68, 0.93)
+    """A curve computed from known R, gear ratio, omega_B, Cp scale and region-2 1/2 slip
+    (steady, TI = 0; the rotor reaches its speed limit at 0.6 pu, below rated) is fitted back to
+    those values."""
+    truth = fitted_set(params, 2.0e6, 1.0, 45.0, 80.0, 0.68, 0.93, region25_slip=0.05)
+    assert wt.mppt_gain_pu(truth) * truth.turbine.omega_C ** 3 < 0.65   # region 2 1/2 is used
     v = np.arange(3.0, 25.01, 0.5)
     curve = PowerCurve(v, model_power_curve(truth, v) * 2.0e6, 2.0e6, 90.0, "synthetic", "test")
     f = fit_power_curve(curve, params, turbulence_intensity=0.0, dv_mps=0.5)
     assert f.rmse_pct < 0.05
     assert f.values["cp_scale"] == pytest.approx(0.93, rel=2e-3)
-    assert f.values["gear_ratio"] == pytest.approx(70.0, rel=5e-3)
+    assert f.values["gear_ratio"] == pytest.approx(80.0, rel=5e-3)
     assert f.values["omega_B_pu"] == pytest.approx(0.68, abs=5e-3)
+    assert f.values["region25_slip"] == pytest.approx(0.05, rel=0.05)
 
 
 def test_written_override_is_read_by_load_params(params, tmp_path):
@@ -76,9 +79,16 @@ def test_written_override_is_read_by_load_params(params, tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["E-82/2000", "V90/2000", "V100/1800"])
 def test_oedb_curves_fitted_within_1p5_pct(name, params):
-    f = fit_power_curve(oedb_power_curve(name), params)
+    """The issue's target, RMSE <= 1.5 % of rated from cut-in to cut-out, both for the model
+    curve averaged over TI 0.10 turbulence and for the steady model curve fitted alone (with
+    its constant-speed region 2 1/2)."""
+    curve = oedb_power_curve(name)
+    f = fit_power_curve(curve, params)
     assert f.rmse_pct <= 1.5
     assert 55.0 <= f.values["tip_speed_mps"] <= 95.0
+    fs = fit_power_curve(curve, params, turbulence_intensity=0.0)
+    assert fs.rmse_steady_pct == fs.rmse_pct <= 1.5
+    assert 55.0 <= fs.values["tip_speed_mps"] <= 95.0
 
 
 def test_csv_errors_name_file_and_row(tmp_path):

@@ -41,14 +41,12 @@ _AVG = 2.0 * math.sqrt(2.0) / math.pi   # mean |i| / rms of a sinusoid
 def tracking_speed_pu(p, p_dfig_pu):
     """Generator speed (pu) at which the set's tracking curve delivers ``p_dfig_pu`` (pu).
 
-    The eq. (1) cubic ``K omega^3`` inverted and clipped to ``[omega_B, omega_C]``.
+    The eq. (1) cubic ``K omega^3`` inverted (with a region 2 1/2 the whole curve,
+    :func:`swse_opt.components.turbine.tracking_speed_pu`), clipped to ``[omega_B, omega_C]``.
     """
-    from .turbine import mppt_gain_pu
+    from .turbine import tracking_speed_pu as speed
 
-    t = p.turbine
-    K = mppt_gain_pu(p)
-    w = np.cbrt(np.maximum(np.asarray(p_dfig_pu, dtype=float), 0.0) / K)
-    return np.clip(w, t.omega_B, t.omega_C)
+    return speed(p_dfig_pu, p)
 
 
 def _inverter_w(i_rms, u_dc, c):

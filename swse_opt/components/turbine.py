@@ -31,7 +31,8 @@ from .base import Component, Signals
 
 __all__ = [
     "cp", "cp_formula", "cp_optimum", "tip_speed_ratio", "aero_power", "aero_torque", "mppt_gain_pu",
-    "mppt_power_pu", "mppt_speed_pu", "cp_table_interpolant", "turbine_model",
+    "mppt_power_pu", "mppt_speed_pu", "region25_power_pu", "tracking_speed_pu",
+    "cp_table_interpolant", "turbine_model",
     "pitch_actuator_model", "starting_torque_coefficient", "best_pitch",
 ]
 
@@ -220,6 +221,16 @@ def mppt_power_pu(omega_pu, p: SystemParams, K: float | None = None):
     Zero below ``omega_A``, linear A-B, the eq. (1) cubic ``K omega^3`` between ``omega_B`` and
     ``omega_C`` (the speed limit), linear C-D up to ``P_track_max`` and flat above ``omega_D``
     (the tracking-characteristic construction of the MATLAB DFIG (Phasor Type) block).
+
+    With ``turbine.region25_slip = s > 0`` the curve has a constant-speed region 2 1/2 below
+    the speed limit, the torque line of FAST's simple variable-speed controller (``VS_SlPc``,
+    Jonkman and Buhl, *FAST User's Guide*, NREL/EL-500-38230, 2005): the generator torque
+    ``T = T_r (omega - omega_s) / (omega_C - omega_s)``, ``omega_s = omega_C / (1 + s)``,
+    ``T_r = P_track_max / omega_C``, rises steeply from where it meets the cubic's torque
+    ``K omega^2`` to rated torque at ``omega_C``: a rotor whose cubic would reach ``omega_C``
+    below rated power is held near ``omega_C`` by the torque loop while the power rises to
+    ``P_track_max`` (there the pitch takes over). The curve is ``max(base, T omega)``, capped
+    at ``P_track_max``; above the crossing the line is the larger one.
     """
     t = p.turbine
     K = mppt_gain_pu(p) if K is None else K
@@ -233,7 +244,37 @@ def mppt_power_pu(omega_pu, p: SystemParams, K: float | None = None):
                         _where(w < t.omega_C, K * w ** 3,
                                _where(w < t.omega_D, seg_cd, pmax + 0.0 * w))))
     cap = t.P_track_max
+    if t.region25_slip > 0.0:
+        out = _fmax(out, region25_power_pu(w, p))
     return _where(out > cap, cap + 0.0 * w, out)
+
+
+def region25_power_pu(omega_pu, p: SystemParams):
+    """Power (pu) of the region-2 1/2 torque line at ``omega_pu`` (see :func:`mppt_power_pu`):
+    ``T_r omega (omega - omega_s) / (omega_C - omega_s)``, negative below ``omega_s``; ``-1``
+    everywhere when ``turbine.region25_slip`` is 0 (no such region)."""
+    t = p.turbine
+    if t.region25_slip <= 0.0:
+        return -1.0 + 0.0 * omega_pu
+    w_s = t.omega_C / (1.0 + t.region25_slip)
+    return t.P_track_max / t.omega_C * omega_pu * (omega_pu - w_s) / (t.omega_C - w_s)
+
+
+def tracking_speed_pu(p_pu, p: SystemParams):
+    """Generator speed (pu) at which the tracking curve :func:`mppt_power_pu` delivers
+    ``p_pu`` (pu), clipped to ``[omega_B, omega_C]``: the eq. (1) cubic inverted, and with a
+    region 2 1/2 the curve inverted by bisection (it is non-decreasing)."""
+    t = p.turbine
+    K = mppt_gain_pu(p)
+    p_arr = np.maximum(np.asarray(p_pu, dtype=float), 0.0)
+    if t.region25_slip <= 0.0:
+        return np.clip(np.cbrt(p_arr / K), t.omega_B, t.omega_C)
+    lo, hi = np.full(p_arr.shape, t.omega_B), np.full(p_arr.shape, t.omega_C)
+    for _ in range(50):   # bisection: the curve is non-decreasing
+        mid = 0.5 * (lo + hi)
+        below = np.asarray(mppt_power_pu(mid, p, K), dtype=float) < p_arr
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
 
 
 def mppt_speed_pu(v_mps, p: SystemParams):

@@ -22,6 +22,7 @@ from .droop import droop_voltage_pu
 from .modes import ael_limits_pu
 
 __all__ = ["OperatingPoint", "operating_point", "operating_points", "turbine_equilibrium",
+           "tracking_power_pu",
            "stack_state", "check_wind_speed", "BINDING_LIMITS"]
 
 BINDING_LIMITS = ("cut-in", "cut-out", "speed", "pitch", "tracking maximum")
@@ -151,6 +152,41 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
     if k == 0:
         return w, 0.0, p_e
     return w, brentq(gb, grid[k - 1], grid[k], xtol=1e-10), p_e
+
+
+def tracking_power_pu(p: SystemParams, v_mps, n_grid: int = 241, iters: int = 48) -> np.ndarray:
+    """Steady N-mode electrical power (pu) on the tracking curve at each wind ``v_mps`` (m/s).
+
+    The vectorised counterpart of ``turbine_equilibrium(p, v)[2]`` (capped at ``P_track_max``,
+    0 where the wind cannot reach the tracking curve): the rotor settles where the net
+    aerodynamic power ``g(omega) = P_aero - friction - P_track(omega)`` falls through zero,
+    found for all winds at once by a grid of ``n_grid`` speeds from ``omega_A`` to ``omega_C``
+    (the first + to - sign change: the first stable point of a rotor accelerating from low
+    speed) and ``iters`` bisections; above rated (``g(omega_C) > 0``) the pitch holds
+    ``omega_C`` at ``P_track_max``. Used by the power-curve fit, which evaluates thousands of
+    curves; ``tests/test_turbine_fit.py`` checks it against :func:`turbine_equilibrium`.
+    """
+    t = p.turbine
+    K = wt.mppt_gain_pu(p)
+    v = np.atleast_1d(np.asarray(v_mps, dtype=float))
+
+    def g(w):
+        return _net_aero_pu(w, v, 0.0, p) - np.asarray(wt.mppt_power_pu(w, p, K), dtype=float)
+
+    w_grid = np.linspace(t.omega_A + 1e-6, t.omega_C, n_grid)[:, None]
+    G = g(w_grid)                                       # (n_grid, n_wind)
+    falls = (G[:-1] >= 0.0) & (G[1:] < 0.0)
+    has = falls.any(axis=0)
+    k = np.argmax(falls, axis=0)
+    a, b = w_grid[k, 0], w_grid[k + 1, 0]
+    for _ in range(iters):
+        m = 0.5 * (a + b)
+        pos = g(m) >= 0.0
+        a, b = np.where(pos, m, a), np.where(pos, b, m)
+    w = 0.5 * (a + b)
+    out = np.where(has, np.asarray(wt.mppt_power_pu(w, p, K), dtype=float), 0.0)
+    out = np.where(G[-1] > 0.0, t.P_track_max, out)
+    return np.clip(out, 0.0, t.P_track_max)
 
 
 def stack_state(p: SystemParams, p_ael_pu: float):
