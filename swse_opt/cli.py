@@ -693,7 +693,8 @@ def cmd_fit_turbine(args) -> int:
           f"{fit.rmse_steady_pct:.2f} % steady, {fit.v_mps[0]:g}-{fit.v_mps[-1]:g} m/s")
     print(f"  R {v['R_m']:.2f} m, gear ratio {v['gear_ratio']:.3f}, rotor "
           f"{v['rotor_rpm_min']:.1f}-{v['rotor_rpm_max']:.1f} rpm, tip speed "
-          f"{v['tip_speed_mps']:.1f} m/s, Cp scale {v['cp_scale']:.3f}")
+          f"{v['tip_speed_mps']:.1f} m/s, region-2.5 slip {v['region25_slip']:.3f}, Cp scale "
+          f"{v['cp_scale']:.3f}")
     write_override(fit, args.out)
     print(f"wrote {args.out}")
     return 0
@@ -702,8 +703,8 @@ def cmd_fit_turbine(args) -> int:
 def register_fit_turbine(sub) -> None:
     ft = _add_subcommand(
         sub, "fit-turbine", "fit the turbine to a manufacturer's power curve",
-        "Fit radius, gear ratio, speed range and Cp (scale or table) of the model's turbine to "
-        "a power curve and write an 'extends' override that --params accepts.",
+        "Fit radius, gear ratio, speed range, region 2 1/2 and Cp (scale or table) of the "
+        "model's turbine to a power curve and write an 'extends' override that --params accepts.",
         ["swse-opt fit-turbine --oedb V100/1800 --out v100.toml",
          "swse-opt fit-turbine --power-curve curve.csv --diameter 77 --out my_turbine.toml"])
     src = ft.add_mutually_exclusive_group(required=True)
@@ -719,7 +720,8 @@ def register_fit_turbine(sub) -> None:
                     help="rotor diameter (m, > 0) of a CSV curve")
     ft.add_argument("--rated-kw", type=_positive_float,
                     help="rated power (kW, > 0) of a CSV curve")
-    ft.add_argument("--ti", type=float, default=0.10, help="turbulence intensity of the curve")
+    ft.add_argument("--ti", type=float, default=0.10, help="turbulence intensity of the curve's 10-min averages (0: fit the steady "
+                    "model curve)")
     ft.add_argument("--efficiency", type=float, default=1.0,
                     help="drive-train x generator efficiency multiplying Cp")
     ft.set_defaults(func=cmd_fit_turbine)
