@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import swse_opt
-from swse_opt import SimulationError, SwseError, load_params, load_scenario, simulate
+from swse_opt import SwseError, load_params, load_scenario, simulate
 from swse_opt.cli import main
 from swse_opt.components import buck as bk
 from swse_opt.components.turbine import cp, starting_torque_coefficient
@@ -104,12 +104,13 @@ def test_unphysical_winds_are_one_line_errors(params, tmp_path):
 
 @pytest.mark.slow
 def test_operating_points_are_honest_over_0_to_40(pset):
-    """Every 0.5 m/s from 0 to 40 m/s: an existing point holds its limits for 5 s in the
-    closed loop started there; a missing one names its binding limit."""
+    """Every 0.25 m/s from 0 to 40 m/s, no exception: an existing point has a closed-loop
+    steady state (the initialisation finds it; Slootweg at 6.25 m/s, E-mode with the
+    electrolyzer off, has a singular Jacobian there) and, every 0.5 m/s, holds its limits for
+    5 s; a missing one names its binding limit."""
     p, stp = pset
     t, tb, g = np.arange(501) * p.supervisor.sample, p.turbine, p.grid
-    unsolved = []
-    for v in np.arange(0.0, 40.01, 0.5):
+    for v in np.arange(0.0, 40.01, 0.25):
         op = operating_point(p, v)
         if not op.exists:
             assert op.reason.split(":")[0] in BINDING_LIMITS, (v, op.reason)
@@ -118,11 +119,8 @@ def test_operating_points_are_honest_over_0_to_40(pset):
             continue
         assert p.envelope.v_cut_in <= v <= p.envelope.v_cut_out
         assert op.p_dfig_pu <= tb.P_track_max + 1e-9 and op.beta_deg <= tb.pitch_max
-        try:
-            x0, inp = initial_state(stp.model, p, v, op.mode)
-        except SimulationError as exc:   # the steady-state solver, not the point (README)
-            assert "steady-state solver stopped" in str(exc)
-            unsolved.append(v)
+        x0, inp = initial_state(stp.model, p, v, op.mode)
+        if v % 0.5:
             continue
         tr = Trajectory.start(stp, t, np.full(t.size, v), x0, inp, op.mode)
         assert tr.advance(t.size - 1, (0.0, 1.0))
@@ -136,7 +134,6 @@ def test_operating_points_are_honest_over_0_to_40(pset):
         if op.within_limits:
             u = s["u_ac_pu"]
             assert np.all(u <= g.U_max / g.U_rated + 1e-3) and np.all(u >= g.U_min / g.U_rated)
-    assert len(unsolved) <= 2, f"{p.name}: no closed-loop steady state found at {unsolved} m/s"
 
 
 def test_e_mode_above_tracking_maximum_is_not_reported(params):

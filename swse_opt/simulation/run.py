@@ -334,7 +334,9 @@ def parked_state(model: ClosedLoopModel, p: SystemParams, v_wind: float
 def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
     """Root of ``fun`` (residual, Jacobian) from ``z0``: Powell's hybrid method, polished by
     Levenberg-Marquardt when it stalls short of the tolerance (the clipped PI outputs make the
-    Jacobian ill-conditioned, ~1e9, and hybr can stop at a scaled residual of ~1e-5).
+    Jacobian ill-conditioned, ~1e9, and hybr can stop at a scaled residual of ~1e-5), then by
+    minimum-norm Newton steps (a singular Jacobian), pseudo-transient continuation and
+    minimum-norm Newton again, each kept only if it lowers the residual.
 
     Returns the solution and its largest residual scaled by the state nominals.
     """
@@ -352,9 +354,39 @@ def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, f
                 z, resid = lm.x, r
             if resid <= _STEADY_TOL:
                 break
-    if not (np.isfinite(resid) and resid <= _STEADY_TOL):
-        z, resid = _pseudo_transient(fun, z, z0, scale, resid_of)
+    for polish in (_min_norm_newton, _pseudo_transient, _min_norm_newton):
+        if np.isfinite(resid) and resid <= _STEADY_TOL:
+            break
+        z_new, r_new = polish(fun, z, z0, scale, resid_of)
+        if np.isfinite(r_new) and (not np.isfinite(resid) or r_new < resid):
+            z, resid = z_new, r_new
     return z, resid
+
+
+def _min_norm_newton(fun, z, z0, scale, resid_of, iters: int = 30):
+    """Newton with the minimum-norm (least-squares, SVD) step and backtracking.
+
+    For a Jacobian that is singular at the root: with the electrolyzer off and the IPBC's gates
+    blocked, the voltage and current PI integrators are back-calculated to one duty, so only
+    their combination is determined (a zero eigenvalue; hybr and LM stall there at a scaled
+    residual of ~5e-5, e.g. Slootweg at 6.25 m/s in E-mode). The minimum-norm step leaves the
+    undetermined direction alone and converges on the rest.
+    """
+    zk = z if np.all(np.isfinite(z)) else z0
+    rk = resid_of(zk)
+    for _ in range(iters):
+        if not np.isfinite(rk) or rk <= 0.1 * _STEADY_TOL:
+            break
+        r, J = fun(zk)
+        dz = np.linalg.lstsq(J / scale[:, None], -r / scale, rcond=1e-13)[0]
+        for step in (1.0, 0.5, 0.25, 0.1, 0.03, 0.01):
+            r_new = resid_of(zk + step * dz)
+            if np.isfinite(r_new) and r_new < rk:
+                zk, rk = zk + step * dz, r_new
+                break
+        else:
+            break
+    return zk, rk
 
 
 def _pseudo_transient(fun, z, z0, scale, resid_of):
