@@ -86,7 +86,7 @@ def test_pitch_gain_schedule_spans_the_pitch_range(name):
 
 
 # --------------------------------------------------------------------------- operating points
-def test_unphysical_winds_are_one_line_errors(params, tmp_path):
+def test_unphysical_winds_are_one_line_errors(params, tmp_path, capsys):
     for v in (-1.0, float("nan"), 70.5, 100.0):
         with pytest.raises(WindDataError) as exc:
             operating_point(params, v)
@@ -98,8 +98,12 @@ def test_unphysical_winds_are_one_line_errors(params, tmp_path):
                               name="storm"), 10.0)
     with pytest.raises(WindDataError, match="not a physical wind speed: allowed 0-70 m/s"):
         simulate("paper-1p5mw", sc)
+    capsys.readouterr()
     assert main(["simulate", "--case", "1", "--wind-file", str(csv), "--t-end", "5",
-                 "--quiet"]) != 0
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("swse-opt: error:") and "100" in err[0], err
+    assert "storm.csv" in err[0] and "100 m/s (sample 1)" in err[0], err
 
 
 @pytest.mark.slow

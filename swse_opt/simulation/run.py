@@ -498,6 +498,10 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     st = stepper or build_stepper(p, fidelity, method)
     n = int(round(t_end / dt))
     t = np.arange(n + 1) * dt
+    if isinstance(getattr(wind, "v_mps", None), np.ndarray):   # a series: name its sample
+        used = wind.t_s <= t_end
+        check_wind_speed(p, wind.v_mps[used], f"wind series {wind.name!r}"
+                         + (f" ({wind.source})" if wind.source else "") + ":")
     v = np.asarray(wind.at(t), dtype=float)
     check_wind_speed(p, v, f"wind of scenario {sc.name!r}:")
     # outside the envelope the run starts from the point the plant would hold if it kept
