@@ -91,6 +91,20 @@ def test_oedb_curves_fitted_within_1p5_pct(name, params):
     assert 55.0 <= fs.values["tip_speed_mps"] <= 95.0
 
 
+def test_oedb_curve_is_read_without_network(monkeypatch):
+    """windpowerlib's bundled OpenEnergy-database copy: no socket is opened at run time."""
+    import socket
+
+    def no_network(*a, **k):
+        raise AssertionError("network access")
+
+    monkeypatch.setattr(socket.socket, "connect", no_network)
+    monkeypatch.setattr(socket, "create_connection", no_network)
+    c = oedb_power_curve("E-82/2000")
+    assert c.rated_w == 2.0e6 and c.rotor_diameter_m == 82.0
+    assert c.p_w.max() <= 1.05 * c.rated_w and c.v_mps[0] == 1.0
+
+
 def test_csv_errors_name_file_and_row(tmp_path):
     bad = tmp_path / "c.csv"
     bad.write_text("wind_speed_mps,power_kw\n3,10\n4,x\n")
