@@ -5,6 +5,9 @@ closed loop and the schedulers' availability table."""
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import minimize_scalar
 
 import swse_opt
 from swse_opt import load_params
@@ -127,3 +130,35 @@ def test_schedulers_see_region25(r25):
     res = GreedyScheduler(r25).run(stochastic_wind(120, dt_s=1.0, mean_mps=9.5, seed=3),
                                    bound=False)
     assert res.totals.h2_kg > 0.0
+
+
+@settings(max_examples=20, deadline=None)
+@given(slip=st.floats(0.005, 0.5), tip_mps=st.floats(55.0, 95.0))
+def test_tracking_curve_and_steady_curve_are_monotone(params, slip, tip_mps):
+    """For any slip and a rated tip speed within the fit's bounds: the tracking curve is
+    continuous, non-decreasing and at ``P_track_max`` from ``omega_C`` on; the speed inverse
+    round-trips; below rated the steady power curve never falls as the wind rises while the
+    rotor's tip-speed ratio stays above the stall peak ``lambda*`` of ``Cp / lambda^3`` (found
+    here by optimisation; 4.28 on the MATLAB surface). Beyond it, at fine pitch and nearly fixed
+    speed, the power falls with the wind (stall): a 55 m/s tip never reaches rated, it peaks at
+    0.70 pu at 12.75 m/s."""
+    gear = params.turbine.omega_C * params.base.omega_m * 45.0 / tip_mps
+    q = fitted_set(params, 2.0e6, 1.0, 45.0, gear, 0.7, 1.0, region25_slip=slip)
+    t = q.turbine
+    w = np.linspace(t.omega_A, t.omega_D + 0.1, 4001)
+    pw = np.asarray(wt.mppt_power_pu(w, q))
+    assert np.all(np.diff(pw) >= 0.0)
+    slope = t.P_track_max * (1.0 + slip) / (t.omega_C * slip) * 1.3 + 5.0  # pu per pu, bound
+    above_b = w[:-1] >= t.omega_B        # (A-B is the MATLAB curve's steep start)
+    assert np.max(np.diff(pw)[above_b]) <= slope * (w[1] - w[0])
+    assert np.all(pw[w >= t.omega_C] == t.P_track_max)
+    lam_star = minimize_scalar(lambda lam: -float(wt.cp(lam, 0.0, t.cp)) / lam ** 3,
+                               bounds=(2.0, 8.0), method="bounded").x
+    v = np.arange(2.0, 25.01, 0.1)
+    pv = tracking_power_pu(q, v)
+    lam = tip_mps * wt.tracking_speed_pu(pv, q) / t.omega_C / v
+    attached = (lam[1:] > lam_star) & (lam[:-1] > lam_star) & (pv[1:] < t.P_track_max)
+    assert attached.sum() > 40 and np.all(np.diff(pv)[attached] >= -1e-9)
+    target = np.linspace(1.01 * float(wt.mppt_power_pu(t.omega_B, q)), 0.99, 15)
+    assert np.asarray(wt.mppt_power_pu(wt.tracking_speed_pu(target, q), q)) == pytest.approx(
+        target, abs=1e-9)
