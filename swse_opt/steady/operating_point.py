@@ -164,7 +164,7 @@ def tracking_power_pu(p: SystemParams, v_mps, n_grid: int = 241, iters: int = 48
     (the first + to - sign change: the first stable point of a rotor accelerating from low
     speed) and ``iters`` bisections; above rated (``g(omega_C) > 0``) the pitch holds
     ``omega_C`` at ``P_track_max``. Used by the power-curve fit, which evaluates thousands of
-    curves; ``tests/test_turbine_fit.py`` checks it against :func:`turbine_equilibrium`.
+    curves; ``tests/test_region25.py`` checks it against :func:`turbine_equilibrium`.
     """
     t = p.turbine
     K = wt.mppt_gain_pu(p)
