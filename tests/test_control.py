@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from swse_opt.cli import main
+from swse_opt.components.loss_models import generator_loss_pu
 from swse_opt.control import (
     droop_sweep,
     imc_pi,
@@ -120,8 +121,8 @@ def test_pitch_plant_matches_finite_differences(params):
     f = rotor_dynamics(params)
     w0 = params.turbine.omega_C
 
-    def g(w, b):
-        return float(f(w, 14.0, b, 1.0))
+    def g(w, b):       # the shaft feeds 1 pu at the terminals plus the generator's own losses
+        return float(f(w, 14.0, b, 1.0 + generator_loss_pu(params, 1.0, w)))
 
     assert abs(g(w0, beta)) < 1e-9                               # it is an equilibrium
     assert A == pytest.approx((g(w0 + 1e-6, beta) - g(w0 - 1e-6, beta)) / 2e-6, rel=1e-5)
