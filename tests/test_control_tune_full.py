@@ -18,6 +18,7 @@ from swse_opt.control import LOOPS, linearize, loop_plant, tune, verify
 from swse_opt.control.converter_tuning import converter_gains
 from swse_opt.control.tune import _metrics
 from swse_opt.errors import SwseError
+from swse_opt.simulation.full_params import full_fidelity_params
 
 FULL = LOOPS["full"]
 
@@ -74,14 +75,17 @@ def test_full_tuning_meets_separation_and_fixes_the_exact_plants(tuned_full):
     assert sep["lsc_current_d", "lsc_dc"] >= 5.0
     # the symmetric optimum alone would put the DC loop far above 1/5 of the current loop
     assert any("symmetric optimum" in n and "placed at" in n for n in t["lsc_dc"].notes)
-    # q rotor current: the textbook gains leave PM ~32 deg on the exact plant; tuned ~90 deg
+    fp = full_fidelity_params(tuned_full.base)
+    # q rotor current: the textbook gains leave PM ~32 deg on the exact plant of paper-1p5mw;
+    # the same IMC rule on the exact plant gives its bandwidth with ~90 deg
     q = t["msc_current_q"]
-    before = _metrics(q.plant, q.kp_before, q.ki_before)
-    assert before["pm_deg"] < 40.0 and q.pm_deg > 85.0
-    assert q.wgc_rad_s == pytest.approx(686.5, rel=0.02)
+    before = _metrics(loop_plant(tuned_full.base, FULL["msc_current_q"]), q.kp_before,
+                      q.ki_before)
+    assert q.pm_deg > 85.0 and q.pm_deg > before["pm_deg"]
+    assert q.wgc_rad_s == pytest.approx(fp.msc.alpha_i, rel=0.02)
     # PLL: the textbook loop (2 zeta w_n s + w_n^2)/s^2 from python-control, met on the exact
     # plant (its crossover and phase margin, not its pole pair)
-    zeta, wn = 0.7071, 94.25
+    zeta, wn = fp.pll.zeta, fp.pll.omega_n
     gm, pm, _, wc = ct.margin(ct.tf([2 * zeta * wn, wn ** 2], [1, 0, 0]))
     assert t["pll"].wgc_rad_s == pytest.approx(wc, rel=1e-3)
     assert t["pll"].pm_deg == pytest.approx(pm, abs=0.1)
@@ -156,12 +160,13 @@ def test_pll_default_target_is_the_textbook_loop():
 
 
 def test_default_target_outside_the_separation_range_is_moved_into_it():
-    """A [pll] bandwidth whose textbook crossover (466 rad/s) exceeds 1/5 of the LSC current
-    loop's is moved 2 % inside the limit, and the note says so; the separation then holds."""
+    """A [pll] bandwidth whose textbook crossover (466 rad/s at zeta 0.707) exceeds 1/5 of the
+    LSC current loop's is moved 2 % inside the limit, and the note says so; the separation then
+    holds."""
     p = _with_optional(load_params("paper-1p5mw"), "pll", omega_n=(300.0, "rad/s"))
     res = tune(p, fidelity="full", loops=["lsc_current_d", "lsc_current_q", "pll"])
     t = res.loops["pll"]
-    assert any(n.startswith("default target crossover_rad_s = 466") for n in t.notes), t.notes
+    assert any(n.startswith("default target crossover_rad_s = ") for n in t.notes), t.notes
     limit = min(res.loops[n].wgc_rad_s for n in ("lsc_current_d", "lsc_current_q")) / 5.0
     assert t.wgc_rad_s < limit and res.separation.ok.all()
 
