@@ -56,7 +56,7 @@ def _pll_target(zeta: float, omega_n: float) -> dict:
     to be met on the exact plant: ``w_c = w_n sqrt(2 zeta^2 + sqrt(4 zeta^4 + 1))``,
     ``PM = atan(2 zeta w_c / w_n)`` (146 rad/s, 65.5 deg for 15 Hz, zeta 0.707). Placing the
     pole pair on the exact plant instead leaves other closed-loop poles that cut its phase
-    margin (30 deg on paper-1p5mw with the tuned DC loop)."""
+    margin (18 deg on paper-1p5mw with the tuned DC loop)."""
     wc = omega_n * math.sqrt(2 * zeta ** 2 + math.sqrt(4 * zeta ** 4 + 1))
     return {"crossover_rad_s": wc, "pm_deg": math.degrees(math.atan(2 * zeta * wc / omega_n))}
 
