@@ -90,16 +90,36 @@ def test_voltage_plant_matches_the_hand_derived_buck(params):
 
 def test_pitch_plant_entries_are_the_rotor_derivatives(params):
     """The exact loop plant's rotor row equals the hand plant of pitch_plant (aerodynamic
-    derivatives at omega_C with the DFIG power held) at the same point."""
+    derivatives at omega_C with the shaft's electrical load held) at the same point. The shaft
+    load is the DFIG power plus the generator's own losses (static, of speed and power), so
+    the speed entry adds d(rotor)/d(load) times the losses' speed derivative (central
+    difference of generator_loss_pu)."""
+    import casadi as ca
+
+    from swse_opt.components.loss_models import generator_loss_pu
+    from swse_opt.components.rotor import rotor_dynamics
+
     pl = loop_plant(params, RED["pitch"], 14.0)
     names = list(_names(params))
     p_dfig = pl.x_op[names.index("p_dfig")]
-    beta, A, B = pitch_plant(params, 14.0, p_dfig)
+    u_ac = pl.x_op[names.index("u_dc2")] / (dc_per_ac(params.rectifier.form)
+                                             * params.grid.U_rated)
+    w0 = params.turbine.omega_C
+
+    def shaft(w):
+        return p_dfig + float(generator_loss_pu(params, p_dfig, w, u_ac))
+
+    beta, A, B = pitch_plant(params, 14.0, shaft(w0))
+    pe = ca.SX.sym("pe")
+    dfdp = float(ca.Function("d", [pe], [ca.jacobian(rotor_dynamics(params)(w0, 14.0, beta, pe),
+                                                     pe)])(shaft(w0)))
+    h = 1e-5
+    A_exact = A + dfdp * (shaft(w0 + h) - shaft(w0 - h)) / (2 * h)
     lab = pl.ss.state_labels
     iw, ib = lab.index("omega"), lab.index("beta")
     assert pl.x_op[names.index("beta")] == pytest.approx(beta, abs=1e-6)
     assert pl.ss.A[iw, ib] == pytest.approx(B, rel=1e-6)
-    assert pl.ss.A[iw, iw] == pytest.approx(A, rel=1e-6, abs=1e-9)
+    assert pl.ss.A[iw, iw] == pytest.approx(A_exact, rel=1e-5, abs=1e-9)
 
 
 def test_rules_reduce_to_their_textbook_forms():
