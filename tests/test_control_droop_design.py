@@ -129,3 +129,17 @@ def test_resume_refuses_rows_of_other_settings(tmp_path, capsys):
     (tmp_path / "d.csv.settings.json").unlink()
     assert main(base + ["--params", "paper-1p5mw-ael60", "--resume"]) == 2
     assert "no settings record" in capsys.readouterr().err
+
+
+def test_steady_mppt_table_is_shared_across_droop_x_only(params60):
+    """The supervisor's steady-MPPT table is reused for another x (it does not read [control])
+    and recomputed when a section it reads changes; the reused one equals a fresh one."""
+    from swse_opt.simulation import supervisor as sv
+
+    a = sv._steady_mppt_table(params60.replace(control__x_droop=0.3))
+    assert sv._steady_mppt_table(params60.replace(control__x_droop=0.7)) is a
+    sv._MPPT_TABLES.clear()
+    fresh = sv._steady_mppt_table(params60.replace(control__x_droop=0.7))
+    np.testing.assert_array_equal(fresh[1], a[1])
+    heavier = params60.replace(drivetrain__F_friction=2 * params60.drivetrain.F_friction)
+    assert not np.array_equal(sv._steady_mppt_table(heavier)[1], a[1])

@@ -44,6 +44,9 @@ name) add ``v_wind_mps``, the nacelle anemometer.
 
 from __future__ import annotations
 
+import dataclasses
+import json
+
 import casadi as ca
 import numpy as np
 
@@ -104,11 +107,14 @@ _MPPT_TABLES: dict = {}
 
 
 def _steady_mppt_table(p: SystemParams) -> tuple[np.ndarray, np.ndarray]:
-    """``(v grid, pu)`` of :func:`_steady_mppt`, cached on the values of the sections it reads
-    (a droop sweep rebuilds the supervisor once per ``x``: ~100 equilibria each time)."""
+    """``(v grid, pu)`` of :func:`_steady_mppt`, cached on the values of every section but
+    ``[control]`` (the equilibria do not read it; a droop sweep rebuilds the supervisor once
+    per ``x``: ~100 equilibria each time) and the optional ones."""
     from ..steady.operating_point import turbine_equilibrium
 
-    key = (p.turbine, p.drivetrain, p.dfig, p.grid, p.rectifier, p.envelope)
+    key = (tuple(getattr(p, f.name) for f in dataclasses.fields(p)
+                 if f.name not in ("control", "optional", "name", "source", "description")),
+           json.dumps(p.optional, sort_keys=True, default=str))
     hit = _MPPT_TABLES.get(key)
     if hit is None:
         grid = np.arange(0.0, p.envelope.v_cut_out + 1e-9, 0.25)
