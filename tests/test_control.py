@@ -116,12 +116,16 @@ def test_loop_margins_flag_an_unstable_closed_loop():
 
 
 def test_pitch_plant_matches_finite_differences(params):
+    """The pitch plant against central differences of the rotor equation with the shaft load
+    of the closed loop: 1 pu at the terminals plus the generator's own losses at that speed."""
+    from swse_opt.components.loss_models import generator_loss_pu
+
     beta, A, B = pitch_plant(params, 14.0)
     f = rotor_dynamics(params)
     w0 = params.turbine.omega_C
 
     def g(w, b):
-        return float(f(w, 14.0, b, 1.0))
+        return float(f(w, 14.0, b, 1.0 + float(generator_loss_pu(params, 1.0, w, 1.0))))
 
     assert abs(g(w0, beta)) < 1e-9                               # it is an equilibrium
     assert A == pytest.approx((g(w0 + 1e-6, beta) - g(w0 - 1e-6, beta)) / 2e-6, rel=1e-5)
