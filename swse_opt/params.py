@@ -34,10 +34,12 @@ __all__ = [
 
 
 def q(unit: str, lo: float | None = None, hi: float | None = None, doc: str = "",
-      lo_open: bool = False, hi_open: bool = False):
-    """Declare a numeric field with its unit and physical range (field metadata)."""
-    return field(metadata={"unit": unit, "lo": lo, "hi": hi, "doc": doc,
-                           "lo_open": lo_open, "hi_open": hi_open, "kind": "quantity"})
+      lo_open: bool = False, hi_open: bool = False, optional: bool = False):
+    """Declare a numeric field with its unit and physical range (field metadata); an
+    ``optional`` one may be left out of the file (its value is then None)."""
+    md = {"unit": unit, "lo": lo, "hi": hi, "doc": doc, "lo_open": lo_open, "hi_open": hi_open,
+          "kind": "quantity", "optional": optional}
+    return field(default=None, metadata=md) if optional else field(metadata=md)
 
 
 def choice(*allowed: str, doc: str = ""):
@@ -80,6 +82,8 @@ class _Checked:
             v = getattr(self, f.name)
             where = f"[{self._section}] {f.name}"
             kind = md.get("kind")
+            if v is None and md.get("optional"):
+                continue                 # an optional key left out
             if kind == "quantity":
                 if isinstance(v, bool) or not isinstance(v, (int, float)):
                     raise ParameterError(f"{where}: expected a number, got {v!r}")
@@ -200,6 +204,9 @@ class TurbineParams(_Checked):
     omega_D: float = q("pu", 0.0, 2.5, "tracking curve: speed at P_track_max")
     P_track_max: float = q("pu", 0.0, 1.5, "tracking curve power at omega_D (DFIG base)",
                            lo_open=True)
+    region25_slip: float = q("-", 0.0, 0.5, "constant-speed region 2 1/2 below omega_C: "
+                             "slip of the torque line T ~ omega - omega_C/(1 + slip) that "
+                             "reaches P_track_max at omega_C (FAST VS_SlPc/100); 0: none")
     pitch_min: float = q("deg", -10.0, 10.0, doc="fine-pitch (minimum) blade angle")
     pitch_max: float = q("deg", 0.0, 90.0, lo_open=True, doc="maximum blade pitch angle")
     pitch_rate_max: float = q("deg/s", 0.0, 50.0, lo_open=True,
@@ -354,14 +361,15 @@ class LossParams(_Checked):
 class ComponentLossParams(_Checked):
     """Component loss data (``[losses.components]``, used with ``losses.model = "components"``).
 
-    The DFIG's copper and core losses come from its equivalent circuit (``[dfig]``); the
-    numbers here are the semiconductor, transformer and buck data.
+    The DFIG's copper losses come from its equivalent circuit (``[dfig]``) and the converters'
+    resistive conduction from ``[converter] R_on`` (the averaged B2B model's resistance); the
+    numbers here are the core loss and the semiconductor threshold, switching, transformer and
+    buck data.
     """
 
     _section = "losses.components"
     P_core: float = q("W", 0.0, 1e6, "DFIG iron (core) loss at rated voltage and frequency")
     igbt_V0: float = q("V", 0.0, 5.0, "B2B IGBT/diode threshold voltage")
-    igbt_r: float = q("ohm", 0.0, 1.0, "B2B IGBT/diode slope resistance (one device)")
     E_sw: float = q("J", 0.0, 10.0, "B2B switching energy (on + off + diode recovery) per "
                     "device and pulse at the reference current and voltage")
     I_sw_ref: float = q("A", 0.0, 1e5, "reference current of E_sw", lo_open=True)
@@ -677,8 +685,9 @@ def _build_section(cls, raw: Any, where: str, fname: str):
         raise ParameterError(f"{fname}: [{where}] {k}: unknown key; allowed keys: {allowed}")
     kwargs = {}
     for name, f in flds.items():
-        if name in subs and name not in raw and f.default is None:
-            kwargs[name] = None          # optional subsection
+        optional = f.metadata.get("optional") or (name in subs and f.default is None)
+        if name not in raw and optional:
+            kwargs[name] = None          # optional key or subsection left out
             continue
         if name not in raw:
             raise ParameterError(f"{fname}: [{where}] {name}: missing key"

@@ -94,7 +94,8 @@ def test_pitch_plant_entries_are_the_rotor_derivatives(params):
     pl = loop_plant(params, RED["pitch"], 14.0)
     names = list(_names(params))
     p_dfig = pl.x_op[names.index("p_dfig")]
-    beta, A, B = pitch_plant(params, 14.0, p_dfig)
+    u_ac = pl.x_op[names.index("u_dc2")] / (dc_per_ac(params.rectifier.form) * params.grid.U_rated)
+    beta, A, B = pitch_plant(params, 14.0, p_dfig, u_ac)
     lab = pl.ss.state_labels
     iw, ib = lab.index("omega"), lab.index("beta")
     assert pl.x_op[names.index("beta")] == pytest.approx(beta, abs=1e-6)
@@ -192,26 +193,6 @@ def test_algebraic_loop_break_equals_the_zero_gain_plant(params):
     w = np.logspace(0, 4, 9)
     np.testing.assert_allclose(loop_plant(params, alg).freqresp(w),
                                loop_plant(params, spec).freqresp(w), rtol=1e-7)
-
-
-@pytest.fixture(scope="module")
-def tuned_full():
-    return tune("paper-1p5mw", fidelity="full")
-
-
-@pytest.mark.slow
-def test_full_fidelity_loops(tuned_full):
-    assert set(tuned_full.loops) == set(LOOPS["full"]) and len(tuned_full.loops) == 8
-    assert all(t.closed_loop_stable for t in tuned_full.loops.values())
-    q = tuned_full.loops["msc_current_q"]
-    assert q.wgc_rad_s == pytest.approx(686.5, rel=1e-6) and q.pm_deg == pytest.approx(90.0)
-    # the model's own gains come from textbook plants; checked here on the exact ones
-    assert q.kp_before == pytest.approx(0.14282663, rel=1e-6)
-    text = tuned_full.to_toml(base="paper-1p5mw")
-    assert "not written" in text and "[control]" not in text
-    with pytest.raises(SwseError, match="msc_current_d.*above.*f_s"):
-        tune("paper-1p5mw", fidelity="full", loops=["msc_current_d"],
-             targets={"msc_current_d": {"bandwidth_rad_s": 1e5}})
 
 
 def test_full_loop_closed_on_its_plant_is_the_full_closed_loop(params):

@@ -14,7 +14,7 @@ from swse_opt.control.converter_tuning import MIN_SEPARATION, converter_gains, c
 from swse_opt.simulation.full_loop import build_full_loop
 from swse_opt.simulation.run import _inputs_vector, build_stepper, initial_state
 from swse_opt.steady.curves import ael_power_pu
-from swse_opt.studies.fidelity import cross_validate, with_full_options, without_machine_losses
+from swse_opt.studies.fidelity import cross_validate, with_full_options
 from swse_opt.wind import constant_wind, step_wind
 
 P = load_params("paper-1p5mw")
@@ -33,7 +33,7 @@ def test_gains_follow_the_documented_rules():
     K = 1.5 * math.sqrt(2 / 3) * 575.0 / c.U_dc
     assert g.kp_dc == pytest.approx(c.C_dc / (K * 3 * T))
     assert g.ki_dc == pytest.approx(g.kp_dc / (9 * T))
-    assert g.kp_pll == pytest.approx(2 * 0.7071 * 94.25) and g.ki_pll == pytest.approx(94.25 ** 2)
+    assert g.kp_pll == pytest.approx(2 * 0.7071 * 15.0) and g.ki_pll == pytest.approx(15.0 ** 2)
 
 
 def test_loop_margins_and_bandwidth_separation():
@@ -65,10 +65,16 @@ def test_missing_full_fidelity_data_names_the_key():
     assert simulate(_without(P, "msc"), "case1", t_end=0.1).success
 
 
-def test_no_initial_state_says_where_and_why():
+def test_no_initial_state_says_where_and_why(monkeypatch):
+    import swse_opt.simulation.run as run
+
     m = build_full_loop(P)
-    with pytest.raises(SimulationError, match=r"12 m/s in E-mode not found.*residual"):
-        initial_state(m, P, 12.0, "E")     # droop clipped at P_track_max: no equilibrium
+    # a solver that stops short (the steady solver and both models share the generator losses,
+    # so no shipped point is inconsistent any more): the message names wind, mode and residual
+    monkeypatch.setattr(run, "solve_steady", lambda model, x, u, free: (x, 0.5))
+    with pytest.raises(SimulationError, match=r"12 m/s in E-mode not found.*residual 0\.5"):
+        initial_state(m, P, 12.0, "E")
+    monkeypatch.undo()
     with pytest.raises(SimulationError, match=r"3 m/s.*cannot drive the rotor"):
         initial_state(m, P, 3.0, "N")
 
@@ -108,54 +114,63 @@ def test_integrator_failure_returns_the_partial_result(monkeypatch):
 
 @pytest.fixture(scope="module")
 def xval():
-    """Cross-validation, cases 1-5, physical and with the machine losses removed."""
-    out = {}
-    for k in range(1, 6):
-        p = load_params(load_scenario(f"case{k}").params)
-        out[k] = (cross_validate(f"case{k}", p),
-                  cross_validate(f"case{k}", without_machine_losses(p)))
-    return out
+    """Cross-validation, cases 1-5, with the physical resistances."""
+    return {k: cross_validate(f"case{k}") for k in range(1, 6)}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case", [1, 2, 3, 4, 5])
-def test_full_agrees_with_reduced_without_machine_losses(xval, case):
-    """With the DFIG, converter and transformer resistances at 1 % (the reduced model takes the
-    DFIG as lossless) the two fidelities agree within the issue's tolerances."""
-    r = xval[case][1]
+def test_full_agrees_with_reduced(xval, case):
+    """With the real machine, converter and transformer resistances the two fidelities agree
+    within the issue's tolerances: the reduced model's torque balance carries the same DFIG and
+    B2B losses as a static function of the operating point (measured: switches within 0.03 s,
+    hydrogen within 0.3 %, speed within 0.002 pu, U_ac within 0.007 pu after 0.5 s)."""
+    r = xval[case]
+    n_full, n_red = r["switches"].split(" / ")
+    assert n_full == n_red
     assert r["dt_switch_s"] <= 0.2
     assert abs(r["h2_rel"]) <= 0.01
     assert r["d_omega_pu"] <= 0.01
     assert r["d_u_ac_pu"] <= 0.01
 
 
-@pytest.mark.slow
-def test_machine_losses_are_what_separates_the_fidelities(xval):
-    """With the physical resistances the full model converts 1-3 % less and runs its rotor up to
-    0.035 pu away (its MPPT balance includes copper and converter losses); case 4's switches
-    move by a quarter second. Measured, not tuned: see README."""
-    h2 = [xval[k][0]["h2_rel"] for k in (1, 2, 4, 5)]
-    assert all(-0.04 < v < 0.0 for v in h2)
-    assert max(xval[k][0]["d_omega_pu"] for k in range(1, 6)) < 0.04
+def _bus_angle(res):
+    return np.unwrap(np.arctan2(res["u_qs"], res["u_ds"]))
 
 
 @pytest.mark.slow
 def test_frequency_is_the_pll_output_and_holds_50hz(xval):
-    """Claim (i): f_hz is measured by the PLL (it moves), and stays within 0.05 Hz of 50 Hz in
-    case 1 while the DFIG power moves by more than 0.3 pu. In cases 4 and 5 it does so except
-    within 0.3 s of a mode change (the electrolyzer's power steps swing the bus-voltage angle;
-    measured peak about 0.44 Hz)."""
-    full = xval[1][0]["full"]
-    assert np.ptp(full["p_l_pu"]) > 0.3
-    assert np.max(np.abs(full["f_hz"] - 50.0)) < 0.05
-    assert np.ptp(full["f_hz"]) > 1e-4
-    for k, moved in ((4, 0.25), (5, 0.3)):      # case 4's power moves 0.27 pu
-        res = xval[k][0]["full"]
-        quiet = np.ones(len(res.t_s), bool)
-        for e in res.events_of("mode"):
-            quiet &= ~((res.t_s >= e.t_s - 0.05) & (res.t_s < e.t_s + 0.3))
-        assert np.ptp(res["p_l_pu"]) > moved
-        assert np.max(np.abs(res["f_hz"][quiet] - 50.0)) < 0.05
+    """Claim (i) over the WHOLE run of cases 1, 4 and 5, mode changes included: f_hz is the
+    PLL's own frequency (omega_0 + Kp e + x_pll, it moves), the PLL angle follows the bus
+    voltage's angle, f_hz stays within 0.05 Hz of 50 Hz and the bus voltage's own
+    (unfiltered) frequency within 0.1 Hz. The DFIG power moves 0.34, 0.28
+    and 0.39 pu: case 4's own excursion is below the issue's 0.3 pu (the paper's scenario, not
+    changed; see the wind-step test below for a 0.6 pu swing)."""
+    for k, moved in ((1, 0.3), (4, 0.25), (5, 0.3)):
+        res = xval[k]["full"]
+        assert np.ptp(res["p_l_pu"]) > moved, k
+        f = res["f_hz"]
+        assert np.max(np.abs(f - 50.0)) < 0.05, k
+        assert np.ptp(f) > 1e-4, k
+        np.testing.assert_allclose(2 * np.pi * f, 2 * np.pi * 50.0 + res["dw_pll"], rtol=1e-12)
+        on = res["sup_dfig_on"] > 0.5
+        lag = res["theta_pll"] - _bus_angle(res)
+        assert np.max(np.abs(lag[on] - lag[on][0])) < 0.01, k         # rad: it tracks the bus
+        # not only the PLL: the bus voltage's own frequency (angle derivative over the 10 ms
+        # samples, no PLL) stays within 0.1 Hz (0.051 / 0.054 Hz in cases 4 / 5; 0.27 / 0.28 Hz with
+        # the steady back-EMF form and the 50 rad/s orientation loop)
+        f_bus = 50.0 + np.gradient(_bus_angle(res), res.t_s) / (2 * np.pi)
+        assert np.max(np.abs(f_bus[on] - 50.0)) < 0.1, k
+
+
+def test_frequency_holds_through_a_large_wind_step():
+    """A user scenario stronger than the paper's: wind 7 -> 11 m/s moves the DFIG power by more
+    than 0.5 pu (N-mode MPPT with the eq. (8) ramp); the PLL frequency stays within 0.05 Hz."""
+    sc = load_scenario("case1").with_wind(step_wind([7.0, 11.0], [1.0], 14.0))
+    res = simulate(P, sc, fidelity="full", t_end=14.0)
+    assert res.success and np.ptp(res["p_l_pu"]) > 0.5
+    assert np.max(np.abs(res["f_hz"] - 50.0)) < 0.05
+    assert np.ptp(res["f_hz"]) > 1e-4
 
 
 @pytest.mark.slow

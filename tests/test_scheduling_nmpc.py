@@ -48,13 +48,13 @@ def test_model_is_the_plant_rotor(params):
     """K-state RK4 step = plant rotor over 0.2 s, and dK/dt = M omega rotor_dynamics(...)."""
     sched = NMPCScheduler(params, DT, horizon_s=1.0)
     m, c = sched.model, rotor_constants(params)
-    tiny = nmpc_model(params, dataclasses.replace(sched.limits, dt_s=1e-5))
+    tiny = nmpc_model(sched.params, dataclasses.replace(sched.limits, dt_s=1e-5))
     rotor = rotor_dynamics(params)
     for w0, v, p_prev, r in ((0.9, 9.0, 0.4, 0.5), (1.15, 12.0, 0.8, -1.0), (0.75, 7.0, 0.2, 0.0)):
         x = [float(kinetic_energy_pu_s(params, w0)), p_prev]
         K1, p1 = np.asarray(m.step(x, [r, 0.0], v)).ravel()
         assert p1 == pytest.approx(p_prev + r * m.ramp_pu_s * DT, abs=1e-15)
-        d = float(dfig_power_for_ael_pu(p1, params.losses))
+        d = float(dfig_power_for_ael_pu(p1, sched.params.losses))
         w_ref = rotor_step(params, w0, v, 0.0, d, DT, n_sub=16)
         assert np.sqrt(2.0 * K1 / c.M_s) == pytest.approx(w_ref, abs=2e-6)
         Kh = float(np.asarray(tiny.step([x[0], p1], [0.0, 0.0], v))[0, 0])

@@ -37,6 +37,7 @@ from .result import Event, SimulationResult
 from .scenario import Scenario, load_scenario
 from .supervisor import (
     EXTERNAL,
+    FLAGS,
     MEASURED,
     SUP_STATES,
     decode_events,
@@ -66,7 +67,8 @@ class Stepper:
     loop : casadi.Function
         ``(z, t, v, flags, ext) -> (z_next, y)``: one sample of plant + supervisor,
         ``z = [x; s]`` (:data:`swse_opt.simulation.supervisor.SUP_STATES`), ``t`` the time at the
-        end of the sample (s), ``v`` the wind over it (m/s), ``flags = [ramp_on, switching]``,
+        end of the sample (s), ``v`` the wind over it (m/s), ``flags``
+        (:data:`~swse_opt.simulation.supervisor.FLAGS`),
         ``ext`` external references (:data:`swse_opt.simulation.supervisor.EXTERNAL`).
     dt : float
         Sample period (s).
@@ -168,7 +170,9 @@ class Stepper:
             Plant and supervisor state ``[x; s]``.
         t_next, v : array
             End time (s) and wind (m/s) of each sample.
-        flags : (ramp_on, switching)
+        flags : (ramp_on, switching[, onoff])
+            :data:`~swse_opt.simulation.supervisor.FLAGS`; ``onoff`` defaults to 1 (the
+            electrolyzer's on/off limits and the pitch-to-idle policy on).
         ext : sequence
             External references held over the call (:data:`EXTERNAL`).
 
@@ -177,11 +181,14 @@ class Stepper:
         (Z, Y) : arrays (samples x nz), (samples x ny) at the sample ends.
         """
         n = len(t_next)
+        flags = np.asarray(flags, float).ravel()
+        if flags.size == len(FLAGS) - 1:     # (ramp_on, switching): the on/off limits apply
+            flags = np.r_[flags, 1.0]
         F = self._maps.get(n)
         if F is None:               # flags and ext (one column) are repeated over the samples
             F = self._maps[n] = self.loop.mapaccum(n)
         Z, Y = F(z0, np.asarray(t_next, float).reshape(1, n), np.asarray(v, float).reshape(1, n),
-                 np.asarray(flags, float).reshape(2, 1),
+                 np.asarray(flags, float).reshape(len(FLAGS), 1),
                  np.asarray(ext, float).reshape(len(EXTERNAL), 1))
         return np.asarray(Z).T, np.asarray(Y).T
 
@@ -193,7 +200,7 @@ def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
     nx, ns = len(comp.x), len(SUP_STATES)
     is_sx = step.is_a("SXFunction")
     sym = ca.SX.sym if is_sx else ca.MX.sym
-    z, t, v, fl = sym("z", nx + ns), sym("t"), sym("v"), sym("flags", 2)
+    z, t, v, fl = sym("z", nx + ns), sym("t"), sym("v"), sym("flags", len(FLAGS))
     ext = sym("ext", len(EXTERNAL))
     x, s = z[:nx], z[nx:]
     u = ca.vertcat(*plant_inputs(v, ca.vertsplit(s), fl[0]))
@@ -334,7 +341,9 @@ def parked_state(model: ClosedLoopModel, p: SystemParams, v_wind: float
 def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
     """Root of ``fun`` (residual, Jacobian) from ``z0``: Powell's hybrid method, polished by
     Levenberg-Marquardt when it stalls short of the tolerance (the clipped PI outputs make the
-    Jacobian ill-conditioned, ~1e9, and hybr can stop at a scaled residual of ~1e-5).
+    Jacobian ill-conditioned, ~1e9, and hybr can stop at a scaled residual of ~1e-5), then by
+    minimum-norm Newton steps (a singular Jacobian), pseudo-transient continuation and
+    minimum-norm Newton again, each kept only if it lowers the residual.
 
     Returns the solution and its largest residual scaled by the state nominals.
     """
@@ -352,9 +361,39 @@ def _solve_steady(fun, z0: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, f
                 z, resid = lm.x, r
             if resid <= _STEADY_TOL:
                 break
-    if not (np.isfinite(resid) and resid <= _STEADY_TOL):
-        z, resid = _pseudo_transient(fun, z, z0, scale, resid_of)
+    for polish in (_min_norm_newton, _pseudo_transient, _min_norm_newton):
+        if np.isfinite(resid) and resid <= _STEADY_TOL:
+            break
+        z_new, r_new = polish(fun, z, z0, scale, resid_of)
+        if np.isfinite(r_new) and (not np.isfinite(resid) or r_new < resid):
+            z, resid = z_new, r_new
     return z, resid
+
+
+def _min_norm_newton(fun, z, z0, scale, resid_of, iters: int = 30):
+    """Newton with the minimum-norm (least-squares, SVD) step and backtracking.
+
+    For a Jacobian that is singular at the root: with the electrolyzer off and the IPBC's gates
+    blocked, the voltage and current PI integrators are back-calculated to one duty, so only
+    their combination is determined (a zero eigenvalue; hybr and LM stall there at a scaled
+    residual of ~5e-5, e.g. Slootweg at 6.25 m/s in E-mode). The minimum-norm step leaves the
+    undetermined direction alone and converges on the rest.
+    """
+    zk = z if np.all(np.isfinite(z)) else z0
+    rk = resid_of(zk)
+    for _ in range(iters):
+        if not np.isfinite(rk) or rk <= 0.1 * _STEADY_TOL:
+            break
+        r, J = fun(zk)
+        dz = np.linalg.lstsq(J / scale[:, None], -r / scale, rcond=1e-13)[0]
+        for step in (1.0, 0.5, 0.25, 0.1, 0.03, 0.01):
+            r_new = resid_of(zk + step * dz)
+            if np.isfinite(r_new) and r_new < rk:
+                zk, rk = zk + step * dz, r_new
+                break
+        else:
+            break
+    return zk, rk
 
 
 def _pseudo_transient(fun, z, z0, scale, resid_of):
@@ -466,6 +505,10 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     st = stepper or build_stepper(p, fidelity, method)
     n = int(round(t_end / dt))
     t = np.arange(n + 1) * dt
+    if isinstance(getattr(wind, "v_mps", None), np.ndarray):   # a series: name its sample
+        used = wind.t_s <= t_end
+        check_wind_speed(p, wind.v_mps[used], f"wind series {wind.name!r}"
+                         + (f" ({wind.source})" if wind.source else "") + ":")
     v = np.asarray(wind.at(t), dtype=float)
     check_wind_speed(p, v, f"wind of scenario {sc.name!r}:")
     # outside the envelope the run starts from the point the plant would hold if it kept
@@ -477,7 +520,8 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     else:
         x, inp0 = parked_state(st.model, p, float(v[0]))
     tr = Trajectory.start(st, t, v, x, inp0, op0.mode if op0.exists else "E")
-    flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0)
+    flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0,
+             0.0 if sc.onoff == "paper-instant" else 1.0)
     report = _progress_reporter(progress, n, sc.name)
     t0 = time.perf_counter()
     complete = True
