@@ -12,6 +12,7 @@ from scipy.optimize import minimize_scalar
 import swse_opt
 from swse_opt import load_params
 from swse_opt.components import turbine as wt
+from swse_opt.components.loss_models import generator_loss_pu
 from swse_opt.components.losses import ael_power_from_dfig_pu
 from swse_opt.components.rotor import net_aero_pu
 from swse_opt.scheduling import GreedyScheduler, availability_table
@@ -83,7 +84,8 @@ def test_vectorised_tracking_power_is_turbine_equilibrium(name, r25):
 def test_steady_points_in_region25_hold_the_speed_and_balance(r25):
     """From the wind where the rotor reaches its speed limit to rated: fine pitch, the speed
     within FAST's region 2 1/2, the power rising, and aerodynamic power less friction equal to
-    the DFIG power (an energy balance the solver does not use directly)."""
+    the DFIG power plus the generator's own losses (an energy balance the solver does not use
+    directly)."""
     _, _, _, w_tr = _fast_transition(r25)
     ops = [operating_point(r25, v, mode="N") for v in np.arange(8.5, 10.51, 0.5)]
     assert all(op.exists for op in ops)
@@ -92,8 +94,8 @@ def test_steady_points_in_region25_hold_the_speed_and_balance(r25):
     assert np.all((w > w_tr) & (w < r25.turbine.omega_C)) and np.all(np.diff(pd) > 0.05)
     assert [op.beta_deg for op in ops] == [0.0] * len(ops)
     for op in ops:
-        assert net_aero_pu(r25, op.omega_pu, op.v_wind_mps) == pytest.approx(op.p_dfig_pu,
-                                                                             abs=1e-9)
+        shaft = op.p_dfig_pu + float(generator_loss_pu(r25, op.p_dfig_pu, op.omega_pu))
+        assert net_aero_pu(r25, op.omega_pu, op.v_wind_mps) == pytest.approx(shaft, abs=1e-9)
 
 
 def test_closed_loop_settles_on_region25(r25):

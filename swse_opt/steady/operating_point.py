@@ -169,7 +169,8 @@ def tracking_power_pu(p: SystemParams, v_mps, n_grid: int = 241, iters: int = 48
 
     The vectorised counterpart of ``turbine_equilibrium(p, v)[2]`` (capped at ``P_track_max``,
     0 where the wind cannot reach the tracking curve): the rotor settles where the net
-    aerodynamic power ``g(omega) = P_aero - friction - P_track(omega)`` falls through zero,
+    aerodynamic power ``g(omega) = P_aero - friction - P_track(omega) - P_gen`` falls through zero
+    (``P_gen`` the generator's own losses, :func:`_shaft_pu`),
     found for all winds at once by a grid of ``n_grid`` speeds from ``omega_A`` to ``omega_C``
     (the first + to - sign change: the first stable point of a rotor accelerating from low
     speed) and ``iters`` bisections; above rated (``g(omega_C) > 0``) the pitch holds
@@ -180,8 +181,9 @@ def tracking_power_pu(p: SystemParams, v_mps, n_grid: int = 241, iters: int = 48
     K = wt.mppt_gain_pu(p)
     v = np.atleast_1d(np.asarray(v_mps, dtype=float))
 
-    def g(w):
-        return _net_aero_pu(w, v, 0.0, p) - np.asarray(wt.mppt_power_pu(w, p, K), dtype=float)
+    def g(w):       # the shaft also feeds the generator's own losses (as in _shaft_pu)
+        pt = np.asarray(wt.mppt_power_pu(w, p, K), dtype=float)
+        return _net_aero_pu(w, v, 0.0, p) - pt - np.asarray(generator_loss_pu(p, pt, w), dtype=float)
 
     w_grid = np.linspace(t.omega_A + 1e-6, t.omega_C, n_grid)[:, None]
     G = g(w_grid)                                       # (n_grid, n_wind)
