@@ -39,6 +39,7 @@ from swse_opt.simulation import (
     simulate,
 )
 from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
+from swse_opt.simulation.run import scenario_flags
 from swse_opt.simulation.supervisor import (
     EXTERNAL,
     MEASURED,
@@ -82,7 +83,7 @@ def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
     t = np.arange(n + 1) * dt
     v = np.asarray(sc.wind.at(t), dtype=float)
     sup = supervisor_function(p)       # the same central controller the library runs
-    flags = ca.DM([1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0])
+    flags = ca.DM(scenario_flags(sc))
     op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
     x, inp0 = initial_state(model, p, float(v[0]), op0.mode, sc.initial)
     yname = {k: i for i, k in enumerate(comp.y)}

@@ -452,6 +452,14 @@ def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:
     return p, sc
 
 
+def scenario_flags(sc: Scenario) -> tuple[float, float, float]:
+    """The supervisor's flags ``(ramp_on, switching, onoff)`` of a scenario
+    (:data:`~swse_opt.simulation.supervisor.FLAGS`): the eq. (8) ramp limit, the N/E mode
+    switching, and the electrolyzer's on/off limits (0 with ``onoff = "paper-instant"``)."""
+    return (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0,
+            0.0 if sc.onoff == "paper-instant" else 1.0)
+
+
 def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = None,
              method: str | None = None, progress: bool = False, stepper: Stepper | None = None,
              chunk: int = 500) -> SimulationResult:
@@ -520,8 +528,7 @@ def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = 
     else:
         x, inp0 = parked_state(st.model, p, float(v[0]))
     tr = Trajectory.start(st, t, v, x, inp0, op0.mode if op0.exists else "E")
-    flags = (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0,
-             0.0 if sc.onoff == "paper-instant" else 1.0)
+    flags = scenario_flags(sc)
     report = _progress_reporter(progress, n, sc.name)
     t0 = time.perf_counter()
     complete = True
