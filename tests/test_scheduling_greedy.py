@@ -4,17 +4,20 @@ import numpy as np
 import pytest
 
 from swse_opt.components import turbine as wt
+from swse_opt.components.losses import operating_chain_loss_pu
 from swse_opt.scheduling import GreedyScheduler, limits_from_params
-from swse_opt.scheduling.plant import planning_params
+from swse_opt.steady.droop import droop_anchor_pu
 from swse_opt.wind import stochastic_wind
 
 
 def _eq16_independent(params, omega, p_prev, dt):
-    """Eq. (16) written out from the paper, with P_W^MPPT on the electrolyzer side (less the
-    chain losses the schedulers plan with, :func:`planning_params`)."""
-    loss = planning_params(params).losses
+    """Eq. (16) written out from the paper, with P_W^MPPT on the electrolyzer side: what the
+    closed loop at the droop voltage delivers to the stack from the MPPT terminal power (chain
+    losses with the IPBC conduction, :func:`operating_chain_loss_pu`); the schedulers' planning
+    quadratic in shaft power reproduces it within its fit error (5e-4 pu)."""
+    u = float(droop_anchor_pu(params)[1])
     p_mppt = float(wt.mppt_power_pu(omega, params))              # DFIG side, eq. (1)
-    p_w = max(p_mppt - (loss.c0 + loss.c1 * p_mppt + loss.c2 * p_mppt ** 2), 0.0)
+    p_w = max(p_mppt - operating_chain_loss_pu(params, p_mppt, u), 0.0)
     rated = params.electrolyzer.P_rated / params.P_base
     p_min = params.electrolyzer.P_min_frac * rated
     delta = params.electrolyzer.ramp_frac_per_s * rated          # delta_AEL (pu/s)
@@ -33,7 +36,7 @@ def test_paper_variant_is_eq16(params, gusty):
     df = res.to_pandas()
     p_prev = 0.0
     for omega, p in zip(df.omega_pu, df.p_ael_pu, strict=True):
-        assert p == pytest.approx(_eq16_independent(params, omega, p_prev, 1.0), abs=1e-12)
+        assert p == pytest.approx(_eq16_independent(params, omega, p_prev, 1.0), abs=5e-4)
         p_prev = p
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from swse_opt.components import turbine as wt
 from swse_opt.components.loss_models import generator_loss_pu
+from swse_opt.components.losses import operating_chain_loss_pu
 from swse_opt.scheduling import (
     SchedulingPlant,
     SchedulingProblem,
@@ -19,6 +20,7 @@ from swse_opt.scheduling import (
 )
 from swse_opt.scheduling.plant import net_aero_pu, rotor_constants
 from swse_opt.scheduling.problem import h2_rate_kg_s_of_pu
+from swse_opt.steady.droop import droop_anchor_pu
 from swse_opt.steady.operating_point import turbine_equilibrium
 
 
@@ -85,8 +87,11 @@ def test_availability_table_matches_the_turbine_model(params):
     tab = availability_table(params)
     for v in (6.0, 9.0, 10.35, 11.0):
         w, _, p_e = turbine_equilibrium(params, v)
-        loss = params.losses
-        assert tab.p_avail(v) == pytest.approx(p_e - loss.c0 - loss.c1 * p_e, abs=2e-4)
+        # what the closed loop at the droop voltage delivers to the stack from p_e: the
+        # planning quadratic (in shaft power) reproduces it within its fit error
+        u = float(droop_anchor_pu(params)[1])
+        assert tab.p_avail(v) == pytest.approx(p_e - operating_chain_loss_pu(params, p_e, u),
+                                               abs=5e-4)
         assert tab.a_max(v) >= p_e - 1e-9                          # an upper bound
         w_lim = min(max(w, params.turbine.omega_B), params.turbine.omega_C)   # clipped
         assert tab.omega_mppt(v) == pytest.approx(w_lim, abs=2e-3)

@@ -6,18 +6,24 @@ plant reduces to the one-mass rotor of :mod:`swse_opt.components.rotor` (power f
 
     M omega domega/dt = p_aero(omega, v, beta) - p_dfig - f omega^2
 
-with ``M = J omega_b^2 / P_base`` (s) and ``f = F omega_b^2 / P_base`` (pu). The DFIG delivers
-``p_dfig = dfig_power_for_ael_pu(p_ael)`` while the electrolyzer is on, else 0, with the chain
-losses of :func:`planning_params`: the set's quadratic with its no-load part at the bus voltage
-the schedulers run at (the E-mode droop's target) and the IPBC winding conduction added
-(:func:`swse_opt.components.losses.operating_losses`), so that a plan at the DFIG's tracking
-cap is one the closed loop can deliver. This planning model draws ``p_dfig`` from the shaft: it
-leaves out the DFIG's and B2B converter's own losses (1.2 % of rated at 0.48 pu, 2.8 % at 1 pu)
-that the simulators' torque balance and the steady solver carry
-(:func:`swse_opt.components.loss_models.generator_losses_w`). Every scheduling entry point (the schedulers, this
-plant, the problem builder, the bound, the offline optimum) plans with these losses. The rotor
-functions (:func:`rotor_dynamics`, :func:`curtail_pitch`, the kinetic energies) are defined in
-:mod:`swse_opt.components.rotor` and re-exported here.
+with ``M = J omega_b^2 / P_base`` (s) and ``f = F omega_b^2 / P_base`` (pu). ``p_dfig`` is the
+power the DFIG draws from the **shaft**: its terminal power plus its own and the B2B
+converter's losses (:func:`swse_opt.components.loss_models.generator_losses_w`, 1.2 % of rated
+at 0.48 pu, 2.8 % at 1 pu), the ``T_e omega = P_dfig + P_gen`` of the simulators' torque
+balance and the steady solver. It is ``p_dfig = dfig_power_for_ael_pu(p_ael)`` while the
+electrolyzer is on, else 0, with the loss quadratic of :func:`planning_params`: shaft power to
+stack power, fitted (:func:`planning_losses`) to the generator losses along the tracking curve
+(the speed the plant runs at for that power) and the chain losses at the bus voltage the
+schedulers run at (the E-mode droop's target), the IPBC winding conduction included
+(:func:`swse_opt.components.losses.operating_chain_loss_pu`). The planning cap on ``p_dfig``
+is the shaft power at the DFIG's tracking maximum (:func:`planning_dfig_cap_pu`), so that a
+plan at the cap is what the closed loop's terminal cap delivers. Every scheduling entry point
+(the schedulers, this plant, the problem builder, the bound, the offline optimum) plans with
+these losses. Off the tracking curve (a rotor held at ``omega_C`` by the pitch, or storing
+kinetic energy) the generator losses at a given power differ from the fitted ones by the
+slip dependence of the rotor current (measured in ``tests/test_scheduling_generator_losses.py``).
+The rotor functions (:func:`rotor_dynamics`, :func:`curtail_pitch`, the kinetic energies) are
+defined in :mod:`swse_opt.components.rotor` and re-exported here.
 
 Speed limits are ``omega_B <= omega <= omega_C`` (``turbine.omega_B``/``omega_C``). The pitch
 loop of the turbine is fast compared with the scheduler step (10 deg/s, tau = 10 ms): in this
@@ -34,13 +40,15 @@ the storage the schedulers may use.
 
 from __future__ import annotations
 
+import dataclasses
 import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..components import turbine as wt
-from ..components.losses import dfig_power_for_ael_pu, operating_losses
+from ..components.loss_models import generator_loss_pu, tracking_speed_pu
+from ..components.losses import dfig_power_for_ael_pu, operating_chain_loss_pu
 from ..components.rotor import (
     OMEGA_FLOOR_PU,
     RotorConstants,
@@ -54,25 +62,28 @@ from ..components.rotor import (
     rotor_dynamics,
 )
 from ..memo import cached
-from ..params import SystemParams
+from ..params import LossParams, SystemParams
 from ..steady.droop import droop_anchor_pu
 
 __all__ = ["RotorConstants", "rotor_constants", "rotor_dynamics", "rotor_step", "curtail_pitch",
            "net_aero_pu", "kinetic_energy_J", "kinetic_energy_pu_s", "omega_from_ke_pu_s",
            "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "initial_pitch", "power_pitch",
-           "cp_max_over_pitch", "planning_params"]
+           "cp_max_over_pitch", "planning_params", "planning_losses", "planning_dfig_cap_pu",
+           "shaft_power_pu"]
 
 _PLANNING: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 
 
 def planning_params(params: SystemParams) -> SystemParams:
-    """``params`` with the chain losses the scheduling model plans with (idempotent).
+    """``params`` with the losses the scheduling model plans with (idempotent).
 
-    :func:`~swse_opt.components.losses.operating_losses` at the bus voltage the closed loop
-    holds while a scheduler drives it (the anchor of the E-mode droop,
-    :func:`~swse_opt.steady.droop.droop_anchor_pu`): the no-load conductance at that voltage
-    and the IPBC winding conduction, which the set's quadratic, evaluated at 1 pu, leaves out
-    (on ``realistic-1p5mw`` 0.19 % of rated at full current plus 0.09 % no-load). A set
+    ``losses`` replaced by :func:`planning_losses`: shaft power to stack power, i.e. the
+    generator losses (DFIG and B2B converter) upstream of the terminals and, downstream, the
+    chain losses at the bus voltage the closed loop holds while a scheduler drives it (the
+    anchor of the E-mode droop, :func:`~swse_opt.steady.droop.droop_anchor_pu`) with the
+    IPBC winding conduction, which the set's quadratic, evaluated at 1 pu, leaves out (on
+    ``realistic-1p5mw`` 0.19 % of rated at full current plus 0.09 % no-load). The
+    ``[losses]`` model and components are kept (the generator losses read them). A set
     returned by this function is returned as it is.
     """
     if _PLANNING.get(id(params)) is params:
@@ -82,9 +93,71 @@ def planning_params(params: SystemParams) -> SystemParams:
     return out
 
 
+_FIT_GRID = np.linspace(0.05, 1.0, 96)
+"""DFIG terminal powers (pu) over which :func:`planning_losses` is fitted."""
+
+
+def _operating_voltage_pu(params: SystemParams) -> float:
+    return float(droop_anchor_pu(params)[1])
+
+
+def shaft_power_pu(params: SystemParams, p_terminal_pu, omega_pu=None, u_ac_pu=None):
+    """Power (pu) the DFIG draws from the shaft to deliver ``p_terminal_pu`` (pu) at its
+    terminals: plus its own and the B2B converter's losses
+    (:func:`~swse_opt.components.loss_models.generator_loss_pu`).
+
+    Parameters
+    ----------
+    params : SystemParams
+        The plant's set (or its :func:`planning_params`).
+    p_terminal_pu : float or array_like
+        DFIG terminal power (pu), floored at 0.
+    omega_pu : float or array_like, optional
+        Generator speed (pu); default: the tracking-curve speed for that power
+        (:func:`~swse_opt.components.loss_models.tracking_speed_pu`, clipped to
+        ``[omega_B, omega_C]``), the speed the plant runs at for it.
+    u_ac_pu : float, optional
+        Bus voltage (pu); default: the droop's target, the voltage the schedulers run at.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Shaft power (pu): the scheduling model's ``p_dfig``.
+    """
+    p = np.maximum(np.asarray(p_terminal_pu, dtype=float), 0.0)
+    w = tracking_speed_pu(params, p) if omega_pu is None else np.asarray(omega_pu, dtype=float)
+    u = _operating_voltage_pu(params) if u_ac_pu is None else float(u_ac_pu)
+    out = p + np.asarray(generator_loss_pu(params, p, w, u), dtype=float)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def planning_losses(params: SystemParams) -> LossParams:
+    """The loss quadratic of the scheduling model: shaft power -> electrolyzer power.
+
+    Over the DFIG terminal powers ``P`` of :data:`_FIT_GRID` (0.05-1 pu) at the tracking-curve
+    speed and the droop's bus voltage ``u``: the shaft power ``S = shaft_power_pu(P)`` and the
+    loss ``S - a(P)``, where ``a(P) = P - operating_chain_loss_pu(P, u)`` is what reaches the
+    stack (chain quadratic with the no-load conductance at ``u`` and the IPBC conduction).
+    ``c0, c1, c2 >= 0`` are fitted to it by non-negative least squares in ``S``.
+    """
+    from scipy.optimize import nnls
+
+    u = _operating_voltage_pu(params)
+    P = _FIT_GRID
+    S = shaft_power_pu(params, P, u_ac_pu=u)
+    y = S - P + operating_chain_loss_pu(params, P, u)
+    (c0, c1, c2), _ = nnls(np.vstack([np.ones_like(S), S, S ** 2]).T, y)
+    return dataclasses.replace(params.losses, c0=float(c0), c1=float(c1), c2=float(c2))
+
+
+def planning_dfig_cap_pu(params: SystemParams) -> float:
+    """Largest scheduling ``p_dfig`` (shaft power, pu): the shaft power of the DFIG at its
+    tracking maximum ``turbine.P_track_max`` (the closed loop's terminal cap)."""
+    return shaft_power_pu(params, params.turbine.P_track_max)
+
+
 def _planning_params(params: SystemParams) -> SystemParams:
-    u_op = float(droop_anchor_pu(params)[1])
-    return params.replace(losses=operating_losses(params, u_op))
+    return params.replace(losses=planning_losses(params))
 
 
 def rotor_step(params: SystemParams, omega_pu: float, v_mps: float, beta_deg: float,

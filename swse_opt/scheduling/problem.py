@@ -55,7 +55,7 @@ from ..memo import cached
 from ..params import SystemParams
 from ..steady.modes import ael_limits_pu, ramp_limit_pu_s
 from ..steady.operating_point import turbine_equilibrium
-from .plant import planning_params
+from .plant import planning_dfig_cap_pu, planning_params, shaft_power_pu
 
 __all__ = ["Limits", "limits_from_params", "available_at_speed_pu", "h2_rate_kg_s_of_pu",
            "HydrogenMap", "hydrogen_map", "hydrogen_rate_function", "AvailabilityTable", "availability_table",
@@ -75,7 +75,8 @@ class Limits:
     p_min_pu, p_rated_pu : float
         ``P_AEL^min``, ``P_AEL^rated``.
     p_max_pu : float
-        ``min(P_rated, ael_power_from_dfig_pu(1 pu))``: the DFIG rating caps it too.
+        ``min(P_rated, ael_power_from_dfig_pu(S_max))``: the DFIG's tracking maximum caps it
+        too (``S_max``: its shaft power, :func:`~.plant.planning_dfig_cap_pu`).
     startup_pu, shutdown_pu : float
         Start-up allowance SU (jump 0 -> at most SU) and shut-down allowance SD (stop from at
         most SD); both >= P_min.
@@ -107,7 +108,8 @@ def limits_from_params(params: SystemParams, dt_s: float, startup_frac: float | 
     params = planning_params(params)
     e = params.electrolyzer
     p_min, p_rated = ael_limits_pu(params)
-    p_max = min(p_rated, float(ael_power_from_dfig_pu(1.0, params.losses)))
+    p_max = min(p_rated, float(ael_power_from_dfig_pu(planning_dfig_cap_pu(params),
+                                                      params.losses)))
     out = []
     for name, frac in (("startup_frac", startup_frac), ("shutdown_frac", shutdown_frac)):
         f = e.startup_frac if frac is None else float(frac)
@@ -121,10 +123,14 @@ def limits_from_params(params: SystemParams, dt_s: float, startup_frac: float | 
 def available_at_speed_pu(params: SystemParams, omega_pu):
     """Electrolyzer power (pu) the MPPT tracking curve delivers at the measured speed.
 
-    ``ael_power_from_dfig_pu(mppt_power_pu(omega))``: the "P_W^MPPT less losses" of eq. (16).
+    The "P_W^MPPT less losses" of eq. (16): the tracking curve's terminal power at that speed,
+    drawn from the shaft with the generator losses (:func:`~.plant.shaft_power_pu`), through
+    the planning loss quadratic (numpy).
     """
+    params = planning_params(params)
     K = cached(params, "mppt_gain", wt.mppt_gain_pu)
-    return ael_power_from_dfig_pu(wt.mppt_power_pu(omega_pu, params, K), params.losses)
+    shaft = shaft_power_pu(params, wt.mppt_power_pu(omega_pu, params, K))
+    return ael_power_from_dfig_pu(shaft, params.losses)
 
 
 def h2_rate_kg_s_of_pu(params: SystemParams, p_ael_pu):
@@ -246,7 +252,8 @@ class AvailabilityTable:
     v_mps : numpy.ndarray
         Grid (m/s).
     p_dfig_mppt_pu : numpy.ndarray
-        Steady MPPT DFIG power (:func:`turbine_equilibrium`), capped at the tracking maximum.
+        Steady MPPT DFIG power (:func:`turbine_equilibrium`), capped at the tracking maximum,
+        as the shaft power the scheduling model's ``p_dfig`` is (:func:`~.plant.shaft_power_pu`).
     p_avail_pu : numpy.ndarray
         Electrolyzer side of it (less the chain losses): eq. (15)'s ``P_W^MPPT``.
     a_max_pu : numpy.ndarray
@@ -289,7 +296,9 @@ class AvailabilityTable:
 
 def availability_table(params: SystemParams, v_max_mps: float = 40.0, dv_mps: float = 0.05
                        ) -> AvailabilityTable:
-    """Build (once per parameter set, cached) the :class:`AvailabilityTable`."""
+    """Build (once per parameter set, cached) the :class:`AvailabilityTable` (of the set's
+    :func:`~.plant.planning_params`)."""
+    params = planning_params(params)
     return cached(params, f"avail{v_max_mps}/{dv_mps}",
                   lambda q: _availability_table(q, v_max_mps, dv_mps),
                   on=(params.turbine, params.drivetrain, params.losses, params.dfig))
@@ -303,6 +312,7 @@ def _availability_table(params, v_max, dv):
         eq = turbine_equilibrium(params, float(vi)) if vi > 0 else None
         if eq is not None:
             w[i], pd[i] = eq[0], min(eq[2], params.turbine.P_track_max)
+    pd = np.where(pd > 0.0, shaft_power_pu(params, pd), 0.0)
     # over the whole tracking range (the rotor may sit a little below omega_B while off)
     wg = np.linspace(min(params.turbine.omega_A, c.omega_min) - 0.05, c.omega_max, 1201)
     amax = np.max(net_aero_pu(params, wg[None, :], v[:, None]), axis=1)

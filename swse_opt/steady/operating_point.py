@@ -96,19 +96,22 @@ def _net_aero_pu(omega, v, beta, p):
     return wt.aero_power(omega, v, beta, p) / p.P_base - _friction_pu(omega, p)
 
 
-def _shaft_pu(p, p_elec_pu, omega):
+def _shaft_pu(p, p_elec_pu, omega, u_ac_pu=1.0):
     """Shaft power (pu) the DFIG takes to deliver ``p_elec_pu`` at its terminals at speed
-    ``omega`` (its own and the B2B converter's losses added, at rated bus voltage)."""
-    return p_elec_pu + float(generator_loss_pu(p, p_elec_pu, omega))
+    ``omega`` (its own and the B2B converter's losses added, at bus voltage ``u_ac_pu``)."""
+    return p_elec_pu + float(generator_loss_pu(p, p_elec_pu, omega, u_ac_pu))
 
 
-def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None = None):
+def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None = None,
+                        u_ac_pu: float = 1.0):
     """Rotor speed, pitch and electrical power in equilibrium at wind ``v_mps``.
 
     Parameters
     ----------
     p_demand_pu : float, optional
         Electrical power drawn (E-mode curtailment). None: the MPPT tracking curve.
+    u_ac_pu : float
+        Bus voltage (pu) at which the generator losses are charged (default rated).
 
     Returns
     -------
@@ -120,7 +123,7 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
     if p_demand_pu is None:
         def g(w):
             return _net_aero_pu(w, v_mps, 0.0, p) - _shaft_pu(p, float(wt.mppt_power_pu(w, p, K)),
-                                                              w)
+                                                              w, u_ac_pu)
 
         if g(t.omega_C) > 0.0:   # above rated: pitch holds the speed limit
             w = t.omega_C
@@ -133,7 +136,7 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
     else:
         p_e = float(p_demand_pu)
         def g(w):
-            return _net_aero_pu(w, v_mps, 0.0, p) - _shaft_pu(p, p_e, w)
+            return _net_aero_pu(w, v_mps, 0.0, p) - _shaft_pu(p, p_e, w, u_ac_pu)
 
         # speed of the largest net (aerodynamic - friction) power: the left end of the flank
         w_opt = float(minimize_scalar(lambda w: -g(w), bounds=(t.omega_A, t.omega_C),
@@ -150,13 +153,13 @@ def turbine_equilibrium(p: SystemParams, v_mps: float, p_demand_pu: float | None
     # (there dP/dbeta < 0, the sign the overspeed PI needs; a fitted Cp surface may cross again
     # on a stall branch)
     def gb(b):
-        return _net_aero_pu(w, v_mps, b, p) - _shaft_pu(p, p_e, w)
+        return _net_aero_pu(w, v_mps, b, p) - _shaft_pu(p, p_e, w, u_ac_pu)
     grid = np.linspace(0.0, t.pitch_max, max(2, int(np.ceil(t.pitch_max)) + 1))
     vals = np.array([gb(b) for b in grid])
     neg = np.flatnonzero(vals <= 0.0)
     if neg.size == 0:
         net = float(_net_aero_pu(w, v_mps, t.pitch_max, p))
-        return w, t.pitch_max, net - float(generator_loss_pu(p, net, w))
+        return w, t.pitch_max, net - float(generator_loss_pu(p, net, w, u_ac_pu))
     k = int(neg[0])
     if k == 0:
         return w, 0.0, p_e

@@ -22,14 +22,16 @@ in kinetic energy (pu s, ``K = 1/2 M omega^2``) is split into what the plant lef
     ``tau_P``, ramp of a start), mapped through the planning chain-loss model:
     ``-int dfig(p_ael_sim) - dfig(p_ref) dt``;
 ``loss_model``
-    the DFIG power the closed loop drew beyond what the planning chain-loss model charges for
-    the electrolyzer power it delivered (the IPBC winding conduction, the no-load conductance
-    at the simulated bus voltage, the DC-node energy): ``-int p_dfig - dfig(p_ael_sim) dt``;
+    the shaft power the closed loop drew (DFIG terminal power plus the DFIG's and B2B
+    converter's losses, ``p_dfig + p_gen_loss``) beyond what the planning loss model charges
+    for the electrolyzer power it delivered (the no-load conductance and generator losses at
+    the simulated bus voltage and speed against the planning ones, the DC-node energy):
+    ``-int p_dfig + p_gen_loss - dfig(p_ael_sim) dt``;
 ``friction``
     friction at the simulated against the plant's speed path.
 
 The terms add up to the kinetic-energy error except for what the simulated rotor's own
-balance ``dK = int p_aero - p_dfig - f omega^2 dt`` leaves out (``residual``: the trapezoid
+balance ``dK = int p_aero - p_dfig - p_gen_loss - f omega^2 dt`` leaves out (``residual``: the trapezoid
 quadrature on the sample grid, the parking brake, a two-mass drive train's shaft energy); a
 small residual checks the accounting. Energies in pu s, powers in pu of ``P_base``.
 """
@@ -66,13 +68,16 @@ def one_step_errors(res):
         One row per complete decision step: ``t_s, on, p_ref_pu, omega0_pu, omega_plan_pu,
         omega_sim_pu, dK_err_pu_s`` (simulated less planned kinetic-energy change), the
         :data:`TERMS` (pu s) and ``residual``; also the step means ``p_aero_plan_pu,
-        p_aero_sim_pu, p_dfig_plan_pu, p_dfig_sim_pu, p_ael_sim_pu`` (pu).
+        p_aero_sim_pu, p_dfig_plan_pu, p_dfig_sim_pu, p_ael_sim_pu`` (pu; the two ``p_dfig``
+        are shaft powers, the generator losses included).
     """
     import pandas as pd
 
     p, sim = res.params, res.simulation
     s, t = sim.signals, sim.t_s
     c = rotor_constants(p)
+    loss = planning_params(p).losses
+    gen_loss = s["p_gen_loss_pu"] if "p_gen_loss_pu" in s else np.zeros_like(t)
     dt_s = res.dt_s
     h = float(t[1] - t[0])
     per = int(round(dt_s / h))
@@ -102,7 +107,7 @@ def one_step_errors(res):
         wp = np.interp(tt, np.linspace(0.0, dt_s, n_sub + 1), w_plan)
         bp = np.asarray(b_plan)[np.minimum((tt / (dt_s / n_sub)).astype(int), n_sub - 1)]
         p_dfig_plan = float(full.p_dfig_pu)
-        p_dfig_sim = s["p_dfig_pu"][sl]
+        p_dfig_sim = s["p_dfig_pu"][sl] + gen_loss[sl]   # drawn from the shaft
         p_ael_sim = np.maximum(s["p_ael_pu"][sl], 0.0)
         a_true = s["p_mech_pu"][sl]
         a_held = aero_pu(p, w, v_k, b)
@@ -111,7 +116,7 @@ def one_step_errors(res):
         fric_plan = c.f_pu * _trap(wp ** 2, h)
         # the plant's net aerodynamic energy from its own balance (its RK4 and omega_C clamp)
         aero_plan = dK_plan + p_dfig_plan * dt_s + fric_plan
-        dfig_of_ael = np.where(p_ael_sim > 1e-6, dfig_power_for_ael_pu(p_ael_sim, planning_params(p).losses), 0.0)
+        dfig_of_ael = np.where(p_ael_sim > 1e-6, dfig_power_for_ael_pu(p_ael_sim, loss), 0.0)
         terms = {
             "turbulence": _trap(a_true - a_held, h),
             "pitch": _trap(a_held - a_held_bp, h),
