@@ -40,8 +40,19 @@ SETTINGS = settings(max_examples=15, deadline=None, derandomize=True,
 
 
 def _assert_within_limits(res):
+    """Ramp, range and speed floor held. One exception, physical: a gust the 10 deg/s pitch
+    cannot follow (the plant reports it, ``pitch_rate_ok`` False) overspeeds the rotor past
+    ``omega_trip`` and the projection stops the electrolyzer from where it is; such a safety
+    stop (a trip) is the only ramp violation allowed, and only after such a step. Found by
+    this property: 5.6 -> 11.9 -> 13.9 m/s in two 1-s steps, holding 1.2 pu at 13.9 m/s
+    needs 19.5 deg of pitch, 10 deg are reachable in the step."""
     t = res.totals
-    assert t.ramp_violations == 0
+    c = res.columns
+    late = np.flatnonzero(~np.asarray(c["pitch_rate_ok"], dtype=bool))
+    on = np.asarray(c["ael_on"], dtype=bool)
+    stops = np.flatnonzero(on[:-1] & ~on[1:]) + 1
+    forced = [k for k in stops if np.any((late < k) & (late >= k - 2))]
+    assert t.ramp_violations <= min(t.trips, len(forced))
     assert t.range_violations == 0
     assert t.balance_violations == 0
 

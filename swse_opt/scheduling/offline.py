@@ -151,7 +151,6 @@ class _PatternNLP:
         T = self.T = self.v.size
         dt = lim.dt_s
         los = params.losses
-        g1 = float(dfig_power_for_ael_pu(1.0, los) - dfig_power_for_ael_pu(0.0, los))
         self.h_ref = float(h2_rate_kg_s_of_pu(params, lim.p_max_pu))
         h2 = hydrogen_rate_function(params)
         # one step of the plant: RK4, n_sub sub-steps, returns the end and sub-step speeds
@@ -181,7 +180,9 @@ class _PatternNLP:
         w0, p0, b0 = par[0], par[1], par[2]
         vpar, upar = par[3:3 + T], par[3 + T:]
         w_start = ca.vertcat(w0, W[:-1])
-        d = upar * (g1 * P + float(dfig_power_for_ael_pu(0.0, los)))
+        # the plant's DFIG power for the stack power (the quadratic's root; a chord through
+        # 0 and 1 pu would charge more than the plant draws in between when c2 > 0)
+        d = upar * dfig_power_for_ael_pu(P, los)
         w_end, w_sub = FT(w_start.T, vpar.T, B.T, d.T)
         g_dyn = W - w_end.T
         g_sub = ca.vec(w_sub)
