@@ -40,21 +40,29 @@ SETTINGS = settings(max_examples=15, deadline=None, derandomize=True,
 
 
 def _assert_within_limits(res):
-    """Ramp, range and speed floor held. One exception, physical: a gust the 10 deg/s pitch
-    cannot follow (the plant reports it, ``pitch_rate_ok`` False) overspeeds the rotor past
-    ``omega_trip`` and the projection stops the electrolyzer from where it is; such a safety
-    stop (a trip) is the only ramp violation allowed, and only after such a step. Found by
-    this property: 5.6 -> 11.9 -> 13.9 m/s in two 1-s steps, holding 1.2 pu at 13.9 m/s
-    needs 19.5 deg of pitch, 10 deg are reachable in the step."""
+    """Ramp, range and speed floor held. The exception is physical and reported by the run: a
+    safety stop (a trip, the only ramp violation allowed) within two steps after a step the
+    plant or the scheduler flagged as beyond reach, i.e.
+
+    * a gust the 10 deg/s pitch cannot follow (``pitch_rate_ok`` False): the rotor overspeeds
+      past ``omega_trip``. Found by this property: 5.6 -> 11.9 -> 13.9 m/s in two 1-s steps;
+      holding 1.2 pu at 13.9 m/s needs 19.5 deg of pitch, 10 deg are reachable in the step;
+    * a wind collapse no causal reserve covers (status ``infeasible-safe``: no setpoint met
+      every limit): found by this property, 14.9 -> 7.2 -> 4.5 m/s in two steps at 0.42 pu;
+      the descent at the ramp limit needs more than the rotor's 1.65 pu s between omega_C and
+      omega_B and the rotor stalls at 0.693 pu: that step ends below omega_B (a balance
+      violation, allowed only in such steps).
+    """
     t = res.totals
     c = res.columns
-    late = np.flatnonzero(~np.asarray(c["pitch_rate_ok"], dtype=bool))
+    unsafe = np.asarray(c["status"]).astype(str) == "infeasible-safe"
+    late = np.flatnonzero(~np.asarray(c["pitch_rate_ok"], dtype=bool) | unsafe)
     on = np.asarray(c["ael_on"], dtype=bool)
     stops = np.flatnonzero(on[:-1] & ~on[1:]) + 1
     forced = [k for k in stops if np.any((late < k) & (late >= k - 2))]
     assert t.ramp_violations <= min(t.trips, len(forced))
     assert t.range_violations == 0
-    assert t.balance_violations == 0
+    assert t.balance_violations <= int(unsafe.sum())
 
 
 @SETTINGS
