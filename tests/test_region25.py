@@ -13,12 +13,14 @@ import swse_opt
 from swse_opt import load_params
 from swse_opt.components import turbine as wt
 from swse_opt.components.loss_models import generator_loss_pu
-from swse_opt.components.losses import ael_power_from_dfig_pu
+from swse_opt.components.losses import operating_chain_loss_pu
 from swse_opt.components.rotor import net_aero_pu
 from swse_opt.scheduling import GreedyScheduler, availability_table
+from swse_opt.scheduling.plant import shaft_power_pu
 from swse_opt.scheduling.problem import available_at_speed_pu
 from swse_opt.simulation import Stepper, build_closed_loop, initial_state
 from swse_opt.simulation.run import Trajectory, _inputs_vector
+from swse_opt.steady.droop import droop_anchor_pu
 from swse_opt.steady.operating_point import (
     operating_point,
     tracking_power_pu,
@@ -123,12 +125,18 @@ def test_closed_loop_settles_on_region25(r25):
 def test_schedulers_see_region25(r25):
     """The availability table is the steady curve with its region 2 1/2; eq. (16)'s available
     power at a measured speed is the tracking curve's; greedy runs on it."""
-    tab = availability_table(r25)
-    assert tab.p_dfig_mppt_pu == pytest.approx(tracking_power_pu(r25, tab.v_mps), abs=1e-9)
+    tab = availability_table(r25)            # its DFIG column is shaft power (planning model)
+    tp = tracking_power_pu(r25, tab.v_mps)
+    assert tab.p_dfig_mppt_pu == pytest.approx(np.where(tp > 0, shaft_power_pu(r25, tp), 0.0),
+                                               abs=1e-9)
     _, _, _, w_tr = _fast_transition(r25)
     w = np.linspace(w_tr, r25.turbine.omega_C, 11)
+    # independent: the tracking curve's terminal power less the closed loop's own chain losses
+    # at the droop's voltage (the planning quadratic fits them to 4e-4 pu)
+    p_t = wt.mppt_power_pu(w, r25)
+    u_op = float(droop_anchor_pu(r25)[1])
     assert available_at_speed_pu(r25, w) == pytest.approx(
-        ael_power_from_dfig_pu(wt.mppt_power_pu(w, r25), r25.losses), abs=1e-12)
+        p_t - operating_chain_loss_pu(r25, p_t, u_op), abs=1e-3)
     res = GreedyScheduler(r25).run(stochastic_wind(120, dt_s=1.0, mean_mps=9.5, seed=3),
                                    bound=False)
     assert res.totals.h2_kg > 0.0

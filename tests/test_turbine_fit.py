@@ -226,15 +226,16 @@ def test_table_schedulers_match_formula(params, tparams, cls):
 
 
 def test_table_fit_refines_the_scale_fit_and_round_trips(params, tmp_path):
-    """cp_source="table" starts from the scale fit (k = 1 at every node) and can only lower the
-    RMSE; its override carries a [turbine.cp.table] that load_params reads back, and a base
+    """cp_source="table" starts from the scale fit (k = 1 at every node, the tabulated surface
+    reproducing the scaled formula to ~1e-7 of rated, measured 1.5e-7 % RMSE above it) and the
+    trust-region refinement never raises the cost from there; its override carries a [turbine.cp.table] that load_params reads back, and a base
     given as a file is referred to by its path."""
     base = tmp_path / "base.toml"
     base.write_text('extends = "paper-1p5mw"\n')
     curve = oedb_power_curve("V100/1800")
     fs = fit_power_curve(curve, base, dv_mps=0.5)
     ft = fit_power_curve(curve, base, cp_source="table", dv_mps=0.5)
-    assert ft.rmse_pct <= fs.rmse_pct + 1e-9
+    assert ft.rmse_pct <= fs.rmse_pct + 1e-6
     q = load_params(write_override(ft, tmp_path / "t.toml"))
     assert q.turbine.cp.table is not None
     assert model_power_curve(q, ft.v_mps) == pytest.approx(ft.p_steady_pu, abs=1e-9)
