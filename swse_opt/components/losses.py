@@ -83,6 +83,8 @@ def operating_chain_loss_pu(params, p_dfig_pu, u_pu: float = 1.0):
 
 
 _FIT_GRID = np.linspace(0.05, 1.0, 96)
+"""DFIG terminal powers (pu) the loss quadratics are fitted over (here and in
+:func:`swse_opt.scheduling.plant.planning_losses`)."""
 
 
 def operating_losses(params, u_pu: float = 1.0) -> LossParams:

@@ -48,7 +48,7 @@ import numpy as np
 
 from ..components import turbine as wt
 from ..components.loss_models import generator_loss_pu, tracking_speed_pu
-from ..components.losses import dfig_power_for_ael_pu, operating_chain_loss_pu
+from ..components.losses import _FIT_GRID, dfig_power_for_ael_pu, operating_chain_loss_pu
 from ..components.rotor import (
     OMEGA_FLOOR_PU,
     RotorConstants,
@@ -93,10 +93,6 @@ def planning_params(params: SystemParams) -> SystemParams:
     return out
 
 
-_FIT_GRID = np.linspace(0.05, 1.0, 96)
-"""DFIG terminal powers (pu) over which :func:`planning_losses` is fitted."""
-
-
 def _operating_voltage_pu(params: SystemParams) -> float:
     return float(droop_anchor_pu(params)[1])
 
@@ -134,7 +130,8 @@ def shaft_power_pu(params: SystemParams, p_terminal_pu, omega_pu=None, u_ac_pu=N
 def planning_losses(params: SystemParams) -> LossParams:
     """The loss quadratic of the scheduling model: shaft power -> electrolyzer power.
 
-    Over the DFIG terminal powers ``P`` of :data:`_FIT_GRID` (0.05-1 pu) at the tracking-curve
+    Over the DFIG terminal powers ``P`` of the grid :func:`~swse_opt.components.losses.operating_losses`
+    fits on (0.05-1 pu) at the tracking-curve
     speed and the droop's bus voltage ``u``: the shaft power ``S = shaft_power_pu(P)`` and the
     loss ``S - a(P)``, where ``a(P) = P - operating_chain_loss_pu(P, u)`` is what reaches the
     stack (chain quadratic with the no-load conductance at ``u`` and the IPBC conduction).
