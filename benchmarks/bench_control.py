@@ -31,14 +31,10 @@ def _best(fn, n=3):
 
 
 def bench_tune_and_linearize():
-    import casadi as ca
-    import control as ct
-
     from swse_opt import load_params
     from swse_opt.control import linearize, tune
     from swse_opt.control.loops import build_model
-    from swse_opt.simulation import build_closed_loop, initial_state
-    from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
+    from swse_opt.simulation import build_closed_loop
 
     p = load_params("paper-1p5mw")
     tune(p)
@@ -54,37 +50,9 @@ def bench_tune_and_linearize():
           f"builds, {t_warm * 1e3:.0f} ms with the models cached")
 
     t_lin, lm = _best(lambda: linearize(p, 9.0, "N"), 5)
-    model = build_closed_loop(p)
-    comp = model.component
-    names = list(comp.x)
-    keep = [names.index(n) for n in lm.ss.state_labels]
-    # the operating point linearize used: every supervisory input, not only the kept ones
-    x0, inp = initial_state(model, p, 9.0, "N")
-    u0 = np.array([9.0 if n == "v_wind" else float(getattr(inp, n)) for n in SUPERVISORY_INPUTS])
-    f = ca.Function("f", [comp.xs, comp.us], [comp.ode_vec])
-    iu = [SUPERVISORY_INPUTS.index(n) for n in lm.ss.input_labels]
-
-    def upd(t, x, u, params):
-        xf = x0.copy()
-        xf[keep] = x
-        uf = u0.copy()
-        uf[iu] = u
-        return np.asarray(f(xf, uf)).ravel()[keep]
-
-    sys = ct.nlsys(upd, None, states=len(keep), inputs=len(iu), outputs=len(keep))
-
-    def peer():
-        return ct.linearize(sys, x0[keep], u0[iu])
-
-    t_peer, lin = _best(peer, 5)
-    Xk = ca.vertcat(*[comp.xs[i] for i in keep])
-    fk = ca.vertcat(*[comp.ode_vec[i] for i in keep])
-    jac = ca.Function("jac_x", [comp.xs, comp.us], [ca.jacobian(fk, Xk)])
-    t_jac, _ = _best(lambda: jac(x0, u0), 20)
-    scale = np.abs(lm.ss.A).max(axis=1, keepdims=True) + 1e-12
-    err = float(np.max(np.abs(lin.A - lm.ss.A) / scale))
-    print(f"linearize (reduced, {len(keep)} states): {t_lin * 1e3:.1f} ms warm (steady state + "
-          f"Jacobians, model cached); the Jacobian alone (compiled CasADi) "
+    t_jac, t_peer, err = _jacobian_against_python_control(build_closed_loop(p), p, lm)
+    print(f"linearize (reduced, {lm.ss.nstates} states): {t_lin * 1e3:.1f} ms warm (steady "
+          f"state + Jacobians, model cached); the Jacobian alone (compiled CasADi) "
           f"{t_jac * 1e6:.0f} us vs python-control's linearize (finite differences on an nlsys "
           f"of the same ODE) {t_peer * 1e6:.0f} us (ratio {t_peer / t_jac:.1f}), whose "
           f"largest row-relative Jacobian error is {err:.2g}")
@@ -92,32 +60,27 @@ def bench_tune_and_linearize():
     return t_cold
 
 
-def _bench_full_linearization(p):
-    """The full-fidelity closed loop: ``linearize`` warm and with the caches cleared, and the
-    Jacobian against python-control's finite differences on the same ODE."""
+def _jacobian_against_python_control(model, p, lm):
+    """The state Jacobian of ``model`` at the operating point ``linearize`` used (9 m/s, N-mode,
+    every supervisory input held, not only the kept ones): compiled CasADi against
+    python-control's finite differences on an ``nlsys`` of the same ODE.
+
+    Returns
+    -------
+    t_jac_s, t_peer_s : float
+        Best wall time of one Jacobian evaluation (s).
+    err : float
+        Largest row-relative difference of python-control's A from ``lm.ss.A``.
+    """
     import casadi as ca
     import control as ct
 
-    from swse_opt.control import linear, linearize
-    from swse_opt.control.loops import _steady, build_model
+    from swse_opt.simulation import initial_state
     from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
 
-    lm = linearize(p, 9.0, "N", fidelity="full")
-
-    def cold():
-        build_model.cache_clear()
-        _steady.cache_clear()
-        linear._JACOBIANS.clear()
-        return linearize(p, 9.0, "N", fidelity="full")
-
-    t_cold, _ = _best(cold)
-    t_warm, _ = _best(lambda: linearize(p, 9.0, "N", fidelity="full"), 5)
-    model = build_model("full", p)
     comp = model.component
     names = list(comp.x)
     keep = [names.index(n) for n in lm.ss.state_labels]
-    from swse_opt.simulation import initial_state
-
     x0, inp = initial_state(model, p, 9.0, "N")
     u0 = np.array([9.0 if n == "v_wind" else float(getattr(inp, n)) for n in SUPERVISORY_INPUTS])
     f = ca.Function("f", [comp.xs, comp.us], [comp.ode_vec])
@@ -134,7 +97,26 @@ def _bench_full_linearization(p):
     t_peer, lin = _best(lambda: ct.linearize(sys, x0[keep], [0.0]), 5)
     t_jac, _ = _best(lambda: jac(x0, u0), 20)
     scale = np.abs(lm.ss.A).max(axis=1, keepdims=True) + 1e-12
-    err = float(np.max(np.abs(lin.A - lm.ss.A) / scale))
+    return t_jac, t_peer, float(np.max(np.abs(lin.A - lm.ss.A) / scale))
+
+
+def _bench_full_linearization(p):
+    """The full-fidelity closed loop: ``linearize`` warm and with the caches cleared, and the
+    Jacobian against python-control's finite differences on the same ODE."""
+    from swse_opt.control import linear, linearize
+    from swse_opt.control.loops import _steady, build_model
+
+    lm = linearize(p, 9.0, "N", fidelity="full")
+
+    def cold():
+        build_model.cache_clear()
+        _steady.cache_clear()
+        linear._JACOBIANS.clear()
+        return linearize(p, 9.0, "N", fidelity="full")
+
+    t_cold, _ = _best(cold)
+    t_warm, _ = _best(lambda: linearize(p, 9.0, "N", fidelity="full"), 5)
+    t_jac, t_peer, err = _jacobian_against_python_control(build_model("full", p), p, lm)
     print(f"linearize (full fidelity, {lm.ss.nstates} states): {t_warm * 1e3:.1f} ms warm "
           f"(steady state + Jacobians), {t_cold * 1e3:.0f} ms with the model built; the Jacobian "
           f"alone {t_jac * 1e6:.0f} us vs python-control's finite differences "
