@@ -240,7 +240,7 @@ def test_property_supervisor_never_breaks_the_on_off_limits(short_limits, segmen
     allowance = max(p_min, p.electrolyzer.startup_frac * p_rated)
     idx = {k: i for i, k in enumerate(SUP_STATES)}
     meas = {"omega_pu": 0.9, "p_dfig_pu": 0.48, "p_mppt_pu": 0.48, "p_ael_pu": 0.4,
-            "u_ac_pu": 1.0, "v_wind_mps": 9.0}
+            "u_ac_pu": 1.0, "v_wind_mps": 9.0, "beta_out": 0.0}
     s = initial_supervisor_state(p, "N", True, 0.4, meas)
     dt = p.supervisor.sample
     t, t_on, t_off = 0.0, -1e9, -1e9

@@ -39,6 +39,7 @@ from .supervisor import (
     EXTERNAL,
     FLAGS,
     MEASURED,
+    ONOFF_RESERVE_TRIGGER,
     SUP_STATES,
     decode_events,
     initial_supervisor_state,
@@ -455,9 +456,11 @@ def _resolve(params, scenario) -> tuple[SystemParams, Scenario]:
 def scenario_flags(sc: Scenario) -> tuple[float, float, float]:
     """The supervisor's flags ``(ramp_on, switching, onoff)`` of a scenario
     (:data:`~swse_opt.simulation.supervisor.FLAGS`): the eq. (8) ramp limit, the N/E mode
-    switching, and the electrolyzer's on/off limits (0 with ``onoff = "paper-instant"``)."""
-    return (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0,
-            0.0 if sc.onoff == "paper-instant" else 1.0)
+    switching, and the electrolyzer's on/off limits (0 with ``onoff = "paper-instant"``;
+    ``ONOFF_RESERVE_TRIGGER`` with ``stop_trigger = "reserve"``)."""
+    onoff = (0.0 if sc.onoff == "paper-instant"
+             else ONOFF_RESERVE_TRIGGER if sc.stop_trigger == "reserve" else 1.0)
+    return (1.0 if sc.ramp_limit else 0.0, 1.0 if sc.mode_switching else 0.0, onoff)
 
 
 def simulate(params, scenario, fidelity: str = "reduced", t_end: float | None = None,

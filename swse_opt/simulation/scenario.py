@@ -11,6 +11,8 @@ A scenario file (``models/scenarios/case1.toml`` ...) holds::
     onoff = "limits"             # the electrolyzer's on/off limits ([electrolyzer.onoff]),
                                  # ramped stops and pitch to idle in the central controller;
                                  # "paper-instant": the paper's instantaneous on/off (override)
+    stop_trigger = "paper"       # with the limits: the paper's stop trigger; "reserve" adds
+                                 # the central controller's energy-reserve trigger
     [wind]                       # kind = "steps" | "ramps" | "constant" | "stochastic" | "csv"
                                  # (kind = "csv": file = "wind.csv", relative to this file)
     kind = "steps"
@@ -31,12 +33,14 @@ from ..errors import ScenarioError, SwseError
 from ..params import _models_dir, resolve_model_file
 from ..wind import WindSeries, constant_wind, load_wind_csv, ramp_wind, step_wind, stochastic_wind
 
-__all__ = ["Scenario", "load_scenario", "list_scenarios", "ONOFF"]
+__all__ = ["Scenario", "load_scenario", "list_scenarios", "ONOFF", "STOP_TRIGGERS"]
 
-_TOP = {"description", "params", "t_end", "ramp_limit", "mode_switching", "onoff", "wind",
-        "initial", "paper"}
+_TOP = {"description", "params", "t_end", "ramp_limit", "mode_switching", "onoff",
+        "stop_trigger", "wind", "initial", "paper"}
 ONOFF = ("limits", "paper-instant")
 """Values of the scenario key ``onoff``."""
+STOP_TRIGGERS = ("paper", "reserve")
+"""Values of the scenario key ``stop_trigger``."""
 _WIND = {
     "steps": {"kind", "levels", "times", "dt"},
     "ramps": {"kind", "levels", "times", "ramp_s", "dt"},
@@ -67,6 +71,12 @@ class Scenario:
         (minimum on / off and hot-restart time), stops from the shut-down allowance after a
         ramp-down unless the rotor stalls, and pitches the unloaded rotor to idle;
         ``"paper-instant"``: the paper's instantaneous on/off, a named override.
+    stop_trigger : {"reserve", "paper"}
+        With ``onoff = "limits"``: ``"paper"`` (default) the paper's trigger (MPPT power below
+        the minimum load); ``"reserve"`` adds the energy-reserve stop trigger
+        (:mod:`swse_opt.simulation.stop_trigger`: the stack steps down at its ramp limit while
+        a descent to the shut-down allowance would cost more than the rotor's kinetic energy
+        above omega_B).
     initial : dict
         Optional ``p_dfig_pu`` / ``omega_pu`` overrides of the steady initial state.
     paper : dict
@@ -84,6 +94,7 @@ class Scenario:
     paper: dict = field(default_factory=dict)
     source: str = ""
     onoff: str = "limits"
+    stop_trigger: str = "paper"
     wind_spec: dict = field(default_factory=dict)
 
     def wind_for(self, t_end: float) -> WindSeries:
@@ -196,6 +207,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     onoff = raw.get("onoff", "limits")
     if onoff not in ONOFF:
         raise _err(fname, "onoff", f"{onoff!r} is not one of {', '.join(map(repr, ONOFF))}")
+    trigger = raw.get("stop_trigger", "paper")
+    if trigger not in STOP_TRIGGERS:
+        raise _err(fname, "stop_trigger",
+                   f"{trigger!r} is not one of {', '.join(map(repr, STOP_TRIGGERS))}")
     initial = raw.get("initial", {})
     bad = set(initial) - _INITIAL
     if bad:
@@ -207,4 +222,5 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     return Scenario(name=path.stem, description=str(raw.get("description", "")),
                     params=_params_ref(raw["params"], fname, path.parent), t_end=float(t_end), wind=wind,
                     initial=dict(initial), paper=dict(raw.get("paper", {})), source=str(path),
-                    wind_spec=dict(raw["wind"]), onoff=onoff, **flags)
+                    wind_spec=dict(raw["wind"]), onoff=onoff, stop_trigger=trigger,
+                    **flags)

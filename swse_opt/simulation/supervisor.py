@@ -23,7 +23,11 @@ after the stop; a start jumps to the allowance at most and ramps. Each stop reco
 idle (:mod:`.idle`, state ``idle``, event ``idle``): from a stop the pitch floor moves at the servo
 rate to the idle angle of the measured wind, and after the restart to the hold angle of the
 stack's power at ``omega_C``, down to fine pitch. ``onoff = 0`` is the paper's instantaneous
-on/off.
+on/off. With ``onoff =`` :data:`ONOFF_RESERVE_TRIGGER` (scenario key ``stop_trigger =
+"reserve"``) the energy-reserve trigger of :mod:`.stop_trigger` also steps the reference down
+while a ramp-limited descent to the allowance would cost more than the kinetic energy above
+``omega_B`` (states ``w_prev``, ``p_aero``: the torque-balance estimate of the aerodynamic
+power; ``dsc``: the trigger acts in this sample; N -> E reason ``reserve``).
 
 Protection (latched): AC overvoltage above ``U_trip`` for ``t_trip`` and rotor overspeed above
 ``omega_trip`` trip both the DFIG and the electrolyzer (blackout); the pitch is commanded to
@@ -69,28 +73,44 @@ from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, ramp_limit_pu_
 from .closed_loop import SUPERVISORY_INPUTS, piecewise_linear
 from .idle import hold_pitch_table
 from .result import Event
+from .stop_trigger import (
+    AERO_FILTER_S,
+    AERO_MARGIN,
+    FINE_PITCH_TOL_DEG,
+    RELEASE_FRACTION,
+    aero_power_raw_pu,
+    descent_deficit_pu_s,
+    fine_pitch_aero_pu,
+    kinetic_reserve_pu_s,
+)
 
-__all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "FLAGS", "supervisor_function",
+__all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "FLAGS", "ONOFF_RESERVE_TRIGGER",
+           "supervisor_function",
            "plant_inputs", "initial_supervisor_state", "decode_events", "onoff_times"]
 
 SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext", "t_last", "t_ael",
               "ov_t", "p_prev", "f_omega", "f_wmin", "f_ael", "f_umax", "trip_code",
               "cond_code", "v_f", "stop", "stop_code", "t_stop", "beta_floor", "brake_on",
-              "t_feather", "p_lim", "t_ready", "off_code", "idle")
+              "t_feather", "p_lim", "t_ready", "off_code", "idle", "w_prev", "p_aero", "dsc")
 EXTERNAL = ("use_ext", "p_ael_ext", "ael_on_ext", "beta_ext")
 """External references (a scheduler in the loop): with ``use_ext = 1`` the electrolyzer
 follows ``p_ael_ext`` in power-current control, the DFIG holds the bus on the droop (the E-mode
 structure), no mode logic runs; protection stays active."""
 FLAGS = ("ramp_on", "switching", "onoff")
-"""Run flags: eq. (8) ramp limit, mode switching (0: paper case 3), and ``onoff`` (1: the
-electrolyzer's on/off limits, ramped stops and the pitch-to-idle policy; 0: the paper's
-instantaneous on/off, scenario key ``onoff = "paper-instant"``)."""
-MEASURED = ("omega_pu", "p_dfig_pu", "p_mppt_pu", "p_ael_pu", "u_ac_pu", "v_wind_mps")
+"""Run flags: eq. (8) ramp limit, mode switching (0: paper case 3), and ``onoff``: 1 the
+electrolyzer's on/off limits, ramped stops and the pitch-to-idle policy with the paper's stop
+trigger; :data:`ONOFF_RESERVE_TRIGGER` (2) the same with the energy-reserve stop trigger
+(:mod:`.stop_trigger`, scenario key ``stop_trigger = "reserve"``); 0 the paper's instantaneous
+on/off (scenario key ``onoff = "paper-instant"``)."""
+ONOFF_RESERVE_TRIGGER = 2.0
+MEASURED = ("omega_pu", "p_dfig_pu", "p_mppt_pu", "p_ael_pu", "u_ac_pu", "v_wind_mps",
+            "beta_out")
 _TRIPS = {1: "overvoltage", 2: "overspeed"}
 _STOPS = {1: "cut-out", 2: "below cut-in", 3: "trip"}
 # off_code: why the electrolyzer last went off (decoded into the ael_off event)
 OFF_LEGAL, OFF_STALL, OFF_SHUTDOWN, OFF_TRIP, OFF_EXTERNAL = 1.0, 2.0, 3.0, 4.0, 5.0
 _SHUTDOWN_BIT = 8   # cond_code bit of an N->E change forced by a shutdown
+_RESERVE_BIT = 16   # cond_code bit of an N->E change forced by the energy-reserve trigger
 IDLE_HELD, IDLE_RESTART = 1.0, 2.0   # idle state: held off at the idle angle / restarting
 P_LIM_OFF = 10.0    # pu, value of the soft-start limit p_lim when it does not act
 _LIMITS = (("f_omega", "omega_max"), ("f_wmin", "omega_min"), ("f_ael", "p_ael_rated"),
@@ -234,7 +254,12 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     min_on_s, off_s = onoff_times(p)
     allowance = max(p_min, p.electrolyzer.startup_frac * p_rated)   # shut-down allowance (pu)
     limits_on = onoff > 0.5
+    reserve_on = onoff > ONOFF_RESERVE_TRIGGER - 0.5
     w = m["omega_pu"]
+    # aerodynamic power from the torque balance, filtered (module :mod:`.stop_trigger`)
+    a_a = 1.0 - float(np.exp(-dt / AERO_FILTER_S))
+    p_aero = s["p_aero"] + a_a * (aero_power_raw_pu(p, m["p_dfig_pu"], w, s["w_prev"], dt)
+                                  - s["p_aero"])
 
     # wind filter (exact discretisation of a first-order lag)
     a_f = 1.0 - float(np.exp(-dt / env.t_wind_filter))
@@ -267,6 +292,24 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     dwell_ok = t - s["t_last"] >= sup.dwell - 1e-9
     is_e = s["mode_e"] > 0.5
     switching = switching * ca.logic_not(use_ext)
+    # energy-reserve trigger (module :mod:`.stop_trigger`): step the reference down while a
+    # descent at the ramp limit from it, with the aerodynamic estimate less its margin, would
+    # cost more than the kinetic energy above omega_B (a pitched rotor counts the fine-pitch
+    # power at the anemometer's wind); no N-mode while the curve's own load could not be paid
+    was_on = s["ael_on"] > 0.5
+    armed = ca.logic_and(ca.logic_and(reserve_on, was_on), ca.logic_not(use_ext))
+    pitched = m["beta_out"] > tb.pitch_min + FINE_PITCH_TOL_DEG
+    a_est = ca.if_else(pitched, ca.fmax(p_aero, fine_pitch_aero_pu(p, w, m["v_wind_mps"])), p_aero)
+    a_m = (1.0 - AERO_MARGIN) * a_est
+    reserve = kinetic_reserve_pu_s(p, w)
+    t_hold = s["t_ael"] + min_on_s - t
+    ref_now = ca.if_else(is_e, s["p_ael_ref"], m["p_ael_pu"])
+    fire = ca.logic_and(armed, descent_deficit_pu_s(p, ref_now, a_m, t_hold) >= reserve)
+    curve_ref = ael_power_from_dfig_pu(m["p_mppt_pu"], p.losses)
+    hold_e = ca.logic_and(armed, descent_deficit_pu_s(p, curve_ref, a_m, t_hold)
+                          >= RELEASE_FRACTION * reserve)
+    any_c = ca.logic_or(any_c, fire)
+    any_cm = ca.logic_or(ca.logic_or(any_cm, fire), hold_e)
     to_e = switching * ca.logic_and(ca.logic_and(ca.logic_not(is_e), any_c), dwell_ok)
     soft_done = s["p_lim"] >= tb.P_track_max   # no E -> N during a soft start
     # nor, with the on/off limits, while the stack is off or restarting (idle): N-mode would
@@ -288,14 +331,14 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     # t_ready (minimum off / hot-restart time after the last stop); a stop for too little wind
     # first descends to the shut-down allowance at the stack's ramp limit and waits out the
     # minimum on time at P_min, unless the rotor stalls (omega_A: danger, a stop at once)
-    was_on = s["ael_on"] > 0.5
     may_start = ca.logic_and(p_avail >= p_min + sup.hysteresis,
                              t - s["t_ael"] >= sup.dwell - 1e-9)
     may_start = ca.logic_and(may_start, ca.logic_or(ca.logic_not(limits_on),
                                                     t >= s["t_ready"] - 1e-9))
     wind_ok = p_avail >= p_min
     stall = w <= tb.omega_A
-    descend = ca.logic_and(ca.logic_and(limits_on, ca.logic_not(wind_ok)), ca.logic_not(stall))
+    descend = ca.logic_and(ca.logic_and(limits_on, ca.logic_or(ca.logic_not(wind_ok), fire)),
+                           ca.logic_not(stall))
     not_yet = ca.logic_or(t - s["t_ael"] < min_on_s - 1e-9, ref0 > allowance + 1e-9)
     keep_on = ca.logic_or(wind_ok, ca.logic_and(descend, not_yet))
     want_on = ca.if_else(in_e, ca.if_else(was_on, keep_on, may_start), 1.0)
@@ -325,7 +368,7 @@ def supervisor_function(p: SystemParams) -> ca.Function:
                                  want_on < 0.5, limits_on,
                                  ca.logic_and(mode_e < 0.5, ca.logic_not(use_ext)),
                                  ca.if_else(start, 0.0, t - s["t_ael"]), floor_down)
-    code = c[0] * 1 + c[1] * 2 + c[2] * 4
+    code = c[0] * 1 + c[1] * 2 + c[2] * 4 + fire * _RESERVE_BIT
     run = {
         "mode_e": mode_e, "ael_on": want_on, "dfig_on": 1.0, "p_ael_ref": p_ref,
         "beta_ext": ca.fmax(beta_sched, floor_run),
@@ -336,6 +379,7 @@ def supervisor_function(p: SystemParams) -> ca.Function:
         "brake_on": 0.0, "t_feather": s["t_feather"],
         "p_lim": ca.fmin(s["p_lim"] + dt / env.t_soft_start, P_LIM_OFF),
         "t_ready": s["t_ready"], "off_code": off_run, "idle": idle,
+        "w_prev": w, "p_aero": p_aero, "dsc": ca.if_else(fire, 1.0, 0.0),
     }
 
     # --- envelope: leave the running state below cut-in or above cut-out
@@ -400,7 +444,11 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     # a stop (any branch) starts the minimum off / hot-restart time and records its reason
     nxt = dict(zip(SUP_STATES, out, strict=True))
     went_off = ca.logic_and(s["ael_on"] > 0.5, nxt["ael_on"] < 0.5)
-    nxt["t_ready"] = ca.if_else(went_off, t + onoff * off_s, s["t_ready"])
+    nxt["t_ready"] = ca.if_else(went_off, t + ca.if_else(limits_on, off_s, 0.0), s["t_ready"])
+    # the estimate runs in every phase; the trigger acts only while running
+    nxt["w_prev"], nxt["p_aero"] = w, p_aero
+    nxt["dsc"] = ca.if_else(ca.logic_or(ca.logic_or(trip, was_tripped),
+                                        ca.logic_or(phase > 0.5, leave)), 0.0, run["dsc"])
     nxt["off_code"] = ca.if_else(went_off, nxt["off_code"], s["off_code"])
     out = [nxt[k] for k in SUP_STATES]
     return ca.Function("supervisor", [s_sym, m_sym, t, fl, ext_sym], [ca.vertcat(*out)],
@@ -429,7 +477,7 @@ def initial_supervisor_state(p: SystemParams, mode: str, ael_on: bool, p_ael_ref
     s.update(mode_e=1.0 if mode == "E" else 0.0, ael_on=1.0 if ael_on else 0.0, dfig_on=1.0,
              p_ael_ref=p_ael_ref, t_last=-1e9, t_ael=-1e9, ov_t=-1.0,
              p_prev=meas["p_dfig_pu"], v_f=meas["v_wind_mps"], t_stop=-1e9, p_lim=P_LIM_OFF,
-             t_ready=-1e9)
+             t_ready=-1e9, w_prev=meas["omega_pu"], p_aero=meas["p_dfig_pu"])
     if parked:
         beta = p.turbine.pitch_max
         code = 1.0 if meas["v_wind_mps"] > p.envelope.v_cut_out else 2.0
@@ -521,8 +569,9 @@ def decode_events(t_s: np.ndarray, S: np.ndarray, p: SystemParams | None = None)
                 events.append(Event(t, "limit", name))
         if prev[idx["mode_e"]] < 0.5 < cur[idx["mode_e"]]:
             code = int(round(cur[idx["cond_code"]]))
-            names = (*CONDITIONS, "shutdown")
-            reason = ",".join(n for b, n in zip((1, 2, 4, _SHUTDOWN_BIT), names, strict=True)
+            names = (*CONDITIONS, "shutdown", "reserve")
+            reason = ",".join(n for b, n in zip((1, 2, 4, _SHUTDOWN_BIT, _RESERVE_BIT), names,
+                                                strict=True)
                               if code & b)
             events.append(Event(t, "mode", f"N->E: {reason}"))
         elif prev[idx["mode_e"]] > 0.5 > cur[idx["mode_e"]]:
