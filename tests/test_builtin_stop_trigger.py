@@ -127,10 +127,13 @@ def test_reserve_and_aero_estimate_close_the_simulated_rotors_energy_balance(pap
 
 
 def test_scenario_stop_trigger_key(tmp_path):
-    """``stop_trigger`` is read from the scenario file (default ``"reserve"``); the paper cases
-    keep the paper's trigger; a bad value is a one-line error naming it."""
+    """``stop_trigger`` is read from the scenario file (default ``"paper"``, the paper cases'
+    trigger); a bad value is a one-line error naming it."""
     src = Path(load_scenario("case1").source).read_text()
-    bad = tmp_path / "bad.toml"
+    good, bad = tmp_path / "good.toml", tmp_path / "bad.toml"
+    good.write_text(src.replace("t_end", 'stop_trigger = "reserve"\nt_end', 1))
     bad.write_text(src.replace("t_end", 'stop_trigger = "early"\nt_end', 1))
+    assert load_scenario("case1").stop_trigger == "paper"
+    assert load_scenario(good).stop_trigger == "reserve"
     with pytest.raises(ScenarioError, match=r"bad\.toml: stop_trigger: 'early' is not one of"):
         load_scenario(bad)

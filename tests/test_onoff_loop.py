@@ -228,12 +228,14 @@ _MEAS = st.tuples(st.floats(0.6, 1.25), st.floats(0.0, 1.0), st.floats(4.0, 14.0
 
 
 @settings(max_examples=25, deadline=None)
-@given(segments=st.lists(_MEAS, min_size=3, max_size=12), ramp=st.booleans())
-def test_property_supervisor_never_breaks_the_on_off_limits(short_limits, segments, ramp):
+@given(segments=st.lists(_MEAS, min_size=3, max_size=12), ramp=st.booleans(),
+       onoff=st.sampled_from([1.0, 2.0]))
+def test_property_supervisor_never_breaks_the_on_off_limits(short_limits, segments, ramp, onoff):
     """On random measurement sequences (speed, MPPT power, wind held for random times; the stack
     follows its reference), the built-in logic never restarts the stack within the off time of a
     stop, and every stop within the minimum on time or from above the allowance names a danger
-    (stall, shutdown or trip) -- the supervisor's own invariants, without the plant."""
+    (stall, shutdown or trip) -- the supervisor's own invariants, without the plant; with the
+    paper's stop trigger (``onoff`` flag 1) and the energy-reserve trigger (2)."""
     p, sup = short_limits
     min_on, off_s = onoff_times(p)
     p_min, p_rated = ael_limits_pu(p)
@@ -244,7 +246,7 @@ def test_property_supervisor_never_breaks_the_on_off_limits(short_limits, segmen
     s = initial_supervisor_state(p, "N", True, 0.4, meas)
     dt = p.supervisor.sample
     t, t_on, t_off = 0.0, -1e9, -1e9
-    flags = [1.0 if ramp else 0.0, 1.0, 1.0]
+    flags = [1.0 if ramp else 0.0, 1.0, onoff]
     for w, pm, v, n in segments:
         for _ in range(n):
             t += dt
