@@ -43,7 +43,8 @@ warm start, rolls the model out from a ramp-limited guess.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -62,6 +63,7 @@ from ..errors import SchedulerError
 from ..params import SystemParams
 from .forecast import check_forecast
 from .problem import Limits, availability_table, hydrogen_rate_function
+from .safety import largest_safe_power
 from .scheduler import MAX_PROBLEM_STEPS, Scheduler
 from .types import PlantState, Setpoint
 
@@ -78,7 +80,9 @@ class NMPCModel:
 
     ``step(x, u, v) -> x_next`` with ``x = (K pu s, p_prev pu)``, ``u = (r / delta, c)``, ``v``
     (m/s); ``stage(x, u) -> l`` (normalised hydrogen s: minus hydrogen plus penalties);
-    ``terminal(x_N, v_N) -> margin`` (pu s, feasible when ``>= 0``); ``sustained(v) -> p_s``
+    ``step_onoff(x, u, v, on)`` / ``stage_onoff(x, u, on)``: the same with the electrolyzer
+    on (``on = 1``) or stopped (``on = 0``: no load on the rotor, no hydrogen; ``p`` then is a
+    placeholder); ``terminal(x_N, v_N) -> margin`` (pu s, feasible when ``>= 0``); ``sustained(v) -> p_s``
     (pu, MPPT power less losses clipped to ``[P_min, P_max]``); ``h2(p) -> kg/s``. Constants:
     ``h_ref_kg_s`` (rate at ``P_max``), ``ramp_pu_s``, ``dt_s``, ``K_min`` / ``K_max`` (kinetic
     energy at ``omega_B`` / ``omega_C``, pu s), scaled input bounds ``u_lb``, ``u_ub``.
@@ -86,6 +90,8 @@ class NMPCModel:
 
     step: ca.Function
     stage: ca.Function
+    step_onoff: ca.Function
+    stage_onoff: ca.Function
     terminal: ca.Function
     sustained: ca.Function
     h2: ca.Function
@@ -127,9 +133,9 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
     c = rotor_constants(params)
     dt, delta, loss, t = limits.dt_s, limits.ramp_pu_s, params.losses, params.turbine
     h2 = hydrogen_rate_function(params)
-    x, u, v = ca.SX.sym("x", 2), ca.SX.sym("u", 2), ca.SX.sym("v")
+    x, u, v, on = ca.SX.sym("x", 2), ca.SX.sym("u", 2), ca.SX.sym("v"), ca.SX.sym("on")
     p_k = x[1] + dt * delta * u[0]
-    d = dfig_power_for_ael_pu(p_k, loss)
+    d = on * dfig_power_for_ael_pu(p_k, loss)
     beta, load = (BETA_SCALE_DEG * u[1], d) if pitch_model == "beta" else (0.0, d + u[1])
 
     def dK(K):   # dK/dt = M omega domega/dt of the rotor equation; speed floored at 0.05 pu
@@ -143,11 +149,14 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
         k2 = dK(K + 0.5 * h * k1)
         k3 = dK(K + 0.5 * h * k2)
         K = K + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + dK(K + h * k3))
-    step = ca.Function("step", [x, u, v], [ca.vertcat(K, p_k)], ["x", "u", "v"], ["x_next"])
+    step_onoff = ca.Function("step_onoff", [x, u, v, on], [ca.vertcat(K, p_k)],
+                             ["x", "u", "v", "on"], ["x_next"])
+    step = ca.Function("step", [x, u, v], [step_onoff(x, u, v, 1.0)], ["x", "u", "v"], ["x_next"])
     h_ref = float(h2(limits.p_max_pu))
-    cost = dt * (-h2(ca.fmax(p_k, 0.0)) / h_ref + pitch_weight * u[1] ** 2 + rate_weight * u[0] ** 2
-                 - ke_reward * x[0])
-    stage = ca.Function("stage", [x, u], [cost], ["x", "u"], ["l"])
+    cost = dt * (-on * h2(ca.fmax(p_k, 0.0)) / h_ref + pitch_weight * u[1] ** 2
+                 + rate_weight * u[0] ** 2 - ke_reward * x[0])
+    stage_onoff = ca.Function("stage_onoff", [x, u, on], [cost], ["x", "u", "on"], ["l"])
+    stage = ca.Function("stage", [x, u], [stage_onoff(x, u, 1.0)], ["x", "u"], ["l"])
     lam_opt, _ = wt.cp_optimum(t.cp)
     w_s = ca.fmin(ca.fmax(lam_opt * v / c.lam_per_omega_v, c.omega_min), c.omega_max)
     a_s = wt.aero_power(w_s, v, 0.0, params) / params.P_base - c.f_pu * w_s ** 2
@@ -158,7 +167,7 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
     terminal = ca.Function("terminal", [x, v], [margin], ["x", "v"], ["margin"])
     c_lo, c_hi = ((max(t.pitch_min, 0.0) / BETA_SCALE_DEG, t.pitch_max / BETA_SCALE_DEG)
                   if pitch_model == "beta" else (0.0, 2.0))
-    return NMPCModel(step, stage, terminal, ca.Function("sustained", [v], [p_s]), h2, h_ref,
+    return NMPCModel(step, stage, step_onoff, stage_onoff, terminal, ca.Function("sustained", [v], [p_s]), h2, h_ref,
                      delta, dt, float(kinetic_energy_pu_s(params, c.omega_min)),
                      float(kinetic_energy_pu_s(params, c.omega_max)), np.array([-1.0, c_lo]),
                      np.array([1.0, c_hi]), pitch_model)
@@ -210,6 +219,11 @@ class NMPCSolution:
         Predicted speed at the step boundaries (pu).
     slack_pu_s : float
         Largest slack (0 when ``soft=False``).
+    n_on : int
+        Stages with the electrolyzer on (``N``: on throughout; fewer: a planned stop after
+        them, :meth:`NMPCScheduler.solve_horizon`).
+    raw : tuple
+        The solver's ``(x, lam_x, lam_g)`` (a warm start).
     """
 
     status: str
@@ -221,6 +235,8 @@ class NMPCSolution:
     curtail: np.ndarray
     omega_pu: np.ndarray
     slack_pu_s: float
+    n_on: int = 0
+    raw: tuple = field(default=None, repr=False, compare=False)
 
 
 class NMPCScheduler(Scheduler):
@@ -242,7 +258,7 @@ class NMPCScheduler(Scheduler):
     max_problem_steps = MAX_PROBLEM_STEPS
     _options = {"solver": "sqpmethod", "soft": True, "slack_penalty": 100.0,
                 "pitch_model": "shed", "pitch_weight": 1e-3, "rate_weight": 1e-4, "n_sub": None,
-                "ke_reward": 1e-3,
+                "ke_reward": 1e-3, "plan_stops": True,
                 "tol": 1e-8, "max_iter": 100, "solver_options": None}
 
     def _default_horizon_steps(self, params: SystemParams, dt_s: float) -> int:
@@ -257,11 +273,11 @@ class NMPCScheduler(Scheduler):
                                     float(o["ke_reward"]))
         soft, W = bool(o["soft"]), float(o["slack_penalty"])
         nb = self._nb = 5 if soft else 4                   # variables per stage
-        P = ca.SX.sym("P", 2 + N)                          # K_0, p_prev, v_0 .. v_{N-1}
+        P = ca.SX.sym("P", 2 + 2 * N)     # K_0, p_prev, v_0 .. v_{N-1}, on_0 .. on_{N-1}
         xk, w, g, J = P[0:2], [], [], 0
         for k in range(N):
             uk, xn = ca.SX.sym(f"u{k}", 2), ca.SX.sym(f"x{k + 1}", 2)
-            J += m.stage(xk, uk)
+            J += m.stage_onoff(xk, uk, P[2 + N + k])
             if soft:   # K = Kc - s with Kc >= K_min: the speed floor as an exact L1 penalty
                 sk = ca.SX.sym(f"s{k}")
                 w += [uk, sk, xn]
@@ -269,7 +285,7 @@ class NMPCScheduler(Scheduler):
                 J += W * lim.dt_s * sk
             else:
                 w += [uk, xn]
-            g.append(xn - m.step(xk, uk, P[2 + k]))
+            g.append(xn - m.step_onoff(xk, uk, P[2 + k], P[2 + N + k]))
             xk = xn
         term = m.terminal(xk, P[1 + N])
         if soft:
@@ -287,13 +303,14 @@ class NMPCScheduler(Scheduler):
         lbx = np.r_[np.tile(blk_lb, N), [0.0] if soft else []]
         ubx = np.r_[np.tile(blk_ub, N), [np.inf] if soft else []]
         ng, n, nx = 2 * N + 1, N * nb, nlp["x"].numel()
-        self._bounds = {}
+        self._bounds, self._lbx, self._ubx = {}, lbx, ubx
         for key in ("on", "start"):
             lb, ub = lbx.copy(), ubx.copy()
             if key == "start":                             # jump 0 -> [P_min, SU]
                 lb[0], ub[0], ub[nb - 1] = -np.inf, np.inf, min(lim.startup_pu, lim.p_max_pu)
             self._bounds[key] = {"lbx": ca.DM(lb), "ubx": ca.DM(ub), "lbg": ca.DM.zeros(ng),
                                  "ubg": ca.DM(np.r_[np.zeros(ng - 1), np.inf])}
+        self._stop_bounds = {}                             # n_on -> bounds of a stop plan
         # cold start: ramp-limited roll-out towards the sustained power, no curtailment
         self._guess = {}
         for key in ("on", "start"):
@@ -304,38 +321,67 @@ class NMPCScheduler(Scheduler):
                           else (xg[1] - r, xg[1] + r))
                 pk = ca.fmin(ca.fmax(m.sustained(P[2 + k]), ca.fmax(lo, lim.p_min_pu)),
                              ca.fmax(ca.fmin(hi, lim.p_max_pu), lo))
-                blk, xg = self._roll(xg, ca.vertcat((pk - xg[1]) / r, 0.0), P[2 + k])
+                blk, xg = self._roll(xg, ca.vertcat((pk - xg[1]) / r, 0.0), P[2 + k],
+                                     P[2 + N + k])
                 blks.append(blk)
             self._guess[key] = ca.Function(f"guess_{key}", [P], [ca.vertcat(
                 *blks, *([ca.fmax(-m.terminal(xg, P[1 + N]), 0.0)] if soft else []))])
         # warm start: shift by one stage; the new last stage repeats the last input
         x_, lx, lg = ca.SX.sym("x", nx), ca.SX.sym("lam_x", nx), ca.SX.sym("lam_g", ng)
         xN = ca.vertcat(x_[n - 2] - (x_[n - 3] if soft else 0.0), x_[n - 1])
-        tail = self._roll(xN, x_[n - nb:n - nb + 2], P[1 + N])[0]
+        tail = self._roll(xN, x_[n - nb:n - nb + 2], P[1 + N], P[1 + 2 * N])[0]
         self._shift = ca.Function("shift", [x_, lx, lg, P], [
             ca.vertcat(x_[nb:n], tail, x_[n:]),
             ca.vertcat(lx[nb:n], lx[n - nb:n], lx[n:]),
             ca.vertcat(lg[2:ng - 1], lg[ng - 3:ng - 1], lg[ng - 1])])
-        self._h2_kg = ca.Function("h2_kg", [x_], [ca.sum1(m.h2.map(N)(x_[nb - 1:n:nb].T).T)
-                                                  * lim.dt_s])
-        self._pbuf = np.zeros(2 + N)
+        mask = ca.SX.sym("on", N)
+        self._h2_kg = ca.Function("h2_kg", [x_, mask], [ca.dot(
+            m.h2.map(N)(x_[nb - 1:n:nb].T).T, mask) * lim.dt_s])
+        self._pbuf = np.zeros(2 + 2 * N)
+        self._pbuf[2 + N:] = 1.0
         self._table = availability_table(self.params)
         self.reset()
 
-    def _roll(self, x, u, v):
+    def _roll(self, x, u, v, on=1.0):
         """One guessed stage: ``(block of NLP variables, next state)`` with K kept in range."""
         m, lim = self.model, self.limits
         p = ca.fmin(ca.fmax(x[1] + m.dt_s * m.ramp_pu_s * u[0], lim.p_min_pu), lim.p_max_pu)
         u = ca.vertcat((p - x[1]) / (m.dt_s * m.ramp_pu_s), u[1])
-        Kt = ca.fmin(ca.fmax(m.step(x, u, v)[0], 0.3 * m.K_min), m.K_max)
-        Kc = ca.fmax(Kt, m.K_min)
+        Kt = ca.fmin(ca.fmax(m.step_onoff(x, u, v, on)[0], 0.3 * m.K_min), m.K_max)
+        Kc = on * ca.fmax(Kt, m.K_min) + (1.0 - on) * Kt    # no speed floor while stopped
         if self._nb == 5:
             return ca.vertcat(u, Kc - Kt, Kc, p), ca.vertcat(Kt, p)
         return ca.vertcat(u, Kc, p), ca.vertcat(Kc, p)
 
     def reset(self) -> None:
-        """Forget the warm start."""
+        """Forget the warm start and the stop-stage hint."""
         self._warm = None
+        self._stop_hint = None
+        self._fc_all = None
+
+    def _bounds_for(self, key: str, n_on: int | None) -> dict:
+        """NLP bounds: the electrolyzer on throughout (``n_on`` None or ``N``), or on for the
+        first ``n_on`` stages and stopped after: the last stage on at most SD (a stop from the
+        shut-down allowance, no trip), no speed floor and no terminal condition once stopped."""
+        N, nb = self.n_horizon, self._nb
+        if n_on is None or n_on >= N:
+            return self._bounds[key]
+        if n_on not in self._stop_bounds:
+            lb, ub = self._lbx.copy(), self._ubx.copy()
+            if n_on > 0:
+                ub[(n_on - 1) * nb + nb - 1] = self.limits.shutdown_pu
+            lb[[k * nb + nb - 2 for k in range(n_on, N)]] = 0.0
+            ng = 2 * N + 1
+            self._stop_bounds[n_on] = {"lbx": ca.DM(lb), "ubx": ca.DM(ub),
+                                       "lbg": ca.DM(np.r_[np.zeros(ng - 1), -np.inf]),
+                                       "ubg": ca.DM(np.r_[np.zeros(ng - 1), np.inf])}
+        return self._stop_bounds[n_on]
+
+    def step(self, state: PlantState, forecast) -> Setpoint:
+        """:meth:`Scheduler.step`, keeping the whole forecast (the bridge check of a planned
+        stop looks past the horizon, as the projection does)."""
+        self._fc_all = np.asarray(forecast, dtype=float).ravel()
+        return super().step(state, forecast)
 
     def _call_solver(self, warm: bool, args: dict) -> dict:
         """Call the NLP solver (warm-start or cold-start variant) with DM arguments; test seam."""
@@ -345,7 +391,8 @@ class NMPCScheduler(Scheduler):
         """Statistics of the last solve of the warm (or cold) solver (iterations, times)."""
         return self._solvers[warm].stats()
 
-    def solve_horizon(self, state: PlantState, forecast, start: bool = False) -> NMPCSolution:
+    def solve_horizon(self, state: PlantState, forecast, start: bool = False,
+                      n_on: int | None = None, init: tuple | None = None) -> NMPCSolution:
         """Solve the horizon NLP from ``state`` with the wind ``forecast`` (m/s).
 
         Parameters
@@ -356,6 +403,12 @@ class NMPCScheduler(Scheduler):
             At least ``n_horizon`` wind speeds (m/s).
         start : bool
             Plan a start-up: ``p_prev = 0`` and the first power in ``[P_min, SU]`` (cold).
+        n_on : int, optional
+            Plan a stop: on for the first ``n_on`` stages (the last at most SD), stopped after
+            (no load, no hydrogen, no speed floor, no terminal condition). Default on throughout.
+        init : tuple, optional
+            ``(x, lam_x, lam_g)`` of another solve of this step (``NMPCSolution.raw``) to start
+            from, unshifted; default the previous step's solution shifted by one stage.
 
         Returns
         -------
@@ -364,11 +417,17 @@ class NMPCScheduler(Scheduler):
         buf = self._pbuf
         buf[0] = K0 = float(kinetic_energy_pu_s(self.params, state.omega_pu))
         buf[1] = 0.0 if start else float(state.p_ael_pu)
-        buf[2:] = check_forecast(forecast, self.n_horizon)
+        N = self.n_horizon
+        buf[2:2 + N] = check_forecast(forecast, N)
+        n_on = N if (n_on is None or start) else max(0, min(int(n_on), N))
+        buf[2 + N:] = np.arange(N) < n_on
         P = ca.DM(buf)
-        key, warm = ("start" if start else "on"), self._warm is not None and not start
-        args = {"p": P, **self._bounds[key]}
-        if warm:
+        key = "start" if start else "on"
+        warm = init is not None or (self._warm is not None and not start)
+        args = {"p": P, **self._bounds_for(key, n_on)}
+        if init is not None:
+            args.update(zip(("x0", "lam_x0", "lam_g0"), init, strict=True))
+        elif warm:
             args.update(zip(("x0", "lam_x0", "lam_g0"),
                             self._shift.call([*self._warm, P]), strict=True))
         else:
@@ -378,7 +437,7 @@ class NMPCScheduler(Scheduler):
             out = self._call_solver(warm, args)
         except RuntimeError as exc:    # error_on_fail: the NLP solver did not succeed
             if warm:                   # retry once from the cold-start roll-out
-                return self.solve_horizon(state, forecast, start)
+                return self.solve_horizon(state, forecast, start, n_on)
             text = str(exc).strip().splitlines()
             if "process failed" in str(exc):
                 try:
@@ -389,19 +448,21 @@ class NMPCScheduler(Scheduler):
                 why = text[-1] if text else repr(exc)
             nan = np.full(self.n_horizon, np.nan)
             return NMPCSolution("failed", f"{self.options['solver']}: {why}", np.nan, np.nan,
-                                nan, nan, nan, np.full(self.n_horizon + 1, np.nan), np.nan)
+                                nan, nan, nan, np.full(self.n_horizon + 1, np.nan), np.nan,
+                                n_on)
         x, f = out["x"], float(out["f"])
-        self._warm = (x, out["lam_x"], out["lam_g"])
-        m, nb, N = self.model, self._nb, self.n_horizon
+        self._warm = raw = (x, out["lam_x"], out["lam_g"])
+        m, nb = self.model, self._nb
         xa = x.full().ravel()
         blk = xa[: N * nb].reshape(N, nb)
         slack = float(max(blk[:, 2].max(), xa[-1])) if nb == 5 else 0.0
         K = np.r_[K0, blk[:, -2] - (blk[:, 2] if nb == 5 else 0.0)]
         omega = np.sqrt(2.0 * np.maximum(K, 0.0) / rotor_constants(self.params).M_s)
         cur = blk[:, 1] * (BETA_SCALE_DEG if m.pitch_model == "beta" else 1.0)
-        h2 = float(self._h2_kg(x))
-        return NMPCSolution("soft" if slack > 1e-7 else "optimal", "", f, h2, blk[:, -1],
-                            blk[:, 0] * m.ramp_pu_s, cur, omega, slack)
+        h2 = float(self._h2_kg(x, P[2 + N:]))
+        p_plan = np.where(np.arange(N) < n_on, blk[:, -1], 0.0)
+        return NMPCSolution("soft" if slack > 1e-7 else "optimal", "", f, h2, p_plan,
+                            blk[:, 0] * m.ramp_pu_s, cur, omega, slack, n_on, raw)
 
     def _pitch_ref(self, state: PlantState, sol: NMPCSolution) -> float:
         c0 = float(sol.curtail[0])
@@ -411,6 +472,112 @@ class NMPCScheduler(Scheduler):
             return 0.0
         a = net_aero_pu(self.params, state.omega_pu, state.v_wind_mps)
         return curtail_pitch(self.params, state.omega_pu, state.v_wind_mps, a - c0)
+
+    def _stop_ahead(self, state: PlantState, avail: np.ndarray) -> bool:
+        """Whether a stop ahead is certain: a lull below ``P_min`` inside the horizon that the
+        rotor cannot bridge at the lowest allowed power -- the projection's own test before it
+        turns a stop into ``P_min`` (:func:`~.projection.project_setpoint`, same window)."""
+        lim = self.limits
+        if float(np.min(avail)) >= lim.p_min_pu:
+            return False
+        r = lim.ramp_step_pu
+        n_on, n_off = self.onoff.steps(lim.dt_s, cold=bool(getattr(state, "cold", False)))
+        steps = int(getattr(state, "steps_in_state", 10 ** 9))
+        lo = max(lim.p_min_pu, state.p_ael_pu - r)
+        n_down = int(math.ceil(max(lo - lim.shutdown_pu, 0.0) / r - 1e-12)) + 1
+        hold = max(n_down + n_off, n_on - steps, self.bridge_steps)
+        fc = self._fc_all if self._fc_all is not None and self._fc_all.size else avail
+        return largest_safe_power(self.params, state.omega_pu, lo, lo, fc, lim, hold,
+                                  self._margin) is None
+
+    def _restart_delay_cost(self, avail: np.ndarray, j_min: int):
+        """``cost(j)``: what a stop at stage ``j`` costs beyond the horizon (normalised
+        hydrogen s).
+
+        The restart comes ``n_off`` steps (minimum off / hot restart time) after the stop, or
+        when the wind is back, whichever is later; the wind is back at the first step after the
+        lull from which the forecast offers ``P_min`` on average over a horizon (the scheduler's
+        own start test, :meth:`_solve`). Every step the restart comes later than that delays
+        the whole ramp-up that follows, which starts with the rotor full (it spins up to omega_C
+        while stopped) and climbs at the ramp limit: a delay of one step loses about one step at
+        the top of that ramp, taken as the largest sustained power (MPPT less losses, clipped to
+        ``[P_min, P_max]``) within the steps the ramp needs from SU to P_max after the earliest
+        restart. Zero for every stop when the lull outlasts the restart time or the forecast.
+        """
+        lim, N = self.limits, self.n_horizon
+        n_off = self.onoff.steps(lim.dt_s)[1]
+        low = np.flatnonzero(avail[:N] < lim.p_min_pu)
+        if not low.size:
+            return lambda j: 0.0
+        cs = np.r_[0.0, np.cumsum(avail)]
+        idx = np.arange(int(low[0]), avail.size)
+        mean_ahead = (cs[np.minimum(idx + N, avail.size)] - cs[idx]) / np.maximum(
+            np.minimum(idx + N, avail.size) - idx, 1)
+        back = idx[mean_ahead >= lim.p_min_pu]
+        if not back.size:
+            return lambda j: 0.0
+        t_back = int(back[0])
+        r0 = max(j_min + n_off, t_back)
+        n_up = int(math.ceil(max(lim.p_max_pu - lim.startup_pu, 0.0) / lim.ramp_step_pu)) + 1
+        win = avail[min(r0, avail.size - 1):r0 + n_up]
+        p_top = float(np.clip(np.max(win), lim.p_min_pu, lim.p_max_pu))
+        per_step = float(self.model.h2(p_top)) / self.model.h_ref_kg_s * lim.dt_s
+        return lambda j: per_step * max(j + n_off - t_back, 0)
+
+    def _plan_stop(self, state: PlantState, forecast: np.ndarray,
+                   sol_on: NMPCSolution) -> NMPCSolution:
+        """The best plan when a stop ahead is certain (:meth:`_stop_ahead`): the stop stage is a
+        decision (called when the plan on throughout needs slack): the latest stop before which
+        the rotor needs no slack (feasibility falls with a later stop: a bisection over the stop
+        stage, tried first at the previous step's stop), or the stop as soon as the ramp and the
+        minimum on time allow when every plan needs slack.
+
+        Without this the all-on NLP, which must hold ``P_min`` into the lull, hoards the
+        kinetic energy (power lowered early, speed raised) and the stop then comes with the
+        rotor full: energy the offline optimum spends on hydrogen before the stop.
+        """
+        lim, N = self.limits, self.n_horizon
+        steps = int(getattr(state, "steps_in_state", 10 ** 9))
+        n_min_on = self.onoff.steps(lim.dt_s)[0]
+        j_min = max(int(math.ceil((state.p_ael_pu - lim.shutdown_pu) / lim.ramp_step_pu - 1e-9)),
+                    n_min_on - steps, 0)
+        if j_min >= N:
+            return sol_on
+        avail = self._table.p_avail(self._fc_all if self._fc_all is not None else forecast)
+        init = sol_on.raw if sol_on.status != "failed" else None
+        cache = {N: sol_on}
+
+        def ok(j):
+            if j not in cache:
+                cache[j] = self.solve_horizon(state, forecast, n_on=j, init=init)
+            return cache[j].status == "optimal"
+
+        delay = self._restart_delay_cost(avail, j_min)
+
+        def value(j):                      # minimised: the horizon's objective + the delay
+            return cache[j].objective + delay(j)
+
+        hint = self._stop_hint
+        if hint is not None and j_min <= hint < N and ok(hint):
+            best = hint
+        elif not ok(j_min):
+            best = j_min                   # every plan needs slack: stop as soon as allowed
+        else:
+            a, b = j_min, N                # ok(a), not ok(b): the latest feasible stop
+            while b - a > 1:
+                mid = (a + b) // 2
+                a, b = (mid, b) if ok(mid) else (a, mid)
+            best = a
+        while ok(best):                    # local search over the stop stage
+            nb = [j for j in (best - 1, best + 1) if j_min <= j < N and ok(j)]
+            nxt = min(nb, key=value, default=None)
+            if nxt is None or value(nxt) >= value(best) - 1e-12:
+                break
+            best = nxt
+        plan = cache[best]
+        self._stop_hint = None if plan.n_on >= N else max(plan.n_on - 1, 0)
+        self._warm = plan.raw
+        return plan
 
     def _solve(self, state: PlantState, forecast: np.ndarray) -> Setpoint:
         """On/off rule around :meth:`solve_horizon` (the NLP keeps the electrolyzer on).
@@ -435,10 +602,20 @@ class NMPCScheduler(Scheduler):
             return Setpoint(0.0, 0.0, 0.0, False, "E", "optimal",
                             f"{'stop' if on else 'off'}: forecast below P_min", 0.0)
         sol = self.solve_horizon(state, forecast, start=not on)
+        if (on and sol.status == "soft" and self.options["plan_stops"]
+                and self._stop_ahead(state, avail)):
+            sol = self._plan_stop(state, forecast, sol)
+            if sol.status == "optimal" and sol.n_on == 0:
+                self._warm, self._stop_hint = None, None
+                return Setpoint(0.0, 0.0, 0.0, False, "E", "optimal",
+                                "stop: planned ahead of a lull the rotor cannot bridge", 0.0)
+        else:
+            self._stop_hint = None
         if sol.status == "failed":
             return Setpoint(0.0, 0.0, 0.0, on, "E", "failed", sol.message, 0.0)
         if sol.status == "soft" and (not on or state.p_ael_pu <= lim.shutdown_pu + 1e-9):
-            self._warm = None
+            # the warm start is kept: the projection may turn the stop into P_min (stop
+            # avoidance), and a cold start after it can fail where the shifted plan does not
             why = "start deferred" if not on else "stop"
             return Setpoint(0.0, 0.0, 0.0, False, "E", "optimal",
                             f"{why}: the rotor cannot carry the plan (slack "
