@@ -527,14 +527,20 @@ class NMPCScheduler(Scheduler):
     def _plan_stop(self, state: PlantState, forecast: np.ndarray,
                    sol_on: NMPCSolution) -> NMPCSolution:
         """The best plan when a stop ahead is certain (:meth:`_stop_ahead`): the stop stage is a
-        decision (called when the plan on throughout needs slack): the latest stop before which
-        the rotor needs no slack (feasibility falls with a later stop: a bisection over the stop
-        stage, tried first at the previous step's stop), or the stop as soon as the ramp and the
-        minimum on time allow when every plan needs slack.
+        decision (called when the plan on throughout needs slack or fails): the stop stage that
+        minimises the horizon's objective plus the restart delay (:meth:`_restart_delay_cost`)
+        among the stops before which the rotor needs no slack, found by a local search from the
+        previous step's stop or, at first, from the latest such stop (a bisection: feasibility
+        falls with a later stop); the stop as soon as the ramp and the minimum on time allow
+        when every plan needs slack.
 
         Without this the all-on NLP, which must hold ``P_min`` into the lull, hoards the
         kinetic energy (power lowered early, speed raised) and the stop then comes with the
-        rotor full: energy the offline optimum spends on hydrogen before the stop.
+        rotor full: energy the offline optimum spends on hydrogen before the stop (README
+        wind seed 1, 8 m/s: the rotor at 1.2 pu at the stop against the optimum's 0.78 pu,
+        0.0082 kg of the 0.011 kg gap). Without the restart delay the plan stops as late as
+        it can and the restart, bound by the off time, comes that much later (seed 1: 7 s
+        later, -0.9 %).
         """
         lim, N = self.limits, self.n_horizon
         steps = int(getattr(state, "steps_in_state", 10 ** 9))
@@ -602,7 +608,7 @@ class NMPCScheduler(Scheduler):
             return Setpoint(0.0, 0.0, 0.0, False, "E", "optimal",
                             f"{'stop' if on else 'off'}: forecast below P_min", 0.0)
         sol = self.solve_horizon(state, forecast, start=not on)
-        if (on and sol.status == "soft" and self.options["plan_stops"]
+        if (on and sol.status != "optimal" and self.options["plan_stops"]
                 and self._stop_ahead(state, avail)):
             sol = self._plan_stop(state, forecast, sol)
             if sol.status == "optimal" and sol.n_on == 0:
