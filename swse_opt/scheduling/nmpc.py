@@ -18,8 +18,13 @@ Lagrangian Hessian nearly convex for the SQP path). The curtailment input ``c_k`
   MATLAB Cp this has several local optima (Cp *rises* with 0.5-2 deg of pitch above the optimal
   tip-speed ratio), so IPOPT and SQP may disagree.
 
-Constraints ``K(omega_B) <= K <= K(omega_C)``, ``P_min <= p <= P_max``; the electrolyzer stays
-**on over the whole horizon** (the on/off rule is in :meth:`NMPCScheduler._solve`). Objective
+Constraints ``K(omega_B) <= K <= K(omega_C)``, ``P_min <= p <= P_max``; the electrolyzer is on
+over the whole horizon, or -- a parameter of the NLP, an on/off flag per stage -- on for the
+first stages and stopped after them (the last stage on at most the shut-down allowance; no load,
+no hydrogen, no speed floor and no terminal condition once stopped): ahead of a lull the rotor
+cannot bridge, the stop stage is a decision (:meth:`NMPCScheduler._plan_stop`, with the value of
+the restart delay it causes, :meth:`NMPCScheduler._restart_delay_cost`); the rest of the on/off
+rule is in :meth:`NMPCScheduler._solve`. Objective
 (minimised, normalised by ``h_ref`` = hydrogen rate at ``P_max``, per step ``dt``)::
 
     -h(p_k) / h_ref + w_pitch c_k^2 + w_rate (r_k / delta)^2 - w_K K_k    (h: hydrogen_rate_function)
@@ -82,7 +87,8 @@ class NMPCModel:
     (m/s); ``stage(x, u) -> l`` (normalised hydrogen s: minus hydrogen plus penalties);
     ``step_onoff(x, u, v, on)`` / ``stage_onoff(x, u, on)``: the same with the electrolyzer
     on (``on = 1``) or stopped (``on = 0``: no load on the rotor, no hydrogen; ``p`` then is a
-    placeholder); ``terminal(x_N, v_N) -> margin`` (pu s, feasible when ``>= 0``); ``sustained(v) -> p_s``
+    placeholder); ``terminal(x_N, v_N) -> margin`` (pu s, feasible when ``>= 0``);
+    ``sustained(v) -> p_s``
     (pu, MPPT power less losses clipped to ``[P_min, P_max]``); ``h2(p) -> kg/s``. Constants:
     ``h_ref_kg_s`` (rate at ``P_max``), ``ramp_pu_s``, ``dt_s``, ``K_min`` / ``K_max`` (kinetic
     energy at ``omega_B`` / ``omega_C``, pu s), scaled input bounds ``u_lb``, ``u_ub``.
@@ -167,8 +173,8 @@ def nmpc_model(params: SystemParams, limits: Limits, n_sub: int = 1, pitch_weigh
     terminal = ca.Function("terminal", [x, v], [margin], ["x", "v"], ["margin"])
     c_lo, c_hi = ((max(t.pitch_min, 0.0) / BETA_SCALE_DEG, t.pitch_max / BETA_SCALE_DEG)
                   if pitch_model == "beta" else (0.0, 2.0))
-    return NMPCModel(step, stage, step_onoff, stage_onoff, terminal, ca.Function("sustained", [v], [p_s]), h2, h_ref,
-                     delta, dt, float(kinetic_energy_pu_s(params, c.omega_min)),
+    return NMPCModel(step, stage, step_onoff, stage_onoff, terminal,
+                     ca.Function("sustained", [v], [p_s]), h2, h_ref, delta, dt, float(kinetic_energy_pu_s(params, c.omega_min)),
                      float(kinetic_energy_pu_s(params, c.omega_max)), np.array([-1.0, c_lo]),
                      np.array([1.0, c_hi]), pitch_model)
 
@@ -245,8 +251,10 @@ class NMPCScheduler(Scheduler):
     Options (besides the base ones): ``solver`` (``"sqpmethod"`` with qrqp, or ``"ipopt"``),
     ``soft`` (bool), ``slack_penalty`` (normalised hydrogen per pu s), ``pitch_model``
     (``"shed"``, ``"beta"``), ``pitch_weight``, ``rate_weight``, ``n_sub`` (RK4 substeps per
-    step; default: substeps of at most 0.25 s), ``tol``, ``max_iter`` and ``solver_options``
-    (merged over :func:`solver_options`). Default horizon 10 s.
+    step; default: substeps of at most 0.25 s), ``tol``, ``max_iter``, ``solver_options``
+    (merged over :func:`solver_options`) and ``plan_stops`` (default True: plan the stop ahead of
+    a lull the rotor cannot bridge, :meth:`_plan_stop`; False: the NLP stays on throughout, the
+    session-4 behaviour). Default horizon 10 s.
 
     Examples
     --------
@@ -586,11 +594,13 @@ class NMPCScheduler(Scheduler):
         return plan
 
     def _solve(self, state: PlantState, forecast: np.ndarray) -> Setpoint:
-        """On/off rule around :meth:`solve_horizon` (the NLP keeps the electrolyzer on).
+        """On/off rule around :meth:`solve_horizon`.
 
         * on: if ``p_prev <= SD`` (shut-down allowance) and the forecast never offers ``P_min``,
-          stop; else solve, and if only a soft solution exists (the rotor cannot carry the plan
-          or the terminal reserve) with ``p_prev <= SD``, stop; otherwise use the plan's first
+          stop; else solve on throughout; if that needs slack (or fails) and a lull ahead cannot
+          be bridged (:meth:`_stop_ahead`), plan the stop (:meth:`_plan_stop`) and stop when the
+          plan stops now; if only a soft solution is left (the rotor cannot carry the plan or
+          the terminal reserve) with ``p_prev <= SD``, stop; otherwise use the plan's first
           step;
         * off: stay off while the forecast offers less than ``P_min`` on average; else solve a
           start-up plan (first power in ``[P_min, SU]``) and start only when it needs no slack.
