@@ -15,13 +15,15 @@ Measures
 Prints wall times, the ratio (c)/(a), the maximum pu trajectory difference of (a) and (c)
 against (b) over omega, p_dfig, u_dc2 and beta, and the mode-change events of every run.
 
-Run: ``python benchmarks/bench_simulation.py``.
+Run: ``python benchmarks/bench_simulation.py`` (then the full-fidelity benchmark of
+``bench_full.py`` in the same run); ``--reduced-only`` skips the full-fidelity part.
 """
 
 from __future__ import annotations
 
 import os
 import statistics
+import sys
 import tempfile
 import time
 
@@ -133,7 +135,7 @@ def _mode_events(events):
     return [(round(e.t_s, 6), e.detail.split(":")[0]) for e in events if e.kind == "mode"]
 
 
-def main() -> int:
+def main(argv=None) -> int:
     sc = load_scenario(CASE)
     p = load_params(sc.params)
     dt = p.supervisor.sample
@@ -223,6 +225,8 @@ def main() -> int:
     print()
     for k, ok in checks.items():
         print(f"  [{'PASS' if ok else 'MISS'}] {k}")
+    if "--reduced-only" in (sys.argv[1:] if argv is None else argv):
+        return 0
     from bench_full import run_full_benchmark  # the full-fidelity model, same run
 
     run_full_benchmark(simulate_scipy)

@@ -121,3 +121,27 @@ def test_compiled_sample_map_gives_the_uncompiled_results(params, fresh, monkeyp
                                                              for e in b.events]
     monkeypatch.setattr(cc, "_LOADED", {})
     assert Stepper.build(model, 0.002).compiled == "cached"
+
+
+def test_inlined_fmax_fmin_keep_the_c99_semantics(fresh):
+    """The compiled library's inlined fmax/fmin/fabs/sq give CasADi's uncompiled results bit for
+    bit, and numpy's (C99 fmax/fmin: NaN only when both are NaN), on NaN, infinities, signed
+    zeros, denormals and equal arguments."""
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    f = ca.Function("mm", [a, b], [ca.fmax(a, b), ca.fmin(a, b), ca.fabs(a), a ** 2])
+    src = ca.CodeGenerator("mm.c", {"with_header": False})
+    src.add(f)
+    src = cc._inline_helpers(src.dump())       # this CasADi's source is transformed
+    assert "static inline casadi_real casadi_fmax(" in src and "fmax(x, y)" not in src
+    assert "fmin(x, y)" not in src
+    r = cc.compiled(f, fresh)
+    assert r.status == "compiled"
+    vals = [np.nan, np.inf, -np.inf, 0.0, -0.0, 1.0, -1.0, 5e-324, -1e308]
+    for x in vals:
+        for y in vals:
+            got = [float(v) for v in r.function(x, y)]
+            c99 = [np.fmax(x, y), np.fmin(x, y), abs(x), x * x]
+            for ref in ([float(v) for v in f(x, y)], c99):
+                for g, e in zip(got, ref, strict=True):
+                    same = g == e and np.signbit(g) == np.signbit(e)
+                    assert same or (np.isnan(g) and np.isnan(e)), (x, y, got, ref)

@@ -3,7 +3,8 @@
 :func:`compiled` generates C for a Function (CasADi's code generator), compiles it with the
 system C compiler into a shared library and loads it back (``casadi.external``). The library is
 stored under a key that hashes the Function's serialisation (CasADi's own, from which the C is
-generated), the compiler command and flags and the CasADi version: the serialisation holds every
+generated), the compiler command and flags, the version of the source transformation
+(:data:`SOURCE_VERSION`) and the CasADi version: the serialisation holds every
 number of the parameter set and every expression of the model, so a change of either gives a new
 key, and an entry is never reused for anything else. The next
 process (or stepper) with the same function loads the library in milliseconds instead of
@@ -15,7 +16,13 @@ subfolder ``compiled``.
 
 The C is generated from ``f`` with common subexpressions merged (CasADi's ``cse``): the RK4
 substeps of a sample repeat every input-only expression, and the compiler's own elimination does
-not catch them all. Safety: a library is compiled under a unique temporary name in the cache folder and moved into
+not catch them all. CasADi's scalar helpers (``casadi_fmax``, ``casadi_fmin``, ``casadi_sq``,
+``casadi_fabs``) are made ``static inline`` and ``fmax``/``fmin`` are written out with the C99
+semantics (:func:`_inline_helpers`): as generated they are global functions, which ``-fPIC``
+forbids inlining, and ``fmax``/``fmin`` are calls into libm; the closed-loop sample map has
+about 2100 of them per sample, and inlined it runs in about half the time, bit-identical.
+
+Safety: a library is compiled under a unique temporary name in the cache folder and moved into
 place with an atomic rename, so concurrent writers never expose a half-written file (the last
 rename wins, with identical content). Every library is checked after loading against the
 uncompiled Function at a probe point; an entry that does not load or does not agree (corrupt,
@@ -29,6 +36,7 @@ from __future__ import annotations
 import hashlib
 import os
 import platform
+import re
 import shlex
 import shutil
 import subprocess
@@ -152,6 +160,29 @@ def _with_cse(f: ca.Function) -> ca.Function:
                        {"cse": True})
 
 
+_HELPER = re.compile(r"^casadi_real (casadi_(?:fmax|fmin|sq|fabs))\(", re.M)
+_C99 = {"return fmax(x, y);": "return (x >= y || y != y) ? x : y;",
+        "return fmin(x, y);": "return (x <= y || y != y) ? x : y;"}
+SOURCE_VERSION = "cse+inline-helpers-1"
+"""Tag of the C source transformation, part of the cache key."""
+
+
+def _inline_helpers(src: str) -> str:
+    """CasADi's generated C with its scalar helpers ``static inline`` and ``fmax``/``fmin``
+    without the libm call.
+
+    ``(x >= y || y != y) ? x : y`` is C99 ``fmax``: the other argument when one is NaN (NaN only
+    when both are), else the larger one, the first of two equal ones (as glibc: ``fmax(-0.0, 0.0)``
+    is ``-0.0``); ``fmin`` likewise (pinned against the uncompiled Function, NaN, infinities and
+    signed zeros included, by ``tests/test_compiled_cache.py``). Text that is not there (another CasADi version) is left
+    as generated: the result is then correct, only slower.
+    """
+    src = _HELPER.sub(r"static inline casadi_real \1(", src)
+    for old, new in _C99.items():
+        src = src.replace(old, new)
+    return src
+
+
 def compiled(f: ca.Function, folder: Path | str | None = None, flags=FLAGS) -> Compiled:
     """``f`` compiled to a shared library, from the on-disk cache when possible.
 
@@ -181,7 +212,8 @@ def compiled(f: ca.Function, folder: Path | str | None = None, flags=FLAGS) -> C
     if cmd is None:
         return Compiled(f, "uncompiled", why)
     name = f.name()
-    key = hashlib.sha256("\0".join([f.serialize(), " ".join(cmd), " ".join(flags), "cse",
+    key = hashlib.sha256("\0".join([f.serialize(), " ".join(cmd), " ".join(flags),
+                                    SOURCE_VERSION,
                                     ca.__version__, platform.machine()]).encode()).hexdigest()[:40]
     hit = _LOADED.get(key)
     if hit is not None:
@@ -202,7 +234,7 @@ def compiled(f: ca.Function, folder: Path | str | None = None, flags=FLAGS) -> C
             cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
             cg.add(_with_cse(f))
             src = Path(tmp) / f"{name}.c"
-            src.write_text(cg.dump())
+            src.write_text(_inline_helpers(cg.dump()))
             lib = Path(tmp) / f"{name}.so"
             res = subprocess.run([*cmd, *flags, "-shared", "-fPIC", str(src), "-o", str(lib)],
                                  capture_output=True, text=True)
