@@ -185,12 +185,37 @@ class Stepper:
         if flags.size == len(FLAGS) - 1:     # (ramp_on, switching): the on/off limits apply
             flags = np.r_[flags, 1.0]
         F = self._maps.get(n)
-        if F is None:               # flags and ext (one column) are repeated over the samples
-            F = self._maps[n] = self.loop.mapaccum(n)
-        Z, Y = F(z0, np.asarray(t_next, float).reshape(1, n), np.asarray(v, float).reshape(1, n),
-                 np.asarray(flags, float).reshape(len(FLAGS), 1),
-                 np.asarray(ext, float).reshape(len(EXTERNAL), 1))
-        return np.asarray(Z).T, np.asarray(Y).T
+        if F is None:
+            F = self._maps[n] = _MapCall(self.loop.mapaccum(n))
+        # flags and ext are held over the call: one column per sample
+        return F(z0, t_next, v, np.tile(flags, n), np.tile(np.asarray(ext, float).ravel(), n))
+
+
+class _MapCall:
+    """A ``mapaccum`` Function called on numpy arrays through CasADi's ``FunctionBuffer``: the
+    inputs are read and the outputs written in place, without the conversion to and from
+    ``DM`` (about 3 ms per 500-sample call, a third of the compiled case-5 run). A buffer is
+    made per call (12 us), so calls share no state."""
+
+    def __init__(self, f: ca.Function):
+        self.f = f
+        self.shape = [(f.size2_out(i), f.size1_out(i)) for i in range(f.n_out())]
+
+    def __call__(self, *args) -> tuple:
+        """Outputs as (columns x rows) C arrays, the transposes of CasADi's column-major
+        matrices; raises RuntimeError as a Function call does."""
+        buf, evaluate = self.f.buffer()
+        ins = [np.ascontiguousarray(a, dtype=float).ravel() for a in args]
+        for i, a in enumerate(ins):
+            if a.size != self.f.numel_in(i):
+                raise ValueError(f"input {self.f.name_in(i)} has {a.size} values, expected "
+                                 f"{self.f.numel_in(i)}")
+            buf.set_arg(i, memoryview(a))
+        outs = [np.empty(shape) for shape in self.shape]
+        for i, o in enumerate(outs):
+            buf.set_res(i, memoryview(o))
+        evaluate()
+        return tuple(outs)
 
 
 def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
