@@ -12,7 +12,8 @@ Measures
     (states scaled by ``x_nominal``, exact CasADi Jacobian), one call per supervisory sample,
     with the same Supervisor in the loop (a mirror of ``swse_opt.simulation.run.simulate``).
 
-Prints wall times, the ratio (c)/(a), the maximum pu trajectory difference of (a) and (c)
+Prints wall times, the ratio (c)/(a) of wall times and, as a check against the load of a shared
+machine, of CPU times (``time.process_time`` over the same span: the sample loop), the maximum pu trajectory difference of (a) and (c)
 against (b) over omega, p_dfig, u_dc2 and beta, and the mode-change events of every run.
 
 Run: ``python benchmarks/bench_simulation.py`` (then the full-fidelity benchmark of
@@ -41,7 +42,7 @@ from swse_opt.simulation import (
     simulate,
 )
 from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
-from swse_opt.simulation.run import scenario_flags
+from swse_opt.simulation.run import Trajectory, scenario_flags
 from swse_opt.simulation.supervisor import (
     EXTERNAL,
     MEASURED,
@@ -67,10 +68,11 @@ def _inputs_vector(v_wind, inp) -> np.ndarray:
     return np.array([vals[k] for k in SUPERVISORY_INPUTS], dtype=float)
 
 
-def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
+def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True, timing=None):
     """Mirror of ``run.simulate`` with one ``solve_ivp(Radau)`` call per supervisory sample.
 
-    Returns (t, X, modes, events, wall_time_s).
+    Returns (t, X, modes, events, wall_time_s); ``timing`` (a dict), when given, receives
+    ``cpu_s``, the CPU time of the sample loop.
     """
     comp = model.component
     scale = np.array([model.x_nominal[n] for n in comp.x])
@@ -96,7 +98,7 @@ def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
     X = np.empty((n + 1, len(comp.x)))
     S = np.empty((n + 1, len(SUP_STATES)))
     X[0], S[0] = x, s_sup
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for k in range(n):
         udm = ca.DM(plant_inputs(v[k], s_sup, float(flags[0])))
 
@@ -117,8 +119,30 @@ def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True):
                                NO_EXT)).ravel()
         S[k + 1] = s_sup
     wall = time.perf_counter() - t0
+    if timing is not None:
+        timing["cpu_s"] = time.process_time() - c0
     modes = np.where(S[:, si["mode_e"]] > 0.5, "E", "N")
     return t, X, modes, decode_events(t, S), wall
+
+
+def cpu_seconds(st, sc, chunk: int = 500) -> float:
+    """CPU time (s) of ``simulate``'s sample loop with stepper ``st`` on scenario ``sc``: the
+    span of ``SimulationResult.wall_time_s``, the same calls (a mirror of ``run.simulate``)."""
+    p = st.model.params
+    dt = p.supervisor.sample
+    n = int(round(sc.t_end / dt))
+    t = np.arange(n + 1) * dt
+    v = np.asarray(sc.wind.at(t), dtype=float)
+    op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N",
+                          envelope=False)
+    x, inp0 = initial_state(st.model, p, float(v[0]), op0.mode, sc.initial)
+    tr = Trajectory.start(st, t, v, x, inp0, op0.mode)
+    flags = scenario_flags(sc)
+    c0 = time.process_time()
+    while tr.k < n:
+        if not tr.advance(min(chunk, n - tr.k), flags):
+            raise RuntimeError("the run failed")
+    return time.process_time() - c0
 
 
 def _max_diff_pu(signals, ref_signals, model) -> tuple[float, str]:
@@ -140,7 +164,7 @@ def main(argv=None) -> int:
     p = load_params(sc.params)
     dt = p.supervisor.sample
     print(f"{CASE}: {sc.t_end:g} s on {p.name!r}, supervisory sample {dt * 1e3:g} ms, "
-          f"{int(round(sc.t_end / dt))} samples")
+          f"{int(round(sc.t_end / dt))} samples; load average {os.getloadavg()[0]:.1f}")
 
     # (a) default fixed-step RK4
     t0 = time.perf_counter()
@@ -159,6 +183,7 @@ def main(argv=None) -> int:
         how = f"{st_first.compiled} -> {st_rk.compiled}"
     runs = [simulate(None, CASE, method="rk", stepper=st_rk) for _ in range(N_RUNS)]
     wall_rk = statistics.median(r.wall_time_s for r in runs)
+    cpu_rk = statistics.median(cpu_seconds(st_rk, sc) for _ in range(N_RUNS))
     res_rk = runs[-1]
 
     # (a') the same sample map uncompiled
@@ -178,7 +203,9 @@ def main(argv=None) -> int:
     wall_cv = res_cv.wall_time_s
 
     # (c) scipy Radau, same equations and supervisory loop
-    t_sp, X_sp, modes_sp, ev_sp, wall_sp = simulate_scipy(p, sc, model)
+    timing = {}
+    t_sp, X_sp, modes_sp, ev_sp, wall_sp = simulate_scipy(p, sc, model, timing=timing)
+    cpu_sp = timing["cpu_s"]
     sig_sp = {n: X_sp[:, i] for i, n in enumerate(model.component.x)}
     # for information only: the same without the exact Jacobian (finite differences in scipy)
     _, X_fd, _, ev_fd, wall_fd = simulate_scipy(p, sc, model, exact_jacobian=False)
@@ -201,6 +228,8 @@ def main(argv=None) -> int:
     print(f"(b) cvodes tol 1e-10 (reference)   : {wall_cv:8.3f} s")
     print(f"(c) scipy solve_ivp Radau          : {wall_sp:8.3f} s")
     print(f"ratio (c)/(a)                      : {ratio:8.1f}")
+    print(f"  CPU time (process_time): (a) {cpu_rk:.3f} s (median of {N_RUNS}), (c) {cpu_sp:.3f} s"
+          f", ratio {cpu_sp / cpu_rk:.1f}; load average {os.getloadavg()[0]:.1f}")
     print(f"  info: Radau with finite-difference Jacobian: {wall_fd:.3f} s "
           f"(ratio {wall_fd / wall_rk:.1f}, max diff {d_fd:.2e}, "
           f"mode events agree: {_mode_events(ev_fd) == _mode_events(res_cv.events)})")
