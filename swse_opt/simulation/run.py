@@ -3,13 +3,16 @@
 Structure (chosen by measurement, ``benchmarks/bench_simulation.py``): the reduced closed loop is
 one SX ODE; one supervisory sample (default 10 ms) is a CasADi ``integrator`` built once — by
 default the fixed-step ``"rk"`` plugin (RK4, 1 ms substeps) expanded to SX, which agrees with a
-tight-tolerance ``"cvodes"`` reference to ~1e-5 pu; ``method="cvodes"`` is available for
-verification; the RK4 sample map runs as a C library from the on-disk cache of
-:mod:`swse_opt.simulation.compiled_cache` (compiled once per parameter set and model). The central controller and protection are a discrete-time CasADi function
+tight-tolerance ``"cvodes"`` reference to ~1e-5 pu (2 ms substeps: 1.6e-4 pu in the pitch angle
+on case 5, over the benchmark's 1e-4); ``method="cvodes"`` is available for verification; the
+RK4 sample map runs as a C library from the on-disk cache of
+:mod:`swse_opt.simulation.compiled_cache` (compiled once per parameter set and model). The
+central controller and protection are a discrete-time CasADi function
 (:mod:`swse_opt.simulation.supervisor`) evaluated at the end of every sample, so plant and
 supervisor form one sample map that runs ``chunk`` samples per ``mapaccum`` call: the Python loop
-is per chunk, not per sample (a per-sample Python loop measured 3x slower). Every mode change,
-limiter switch and trip falls on a sample boundary.
+is per chunk, not per sample (a per-sample Python loop measured 3x slower), and the call reads
+and writes numpy arrays in place through CasADi's ``FunctionBuffer`` (no ``DM`` conversion).
+Every mode change, limiter switch and trip falls on a sample boundary.
 """
 
 from __future__ import annotations
@@ -105,8 +108,8 @@ class Stepper:
         cache : bool
             With ``"rk"`` (and no ``jit``): run the sample map as a C library from the on-disk
             cache of :mod:`.compiled_cache`, compiled on the first use of a parameter set and
-            model (a few seconds, once), about 3x faster per sample and with results identical
-            to the uncompiled map; without a C compiler (or with ``SWSE_OPT_CACHE=off``) the
+            model (a few seconds, once), about 10x faster per sample on case 5 and with results
+            identical to the uncompiled map; without a C compiler (or with ``SWSE_OPT_CACHE=off``) the
             uncompiled map, the reason in :attr:`compiled`.
         integrator_options : dict, optional
             Extra options of the CasADi integrator plugin (e.g. cvodes ``step0``).
