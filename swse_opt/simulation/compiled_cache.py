@@ -154,8 +154,9 @@ def _load(name: str, path: Path, f: ca.Function, args) -> ca.Function | None:
 
 def _with_cse(f: ca.Function) -> ca.Function:
     """``f`` with common subexpressions merged (SX only; identical results, fewer operations:
-    on the closed-loop sample map 10263 instead of 13790, compiled 30 % faster and in 60 % of the
-    compilation time)."""
+    on the case-5 closed-loop sample map 20563 instead of 28301 instructions per sample with the
+    generator losses, 10263 instead of 13790 before them; when it was introduced, compiled 30 %
+    faster and in 60 % of the compilation time)."""
     return ca.Function(f.name(), f.sx_in(), f.call(f.sx_in()), f.name_in(), f.name_out(),
                        {"cse": True})
 
