@@ -13,8 +13,9 @@ Measures
     with the same Supervisor in the loop (a mirror of ``swse_opt.simulation.run.simulate``).
 
 Prints wall times, the ratio (c)/(a) of wall times and, as a check against the load of a shared
-machine, of CPU times (``time.process_time`` over the same span: the sample loop), the maximum pu trajectory difference of (a) and (c)
-against (b) over omega, p_dfig, u_dc2 and beta, and the mode-change events of every run.
+machine, of CPU times (``time.process_time`` over the same span: the sample loop), the maximum
+pu trajectory difference of (a) and (c) against (b) over omega, p_dfig, u_dc2 and beta, and the
+mode-change events of every run.
 
 Run: ``python benchmarks/bench_simulation.py`` (then the full-fidelity benchmark of
 ``bench_full.py`` in the same run); ``--reduced-only`` skips the full-fidelity part.

@@ -173,10 +173,11 @@ def _inline_helpers(src: str) -> str:
     without the libm call.
 
     ``(x >= y || y != y) ? x : y`` is C99 ``fmax``: the other argument when one is NaN (NaN only
-    when both are), else the larger one, the first of two equal ones (as glibc: ``fmax(-0.0, 0.0)``
-    is ``-0.0``); ``fmin`` likewise (pinned against the uncompiled Function, NaN, infinities and
-    signed zeros included, by ``tests/test_compiled_cache.py``). Text that is not there (another CasADi version) is left
-    as generated: the result is then correct, only slower.
+    when both are), else the larger one, the first of two equal ones (as glibc:
+    ``fmax(-0.0, 0.0)`` is ``-0.0``); ``fmin`` likewise (pinned against the uncompiled Function,
+    NaN, infinities and signed zeros included, by ``tests/test_compiled_cache.py``). Text that is
+    not there (another CasADi version) is left as generated: the result is then correct, only
+    slower.
     """
     src = _HELPER.sub(r"static inline casadi_real \1(", src)
     for old, new in _C99.items():

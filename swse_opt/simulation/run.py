@@ -109,8 +109,8 @@ class Stepper:
             With ``"rk"`` (and no ``jit``): run the sample map as a C library from the on-disk
             cache of :mod:`.compiled_cache`, compiled on the first use of a parameter set and
             model (a few seconds, once), about 10x faster per sample on case 5 and with results
-            identical to the uncompiled map; without a C compiler (or with ``SWSE_OPT_CACHE=off``) the
-            uncompiled map, the reason in :attr:`compiled`.
+            identical to the uncompiled map; without a C compiler (or with
+            ``SWSE_OPT_CACHE=off``) the uncompiled map, the reason in :attr:`compiled`.
         integrator_options : dict, optional
             Extra options of the CasADi integrator plugin (e.g. cvodes ``step0``).
         """
