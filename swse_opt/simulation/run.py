@@ -3,13 +3,16 @@
 Structure (chosen by measurement, ``benchmarks/bench_simulation.py``): the reduced closed loop is
 one SX ODE; one supervisory sample (default 10 ms) is a CasADi ``integrator`` built once — by
 default the fixed-step ``"rk"`` plugin (RK4, 1 ms substeps) expanded to SX, which agrees with a
-tight-tolerance ``"cvodes"`` reference to ~1e-5 pu; ``method="cvodes"`` is available for
-verification; the RK4 sample map runs as a C library from the on-disk cache of
-:mod:`swse_opt.simulation.compiled_cache` (compiled once per parameter set and model). The central controller and protection are a discrete-time CasADi function
+tight-tolerance ``"cvodes"`` reference to ~1e-5 pu (2 ms substeps: 1.6e-4 pu in the pitch angle
+on case 5, over the benchmark's 1e-4); ``method="cvodes"`` is available for verification; the
+RK4 sample map runs as a C library from the on-disk cache of
+:mod:`swse_opt.simulation.compiled_cache` (compiled once per parameter set and model). The
+central controller and protection are a discrete-time CasADi function
 (:mod:`swse_opt.simulation.supervisor`) evaluated at the end of every sample, so plant and
 supervisor form one sample map that runs ``chunk`` samples per ``mapaccum`` call: the Python loop
-is per chunk, not per sample (a per-sample Python loop measured 3x slower). Every mode change,
-limiter switch and trip falls on a sample boundary.
+is per chunk, not per sample (a per-sample Python loop measured 3x slower), and the call reads
+and writes numpy arrays in place through CasADi's ``FunctionBuffer`` (no ``DM`` conversion).
+Every mode change, limiter switch and trip falls on a sample boundary.
 """
 
 from __future__ import annotations
@@ -106,9 +109,9 @@ class Stepper:
         cache : bool
             With ``"rk"`` (and no ``jit``): run the sample map as a C library from the on-disk
             cache of :mod:`.compiled_cache`, compiled on the first use of a parameter set and
-            model (a few seconds, once), about 3x faster per sample and with results identical
-            to the uncompiled map; without a C compiler (or with ``SWSE_OPT_CACHE=off``) the
-            uncompiled map, the reason in :attr:`compiled`.
+            model (a few seconds, once), about 10x faster per sample on case 5 and with results
+            identical to the uncompiled map; without a C compiler (or with
+            ``SWSE_OPT_CACHE=off``) the uncompiled map, the reason in :attr:`compiled`.
         integrator_options : dict, optional
             Extra options of the CasADi integrator plugin (e.g. cvodes ``step0``).
         """
@@ -186,12 +189,37 @@ class Stepper:
         if flags.size == len(FLAGS) - 1:     # (ramp_on, switching): the on/off limits apply
             flags = np.r_[flags, 1.0]
         F = self._maps.get(n)
-        if F is None:               # flags and ext (one column) are repeated over the samples
-            F = self._maps[n] = self.loop.mapaccum(n)
-        Z, Y = F(z0, np.asarray(t_next, float).reshape(1, n), np.asarray(v, float).reshape(1, n),
-                 np.asarray(flags, float).reshape(len(FLAGS), 1),
-                 np.asarray(ext, float).reshape(len(EXTERNAL), 1))
-        return np.asarray(Z).T, np.asarray(Y).T
+        if F is None:
+            F = self._maps[n] = _MapCall(self.loop.mapaccum(n))
+        # flags and ext are held over the call: one column per sample
+        return F(z0, t_next, v, np.tile(flags, n), np.tile(np.asarray(ext, float).ravel(), n))
+
+
+class _MapCall:
+    """A ``mapaccum`` Function called on numpy arrays through CasADi's ``FunctionBuffer``: the
+    inputs are read and the outputs written in place, without the conversion to and from
+    ``DM`` (about 3 ms per 500-sample call, a third of the compiled case-5 run). A buffer is
+    made per call (12 us), so calls share no state."""
+
+    def __init__(self, f: ca.Function):
+        self.f = f
+        self.shape = [(f.size2_out(i), f.size1_out(i)) for i in range(f.n_out())]
+
+    def __call__(self, *args) -> tuple:
+        """Outputs as (columns x rows) C arrays, the transposes of CasADi's column-major
+        matrices; raises RuntimeError as a Function call does."""
+        buf, evaluate = self.f.buffer()
+        ins = [np.ascontiguousarray(a, dtype=float).ravel() for a in args]
+        for i, a in enumerate(ins):
+            if a.size != self.f.numel_in(i):
+                raise ValueError(f"input {self.f.name_in(i)} has {a.size} values, expected "
+                                 f"{self.f.numel_in(i)}")
+            buf.set_arg(i, memoryview(a))
+        outs = [np.empty(shape) for shape in self.shape]
+        for i, o in enumerate(outs):
+            buf.set_res(i, memoryview(o))
+        evaluate()
+        return tuple(outs)
 
 
 def _loop_function(model: ClosedLoopModel, step: ca.Function) -> ca.Function:
