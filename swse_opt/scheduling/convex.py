@@ -49,6 +49,7 @@ from .backends.ipm import IpmBackend
 from .backends.osqp import OsqpBackend
 from .problem import SchedulingProblem, available_at_speed_pu, limits_from_params
 from .scheduler import MAX_PROBLEM_STEPS, Scheduler
+from .stop_planning import StopPlanner
 from .transcription import Transcription
 from .types import PlantState, Setpoint, slack_status
 
@@ -126,7 +127,8 @@ class ConvexScheduler(Scheduler):
                 "slack_penalty": 50.0, "slack_quadratic": 0.0, "aero_lines": 7, "on_threshold": 0.5,
                 "ke_reserve_pu_s": 0.0, "speed_feedback": False, "pitch_weight": 0.0,
                 "aero_line_steps": 0, "qp_steps": None, "cvxpy_solver": "OSQP",
-                "extra_constraints": None, "warm_start": True}
+                "extra_constraints": None, "warm_start": True, "stop_planning": True,
+                "stop_window_s": None}
 
     def _default_horizon_steps(self, params, dt_s):
         lim = limits_from_params(params, dt_s)
@@ -171,6 +173,26 @@ class ConvexScheduler(Scheduler):
                                       o["extra_constraints"])
         self.name = f"convex-{o['backend']}"
         self.last_plan = None
+        self.stop_planner = None
+        if o["stop_planning"] and o["storage"]:
+            n_on, n_off = self.onoff.steps(self.dt_s)
+            ws = o["stop_window_s"]
+            n_after = self.qp_steps if ws is None else max(
+                int(np.ceil(float(ws) / self.dt_s - 1e-9)) - n_off, 1)
+            ramp = int(np.ceil(self.limits.p_max_pu / self.limits.ramp_step_pu - 1e-9))
+            self.stop_planner = StopPlanner(self.problem, n_on, n_off, n_after,
+                                            max(n_after - ramp, 1))
+        self._forecast_full = None
+
+    @property
+    def forecast_steps(self) -> int:
+        n = super().forecast_steps
+        return n if self.stop_planner is None else max(n, self.stop_planner.window)
+
+    def step(self, state: PlantState, forecast) -> Setpoint:
+        # the stop planner looks past the horizon: keep the whole forecast of this step
+        self._forecast_full = np.asarray(forecast, dtype=float).ravel()
+        return super().step(state, forecast)
 
     def reset(self) -> None:
         self.last_plan = None
@@ -198,4 +220,16 @@ class ConvexScheduler(Scheduler):
             p1 = min(p1, max(cap, self.limits.startup_pu if not state.ael_on else 0.0))
         on = bool(plan.u[0] > 0.5) if plan.u is not None else (
             p1 > 0.0 and p1 >= self.options["on_threshold"] * self.limits.p_min_pu)
+        thr = self.options["on_threshold"] * self.limits.p_min_pu
+        if self.stop_planner is not None and state.ael_on and float(np.min(plan.p)) < thr:
+            # the relaxed plan leaves P_min in its horizon: time the stop with the on/off model
+            fc = self._forecast_full if self._forecast_full is not None else forecast
+            ch = self.stop_planner.choose(state, fc)
+            if ch is not None:
+                on = ch.stop_step != 0
+                p1 = ch.p_first_pu if on else 0.0
+                msg = (f"{msg}; " if msg else "") + (
+                    "stop planned now" if not on else
+                    f"stop planned in {ch.stop_step} steps" if ch.stop_step is not None else
+                    "no stop in the window")
         return Setpoint(p1, 0.0, 0.0, on, "N", st, msg, 0.0)

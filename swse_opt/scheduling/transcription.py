@@ -202,6 +202,7 @@ class Transcription:
         self.P = sp.diags(diag, format="csc")
         self.const = 0.0
         self._col_lo0, self._col_hi0 = self.col_lo.copy(), self.col_hi.copy()
+        self._row_lo0, self._row_hi0 = self.row_lo.copy(), self.row_hi.copy()
         self._data, self._v = None, None
 
     @property
@@ -221,6 +222,8 @@ class Transcription:
         self.row_hi[R["term"][0]] = d.term_hi
         self.col_lo[:], self.col_hi[:] = self._col_lo0, self._col_hi0
         if pr.on_off == "none":
+            ramp = R["ramp"]                         # as built (fix_pattern may drop some)
+            self.row_lo[ramp], self.row_hi[ramp] = self._row_lo0[ramp], self._row_hi0[ramp]
             i = R["ramp0"][0]
             self.row_lo[i], self.row_hi[i] = d.first_lo, d.first_hi
         else:
@@ -254,6 +257,51 @@ class Transcription:
             self.const = (self.const if pr.storage and pr.ke_weight > 0 else 0.0) + d.pitch_const
         self._data = d
         return d
+
+    def fix_pattern(self, on) -> None:
+        """Fix the on/off pattern of the last :meth:`update` (in place; ``on_off="none"``).
+
+        ``on`` (bool, one per step): on steps get ``P_min <= p``, off steps ``p = 0``; the
+        last step before a stop is capped at the shut-down allowance SD and the first after a
+        restart at the start-up allowance SU, and the ramp rows across both transitions are
+        dropped (the stop from SD and the start at SU are the allowances' jumps). The DFIG
+        constant of the energy rows follows the pattern instead of the estimate ``u_bar``, and
+        the kinetic energy loses its lower bound 0 (the soft floor ``K_min`` stays: a pattern
+        the rotor cannot carry costs slack instead of being infeasible).
+        The caller keeps the pattern consistent with the measured state (a stop at the first
+        step only from SD, a restart only after the off time). Bounds only: the matrices are
+        unchanged, and the next :meth:`update` restores the relaxed problem.
+        """
+        pr, B, R, d = self.problem, self.blocks, self._rows, self._data
+        if d is None or pr.on_off != "none":
+            raise SchedulerError("fix_pattern needs a previous update() of an on_off='none' "
+                                 "problem")
+        on = np.asarray(on, dtype=bool)
+        if on.shape != (self.n,):
+            raise SchedulerError(f"fix_pattern: pattern of {on.size} steps, horizon {self.n}")
+        lim, p = pr.limits, B["p"]
+        prev = np.r_[d.on0, on[:-1]]
+        self.col_lo[p[on]] = lim.p_min_pu
+        self.col_hi[p[~on]] = 0.0
+        for k in np.flatnonzero(prev != on):
+            if on[k]:                                    # restart at most SU
+                self.col_hi[p[k]] = min(self.col_hi[p[k]], lim.startup_pu)
+            elif k > 0:                                  # stop from at most SD
+                self.col_hi[p[k - 1]] = min(self.col_hi[p[k - 1]], lim.shutdown_pu)
+            if k > 0:
+                i = R["ramp"][k - 1]
+                self.row_lo[i], self.row_hi[i] = -np.inf, np.inf
+        if on[0] and not d.on0:
+            i = R["ramp0"][0]
+            self.row_lo[i], self.row_hi[i] = lim.p_min_pu, lim.startup_pu
+        if pr.storage:
+            # a pattern the rotor cannot carry (P_min through a calm) stays solvable: the
+            # kinetic energy may go below 0, and the deficit under K_min is slack, priced as
+            # every soft constraint (the relaxed problem never needs this: p may fall to 0)
+            self.col_lo[B["K"]] = -np.inf
+            du = pr.limits.dt_s * pr.g0 * (d.u_bar - on.astype(float))
+            rows = R["dyn"]
+            self.row_hi[rows] = (self.row_hi[rows].reshape(self.n, -1) + du[:, None]).ravel()
 
     def curtailed_pu_s(self, x) -> np.ndarray:
         """Curtailed energy ``c_k`` per step (pu s) of a solution, for the last :meth:`update`.
