@@ -36,6 +36,13 @@ trip the electrolyzer), a slack later in the horizon gives status ``"soft"``. Bo
 in ``ScheduleTotals.infeasible_instants`` / visible per step.
 With storage on, the rotor's kinetic energy adds a small buffer (about 1.8 s of rated power for
 the default set).
+
+Stops
+-----
+The LP/QP relaxes the on/off decision, and a stop costs the restart time (60 s by default) that
+its horizon does not see; where its plan leaves P_min, the stop is timed by
+:class:`~.stop_planning.StopPlanner` (option ``stop_planning``): the best single-stop pattern
+over the restart time and the ramp back, each a convex problem with the pattern fixed.
 """
 
 from __future__ import annotations
@@ -118,6 +125,18 @@ class ConvexScheduler(Scheduler):
         Solver of the cvxpy backend ("OSQP", "CLARABEL", "HIGHS").
     extra_constraints : callable, optional
         cvxpy hook ``f(model: CvxpyModel) -> list of constraints``.
+    stop_planning : bool
+        Time the stops with the on/off model (default True, with storage): whenever the relaxed
+        plan leaves P_min within its horizon, :class:`~.stop_planning.StopPlanner` solves the
+        same problem with each reachable single-stop pattern fixed (off for the restart time,
+        then on from the start-up allowance) and "no stop", over a window of the restart time
+        plus the QP's steps; the best pattern gives the move and the on/off decision (always
+        the interior-point backend; 13-14 solves of 90 steps, about 20-40 ms, in those steps
+        only). Off: the relaxed plan's move, which sees no restart time (on the 9 m/s README
+        wind it stopped 12 s late, after the deepest part of the lull, and restarted after the
+        wind had returned: 98.66 % of the offline optimum against 99.67 % with the planning).
+    stop_window_s : float, optional
+        Window of the stop planning (s); default the restart time plus the QP's horizon.
     """
 
     name = "convex"

@@ -12,8 +12,10 @@ only after the wind has returned (seed 2, 9 m/s: 1.2 % of the offline optimum lo
 the off time and the ramp after the restart: for every stop step ``j`` the plan can still reach
 (the ramp-down to the shut-down allowance SD and the minimum on time served), and for "no
 stop", the same convex problem is solved with that on/off pattern fixed
-(:meth:`~.transcription.Transcription.fix_pattern`: off for the restart time, then on from the
-start-up allowance); the best pattern decides. A fixed pattern is a convex problem, so the
+(:meth:`~.transcription.Transcription.fix_pattern`: on at P_min or more up to the stop, off for
+the restart time, then relaxed again: stay off or start from the start-up allowance; "no stop":
+on through the window); the best pattern decides. When the latest stop searched is the best, a
+later one may be better still: nothing is decided, and the relaxed plan's move is kept. A fixed pattern is a convex problem, so the
 search is exact over the single-stop patterns of the window (no binaries).
 """
 
@@ -84,16 +86,17 @@ class StopPlanner:
         descent = int(np.ceil(max(state.p_ael_pu - lim.shutdown_pu, 0.0) / r - 1e-9))
         return max(descent, self.n_on - int(state.steps_in_state), 0)
 
-    def _solve(self, state: PlantState, v, on) -> tuple[float, float, bool]:
+    def _solve(self, state: PlantState, v, on, free=None) -> tuple[float, float, bool]:
         self.tr.update(state.p_ael_pu, True, state.omega_pu, v)
-        self.tr.fix_pattern(on)
+        self.tr.fix_pattern(on, free)
         x, status, obj = self.backend.solve()
         if status != "optimal":
             return np.inf, 0.0, False
         return float(obj), float(x[self.tr.blocks["p"][0]]), True
 
     def choose(self, state: PlantState, forecast) -> StopChoice | None:
-        """The best single-stop pattern from an on state (None when no stop is reachable).
+        """The best single-stop pattern from an on state; None when no stop is reachable, or
+        when the latest stop searched is the best (undecided).
 
         ``forecast``: wind (m/s) from the coming step, its last value held to the window.
         """
@@ -107,11 +110,16 @@ class StopPlanner:
         n = 1
         for j in range(j0, self.max_stop_step + 1):
             on = np.ones(self.window, dtype=bool)
-            on[j:j + self.n_off] = False
-            obj, p1, ok = self._solve(state, v, on)
+            on[j:] = False
+            free = np.zeros(self.window, dtype=bool)
+            free[j + self.n_off:] = True          # after the off time: stay off or start
+            obj, p1, ok = self._solve(state, v, on, free)
             n += 1
             if ok and obj < best[0]:
                 best = (obj, p1, ok, j)
-        if not np.isfinite(best[0]):
+        if not np.isfinite(best[0]) or best[3] == self.max_stop_step:
+            # the latest stop searched is best: a later one (not searched) may be better
+            # still, so nothing is decided yet (a calm beyond the searched stops must not pull
+            # the power down early)
             return None
         return StopChoice(best[3], best[1], best[0], n)

@@ -258,37 +258,43 @@ class Transcription:
         self._data = d
         return d
 
-    def fix_pattern(self, on) -> None:
+    def fix_pattern(self, on, free=None) -> None:
         """Fix the on/off pattern of the last :meth:`update` (in place; ``on_off="none"``).
 
         ``on`` (bool, one per step): on steps get ``P_min <= p``, off steps ``p = 0``; the
-        last step before a stop is capped at the shut-down allowance SD and the first after a
-        restart at the start-up allowance SU, and the ramp rows across both transitions are
-        dropped (the stop from SD and the start at SU are the allowances' jumps). The DFIG
+        last step before a stop is capped at the shut-down allowance SD and the first after
+        the off steps at the start-up allowance SU, and the ramp rows across both transitions
+        are dropped (the stop from SD and the start at SU are the allowances' jumps). Steps
+        where ``free`` (bool, optional) is true keep the relaxed form (p in [0, P_max], the
+        ``u_bar`` estimate): after an off time the stack may stay off or start. The DFIG
         constant of the energy rows follows the pattern instead of the estimate ``u_bar``, and
         the kinetic energy loses its lower bound 0 (the soft floor ``K_min`` stays: a pattern
-        the rotor cannot carry costs slack instead of being infeasible).
-        The caller keeps the pattern consistent with the measured state (a stop at the first
-        step only from SD, a restart only after the off time). Bounds only: the matrices are
-        unchanged, and the next :meth:`update` restores the relaxed problem.
+        the rotor cannot carry costs slack instead of being infeasible). The caller keeps the
+        pattern consistent with the measured state (a stop at the first step only from SD, a
+        restart only after the off time). Bounds only: the matrices are unchanged, and the
+        next :meth:`update` restores the relaxed problem.
         """
         pr, B, R, d = self.problem, self.blocks, self._rows, self._data
         if d is None or pr.on_off != "none":
             raise SchedulerError("fix_pattern needs a previous update() of an on_off='none' "
                                  "problem")
         on = np.asarray(on, dtype=bool)
-        if on.shape != (self.n,):
+        free = np.zeros(self.n, dtype=bool) if free is None else np.asarray(free, dtype=bool)
+        if on.shape != (self.n,) or free.shape != (self.n,):
             raise SchedulerError(f"fix_pattern: pattern of {on.size} steps, horizon {self.n}")
         lim, p = pr.limits, B["p"]
-        prev = np.r_[d.on0, on[:-1]]
+        on, off = on & ~free, ~on & ~free
         self.col_lo[p[on]] = lim.p_min_pu
-        self.col_hi[p[~on]] = 0.0
-        for k in np.flatnonzero(prev != on):
-            if on[k]:                                    # restart at most SU
+        self.col_hi[p[off]] = 0.0
+        prev_on, prev_off = np.r_[d.on0, on[:-1]], np.r_[not d.on0, off[:-1]]
+        for k in range(self.n):
+            stop = off[k] and prev_on[k]
+            start = prev_off[k] and not off[k]
+            if start:                                    # a start: at most SU
                 self.col_hi[p[k]] = min(self.col_hi[p[k]], lim.startup_pu)
-            elif k > 0:                                  # stop from at most SD
+            if stop and k > 0:                           # a stop: from at most SD
                 self.col_hi[p[k - 1]] = min(self.col_hi[p[k - 1]], lim.shutdown_pu)
-            if k > 0:
+            if (stop or start) and k > 0:
                 i = R["ramp"][k - 1]
                 self.row_lo[i], self.row_hi[i] = -np.inf, np.inf
         if on[0] and not d.on0:
@@ -299,7 +305,8 @@ class Transcription:
             # kinetic energy may go below 0, and the deficit under K_min is slack, priced as
             # every soft constraint (the relaxed problem never needs this: p may fall to 0)
             self.col_lo[B["K"]] = -np.inf
-            du = pr.limits.dt_s * pr.g0 * (d.u_bar - on.astype(float))
+            u = np.where(free, d.u_bar, on.astype(float))
+            du = pr.limits.dt_s * pr.g0 * (d.u_bar - u)
             rows = R["dyn"]
             self.row_hi[rows] = (self.row_hi[rows].reshape(self.n, -1) + du[:, None]).ravel()
 
