@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swse_opt.components.rotor import kinetic_energy_pu_s
+from swse_opt.errors import SchedulerError
 from swse_opt.scheduling import (
     ConvexScheduler,
     PlantState,
@@ -151,3 +152,8 @@ def test_a_sudden_deep_lull_is_met_by_the_same_stop_either_way(params):
         assert r.totals.trips == 0 and r.totals.stops == 1, sp
         assert 79 <= ch[0] <= 84 and ch[1] - ch[0] == 60, (sp, ch)
     assert runs[True].totals.h2_kg == pytest.approx(runs[False].totals.h2_kg, rel=1e-3)
+
+
+def test_a_stop_window_shorter_than_the_restart_time_is_refused(params):
+    with pytest.raises(SchedulerError, match="stop_window_s = 30"):
+        ConvexScheduler(params, stop_window_s=30.0)

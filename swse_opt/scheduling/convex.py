@@ -128,11 +128,12 @@ class ConvexScheduler(Scheduler):
     stop_planning : bool
         Time the stops with the on/off model (default True, with storage): whenever the relaxed
         plan leaves P_min within its horizon, :class:`~.stop_planning.StopPlanner` solves the
-        same problem with each reachable single-stop pattern fixed (off for the restart time,
-        then on from the start-up allowance) and "no stop", over a window of the restart time
-        plus the QP's steps; the best pattern gives the move and the on/off decision (always
-        the interior-point backend; 13-14 solves of 90 steps, about 20-40 ms, in those steps
-        only). Off: the relaxed plan's move, which sees no restart time (on the 9 m/s README
+        same problem with each reachable single-stop pattern fixed (on at P_min or more up to
+        the stop, off for the restart time, then relaxed: stay off or start from the start-up
+        allowance) and "no stop", over a window of the restart time plus the QP's steps; the
+        best pattern gives the move and the on/off decision, unless the latest stop searched
+        is best (undecided: the relaxed plan's move). Always the interior-point backend; 13-14
+        solves of 90 steps, in those steps only. Off: the relaxed plan's move, which sees no restart time (on the 9 m/s README
         wind it stopped 12 s late, after the deepest part of the lull, and restarted after the
         wind had returned: 98.66 % of the offline optimum against 99.67 % with the planning).
     stop_window_s : float, optional
@@ -196,6 +197,9 @@ class ConvexScheduler(Scheduler):
         if o["stop_planning"] and o["storage"]:
             n_on, n_off = self.onoff.steps(self.dt_s)
             ws = o["stop_window_s"]
+            if ws is not None and not (np.isfinite(float(ws)) and float(ws) > n_off * self.dt_s):
+                raise SchedulerError(f"stop_window_s = {ws!r} must be None or a number of seconds "
+                                     f"above the restart time {n_off * self.dt_s:g} s")
             n_after = self.qp_steps if ws is None else max(
                 int(np.ceil(float(ws) / self.dt_s - 1e-9)) - n_off, 1)
             ramp = int(np.ceil(self.limits.p_max_pu / self.limits.ramp_step_pu - 1e-9))
