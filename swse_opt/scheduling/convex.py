@@ -36,6 +36,13 @@ trip the electrolyzer), a slack later in the horizon gives status ``"soft"``. Bo
 in ``ScheduleTotals.infeasible_instants`` / visible per step.
 With storage on, the rotor's kinetic energy adds a small buffer (about 1.8 s of rated power for
 the default set).
+
+Stops
+-----
+The LP/QP relaxes the on/off decision, and a stop costs the restart time (60 s by default) that
+its horizon does not see; where its plan leaves P_min, the stop is timed by
+:class:`~.stop_planning.StopPlanner` (option ``stop_planning``): the best single-stop pattern
+over the restart time and the ramp back, each a convex problem with the pattern fixed.
 """
 
 from __future__ import annotations
@@ -49,6 +56,7 @@ from .backends.ipm import IpmBackend
 from .backends.osqp import OsqpBackend
 from .problem import SchedulingProblem, available_at_speed_pu, limits_from_params
 from .scheduler import MAX_PROBLEM_STEPS, Scheduler
+from .stop_planning import StopPlanner
 from .transcription import Transcription
 from .types import PlantState, Setpoint, slack_status
 
@@ -117,6 +125,19 @@ class ConvexScheduler(Scheduler):
         Solver of the cvxpy backend ("OSQP", "CLARABEL", "HIGHS").
     extra_constraints : callable, optional
         cvxpy hook ``f(model: CvxpyModel) -> list of constraints``.
+    stop_planning : bool
+        Time the stops with the on/off model (default True, with storage): whenever the relaxed
+        plan leaves P_min within its horizon, :class:`~.stop_planning.StopPlanner` solves the
+        same problem with each reachable single-stop pattern fixed (on at P_min or more up to
+        the stop, off for the restart time, then relaxed: stay off or start from the start-up
+        allowance) and "no stop", over a window of the restart time plus the QP's steps; the
+        best pattern gives the move and the on/off decision, unless the latest stop searched
+        is best (undecided: the relaxed plan's move). Always the interior-point backend; 13-14
+        solves of 90 steps, in those steps only. Off: the relaxed plan's move, which sees no restart time (on the 9 m/s README
+        wind it stopped 12 s late, after the deepest part of the lull, and restarted after the
+        wind had returned: 98.66 % of the offline optimum against 99.67 % with the planning).
+    stop_window_s : float, optional
+        Window of the stop planning (s); default the restart time plus the QP's horizon.
     """
 
     name = "convex"
@@ -126,7 +147,8 @@ class ConvexScheduler(Scheduler):
                 "slack_penalty": 50.0, "slack_quadratic": 0.0, "aero_lines": 7, "on_threshold": 0.5,
                 "ke_reserve_pu_s": 0.0, "speed_feedback": False, "pitch_weight": 0.0,
                 "aero_line_steps": 0, "qp_steps": None, "cvxpy_solver": "OSQP",
-                "extra_constraints": None, "warm_start": True}
+                "extra_constraints": None, "warm_start": True, "stop_planning": True,
+                "stop_window_s": None}
 
     def _default_horizon_steps(self, params, dt_s):
         lim = limits_from_params(params, dt_s)
@@ -171,6 +193,29 @@ class ConvexScheduler(Scheduler):
                                       o["extra_constraints"])
         self.name = f"convex-{o['backend']}"
         self.last_plan = None
+        self.stop_planner = None
+        if o["stop_planning"] and o["storage"]:
+            n_on, n_off = self.onoff.steps(self.dt_s)
+            ws = o["stop_window_s"]
+            if ws is not None and not (np.isfinite(float(ws)) and float(ws) > n_off * self.dt_s):
+                raise SchedulerError(f"stop_window_s = {ws!r} must be None or a number of seconds "
+                                     f"above the restart time {n_off * self.dt_s:g} s")
+            n_after = self.qp_steps if ws is None else max(
+                int(np.ceil(float(ws) / self.dt_s - 1e-9)) - n_off, 1)
+            ramp = int(np.ceil(self.limits.p_max_pu / self.limits.ramp_step_pu - 1e-9))
+            self.stop_planner = StopPlanner(self.problem, n_on, n_off, n_after,
+                                            max(n_after - ramp, 1))
+        self._forecast_full = None
+
+    @property
+    def forecast_steps(self) -> int:
+        n = super().forecast_steps
+        return n if self.stop_planner is None else max(n, self.stop_planner.window)
+
+    def step(self, state: PlantState, forecast) -> Setpoint:
+        # the stop planner looks past the horizon: keep the whole forecast of this step
+        self._forecast_full = np.asarray(forecast, dtype=float).ravel()
+        return super().step(state, forecast)
 
     def reset(self) -> None:
         self.last_plan = None
@@ -198,4 +243,16 @@ class ConvexScheduler(Scheduler):
             p1 = min(p1, max(cap, self.limits.startup_pu if not state.ael_on else 0.0))
         on = bool(plan.u[0] > 0.5) if plan.u is not None else (
             p1 > 0.0 and p1 >= self.options["on_threshold"] * self.limits.p_min_pu)
+        thr = self.options["on_threshold"] * self.limits.p_min_pu
+        if self.stop_planner is not None and state.ael_on and float(np.min(plan.p)) < thr:
+            # the relaxed plan leaves P_min in its horizon: time the stop with the on/off model
+            fc = self._forecast_full if self._forecast_full is not None else forecast
+            ch = self.stop_planner.choose(state, fc)
+            if ch is not None:
+                on = ch.stop_step != 0
+                p1 = ch.p_first_pu if on else 0.0
+                msg = (f"{msg}; " if msg else "") + (
+                    "stop planned now" if not on else
+                    f"stop planned in {ch.stop_step} steps" if ch.stop_step is not None else
+                    "no stop in the window")
         return Setpoint(p1, 0.0, 0.0, on, "N", st, msg, 0.0)
