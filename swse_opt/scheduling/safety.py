@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.stats import chi2
 
 from ..components import turbine as wt
 from ..components.losses import dfig_power_for_ael_pu
@@ -183,14 +184,27 @@ def largest_safe_power(params: SystemParams, omega_pu: float, lo: float, hi: flo
 
 
 class ReserveBand:
-    """Pessimistic wind for the reserve: the forecast less ``z`` times the measured spread of
-    wind *drops* over each lead time.
+    """Pessimistic wind for the reserve: the forecast less ``z`` times the measured spread of the
+    forecast's error, taken over the *running mean* of the leads.
 
-    The spread at lead ``j`` steps is the root mean square of the negative part of
-    ``v_t - v_{t-j}`` over the measured history (doubled: one side of a symmetric spread),
-    accumulated causally by :meth:`observe`; while fewer than ``min_samples`` differences are
-    known it is the IEC normal-turbulence (class A) spread with the Kaimal structure function's
-    ``(lag / T)^(1/3)`` growth, ``T = 340.2 m / V`` (an a-priori guess, replaced by data).
+    The rotor integrates the wind's power: whether the emergency descent keeps ω_B after ``j``
+    steps depends, to first order, on the mean wind over leads ``0 .. j``, not on the wind at
+    lead ``j`` alone. :meth:`observe` therefore keeps every forecast issued and, as the measured
+    wind arrives, the running-mean error ``m_j = mean_{i <= j} (v_{t+i} - f_t[i])`` of each;
+    the spread at lead ``j`` is the root mean square of the negative part of ``m_j`` (doubled:
+    one side of a symmetric spread). This is the forecast's own error: for persistence
+    (``f_t[i] = v_t``) the running mean of the wind drops, for a forecast of the true wind plus
+    independent errors the much smaller mean of those errors. :meth:`winds` turns the band into
+    a wind path whose running-mean deficit is ``z`` spreads at every lead.
+
+    The estimate is taken at its one-sided 95 % upper confidence limit, ``s sqrt(n_eff /
+    chi2_0.05(n_eff))``, with the *effective* number of independent errors ``n_eff = n (1 -
+    rho) / (1 + rho)`` (``rho``: the lag-1 autocorrelation of the error series at that lead):
+    successive running-mean drops of a persistence forecast share most of their window, so a
+    minute of data holds only a few independent ones. While ``n_eff < min_samples`` the spread
+    is an a-priori bound: the IEC normal-turbulence (class A) spread of a persistence forecast's
+    drop with the Kaimal structure function's ``(lag / T)^(1/3)`` growth, ``T = 340.2 m / V``,
+    averaged over the leads (the spread of a mean is at most the mean of the spreads).
 
     Parameters
     ----------
@@ -200,47 +214,133 @@ class ReserveBand:
         Step (s).
     z : float
         Multiple of the spread subtracted; 0 trusts the forecast (perfect forecast).
-    min_samples : int
+    min_samples : float
+        Effective independent errors needed before the measurement replaces the prior.
     """
 
-    def __init__(self, n_lead: int, dt_s: float, z: float = 3.0, min_samples: int = 30):
+    def __init__(self, n_lead: int, dt_s: float, z: float = RESERVE_Z, min_samples: float = 10):
         self.n, self.dt, self.z, self.min_samples = int(n_lead), float(dt_s), float(z), min_samples
         self.reset()
 
     def reset(self) -> None:
         """Forget the measured history."""
-        self._hist = np.zeros(self.n)
+        n = self.n
+        self._fc = np.zeros((n, n))      # forecast issued at step k in row k % n
+        self._err = np.zeros(n)          # its summed error over the leads measured so far
         self._k = 0
-        self._sq = np.zeros(self.n)
-        self._cnt = np.zeros(self.n)
+        # per lead: count, sums of m, m^2, m m_prev; last m
+        self._cnt = np.zeros(n)
+        self._s1 = np.zeros(n)
+        self._s2 = np.zeros(n)
+        self._s11 = np.zeros(n)
+        self._last = np.zeros(n)
+        self._sd = np.zeros(n)           # sums of d, d^2, m d (d: wind less its mean at issue)
+        self._sdd = np.zeros(n)
+        self._smd = np.zeros(n)
+        self._dev = np.zeros(n)          # d of the forecast in row k % n
+        self._vsum = 0.0
 
-    def observe(self, v_mps: float) -> None:
-        """Record one measured wind sample (m/s), one per step."""
+    def observe(self, v_mps: float, forecast=None) -> None:
+        """Record the measured wind (m/s) of this step and the forecast issued now.
+
+        Parameters
+        ----------
+        v_mps : float
+            Measured wind of the present step (m/s), one per step.
+        forecast : array_like, optional
+            Forecast issued at this step (m/s, the present step first, the last value held);
+            default persistence (``v_mps`` held).
+        """
         v = float(v_mps)
-        k = self._k
+        n, k = self.n, self._k
         if k > 0:
-            lags = np.arange(1, min(k, self.n - 1) + 1)
-            past = self._hist[(k - lags) % self.n]
-            self._sq[lags] += np.minimum(v - past, 0.0) ** 2
-            self._cnt[lags] += 1
-        self._hist[k % self.n] = v
+            lags = np.arange(1, min(k, n - 1) + 1)
+            rows = (k - lags) % n
+            self._err[rows] += v - self._fc[rows, lags]
+            self._record(lags, self._err[rows] / (lags + 1.0), self._dev[rows])
+        f = np.full(n, v) if forecast is None else _held(forecast, n)
+        self._vsum += v
+        d = v - self._vsum / (k + 1)
+        self._fc[k % n] = f
+        self._err[k % n] = v - f[0]
+        self._dev[k % n] = d
+        self._record(np.array([0]), np.array([v - f[0]]), np.array([d]))
         self._k = k + 1
 
+    def _record(self, lags: np.ndarray, m: np.ndarray, d: np.ndarray) -> None:
+        """Accumulate the running-mean errors ``m`` (m/s) completed at ``lags``, of forecasts
+        issued when the wind was ``d`` (m/s) above its measured mean."""
+        self._sd[lags] += d
+        self._sdd[lags] += d * d
+        self._smd[lags] += m * d
+        first = self._cnt[lags] == 0
+        self._s11[lags] += np.where(first, 0.0, m * self._last[lags])
+        self._last[lags] = m
+        self._cnt[lags] += 1
+        self._s1[lags] += m
+        self._s2[lags] += m * m
+
+    def effective_samples(self) -> np.ndarray:
+        """Effective number of independent errors per lead, ``n (1 - rho) / (1 + rho)``
+        (``rho`` clipped to [0, 0.999])."""
+        n = np.maximum(self._cnt, 1.0)
+        mean = self._s1 / n
+        var = self._s2 / n - mean ** 2
+        cov = self._s11 / np.maximum(self._cnt - 1.0, 1.0) - mean ** 2
+        rho = np.clip(np.divide(cov, var, out=np.zeros_like(var), where=var > 1e-12), 0.0,
+                      0.999)
+        return self._cnt * (1.0 - rho) / (1.0 + rho)
+
+    def _regression(self):
+        """Per lead: mean error ``alpha``, slope ``beta`` on the deviation ``d`` and the
+        residual spread of ``m = alpha + beta d + r`` (m/s)."""
+        n = np.maximum(self._cnt, 1.0)
+        mm, md = self._s1 / n, self._sd / n
+        vm = np.maximum(self._s2 / n - mm ** 2, 0.0)
+        vd = self._sdd / n - md ** 2
+        cov = self._smd / n - mm * md
+        beta = np.divide(cov, vd, out=np.zeros_like(vd), where=vd > 1e-9)
+        res = np.maximum(vm - beta * cov, 0.0)
+        return mm - beta * md, beta, np.sqrt(res)
+
     def spread(self, v_now_mps: float) -> np.ndarray:
-        """Spread of the wind drop (m/s) at leads 0 .. n_lead - 1."""
+        """Spread of the forecast's running-mean error (m/s) at leads 0 .. n_lead - 1, given the
+        present deviation from the measured mean (the residual of the regression on it)."""
         from ..wind import ntm_sigma
 
         j = np.arange(self.n)
         V = max(float(v_now_mps), 3.0)
-        prior = float(ntm_sigma(V, "A")) * math.sqrt(2.0) * np.minimum(
+        drop = float(ntm_sigma(V, "A")) * math.sqrt(2.0) * np.minimum(
             j * self.dt / (340.2 / V), 1.0) ** (1.0 / 3.0)
-        meas = np.sqrt(2.0 * self._sq / np.maximum(self._cnt, 1.0))
-        return np.where(self._cnt >= self.min_samples, meas, prior)
+        prior = np.cumsum(drop) / (j + 1.0)
+        n_eff = self.effective_samples()
+        ucb = np.sqrt(np.maximum(n_eff, 1.0) / chi2.ppf(0.05, np.maximum(n_eff, 1.0)))
+        return np.where(n_eff >= self.min_samples, self._regression()[2] * ucb, prior)
+
+    def expected_error(self, v_now_mps: float) -> np.ndarray:
+        """Measured mean running-mean error (m/s) per lead given the present deviation of the
+        wind from its measured mean (``alpha + beta d``; 0 where the prior holds): after a gust
+        a persistence forecast is expected to be too high (the wind reverts to its mean)."""
+        if self._k == 0:
+            return np.zeros(self.n)
+        alpha, beta, _ = self._regression()
+        d = float(v_now_mps) - self._vsum / self._k
+        return np.where(self.effective_samples() >= self.min_samples, alpha + beta * d, 0.0)
 
     def winds(self, forecast, v_now_mps: float) -> np.ndarray:
-        """Reserve wind (m/s) over ``n_lead`` steps: forecast (last value held) less the band."""
-        f = np.asarray(forecast, dtype=float).ravel()
-        f = f[np.minimum(np.arange(self.n), f.size - 1)]
+        """Reserve wind (m/s) over ``n_lead`` steps: the forecast (last value held) less a
+        deficit ``c`` whose running mean over leads ``0 .. j`` is at least ``z`` spreads at
+        every ``j`` (the smallest such ``c >= 0``)."""
+        f = _held(forecast, self.n)
         if self.z <= 0.0:
             return f
-        return np.maximum(f - self.z * self.spread(v_now_mps), 0.0)
+        shift = np.maximum(-self.expected_error(v_now_mps), 0.0)   # never above the forecast
+        target = (self.z * self.spread(v_now_mps) + shift) * np.arange(1, self.n + 1)
+        c = np.diff(np.maximum.accumulate(target), prepend=0.0)
+        return np.maximum(f - c, 0.0)
+
+
+def _held(forecast, n: int) -> np.ndarray:
+    """The first ``n`` entries of a forecast (m/s), its last value held beyond its end."""
+    f = np.asarray(forecast, dtype=float).ravel()
+    return f[np.minimum(np.arange(n), f.size - 1)]

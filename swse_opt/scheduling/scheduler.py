@@ -216,7 +216,7 @@ class Scheduler:
         fc = check_forecast(fc_all, self.n_horizon)
         fc_all = check_forecast(fc_all, fc_all.size)
         if state.t_s != self._last_t:
-            self.reserve.observe(state.v_wind_mps)
+            self.reserve.observe(state.v_wind_mps, fc_all)
             self._last_t = state.t_s
         t0 = time.perf_counter()
         raw, why = None, ""
