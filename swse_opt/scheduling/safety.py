@@ -53,8 +53,12 @@ steps (99 % quantile, class A, 8-12 m/s), and the 99 % quantile of its mean over
 length of a descent from half load) is 6.2-9.3 % on the README's winds; 0.09 covers that."""
 
 RESERVE_Z = 3.0
-"""Default multiple of the measured wind-drop spread (:class:`ReserveBand`) the reserve
-subtracts from an imperfect forecast (persistence, noisy)."""
+"""Default multiple of the forecast's measured running-mean error spread (:class:`ReserveBand`)
+the reserve subtracts from an imperfect forecast (persistence, noisy): a judgement (a one-sided
+3-sigma quantile, 0.13 % for a normal error), not fitted. Measured with the session-4 band (the
+pointwise wind drop's spread) on the README's 10 m/s wind, greedy with persistence: 6 trips at
+z = 0 (the forecast trusted), 5 at 1, 1 at 2, 0 at 3; at 3 one trip remained on the 11 m/s
+wind, after a gust, which the deviation term of the present band removes."""
 
 _GRID = 41
 _N_SUB = 4

@@ -59,8 +59,8 @@ class Scheduler:
         and shut-down allowances as fractions of P_rated; defaults ``electrolyzer.startup_frac``),
         ``delta_wind_pu_s`` (DFIG ramp limit of eq. 8, pu/s), ``onoff`` (an
         :class:`~.onoff.OnOffLimits`; default the parameter set's ``[electrolyzer.onoff]``),
-        ``reserve_z`` (multiple of the measured wind-drop spread the ramp-down reserve assumes,
-        :class:`~.safety.ReserveBand`; default None: 0 with a perfect forecast in :meth:`run`,
+        ``reserve_z`` (multiple of the forecast's measured error spread the ramp-down reserve
+        subtracts, :class:`~.safety.ReserveBand`; default None: 0 with a perfect forecast in :meth:`run`,
         :data:`~.safety.RESERVE_Z` otherwise), ``reserve_margin`` (fraction of the aerodynamic
         power the reserve does not count on; default None: :data:`~.safety.RESERVE_MARGIN` on the
         scheduling plant, :data:`~.safety.RESERVE_MARGIN_LOOP` in the closed loop), ``bridge_s``
