@@ -124,3 +124,21 @@ def test_nmpc_does_not_trip_with_persistence_or_noisy_forecasts(params, seed, me
         f = noisy_forecast(vx, v.size, s.forecast_steps, seed=seed) if noisy else "persistence"
         t = s.run(v, forecast=f, bound=False).totals
         assert t.trips == 0 and t.balance_violations == 0, noisy
+
+
+def test_central_forecast_reverts_a_held_dip_and_leaves_a_perfect_forecast_alone():
+    """The preferences' central forecast: persistence of a dip rises towards the mean by the
+    measured expected error (its running mean over the leads *is* that error); z = 0 (perfect
+    forecast) returns the forecast untouched."""
+    v = np.asarray(stochastic_wind(900.0, mean_mps=9.0, seed=3).at(np.arange(900)), dtype=float)
+    band = ReserveBand(20, 1.0, z=3.0)
+    for x in v:
+        band.observe(x)
+    dip = v.mean() - 3.0
+    f = np.full(30, dip)
+    c = band.central(f, dip)
+    E = band.expected_error(dip)
+    np.testing.assert_allclose(np.cumsum(c[:20] - f[:20]) / np.arange(1, 21), E, atol=1e-12)
+    assert np.all(E[3:] > 0.0) and np.all(c[20:] == c[19])   # rises; last lead held
+    perfect = ReserveBand(20, 1.0, z=0.0)
+    assert perfect.central(f, dip) is not None and np.array_equal(perfect.central(f, dip), f)

@@ -331,6 +331,26 @@ class ReserveBand:
         d = float(v_now_mps) - self._vsum / self._k
         return np.where(self.effective_samples() >= self.min_samples, alpha + beta * d, 0.0)
 
+    def central(self, forecast, v_now_mps: float) -> np.ndarray:
+        """Central forecast (m/s) for the projection's *preferences* (bridge, stop avoidance,
+        start and minimum-on checks): with an imperfect forecast (``z > 0``) the forecast plus
+        its measured expected error given the wind's present deviation from its mean
+        (:meth:`expected_error`, turned from running means into leads; the last lead's held
+        beyond the band), the forecast as it is otherwise.
+
+        Persistence holds a momentary dip for the whole 120-s bridge window, so a wish to stop
+        in a dip that the wind leaves a few seconds later was granted (and cost the restart
+        time); the measured mean reversion lifts the held dip back towards the mean. These
+        checks are preferences: the no-trip check keeps the band (:meth:`winds`).
+        """
+        f = np.asarray(forecast, dtype=float).ravel()
+        if self.z <= 0.0:
+            return f
+        E = self.expected_error(v_now_mps)
+        e = np.diff(E * np.arange(1, self.n + 1), prepend=0.0)
+        e = e[np.minimum(np.arange(f.size), self.n - 1)]
+        return np.maximum(f + e, 0.0)
+
     def winds(self, forecast, v_now_mps: float) -> np.ndarray:
         """Reserve wind (m/s) over ``n_lead`` steps: the forecast (last value held) less a
         deficit ``c`` whose running mean over leads ``0 .. j`` is at least ``z`` spreads at

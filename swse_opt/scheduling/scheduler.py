@@ -239,7 +239,8 @@ class Scheduler:
             p, on = raw.p_ael_ref_pu, raw.ael_on
         else:
             pr = project_setpoint(self.params, state, raw.p_ael_ref_pu, self.dt_s,
-                                  want_on=raw.ael_on, limits=self.limits, forecast=fc_all,
+                                  want_on=raw.ael_on, limits=self.limits,
+                                  forecast=self.reserve.central(fc_all, state.v_wind_mps),
                                   reserve_winds=self.reserve.winds(fc_all, state.v_wind_mps),
                                   onoff=self.onoff, margin=self._margin,
                                   bridge_steps=self.bridge_steps,
