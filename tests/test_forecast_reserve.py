@@ -142,3 +142,16 @@ def test_central_forecast_reverts_a_held_dip_and_leaves_a_perfect_forecast_alone
     assert np.all(E[3:] > 0.0) and np.all(c[20:] == c[19])   # rises; last lead held
     perfect = ReserveBand(20, 1.0, z=0.0)
     assert perfect.central(f, dip) is not None and np.array_equal(perfect.central(f, dip), f)
+
+
+def test_a_long_band_measures_only_the_first_leads():
+    """At a 1-ms step the reserve looks 78 000 steps ahead: the error is measured at the first
+    MAX_MEASURED_LEADS leads (no n x n store), the rest keeps the a-priori spread."""
+    from swse_opt.scheduling.safety import MAX_MEASURED_LEADS
+
+    band = ReserveBand(78_002, 0.001, z=3.0)
+    for x in np.linspace(10.0, 9.0, 50):
+        band.observe(x)
+    w = band.winds(np.full(10, 10.0), 9.0)
+    assert w.shape == (78_002,) and band._fc.shape == (MAX_MEASURED_LEADS, MAX_MEASURED_LEADS)
+    assert np.all(np.isfinite(w)) and np.all(w <= 10.0)

@@ -60,6 +60,11 @@ pointwise wind drop's spread) on the README's 10 m/s wind, greedy with persisten
 z = 0 (the forecast trusted), 5 at 1, 1 at 2, 0 at 3; at 3 one trip remained on the 11 m/s
 wind, after a gust, which the deviation term of the present band removes."""
 
+MAX_MEASURED_LEADS = 512
+"""Leads (steps) at which :class:`ReserveBand` measures the forecast error (it keeps that many
+forecasts of that many leads); longer leads, which only a step far below 1 s needs, keep the
+a-priori spread."""
+
 _GRID = 41
 _N_SUB = 4
 
@@ -213,7 +218,7 @@ class ReserveBand:
     Parameters
     ----------
     n_lead : int
-        Leads kept (steps).
+        Leads kept (steps); the error is measured at the first :data:`MAX_MEASURED_LEADS`.
     dt_s : float
         Step (s).
     z : float
@@ -224,11 +229,12 @@ class ReserveBand:
 
     def __init__(self, n_lead: int, dt_s: float, z: float = RESERVE_Z, min_samples: float = 10):
         self.n, self.dt, self.z, self.min_samples = int(n_lead), float(dt_s), float(z), min_samples
+        self.m = min(self.n, MAX_MEASURED_LEADS)
         self.reset()
 
     def reset(self) -> None:
         """Forget the measured history."""
-        n = self.n
+        n = self.m
         self._fc = np.zeros((n, n))      # forecast issued at step k in row k % n
         self._err = np.zeros(n)          # its summed error over the leads measured so far
         self._k = 0
@@ -256,7 +262,7 @@ class ReserveBand:
             default persistence (``v_mps`` held).
         """
         v = float(v_mps)
-        n, k = self.n, self._k
+        n, k = self.m, self._k
         if k > 0:
             lags = np.arange(1, min(k, n - 1) + 1)
             rows = (k - lags) % n
@@ -319,7 +325,10 @@ class ReserveBand:
         prior = np.cumsum(drop) / (j + 1.0)
         n_eff = self.effective_samples()
         ucb = np.sqrt(np.maximum(n_eff, 1.0) / chi2.ppf(0.05, np.maximum(n_eff, 1.0)))
-        return np.where(n_eff >= self.min_samples, self._regression()[2] * ucb, prior)
+        out = prior.copy()
+        out[:self.m] = np.where(n_eff >= self.min_samples, self._regression()[2] * ucb,
+                                prior[:self.m])
+        return out
 
     def expected_error(self, v_now_mps: float) -> np.ndarray:
         """Measured mean running-mean error (m/s) per lead given the present deviation of the
@@ -329,7 +338,10 @@ class ReserveBand:
             return np.zeros(self.n)
         alpha, beta, _ = self._regression()
         d = float(v_now_mps) - self._vsum / self._k
-        return np.where(self.effective_samples() >= self.min_samples, alpha + beta * d, 0.0)
+        out = np.zeros(self.n)
+        out[:self.m] = np.where(self.effective_samples() >= self.min_samples, alpha + beta * d,
+                                0.0)
+        return out
 
     def central(self, forecast, v_now_mps: float) -> np.ndarray:
         """Central forecast (m/s) for the projection's *preferences* (bridge, stop avoidance,
