@@ -59,8 +59,8 @@ class Scheduler:
         and shut-down allowances as fractions of P_rated; defaults ``electrolyzer.startup_frac``),
         ``delta_wind_pu_s`` (DFIG ramp limit of eq. 8, pu/s), ``onoff`` (an
         :class:`~.onoff.OnOffLimits`; default the parameter set's ``[electrolyzer.onoff]``),
-        ``reserve_z`` (multiple of the measured wind-drop spread the ramp-down reserve assumes,
-        :class:`~.safety.ReserveBand`; default None: 0 with a perfect forecast in :meth:`run`,
+        ``reserve_z`` (multiple of the forecast's measured error spread the ramp-down reserve
+        subtracts, :class:`~.safety.ReserveBand`; default None: 0 with a perfect forecast in :meth:`run`,
         :data:`~.safety.RESERVE_Z` otherwise), ``reserve_margin`` (fraction of the aerodynamic
         power the reserve does not count on; default None: :data:`~.safety.RESERVE_MARGIN` on the
         scheduling plant, :data:`~.safety.RESERVE_MARGIN_LOOP` in the closed loop), ``bridge_s``
@@ -216,7 +216,7 @@ class Scheduler:
         fc = check_forecast(fc_all, self.n_horizon)
         fc_all = check_forecast(fc_all, fc_all.size)
         if state.t_s != self._last_t:
-            self.reserve.observe(state.v_wind_mps)
+            self.reserve.observe(state.v_wind_mps, fc_all)
             self._last_t = state.t_s
         t0 = time.perf_counter()
         raw, why = None, ""
@@ -239,7 +239,8 @@ class Scheduler:
             p, on = raw.p_ael_ref_pu, raw.ael_on
         else:
             pr = project_setpoint(self.params, state, raw.p_ael_ref_pu, self.dt_s,
-                                  want_on=raw.ael_on, limits=self.limits, forecast=fc_all,
+                                  want_on=raw.ael_on, limits=self.limits,
+                                  forecast=self.reserve.central(fc_all, state.v_wind_mps),
                                   reserve_winds=self.reserve.winds(fc_all, state.v_wind_mps),
                                   onoff=self.onoff, margin=self._margin,
                                   bridge_steps=self.bridge_steps,
