@@ -1,4 +1,4 @@
-"""Memoisation of derived model data per parameter-set object (identity, not equality)."""
+"""Memoisation of derived model data per parameter-set object (identity, then equality)."""
 
 from __future__ import annotations
 
@@ -7,21 +7,42 @@ __all__ = ["cached"]
 _CACHE: dict[tuple[tuple[int, ...], str], tuple[object, object]] = {}
 
 
+def _same_values(a: tuple, b: tuple) -> bool:
+    """``a == b`` element-wise for frozen parameter objects, their ``optional`` tables (not
+    compared by ``SystemParams.__eq__``) included; False when a comparison is not a plain bool
+    (e.g. a numpy array field)."""
+    try:
+        return all(x is y or (bool(x == y) and getattr(x, "optional", None)
+                              == getattr(y, "optional", None))
+                   for x, y in zip(a, b, strict=True))
+    except (ValueError, TypeError):
+        return False
+
+
 def cached(params, key: str, factory, on: tuple | None = None):
-    """``factory(params)``, memoised per parameter-set *object* (identity, not equality).
+    """``factory(params)``, memoised per parameter-set *object*, then per equal value.
 
     Hashing a SystemParams hashes every field, which is slower than the models it would save,
     so the cache is keyed by ``id`` and guarded by an identity check. ``on``: the sub-objects
     the value depends on (e.g. ``(params.turbine, params.drivetrain)``), so that a copy made by
-    ``params.replace(electrolyzer__...)`` shares it.
+    ``params.replace(electrolyzer__...)`` shares it. With ``on``, on an identity miss an entry
+    of the same ``key`` whose objects are all equal (frozen dataclasses: field by field) is reused and
+    registered under the new objects: a sub-object rebuilt with the same values (e.g. the
+    planning losses of every ``replace(electrolyzer__...)`` variant) then shares the value,
+    which the factory, a function of those objects' values, would recompute identically.
     """
     objs = (params,) if on is None else tuple(on)
     k = (tuple(id(o) for o in objs), key)
     hit = _CACHE.get(k)
     if hit is not None and all(a is b for a, b in zip(hit[0], objs, strict=True)):
         return hit[1]
+    for (_, key2), (objs2, value2) in (list(_CACHE.items()) if on is not None else ()):
+        if key2 == key and len(objs2) == len(objs) and _same_values(objs2, objs):
+            value = value2
+            break
+    else:
+        value = factory(params)
     if len(_CACHE) > 256:
         _CACHE.clear()
-    value = factory(params)
     _CACHE[k] = (objs, value)
     return value
