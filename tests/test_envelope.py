@@ -8,7 +8,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import swse_opt
@@ -275,9 +275,14 @@ def test_energy_balance_closes_across_the_case3_trip(case3_audit):
 @settings(max_examples=40, deadline=None)
 @given(d=st.floats(0.0, 0.95), u_in=st.floats(0.0, 900.0), u_o=st.floats(200.0, 330.0),
        i0=st.floats(0.0, 1500.0))
+@example(d=0.34765625, u_in=751.0, u_o=262.0, i0=422.0)   # CCM reaches zero only at 28 ms
 def test_ipbc_current_stays_non_negative_under_rk4(d, u_in, u_o, i0):
-    """Any duty, input and stack voltage: 1 ms RK4 steps (the simulator's) keep i >= 0."""
-    comp = bk.ipbc_model(load_params().buck, per_group=False, load=None)
+    """Any duty, input and stack voltage: 1 ms RK4 steps (the simulator's) keep i >= 0, and
+    where the stack voltage exceeds d u_in the current is gone 10 ms after the CCM equation
+    ``L di/dt = d u_in - u_o - R i`` (solved in closed form) reaches zero: the diode's decay
+    (``TAU_BLOCK`` = 0.5 ms, RK4 amplification 1/3 per step) takes over from there."""
+    bp = load_params().buck
+    comp = bk.ipbc_model(bp, per_group=False, load=None)
     f = comp.function()
     xs = {"u_dc2": u_in, "i_L": i0}
     u = {"d": d, "i_rect": 0.0, "u_stack": u_o}
@@ -295,8 +300,13 @@ def test_ipbc_current_stays_non_negative_under_rk4(d, u_in, u_o, i0):
         k4 = rhs(i + h * k3)
         i += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         assert i >= -1e-9
-    if d * u_in < u_o:       # the stack cannot push current back: it decays to zero
-        assert i < 1e-3 * max(i0, 1.0) + 1e-6
+    drive = d * u_in - u_o
+    if drive < 0.0:          # the stack cannot push current back: it decays to zero
+        n_par = bp.groups * bp.phases_per_group
+        l_eq, r_eq = bp.L_phase / n_par, bp.R_L / n_par
+        t_zero = l_eq / r_eq * np.log((i0 - drive / r_eq) / (-drive / r_eq))
+        if t_zero <= 30 * h - 10e-3:
+            assert i < 1e-3 * max(i0, 1.0) + 1e-6
 
 
 def test_constant_25_mps_runs_and_curves_say_why(params, capsys):
