@@ -3,6 +3,7 @@ import os
 import pytest
 
 from swse_opt import load_params
+from swse_opt.simulation import Stepper, build_closed_loop
 
 # The suite runs the uncompiled sample map unless told otherwise: compiling every parameter set
 # it simulates would cost seconds each on a fresh machine. test_compiled_cache.py checks that the
@@ -18,3 +19,10 @@ def params():
 @pytest.fixture(scope="session")
 def params60():
     return load_params("paper-1p5mw-ael60")
+
+
+@pytest.fixture(scope="module")
+def paper():
+    """The paper set and its reduced closed-loop stepper (built once per test module)."""
+    p = load_params("paper-1p5mw")
+    return p, Stepper.build(build_closed_loop(p), p.supervisor.sample)

@@ -15,7 +15,6 @@ from swse_opt import load_params, load_scenario, simulate
 from swse_opt.components.losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from swse_opt.components.rotor import rotor_constants
 from swse_opt.errors import ScenarioError
-from swse_opt.simulation import Stepper, build_closed_loop
 from swse_opt.simulation.stop_trigger import (
     AERO_FILTER_S,
     allowance_pu,
@@ -24,12 +23,6 @@ from swse_opt.simulation.stop_trigger import (
 )
 from swse_opt.steady.modes import ramp_limit_pu_s
 from swse_opt.wind import ramp_wind
-
-
-@pytest.fixture(scope="module")
-def paper():
-    p = load_params("paper-1p5mw")
-    return p, Stepper.build(build_closed_loop(p), p.supervisor.sample)
 
 
 def _numerical_deficit(p, ref, aero, t_hold, dt=1e-3):

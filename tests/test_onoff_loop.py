@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from swse_opt import load_params, load_scenario, simulate
 from swse_opt.components.turbine import aero_power
 from swse_opt.errors import ScenarioError
-from swse_opt.simulation import Stepper, build_closed_loop, initial_state
+from swse_opt.simulation import initial_state
 from swse_opt.simulation.idle import (
     hold_pitch_table,
     hold_power_pu,
@@ -34,12 +34,6 @@ from swse_opt.simulation.supervisor import (
 from swse_opt.steady.modes import ael_limits_pu
 from swse_opt.steady.operating_point import operating_point
 from swse_opt.wind import ramp_wind
-
-
-@pytest.fixture(scope="module")
-def paper():
-    p = load_params("paper-1p5mw")
-    return p, Stepper.build(build_closed_loop(p), p.supervisor.sample)
 
 
 def _scenario(wind, t_end, onoff):
