@@ -67,6 +67,7 @@ from ..components.rotor import (
 from ..errors import SchedulerError
 from ..params import SystemParams
 from .forecast import check_forecast
+from .onoff import earliest_stop_step
 from .problem import Limits, availability_table, hydrogen_rate_function
 from .safety import largest_safe_power
 from .scheduler import MAX_PROBLEM_STEPS, Scheduler
@@ -553,8 +554,8 @@ class NMPCScheduler(Scheduler):
         lim, N = self.limits, self.n_horizon
         steps = int(getattr(state, "steps_in_state", 10 ** 9))
         n_min_on = self.onoff.steps(lim.dt_s)[0]
-        j_min = max(int(math.ceil((state.p_ael_pu - lim.shutdown_pu) / lim.ramp_step_pu - 1e-9)),
-                    n_min_on - steps, 0)
+        j_min = earliest_stop_step(state.p_ael_pu, lim.shutdown_pu, lim.ramp_step_pu, n_min_on,
+                                   steps)
         if j_min >= N:
             return sol_on
         avail = self._table.p_avail(self._fc_all if self._fc_all is not None else forecast)

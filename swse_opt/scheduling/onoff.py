@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 from ..params import SystemParams
 
-__all__ = ["OnOffLimits", "onoff_limits", "DwellState"]
+__all__ = ["OnOffLimits", "onoff_limits", "DwellState", "earliest_stop_step"]
 
 
 @dataclass(frozen=True)
@@ -109,3 +109,13 @@ class DwellState:
     def may_start(self, lim: OnOffLimits, dt_s: float) -> bool:
         """Off for at least the restart time (hot or cold)."""
         return (not self.on) and self.steps >= lim.steps(dt_s, self.cold)[1]
+
+
+def earliest_stop_step(p_ael_pu: float, shutdown_pu: float, ramp_step_pu: float,
+                       n_min_on: int, steps_in_state: int) -> int:
+    """Steps from now to the first step at which a legal stop is allowed: the ramp-down from
+    ``p_ael_pu`` to the shut-down allowance ``shutdown_pu`` at ``ramp_step_pu`` per step (pu)
+    done, and the minimum on time (``n_min_on`` steps) served after ``steps_in_state`` steps on.
+    """
+    descent = math.ceil(max(p_ael_pu - shutdown_pu, 0.0) / max(ramp_step_pu, 1e-12) - 1e-9)
+    return max(int(descent), int(n_min_on) - int(steps_in_state), 0)

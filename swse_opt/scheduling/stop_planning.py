@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .backends.ipm import IpmBackend
+from .onoff import earliest_stop_step
 from .problem import SchedulingProblem
 from .transcription import Transcription
 from .types import PlantState
@@ -82,9 +83,8 @@ class StopPlanner:
     def earliest_stop(self, state: PlantState) -> int:
         """First step from now at which a stop is allowed (from SD, minimum on time served)."""
         lim = self.limits
-        r = max(lim.ramp_step_pu, 1e-12)
-        descent = int(np.ceil(max(state.p_ael_pu - lim.shutdown_pu, 0.0) / r - 1e-9))
-        return max(descent, self.n_on - int(state.steps_in_state), 0)
+        return earliest_stop_step(state.p_ael_pu, lim.shutdown_pu, lim.ramp_step_pu, self.n_on,
+                                  state.steps_in_state)
 
     def _solve(self, state: PlantState, v, on, free=None) -> tuple[float, float, bool]:
         self.tr.update(state.p_ael_pu, True, state.omega_pu, v)
