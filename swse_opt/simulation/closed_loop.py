@@ -24,7 +24,8 @@ parked), ``ramp_on``, ``p_ael_ref`` (pu, the E-mode electrolyzer power reference
 (deg, a minimum pitch: a scheduler's request or the supervisor's feathering ramp; the overspeed
 PI acts on top of it), ``brake_on`` (1 applies the parking brake) and ``p_dfig_max`` (pu, an
 upper limit of the MSC reference: the supervisor ramps it up from 0 after a reconnection, so the
-DFIG energizes the dead bus softly; 10 = no limit). The frequency is an output
+DFIG energizes the dead bus softly, and with mode switching holds it in N-mode at what the stack
+absorbs at its rating, :func:`~swse_opt.steady.modes.n_mode_cap_pu`; 10 = no limit). The frequency is an output
 equal to the MSC reference (slip-angle integration, paper Fig. 4): this fidelity carries no
 frequency dynamics.
 

@@ -1,8 +1,9 @@
 """Control laws shared by both fidelities' closed loops (continuous time, CasADi).
 
 :func:`central_laws` declares, on a component's :class:`~swse_opt.components.base.Signals`, the
-MSC power reference (the eq. (8) ramp-limited MPPT power in N-mode, the P-U droop of eqs. (17)-(18)
-in E-mode), the pitch PI on overspeed with back-calculation anti-windup, the IPBC N-mode
+MSC power reference (the eq. (8) ramp-limited MPPT power in N-mode, capped with mode switching at
+what the stack absorbs at its rating, :func:`~swse_opt.steady.modes.n_mode_cap_pu`; the P-U droop
+of eqs. (17)-(18) in E-mode), the pitch PI on overspeed with back-calculation anti-windup, the IPBC N-mode
 ``u_dc2`` voltage PI (with the AEL-rating duty cap) and E-mode power-current PI with the
 selector of paper Fig. 7 and bumpless transfer, the electrolyzer power command and the hydrogen
 and DFIG-energy integrals. The fidelity supplies the DFIG power and the bus voltage the laws
@@ -23,7 +24,7 @@ from ..components.pitch_schedule import pitch_schedule
 from ..components.rectifier import dc_per_ac
 from ..params import SystemParams
 from ..steady.droop_line import droop_anchor_pu, droop_slope_pu
-from ..steady.modes import ramp_limit_pu_s
+from ..steady.modes import n_mode_cap_pu, ramp_limit_pu_s
 
 __all__ = ["CentralLaws", "central_laws", "T_AW", "TAU_RAMP", "clip", "smoothstep",
            "piecewise_linear", "pitch_gains", "schedule_knots", "pitch_aw_target", "OMEGA_BRAKE_EPS",
@@ -192,7 +193,7 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
     beta_ext = sig("beta_ext", "deg", "minimum pitch: scheduler request or feathering ramp")
     beta = sig("beta", "deg", "pitch angle")
     brake_on = sig("brake_on", "-", "1 when the parking brake is applied")
-    p_max = sig("p_dfig_max", "pu", "upper limit of the MSC reference (soft start)")
+    p_max = sig("p_dfig_max", "pu", "upper limit of the MSC reference (soft start, N-mode cap)")
     v_w = sig("v_wind", "m/s", "hub wind (the nacelle anemometer)")
 
     U_b = dc_per_ac(p.rectifier.form) * p.grid.U_rated
@@ -206,8 +207,12 @@ def central_laws(p: SystemParams, sig: Signals, p_dfig, u_ac) -> CentralLaws:
     # --- MSC reference: ramp-limited MPPT (N) or droop (E)
     delta = ramp_limit_pu_s(p)
     # N-mode: the MPPT power through the eq. (8) rate limiter; E-mode: the limiter state follows
-    # the DFIG power freely, so a return to N-mode starts from the power actually delivered
-    err = p_mppt - p_rl
+    # the DFIG power freely, so a return to N-mode starts from the power actually delivered.
+    # With a stack that absorbs less than the turbine delivers (n_mode_cap_pu), the supervisor
+    # lowers p_dfig_max in N-mode to the stack's rating through the chain losses: the limiter
+    # tracks the capped MPPT power (it does not wind up above what it may deliver)
+    target_n = p_mppt if n_mode_cap_pu(p) is None else ca.fmin(p_mppt, p_max)
+    err = target_n - p_rl
     dp_n = ramp_on * delta * ca.tanh(err / (delta * TAU_RAMP)) + (1 - ramp_on) * err / TAU_RAMP
     dp_rl = (1 - mode_e) * dp_n + mode_e * (p_dfig - p_rl) / TAU_RAMP
     if u_ac is None:

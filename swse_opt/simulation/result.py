@@ -33,7 +33,7 @@ UNIT_SUFFIX = {"s": "s", "m/s": "mps", "deg": "deg", "pu": "pu", "Hz": "hz", "kg
 #: Units of the supervisor's states (written as ``sup_<name>``).
 SUP_UNITS = {"p_ael_ref": "pu", "beta_ext": "deg", "t_last": "s", "t_ael": "s", "ov_t": "s",
              "p_prev": "pu", "v_f": "m/s", "t_stop": "s", "beta_floor": "deg", "t_feather": "s",
-             "p_lim": "pu"}
+             "p_lim": "pu", "p_msc_max": "pu"}
 
 
 def unit_column_name(name: str, unit: str) -> str:

@@ -10,6 +10,17 @@ power below its minimum, ramp violated); E -> N only when none holds with the hy
 ``[supervisor] hysteresis``; both only after the minimum dwell time since the last change. With
 ``switching = 0`` (paper case 3) the mode never changes.
 
+N-mode cap (state ``p_msc_max``, the plant input ``p_dfig_max``): with mode switching, N-mode's
+MSC reference is held at most at the DFIG power the stack absorbs at its rating,
+:func:`~swse_opt.steady.modes.n_mode_cap_pu`, the same boundary at which ``above_rated`` switches
+N -> E (E -> N needs the MPPT power below it less the hysteresis). It binds only while that
+switch is due (the minimum dwell after an E -> N change, the sample of a crossing), and only on
+a set whose stack absorbs less than the turbine's tracking maximum (electrolyzer/turbine ratio
+below 1; otherwise ``p_msc_max = p_lim`` and nothing changes). Without it, an E -> N change at
+the stack's rating let the tracking MPPT power outgrow what the IPBC, at its duty cap, passes
+to the stack, and the DC node charged to the overvoltage trip within the dwell. With
+``switching = 0`` (paper case 3) there is no cap: the case shows what N-mode alone does.
+
 E-mode electrolyzer reference: ``min(P_rated, P_avail)``, ramp-limited by eq. (14) when the ramp
 limit is on; 0 (disconnected) when the MPPT power is below the minimum load.
 
@@ -56,7 +67,7 @@ Wind envelope (``[envelope]``), on the hub wind filtered with ``t_wind_filter`` 
   E-mode logic starts the electrolyzer when the wind carries its minimum load.
 
 Plant inputs this adds to the paper's (:data:`~swse_opt.simulation.closed_loop.SUPERVISORY_INPUTS`
-by name): ``brake_on`` and ``p_dfig_max`` (= ``p_lim``); the feathering ramp enters through ``beta_ext`` (the larger of a
+by name): ``brake_on`` and ``p_dfig_max`` (= ``p_msc_max``: ``p_lim``, capped in N-mode); the feathering ramp enters through ``beta_ext`` (the larger of a
 scheduler's pitch request and ``beta_floor``). Measurements (:data:`MEASURED`, plant outputs by
 name) add ``v_wind_mps``, the nacelle anemometer.
 """
@@ -72,7 +83,7 @@ import numpy as np
 from ..components.chain_losses import ael_power_from_dfig_pu
 from ..components.turbine import best_pitch, cp_optimum
 from ..params import SystemParams
-from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, ramp_limit_pu_s
+from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, n_mode_cap_pu, ramp_limit_pu_s
 from .closed_loop import SUPERVISORY_INPUTS, piecewise_linear
 from .idle import hold_pitch_table
 from .result import Event
@@ -95,7 +106,8 @@ __all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "FLAGS", "ONOFF_RESERVE_TRIGGER
 SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext", "t_last", "t_ael",
               "ov_t", "p_prev", "f_omega", "f_wmin", "f_ael", "f_umax", "trip_code",
               "cond_code", "v_f", "stop", "stop_code", "t_stop", "beta_floor", "brake_on",
-              "t_feather", "p_lim", "t_ready", "off_code", "idle", "w_prev", "p_aero", "dsc")
+              "t_feather", "p_lim", "t_ready", "off_code", "idle", "w_prev", "p_aero", "dsc",
+              "p_msc_max")
 EXTERNAL = ("use_ext", "p_ael_ext", "ael_on_ext", "beta_ext")
 """External references (a scheduler in the loop): with ``use_ext = 1`` the electrolyzer
 follows ``p_ael_ext`` in power-current control, the DFIG holds the bus on the droop (the E-mode
@@ -395,6 +407,7 @@ def supervisor_function(p: SystemParams) -> ca.Function:
         "p_lim": ca.fmin(s["p_lim"] + dt / env.t_soft_start, P_LIM_OFF),
         "t_ready": s["t_ready"], "off_code": off_run, "idle": idle,
         "w_prev": w, "p_aero": p_aero, "dsc": ca.if_else(fire, 1.0, 0.0),
+        "p_msc_max": s["p_msc_max"],   # set below from the next state of every branch
     }
 
     # --- envelope: leave the running state below cut-in or above cut-out
@@ -478,6 +491,12 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     nxt["dsc"] = ca.if_else(ca.logic_or(ca.logic_or(trip, was_tripped),
                                         ca.logic_or(phase > 0.5, leave)), 0.0, run["dsc"])
     nxt["off_code"] = ca.if_else(went_off, nxt["off_code"], s["off_code"])
+    # the MSC's upper limit for the next sample: the soft-start limit, and in N-mode with mode
+    # switching the power the stack absorbs at its rating (the N -> E boundary, n_mode_cap_pu)
+    cap_n = n_mode_cap_pu(p)
+    nxt["p_msc_max"] = nxt["p_lim"] if cap_n is None else ca.if_else(
+        ca.logic_and(switching > 0.5, nxt["mode_e"] < 0.5), ca.fmin(nxt["p_lim"], cap_n),
+        nxt["p_lim"])
     out = [nxt[k] for k in SUP_STATES]
     return ca.Function("supervisor", [s_sym, m_sym, t, fl, ext_sym], [ca.vertcat(*out)],
                        ["s", "meas", "t", "flags", "ext"], ["s_next"])
@@ -489,7 +508,7 @@ def plant_inputs(v_wind, s, ramp_on) -> list:
     si = dict(zip(SUP_STATES, s, strict=True))
     vals = {"v_wind": v_wind, "ramp_on": ramp_on,
             **{k: si[k] for k in ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext",
-                                  "brake_on")}, "p_dfig_max": si["p_lim"]}
+                                  "brake_on")}, "p_dfig_max": si["p_msc_max"]}
     return [vals[k] for k in SUPERVISORY_INPUTS]
 
 
@@ -505,7 +524,8 @@ def initial_supervisor_state(p: SystemParams, mode: str, ael_on: bool, p_ael_ref
     s.update(mode_e=1.0 if mode == "E" else 0.0, ael_on=1.0 if ael_on else 0.0, dfig_on=1.0,
              p_ael_ref=p_ael_ref, t_last=-1e9, t_ael=-1e9, ov_t=-1.0,
              p_prev=meas["p_dfig_pu"], v_f=meas["v_wind_mps"], t_stop=-1e9, p_lim=P_LIM_OFF,
-             t_ready=-1e9, w_prev=meas["omega_pu"], p_aero=meas["p_dfig_pu"])
+             t_ready=-1e9, w_prev=meas["omega_pu"], p_aero=meas["p_dfig_pu"],
+             p_msc_max=P_LIM_OFF)
     if parked:
         beta = p.turbine.pitch_max
         code = 1.0 if meas["v_wind_mps"] > p.envelope.v_cut_out else 2.0

@@ -11,11 +11,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..components.chain_losses import ael_power_from_dfig_pu
+from ..components.chain_losses import ael_power_from_dfig_pu, dfig_power_for_ael_pu
 from ..params import SystemParams
 
 __all__ = ["ramp_limit_pu_s", "ael_limits_pu", "mode_flags", "mode_conditions",
-           "n_mode_allowed", "eq16_setpoint", "CONDITIONS"]
+           "n_mode_allowed", "n_mode_cap_pu", "eq16_setpoint", "CONDITIONS"]
 
 CONDITIONS = ("below_min", "above_rated", "ramp")
 
@@ -34,6 +34,34 @@ def ael_limits_pu(p: SystemParams) -> tuple[float, float]:
 
 def _fabs(x):
     return ca.fabs(x) if isinstance(x, (ca.SX, ca.MX)) else abs(x)
+
+
+def n_mode_cap_pu(p: SystemParams) -> float | None:
+    """The most DFIG power (pu) N-mode may ask for: what the stack absorbs at its rating.
+
+    ``dfig_power_for_ael_pu(P_AEL^rated)``, the DFIG power at which the eq. (10) test
+    ``above_rated`` (:func:`mode_flags`) turns true: the boundary at which the central controller
+    switches N -> E, so the cap binds exactly while that switch is due (during the minimum dwell
+    after an E -> N change, or within the sample in which the MPPT power crosses it). E -> N
+    needs the MPPT power below the same boundary less the hysteresis, so a return to N-mode
+    starts below the cap. In N-mode the IPBC holds the DC node with a duty capped at the
+    stack's rating; a DFIG asked for more would charge the node (the bus rises to the
+    overvoltage trip in under a second). The closed loop also loses the IPBC's conduction
+    (:func:`~swse_opt.components.chain_losses.operating_chain_loss_pu`), so at the cap the stack
+    takes a little less than its rating and the voltage PI keeps its authority.
+
+    Returns
+    -------
+    float or None
+        The cap (pu of the system base), or None when it is at or above the tracking curve's
+        maximum ``turbine.P_track_max``: the stack absorbs all the turbine can deliver
+        (electrolyzer/turbine ratio 1) and the cap would never bind.
+    """
+    p_rated = ael_limits_pu(p)[1]
+    cap = float(dfig_power_for_ael_pu(p_rated, p.losses))
+    if not np.isfinite(cap) or cap >= p.turbine.P_track_max:
+        return None
+    return cap
 
 
 def mode_flags(p_mppt_pu, p: SystemParams, dp_dt_pu_s=0.0, ramp_on=1.0, margin_pu=0.0):
