@@ -50,6 +50,11 @@ def n_mode_cap_pu(p: SystemParams) -> float | None:
     (:func:`~swse_opt.components.chain_losses.operating_chain_loss_pu`), so at the cap the stack
     takes a little less than its rating and the voltage PI keeps its authority.
 
+    Parameters
+    ----------
+    p : SystemParams
+        The set (its electrolyzer rating, chain-loss quadratic and tracking maximum).
+
     Returns
     -------
     float or None
