@@ -7,7 +7,10 @@ decoded afterwards from the recorded supervisor states (:func:`decode_events`).
 
 Mode logic (eqs. 8-10): N -> E as soon as any E-mode condition holds (electrolyzer full, MPPT
 power below its minimum, ramp violated); E -> N only when none holds with the hysteresis margin
-``[supervisor] hysteresis``; both only after the minimum dwell time since the last change. With
+``[supervisor] hysteresis`` and the rotor is not shedding power at its speed limit (the
+``omega_max`` flag set, with its hysteresis, and the pitch above fine by more than
+``FINE_PITCH_TOL_DEG``: the wind then offers more than the MPPT power at the measured speed
+says); both only after the minimum dwell time since the last change. With
 ``switching = 0`` (paper case 3) the mode never changes.
 
 N-mode cap (state ``p_msc_max``, the plant input ``p_dfig_max``): with mode switching, N-mode's
@@ -336,7 +339,13 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     hold_e = ca.logic_and(armed, descent_deficit_pu_s(p, curve_ref, a_m, t_hold)
                           >= RELEASE_FRACTION * reserve)
     any_c = ca.logic_or(any_c, fire)
-    any_cm = ca.logic_or(ca.logic_or(any_cm, fire), hold_e)
+    # no E -> N while the rotor is at its speed limit (the omega_max flag, with its hysteresis)
+    # with the blades shedding power: the wind then offers more than the MPPT power at the
+    # measured speed says. On a region-2 1/2 torque line the tracking power falls from the
+    # stack's rating to 0.58 pu within 0.4 % of speed below omega_C, and every dip of the
+    # pitch-regulated rotor read as "eqs. 8-9 hold" (about 230 mode changes in 10 minutes)
+    shedding = ca.logic_and(pitched, flags["f_omega"] > 0.5)
+    any_cm = ca.logic_or(ca.logic_or(ca.logic_or(any_cm, fire), hold_e), shedding)
     to_e = switching * ca.logic_and(ca.logic_and(ca.logic_not(is_e), any_c), dwell_ok)
     soft_done = s["p_lim"] >= tb.P_track_max   # no E -> N during a soft start
     # nor, with the on/off limits, while the stack is off or restarting (idle): N-mode would
