@@ -7,8 +7,22 @@ decoded afterwards from the recorded supervisor states (:func:`decode_events`).
 
 Mode logic (eqs. 8-10): N -> E as soon as any E-mode condition holds (electrolyzer full, MPPT
 power below its minimum, ramp violated); E -> N only when none holds with the hysteresis margin
-``[supervisor] hysteresis``; both only after the minimum dwell time since the last change. With
+``[supervisor] hysteresis`` and the rotor is not shedding power at its speed limit (the
+``omega_max`` flag set, with its hysteresis, and the pitch above fine by more than
+``FINE_PITCH_TOL_DEG``: the wind then offers more than the MPPT power at the measured speed
+says); both only after the minimum dwell time since the last change. With
 ``switching = 0`` (paper case 3) the mode never changes.
+
+N-mode cap (state ``p_msc_max``, the plant input ``p_dfig_max``): with mode switching, N-mode's
+MSC reference is held at most at the DFIG power the stack absorbs at its rating,
+:func:`~swse_opt.steady.modes.n_mode_cap_pu`, the same boundary at which ``above_rated`` switches
+N -> E (E -> N needs the MPPT power below it less the hysteresis). It binds only while that
+switch is due (the minimum dwell after an E -> N change, the sample of a crossing), and only on
+a set whose stack absorbs less than the turbine's tracking maximum (electrolyzer/turbine ratio
+below 1; otherwise ``p_msc_max = p_lim`` and nothing changes). Without it, an E -> N change at
+the stack's rating let the tracking MPPT power outgrow what the IPBC, at its duty cap, passes
+to the stack, and the DC node charged to the overvoltage trip within the dwell. With
+``switching = 0`` (paper case 3) there is no cap: the case shows what N-mode alone does.
 
 E-mode electrolyzer reference: ``min(P_rated, P_avail)``, ramp-limited by eq. (14) when the ramp
 limit is on; 0 (disconnected) when the MPPT power is below the minimum load.
@@ -56,7 +70,7 @@ Wind envelope (``[envelope]``), on the hub wind filtered with ``t_wind_filter`` 
   E-mode logic starts the electrolyzer when the wind carries its minimum load.
 
 Plant inputs this adds to the paper's (:data:`~swse_opt.simulation.closed_loop.SUPERVISORY_INPUTS`
-by name): ``brake_on`` and ``p_dfig_max`` (= ``p_lim``); the feathering ramp enters through ``beta_ext`` (the larger of a
+by name): ``brake_on`` and ``p_dfig_max`` (= ``p_msc_max``: ``p_lim``, capped in N-mode); the feathering ramp enters through ``beta_ext`` (the larger of a
 scheduler's pitch request and ``beta_floor``). Measurements (:data:`MEASURED`, plant outputs by
 name) add ``v_wind_mps``, the nacelle anemometer.
 """
@@ -72,7 +86,7 @@ import numpy as np
 from ..components.chain_losses import ael_power_from_dfig_pu
 from ..components.turbine import best_pitch, cp_optimum
 from ..params import SystemParams
-from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, ramp_limit_pu_s
+from ..steady.modes import CONDITIONS, ael_limits_pu, mode_flags, n_mode_cap_pu, ramp_limit_pu_s
 from .closed_loop import SUPERVISORY_INPUTS, piecewise_linear
 from .idle import hold_pitch_table
 from .result import Event
@@ -95,7 +109,8 @@ __all__ = ["SUP_STATES", "MEASURED", "EXTERNAL", "FLAGS", "ONOFF_RESERVE_TRIGGER
 SUP_STATES = ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext", "t_last", "t_ael",
               "ov_t", "p_prev", "f_omega", "f_wmin", "f_ael", "f_umax", "trip_code",
               "cond_code", "v_f", "stop", "stop_code", "t_stop", "beta_floor", "brake_on",
-              "t_feather", "p_lim", "t_ready", "off_code", "idle", "w_prev", "p_aero", "dsc")
+              "t_feather", "p_lim", "t_ready", "off_code", "idle", "w_prev", "p_aero", "dsc",
+              "p_msc_max")
 EXTERNAL = ("use_ext", "p_ael_ext", "ael_on_ext", "beta_ext")
 """External references (a scheduler in the loop): with ``use_ext = 1`` the electrolyzer
 follows ``p_ael_ext`` in power-current control, the DFIG holds the bus on the droop (the E-mode
@@ -324,7 +339,13 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     hold_e = ca.logic_and(armed, descent_deficit_pu_s(p, curve_ref, a_m, t_hold)
                           >= RELEASE_FRACTION * reserve)
     any_c = ca.logic_or(any_c, fire)
-    any_cm = ca.logic_or(ca.logic_or(any_cm, fire), hold_e)
+    # no E -> N while the rotor is at its speed limit (the omega_max flag, with its hysteresis)
+    # with the blades shedding power: the wind then offers more than the MPPT power at the
+    # measured speed says. On a region-2 1/2 torque line the tracking power falls from the
+    # stack's rating to 0.58 pu within 0.4 % of speed below omega_C, and every dip of the
+    # pitch-regulated rotor read as "eqs. 8-9 hold" (about 230 mode changes in 10 minutes)
+    shedding = ca.logic_and(pitched, flags["f_omega"] > 0.5)
+    any_cm = ca.logic_or(ca.logic_or(ca.logic_or(any_cm, fire), hold_e), shedding)
     to_e = switching * ca.logic_and(ca.logic_and(ca.logic_not(is_e), any_c), dwell_ok)
     soft_done = s["p_lim"] >= tb.P_track_max   # no E -> N during a soft start
     # nor, with the on/off limits, while the stack is off or restarting (idle): N-mode would
@@ -395,6 +416,7 @@ def supervisor_function(p: SystemParams) -> ca.Function:
         "p_lim": ca.fmin(s["p_lim"] + dt / env.t_soft_start, P_LIM_OFF),
         "t_ready": s["t_ready"], "off_code": off_run, "idle": idle,
         "w_prev": w, "p_aero": p_aero, "dsc": ca.if_else(fire, 1.0, 0.0),
+        "p_msc_max": s["p_msc_max"],   # set below from the next state of every branch
     }
 
     # --- envelope: leave the running state below cut-in or above cut-out
@@ -478,6 +500,12 @@ def supervisor_function(p: SystemParams) -> ca.Function:
     nxt["dsc"] = ca.if_else(ca.logic_or(ca.logic_or(trip, was_tripped),
                                         ca.logic_or(phase > 0.5, leave)), 0.0, run["dsc"])
     nxt["off_code"] = ca.if_else(went_off, nxt["off_code"], s["off_code"])
+    # the MSC's upper limit for the next sample: the soft-start limit, and in N-mode with mode
+    # switching the power the stack absorbs at its rating (the N -> E boundary, n_mode_cap_pu)
+    cap_n = n_mode_cap_pu(p)
+    nxt["p_msc_max"] = nxt["p_lim"] if cap_n is None else ca.if_else(
+        ca.logic_and(switching > 0.5, nxt["mode_e"] < 0.5), ca.fmin(nxt["p_lim"], cap_n),
+        nxt["p_lim"])
     out = [nxt[k] for k in SUP_STATES]
     return ca.Function("supervisor", [s_sym, m_sym, t, fl, ext_sym], [ca.vertcat(*out)],
                        ["s", "meas", "t", "flags", "ext"], ["s_next"])
@@ -489,7 +517,7 @@ def plant_inputs(v_wind, s, ramp_on) -> list:
     si = dict(zip(SUP_STATES, s, strict=True))
     vals = {"v_wind": v_wind, "ramp_on": ramp_on,
             **{k: si[k] for k in ("mode_e", "ael_on", "dfig_on", "p_ael_ref", "beta_ext",
-                                  "brake_on")}, "p_dfig_max": si["p_lim"]}
+                                  "brake_on")}, "p_dfig_max": si["p_msc_max"]}
     return [vals[k] for k in SUPERVISORY_INPUTS]
 
 
@@ -505,7 +533,8 @@ def initial_supervisor_state(p: SystemParams, mode: str, ael_on: bool, p_ael_ref
     s.update(mode_e=1.0 if mode == "E" else 0.0, ael_on=1.0 if ael_on else 0.0, dfig_on=1.0,
              p_ael_ref=p_ael_ref, t_last=-1e9, t_ael=-1e9, ov_t=-1.0,
              p_prev=meas["p_dfig_pu"], v_f=meas["v_wind_mps"], t_stop=-1e9, p_lim=P_LIM_OFF,
-             t_ready=-1e9, w_prev=meas["omega_pu"], p_aero=meas["p_dfig_pu"])
+             t_ready=-1e9, w_prev=meas["omega_pu"], p_aero=meas["p_dfig_pu"],
+             p_msc_max=P_LIM_OFF)
     if parked:
         beta = p.turbine.pitch_max
         code = 1.0 if meas["v_wind_mps"] > p.envelope.v_cut_out else 2.0
