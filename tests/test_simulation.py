@@ -261,3 +261,26 @@ def test_turbine_calibration_reproduces_the_parameter_set(params):
     R, N = calibrate_turbine(start)
     assert R == pytest.approx(params.turbine.R, abs=1e-3)
     assert N == pytest.approx(params.turbine.gear_ratio, abs=1e-3)
+
+
+def test_committed_case_table_is_what_the_model_gives_now(runs):
+    """``benchmarks/results/cases.json`` (the source of the docs' and README's case tables) holds
+    the numbers the current model gives on both the paper and the realistic sets: a change in the
+    plant that moves a case fails here until ``python benchmarks/studies.py cases`` is rerun."""
+    import json
+    import math
+    from pathlib import Path
+
+    from swse_opt.studies.cases import REALISTIC, compare_with_paper
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "cases.json"
+    rows = json.loads(path.read_text())["rows"]
+    now = (compare_with_paper(results=runs), compare_with_paper(sets=REALISTIC))
+    assert len(rows) == len(now[0]) == len(now[1])
+    for row, (_, a), (_, b) in zip(rows, now[0].iterrows(), now[1].iterrows(), strict=True):
+        assert row[0] == a["case"], row
+        for stored, fresh in ((row[3], a["swse_opt"]), (row[4], b["swse_opt"])):
+            if stored is None:
+                assert math.isnan(fresh), (row, fresh)
+            else:
+                assert fresh == pytest.approx(stored, rel=1e-6, abs=1e-9), (row, fresh)
