@@ -70,13 +70,13 @@ def _gtv(indptr, indices, data, v, out):
 
 
 @_jit
-def _assemble(ab, pdiag, reg, indptr, indices, data, w):
-    """Lower band of ``diag(P) + reg I + G' diag(w) G`` into ``ab`` (row j holds column j's
-    band: ``ab[j, d] = M[j + d, j]``)."""
+def _assemble(ab, pdiag, reg, indptr, indices, data, w, wb):
+    """Lower band of ``diag(P) + reg I + diag(wb) + G' diag(w) G`` into ``ab`` (row j holds
+    column j's band: ``ab[j, d] = M[j + d, j]``); ``wb`` is the bounds' part."""
     n, kd1 = ab.shape
     ab[:, :] = 0.0
     for j in range(n):
-        ab[j, 0] = pdiag[j] + reg
+        ab[j, 0] = pdiag[j] + reg + wb[j]
     for i in range(indptr.size - 1):
         wi = w[i]
         for a in range(indptr[i], indptr[i + 1]):
@@ -124,19 +124,29 @@ def _chol_solve(ab, b):
 
 
 @_jit
-def _direction(ab, indptr, indices, data, rd, rp, rc, z, iz, il, w, dx, dz, dl, tmp_m):
+def _direction(ab, indptr, indices, data, sgn, rd, rp, rc, z, iz, il, w, dx, dz, dl, tmp_m):
     """Newton direction for the complementarity right-hand side ``rc``, with the factor of
-    ``P + G' W G`` in ``ab``; ``iz, il`` are the reciprocals of slacks and multipliers."""
+    ``P + G' W G + bounds`` in ``ab``; ``iz, il`` are the reciprocals of slacks and
+    multipliers. Rows ``m .. m + 2 n`` are the bounds (``sgn`` * ``x_j <= ...``: upper, then
+    lower; an absent bound has ``w = rc = 0``)."""
+    m, n = indptr.size - 1, dx.size
     for i in range(z.size):
         tmp_m[i] = w[i] * rp[i] + rc[i] * iz[i]
     _gtv(indptr, indices, data, tmp_m, dx)
-    for j in range(dx.size):
-        dx[j] = -rd[j] - dx[j]
+    for j in range(n):
+        dx[j] = -rd[j] - dx[j] - tmp_m[m + j] + tmp_m[m + n + j]
     _chol_solve(ab, dx)
     _gx(indptr, indices, data, dx, tmp_m)
+    for j in range(n):
+        tmp_m[m + j] = dx[j]
+        tmp_m[m + n + j] = -dx[j]
     for i in range(z.size):
         dl[i] = w[i] * (tmp_m[i] + rp[i]) + rc[i] * iz[i]
         dz[i] = (rc[i] - z[i] * dl[i]) * il[i]
+    for i in range(m, z.size):
+        if sgn[i] == 0.0:
+            dl[i] = 0.0
+            dz[i] = 0.0
 
 
 @_jit
@@ -153,66 +163,91 @@ def _max_step(z, dz, lam, dl):
 
 @_jit
 def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg):
-    """Mehrotra predictor-corrector on ``min 1/2 x'Px + q'x, G x + z = h, z >= 0`` (all rows
-    present); ``x, z, lam`` hold the start and receive the result. Returns (iterations,
-    status code of :data:`STATUS`)."""
-    n, m = q.size, h.size
-    qn, hn = 0.0, 0.0
+    """Mehrotra predictor-corrector on ``min 1/2 x'Px + q'x, G x + z = h, z >= 0``.
+
+    ``h`` (and ``z, lam``) hold the ``m`` rows of the CSR ``G`` followed by ``2 n`` bound rows
+    (``x_j <= h[m + j]``, ``-x_j <= h[m + n + j]``); a bound row with ``h >= 1e300`` is absent
+    (its slack and multiplier stay as given). All CSR rows are present. ``x, z, lam`` hold the
+    start and receive the result. Returns (iterations, status code of :data:`STATUS`).
+    """
+    n, m = q.size, indptr.size - 1
+    mt = h.size
+    sgn = np.ones(mt)
+    qn, hn, cnt = 0.0, 0.0, m
     for j in range(n):
         qn = max(qn, abs(q[j]))
-    for i in range(m):
-        hn = max(hn, abs(h[i]))
-    mm = max(m, 1)
+    for i in range(mt):
+        if i >= m and not h[i] < 1e300:
+            sgn[i] = 0.0
+            z[i], lam[i] = 1.0, 0.0
+        else:
+            hn = max(hn, abs(h[i]))
+            if i >= m:
+                cnt += 1
+    for j in range(n):
+        sgn[m + n + j] = -sgn[m + n + j]
+    mm = max(cnt, 1)
     ab = np.zeros((n, kd + 1))
-    rd, rp, rc, w = np.empty(n), np.empty(m), np.empty(m), np.empty(m)
-    iz, il, tmp_m = np.empty(m), np.empty(m), np.empty(m)
-    dxa, dza, dla = np.empty(n), np.empty(m), np.empty(m)
-    dx, dz, dl = np.empty(n), np.empty(m), np.empty(m)
+    rd, rp, rc, w = np.empty(n), np.zeros(mt), np.zeros(mt), np.zeros(mt)
+    iz, il, tmp_m, wb = np.ones(mt), np.ones(mt), np.empty(mt), np.empty(n)
+    dxa, dza, dla = np.empty(n), np.zeros(mt), np.zeros(mt)
+    dx, dz, dl = np.empty(n), np.zeros(mt), np.zeros(mt)
     it, status = 0, 1
     while True:
-        _gtv(indptr, indices, data, lam, rd)
+        _gtv(indptr, indices, data, lam[:m], rd)
         e_d = 0.0
         for j in range(n):
-            rd[j] += pdiag[j] * x[j] + q[j]
+            rd[j] += pdiag[j] * x[j] + q[j] + lam[m + j] - lam[m + n + j]
             e_d = max(e_d, abs(rd[j]))
         _gx(indptr, indices, data, x, rp)
+        for j in range(n):
+            rp[m + j] = x[j]
+            rp[m + n + j] = -x[j]
         mu, e_p = 0.0, 0.0
-        for i in range(m):
-            rp[i] += z[i] - h[i]
-            e_p = max(e_p, abs(rp[i]))
-            mu += z[i] * lam[i]
+        for i in range(mt):
+            if sgn[i] != 0.0:
+                rp[i] += z[i] - h[i]
+                e_p = max(e_p, abs(rp[i]))
+                mu += z[i] * lam[i]
+            else:
+                rp[i] = 0.0
         mu /= mm
         if e_d <= tol * (1.0 + qn) and e_p <= tol * (1.0 + hn) and mu <= tol:
             status = 0
             break
         if it >= max_iter:
             break
-        for i in range(m):
-            iz[i] = 1.0 / z[i]
-            il[i] = 1.0 / lam[i]
-            w[i] = lam[i] * iz[i]
-            rc[i] = -z[i] * lam[i]
-        _assemble(ab, pdiag, reg, indptr, indices, data, w)
+        for i in range(mt):
+            if sgn[i] != 0.0:
+                iz[i] = 1.0 / z[i]
+                il[i] = 1.0 / lam[i]
+                w[i] = lam[i] * iz[i]
+                rc[i] = -z[i] * lam[i]
+        for j in range(n):
+            wb[j] = w[m + j] + w[m + n + j]
+        _assemble(ab, pdiag, reg, indptr, indices, data, w, wb)
         if not _cholesky(ab):
             status = 2
             break
-        _direction(ab, indptr, indices, data, rd, rp, rc, z, iz, il, w, dxa, dza, dla, tmp_m)
+        _direction(ab, indptr, indices, data, sgn, rd, rp, rc, z, iz, il, w, dxa, dza, dla,
+                   tmp_m)
         aa = _max_step(z, dza, lam, dla)
         mua = 0.0
-        for i in range(m):
-            mua += (z[i] + aa * dza[i]) * (lam[i] + aa * dla[i])
+        for i in range(mt):
+            mua += (z[i] + aa * dza[i]) * (lam[i] + aa * dla[i]) * abs(sgn[i])
         mua /= mm
         sig = min((mua / mu) ** 3, 1.0) if mu > 0 else 0.0
-        for i in range(m):
-            rc[i] = -z[i] * lam[i] + sig * mu - dza[i] * dla[i]
-        _direction(ab, indptr, indices, data, rd, rp, rc, z, iz, il, w, dx, dz, dl, tmp_m)
+        for i in range(mt):
+            if sgn[i] != 0.0:
+                rc[i] = -z[i] * lam[i] + sig * mu - dza[i] * dla[i]
+        _direction(ab, indptr, indices, data, sgn, rd, rp, rc, z, iz, il, w, dx, dz, dl, tmp_m)
         a = 0.99 * _max_step(z, dz, lam, dl)
         if a < 1e-12:
             status = 3
             break
         for j in range(n):
             x[j] += a * dx[j]
-        for i in range(m):
+        for i in range(mt):
             z[i] += a * dz[i]
             lam[i] += a * dl[i]
         it += 1
@@ -220,10 +255,26 @@ def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, 
 
 
 @_jit
-def _ipm(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg):
-    """:func:`_ipm_core` on the rows present (``h < inf``), compressed once per solve; slacks
-    and multipliers of the full row set in, results out (absent rows: ``z = 1``, ``lam = 0``)."""
-    m = h.size
+def _ipm(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg, margin,
+         start):
+    """:func:`_ipm_core` on the CSR rows present (``h < inf``), compressed once per solve;
+    ``h, z, lam`` of the full row set followed by the ``2 n`` bound rows, results out (absent
+    rows: ``z = 1``, ``lam = 0``). ``start``: 0 keep ``z, lam``; 1 cold (``lam = 1``), 2 warm
+    (``lam >= margin``); both set the slacks ``max(h - G x, margin)`` first."""
+    n = x.size
+    m = indptr.size - 1
+    if start > 0:
+        gx = np.empty(m)
+        _gx(indptr, indices, data, x, gx)
+        for i in range(m + 2 * n):
+            if i < m:
+                s = h[i] - gx[i]
+            elif i < m + n:
+                s = h[i] - x[i - m]
+            else:
+                s = h[i] + x[i - m - n]
+            z[i] = max(s, margin) if h[i] < 1e300 else 1.0
+            lam[i] = 1.0 if start == 1 else max(lam[i], margin)
     rows, nnz = 0, 0
     for i in range(m):
         if h[i] < 1e300:
@@ -232,7 +283,8 @@ def _ipm(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg):
     cp = np.empty(rows + 1, dtype=np.int64)
     ci = np.empty(nnz, dtype=np.int64)
     cd = np.empty(nnz)
-    ch, cz, cl = np.empty(rows), np.empty(rows), np.empty(rows)
+    mt = rows + 2 * n
+    ch, cz, cl = np.empty(mt), np.empty(mt), np.empty(mt)
     cp[0] = 0
     r, e = 0, 0
     for i in range(m):
@@ -243,6 +295,8 @@ def _ipm(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg):
             ch[r], cz[r], cl[r] = h[i], z[i], lam[i]
             r += 1
             cp[r] = e
+    for i in range(2 * n):
+        ch[rows + i], cz[rows + i], cl[rows + i] = h[m + i], z[m + i], lam[m + i]
     it, status = _ipm_core(cp, ci, cd, pdiag, q, ch, x, cz, cl, kd, tol, max_iter, reg)
     r = 0
     for i in range(m):
@@ -251,15 +305,9 @@ def _ipm(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg):
             r += 1
         else:
             z[i], lam[i] = 1.0, 0.0
+    for i in range(2 * n):
+        z[m + i], lam[m + i] = cz[rows + i], cl[rows + i]
     return it, status
-
-
-def _with_bounds(G) -> sp.csr_matrix:
-    """``[G; I; -I]``: the variable bounds ``x <= hi``, ``-x <= -lo`` as one-entry rows."""
-    eye = sp.identity(G.shape[1], format="csr")
-    out = sp.vstack([G, eye, -eye], format="csr")
-    out.sort_indices()
-    return out
 
 
 def band_width(G: sp.spmatrix) -> int:
@@ -314,24 +362,29 @@ def solve_banded_qp(G, pdiag, q, h, lo=None, hi=None, x0=None, tol: float = 1e-9
     for name, arr in (("h", h), ("bounds", np.r_[hi, -lo])):
         if np.any(np.isnan(arr)) or np.any(arr == -np.inf):
             raise SchedulerError(f"solve_banded_qp: {name} must be finite or +inf (absent)")
-    Gb, hb = _with_bounds(G), np.r_[h, hi, -lo]
+    hb = np.r_[h, hi, -lo]
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
-    it, st = _call(Gb.indptr.astype(np.int64), Gb.indices.astype(np.int64), Gb.data,
-                   np.asarray(pdiag, dtype=float), np.asarray(q, dtype=float), hb, x,
-                   _slacks(Gb @ x, hb), np.ones(hb.size), band_width(G), tol, max_iter, reg)
+    z, lam = np.empty(hb.size), np.empty(hb.size)
+    it, st = _call(G.indptr.astype(np.int64), G.indices.astype(np.int64), G.data,
+                   np.asarray(pdiag, dtype=float), np.asarray(q, dtype=float), hb, x, z, lam,
+                   band_width(G), tol, max_iter, reg, 1.0, 1)
     return x, it, STATUS[st]
 
 
-def _slacks(gx, h, margin: float = 1.0):
-    """Starting slacks ``max(h - g x, margin)`` (1 where the row is absent)."""
-    return np.maximum(np.where(np.isfinite(h), h - gx, 1.0), margin)
+_compiled = False
 
 
 def _call(*args):
+    """:func:`_ipm`; the first call (compilation or a cache load) with numba's warnings off."""
+    global _compiled
+    if _compiled:
+        return _ipm(*args)
     with warnings.catch_warnings():
         # numba reports an unwritable cache directory as a warning; the solve is unaffected
         warnings.simplefilter("ignore")
-        return _ipm(*args)
+        out = _ipm(*args)
+    _compiled = True
+    return out
 
 
 class IpmBackend:
@@ -339,8 +392,9 @@ class IpmBackend:
 
     Each side of ``l <= A x <= u`` that an update may make finite (``Transcription.lo_used``,
     ``hi_used``) becomes a row of ``G x <= h`` (a side that is ``+-inf`` in an update, such as a
-    dropped upper line of the aerodynamic power, is absent for that solve), and so does each finite
-    variable bound (a one-entry row). Variables are reordered step by step, which makes the Newton matrix banded. Warm start: the previous
+    dropped upper line of the aerodynamic power, is absent for that solve); the variable bounds
+    are kept apart (diagonal terms of the Newton matrix, absent where infinite). Variables are
+    reordered step by step, which makes the Newton matrix banded. Warm start: the previous
     solution shifted by one step, slacks and multipliers at least ``warm_margin`` inside.
 
     Parameters
@@ -368,11 +422,26 @@ class IpmBackend:
         A = tr.A.tocsr()[:, order]
         self._up = np.flatnonzero(tr.hi_used)
         self._dn = np.flatnonzero(tr.lo_used)
-        G = _with_bounds(sp.vstack([A[self._up], -A[self._dn]], format="csr"))
+        G = sp.vstack([A[self._up], -A[self._dn]], format="csr")
+        G.sort_indices()
         self.G = G
         self._ip, self._ix = G.indptr.astype(np.int64), G.indices.astype(np.int64)
         self.kd = band_width(G)
         self._pdiag = np.asarray(tr.P.diagonal(), dtype=float)[order]
+        # the warm start's shift, as source positions: variables (and their bounds) one step
+        # later, the last step held; row multipliers by kind (Transcription.shifted_dual)
+        xsrc = np.arange(n)
+        xsrc[:-nb] = xsrc[nb:]
+        self._xsrc = xsrc
+        rsrc = np.rint(tr.shifted_dual(np.arange(tr.A.shape[0], dtype=float))).astype(np.int64)
+        pos = []
+        for k0, idx in ((0, self._up), (self._up.size, self._dn)):
+            where = np.full(tr.A.shape[0], -1, dtype=np.int64)
+            where[idx] = k0 + np.arange(idx.size)
+            src = where[rsrc[idx]]
+            pos.append(np.where(src >= 0, src, k0 + np.arange(idx.size)))
+        m = G.shape[0]
+        self._lsrc = np.concatenate(pos + [m + xsrc, m + n + xsrc])
         self._prev = None
         self.iterations = 0
 
@@ -380,23 +449,10 @@ class IpmBackend:
         """Drop the warm start."""
         self._prev = None
 
-    def _shift_duals(self, lam):
-        """Multipliers moved one step earlier (rows by kind, bounds by step)."""
-        tr, n_rows = self.tr, self.tr.A.shape[0]
-        out, k = [], 0
-        for idx in (self._up, self._dn):
-            full = np.zeros(n_rows)
-            full[idx] = lam[k:k + idx.size]
-            out.append(tr.shifted_dual(full)[idx])
-            k += idx.size
-        nb = len(tr.blocks)
-        lb = lam[k:].reshape(2, tr.n_var).copy()
-        lb[:, :-nb] = lb[:, nb:]
-        return np.concatenate(out + [lb.ravel()])
-
     def _rhs(self) -> np.ndarray:
         tr, o = self.tr, self.order
-        return np.r_[tr.row_hi[self._up], -tr.row_lo[self._dn], tr.col_hi[o], -tr.col_lo[o]]
+        return np.concatenate((tr.row_hi[self._up], -tr.row_lo[self._dn], tr.col_hi[o],
+                               -tr.col_lo[o]))
 
     def solve(self):
         """Solve with the transcription's current data; returns ``(x, status, objective)``."""
@@ -404,22 +460,20 @@ class IpmBackend:
         h = self._rhs()
         q = tr.q[self.order]
         if self.warm and self._prev is not None:
-            xp, lam = self._prev
-            xs = np.empty_like(xp)
-            xs[self.order] = xp
-            x = tr.shifted(xs)[self.order]
-            z = _slacks(self.G @ x, h, self.margin)
-            lam = np.maximum(self._shift_duals(lam), self.margin)
+            xp, lp = self._prev
+            x, lam, start = xp[self._xsrc], lp[self._lsrc], 2
         else:
-            x = np.zeros(tr.n_var)
-            z, lam = _slacks(self.G @ x, h), np.ones(h.size)
+            x, lam, start = np.zeros(tr.n_var), np.empty(h.size), 1
+        z = np.empty(h.size)
         it, st = _call(self._ip, self._ix, self.G.data, self._pdiag, q, h, x, z, lam, self.kd,
-                       self.tol, self.max_iter, 1e-10)
+                       self.tol, self.max_iter, 1e-10, self.margin if start == 2 else 1.0,
+                       start)
         self.iterations = int(it)
         out = np.empty_like(x)
         out[self.order] = x
         if st != 0:
             self._prev = None
             return out, f"IPM: {STATUS[st]} after {it} iterations", float("nan")
-        self._prev = (x.copy(), lam.copy())
-        return out, "optimal", tr.objective(out)
+        self._prev = (x, lam)
+        return out, "optimal", float(0.5 * np.dot(self._pdiag * x, x) + np.dot(q, x)
+                                     + tr.const)
