@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from swse_opt.errors import SchedulerError
 from swse_opt.scheduling import ConvexScheduler, PlantState, SchedulingProblem, Transcription
@@ -116,3 +118,44 @@ def test_ipm_failure_falls_back_to_greedy_with_the_reason(params):
     s.backend.max_iter = 1
     sp_ = s.step(PlantState(0.0, 0.95, 0.35, True, 9.5), np.full(20, 9.5))
     assert sp_.status == "fallback" and "IPM: max-iterations" in sp_.message
+
+
+_SWEEP = {}
+
+
+def _sweep_problem(params, n, lines):
+    """One transcription, IPM and cvxpy (Clarabel) model per (horizon, lines), reused."""
+    key = (n, lines)
+    if key not in _SWEEP:
+        pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic", aero_lines=lines,
+                                           slack_penalty=50.0)
+        tr = Transcription(pr, n)
+        _SWEEP[key] = (tr, IpmBackend(tr, warm_start=False),
+                       CvxpyModel(pr, n, solver="CLARABEL"))
+    return _SWEEP[key]
+
+
+@settings(max_examples=25, derandomize=True, deadline=None)
+@given(seed=st.integers(0, 10 ** 6), mean=st.floats(5.0, 14.0), tc=st.sampled_from(["A", "B", "C"]),
+       n=st.sampled_from([12, 36, 60]), lines=st.sampled_from([0, 7]),
+       p0=st.floats(0.0, 0.9), on0=st.booleans(), omega0=st.floats(0.75, 1.2),
+       tail=st.integers(0, 40))
+def test_ipm_equals_clarabel_on_random_horizons(params, seed, mean, tc, n, lines, p0, on0, omega0,
+                                            tail):
+    """Same objective to 1e-6 (relative) and the same first move as a second solver (Clarabel
+    through cvxpy, the problem written independently) on random winds, horizons and states."""
+    tr, ipm, peer = _sweep_problem(params, n, lines)
+    v = stochastic_wind(n + tail + 1, dt_s=1.0, mean_mps=mean, turbulence_class=tc,
+                        seed=seed).at(np.arange(n + tail + 1.0))
+    peer.set_data(tr.update(p0, on0, omega0, v[:n], v_tail=v[n:n + tail] if tail else None))
+    x1, s1, f1 = ipm.solve()
+    x2, s2, f2 = peer.solve()
+    assert (s1 == "optimal") == (s2 == "optimal")
+    if s1 != "optimal":
+        return
+    assert abs(f1 - f2) <= 1e-6 * max(abs(f2), 1.0)
+    p = tr.blocks["p"]
+    assert abs(x1[p[0]] - x2[p[0]]) <= 1e-4
+    ax = tr.A @ x1
+    assert np.all(ax <= tr.row_hi + 1e-7) and np.all(ax >= tr.row_lo - 1e-7)
+    assert np.all(x1 <= tr.col_hi + 1e-9) and np.all(x1 >= tr.col_lo - 1e-9)
