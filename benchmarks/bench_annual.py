@@ -18,6 +18,11 @@ the results block of ``docs/annual.md``.
 
 Run: ``nice python benchmarks/bench_annual.py [--hours 2] [--start-hour 27]``.
 
+With ``--convex-year``: the convex scheduler on the Python engine (the compiled kernel covers
+greedy only) and greedy beside it on the same ``--hours``, the year extrapolated from the CPU
+time per simulated hour against the 20-minute goal (``annual_convex.json``, rendered into
+``docs/benchmarks.md``).
+
 With ``--speed``: the compiled engine (:mod:`swse_opt.annual.kernel`) against its peer, the
 Python engine (the straightforward per-second loop of the scheduler objects, the reference),
 in the same run on whole days of different character (``--days``, default a calm, a gusty
@@ -147,6 +152,58 @@ def _year(args, p, wy) -> None:
                f"temperature {dT:.1f} K. Wall time on a shared machine: see the load."))
 
 
+#: Wall-clock goal of a convex-scheduler year on this 2-core machine (the annual issue), s.
+CONVEX_YEAR_GOAL_S = 20 * 60
+
+
+def convex_year(args) -> int:
+    """How far a convex-scheduler year is: the Python engine (the only engine that runs the
+    convex scheduler) on ``--hours`` hours from ``--start-hour``, greedy beside it, and the year
+    extrapolated from the CPU time per simulated hour, against the per-second budget the
+    20-minute goal leaves on two cores."""
+    from swse_opt import load_params
+    from swse_opt.annual import load_wind_year, run_annual
+    from swse_opt.docs import write_results
+
+    load0 = os.getloadavg()
+    p = load_params("paper-1p5mw")
+    wy = load_wind_year()
+    h0, nh = args.start_hour, args.hours
+    steps = nh * 3600
+    rows = []
+    run_annual(p, wy, scheduler="convex", hours=1, start_hour=h0, warmup_s=0)   # warm caches
+    for name in ("greedy", "convex"):
+        res, wall, cpu = _timed(lambda n=name: run_annual(
+            p, wy, scheduler=n, start_hour=h0, hours=nh, chunk_hours=nh, warmup_s=60,
+            engine="python"))
+        year_cpu = cpu / nh * 8760
+        rows.append([f"{name}, Python engine", wall / nh, cpu / nh, 1e3 * cpu / steps,
+                     year_cpu / 3600, year_cpu / 2 / 60, res.summary["h2_kg"],
+                     res.summary["starts"]])
+        print(rows[-1], flush=True)
+    budget_us = 1e6 * 2 * CONVEX_YEAR_GOAL_S / (8760 * 3600)
+    write_results(
+        "annual_convex",
+        [("engine and scheduler", ""), ("wall per simulated hour (s)", ".3g"),
+         ("CPU per simulated hour (s)", ".3g"), ("CPU per simulated second (ms)", ".3g"),
+         ("year, serial CPU (h)", ".3g"), ("year on 2 processes, ideal (min)", ".3g"),
+         ("H2 (kg)", ".3f"), ("starts", "")],
+        rows, command=f"python benchmarks/bench_annual.py --convex-year --hours {nh} "
+                      f"--start-hour {h0}",
+        load_start=load0,
+        title=f"How far a convex-scheduler year is: {nh} h of the Sand Point TMY3 year from "
+              f"hour {h0} on paper-1p5mw, one chunk with a 60-s warm-up",
+        notes=(f"The 20-minute goal on 2 cores leaves {budget_us:.0f} us of CPU per simulated "
+               "second for the plant, the stack and the scheduler together; the convex "
+               "scheduler decides every second (dt = 1 s) and its whole step (forecast check, "
+               "lull rule, the banded interior point, stop planning, projection) is Python "
+               "around one compiled QP call. The year is extrapolated linearly from these "
+               "hours (windy hours cost more than calm ones). CPU: `time.process_time()` on a "
+               "shared machine (see the load)."))
+    _render()
+    return 0
+
+
 def _render() -> None:
     from swse_opt.docs import render_docs
 
@@ -165,9 +222,13 @@ def main(argv=None) -> int:
     ap.add_argument("--year", action="store_true",
                     help="with --speed: also the whole year with the compiled engine")
     ap.add_argument("--jobs", type=int, default=2, help="with --year: worker processes")
+    ap.add_argument("--convex-year", action="store_true",
+                    help="how far a convex-scheduler year is (annual_convex.json)")
     args = ap.parse_args(argv)
     if args.speed:
         return speed(args)
+    if args.convex_year:
+        return convex_year(args)
 
     from swse_opt import load_params
     from swse_opt.annual import load_wind_year, run_annual, turbulent_seconds

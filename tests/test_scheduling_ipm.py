@@ -53,6 +53,27 @@ def test_banded_qp_matches_clarabel(seed):
     assert np.all(x >= lo - 1e-9) and np.all(x <= hi + 1e-9)
 
 
+@pytest.mark.parametrize("seed", [4, 5])
+def test_fixed_variables_are_held_exactly(seed):
+    """Equal bounds (a stop pattern's ``p = 0``): the variable is held at that value exactly and
+    the rest of the solution is Clarabel's."""
+    cp = pytest.importorskip("cvxpy")
+    G, pdiag, q, h, lo, hi = _random_banded_qp(seed)
+    fix = np.arange(3, G.shape[1], 7)
+    x_feas = 0.5 * (lo + hi)
+    lo[fix] = hi[fix] = x_feas[fix]
+    x, it, status = solve_banded_qp(G, pdiag, q, h, lo, hi)
+    assert status == "optimal"
+    assert np.array_equal(x[fix], x_feas[fix])
+    y = cp.Variable(G.shape[1])
+    fin = np.isfinite(h)
+    prob = cp.Problem(cp.Minimize(0.5 * cp.sum(cp.multiply(pdiag, cp.square(y))) + q @ y),
+                      [G[fin] @ y <= h[fin], y >= lo, y <= hi])
+    prob.solve(solver="CLARABEL")
+    f = 0.5 * float(np.sum(pdiag * x * x)) + float(q @ x)
+    assert f == pytest.approx(prob.value, rel=1e-7, abs=1e-8)
+
+
 def test_band_width_is_the_row_spread():
     G = sp.csr_matrix(np.array([[1.0, 0, 0, 2.0], [0, 1.0, 1.0, 0], [0, 0, 0, 3.0]]))
     assert band_width(G) == 3

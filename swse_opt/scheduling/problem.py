@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -144,14 +145,22 @@ class SchedulingProblem:
         v = np.asarray(v_mps, dtype=float)
         if self.aero_icpt is None:
             return self.table.a_max(v)[:, None]
-        b = np.column_stack([np.interp(v, self.table.v_mps, self.aero_icpt[:, j])
-                             for j in range(self.aero_slopes.size)])
+        # linear interpolation of every line at once, held at the grid's ends (np.interp's)
+        tv, icpt, keep = self._aero_interp
+        # (np.clip costs several times these minimum/maximum calls on a horizon's arrays)
+        i = np.minimum(np.maximum(np.searchsorted(tv, v) - 1, 0), tv.size - 2)
+        f = np.minimum(np.maximum((v - tv[i]) / (tv[i + 1] - tv[i]), 0.0), 1.0)[:, None]
+        b = icpt[i] * (1.0 - f) + icpt[i + 1] * f
         # lines off the lower envelope at both neighbouring grid winds are dropped (+inf):
         # they cannot bind, and the redundant rows slow ADMM down several times
-        tv = self.table.v_mps
-        i = np.clip(np.searchsorted(tv, v) - 1, 0, tv.size - 2)
-        keep = self._aero_keep[i] | self._aero_keep[i + 1]
-        return np.where(keep, b, np.inf)
+        return np.where(keep[i], b, np.inf)
+
+    @cached_property
+    def _aero_interp(self) -> tuple:
+        """Grid (m/s), intercepts (grid x lines) and the lines kept per grid interval."""
+        keep = self._aero_keep
+        return (self.table.v_mps, np.asarray(self.aero_icpt, dtype=float),
+                keep[:-1] | keep[1:])
 
     @property
     def _aero_keep(self) -> np.ndarray:

@@ -124,7 +124,8 @@ def _chol_solve(ab, b):
 
 
 @_jit
-def _direction(ab, indptr, indices, data, sgn, rd, rp, rc, z, iz, il, w, dx, dz, dl, tmp_m):
+def _direction(ab, indptr, indices, data, sgn, fixed, rd, rp, rc, z, iz, il, w, dx, dz, dl,
+               tmp_m):
     """Newton direction for the complementarity right-hand side ``rc``, with the factor of
     ``P + G' W G + bounds`` in ``ab``; ``iz, il`` are the reciprocals of slacks and
     multipliers. Rows ``m .. m + 2 n`` are the bounds (``sgn`` * ``x_j <= ...``: upper, then
@@ -134,7 +135,7 @@ def _direction(ab, indptr, indices, data, sgn, rd, rp, rc, z, iz, il, w, dx, dz,
         tmp_m[i] = w[i] * rp[i] + rc[i] * iz[i]
     _gtv(indptr, indices, data, tmp_m, dx)
     for j in range(n):
-        dx[j] = -rd[j] - dx[j] - tmp_m[m + j] + tmp_m[m + n + j]
+        dx[j] = 0.0 if fixed[j] else -rd[j] - dx[j] - tmp_m[m + j] + tmp_m[m + n + j]
     _chol_solve(ab, dx)
     _gx(indptr, indices, data, dx, tmp_m)
     for j in range(n):
@@ -147,6 +148,31 @@ def _direction(ab, indptr, indices, data, sgn, rd, rp, rc, z, iz, il, w, dx, dz,
         if sgn[i] == 0.0:
             dl[i] = 0.0
             dz[i] = 0.0
+
+
+@_jit
+def _fixed(h, m, n, x):
+    """Variables whose bounds (rows ``m + j`` and ``m + n + j`` of ``h``) are equal, set there."""
+    out = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        hi, nlo = h[m + j], h[m + n + j]
+        if hi < 1e300 and nlo < 1e300 and hi == -nlo:
+            out[j] = True
+            x[j] = hi
+    return out
+
+
+@_jit
+def _pin(ab, fixed):
+    """Row and column ``j`` of the banded matrix the identity's for every fixed ``j``."""
+    n, kd1 = ab.shape
+    for j in range(n):
+        if fixed[j]:
+            for d in range(kd1):
+                ab[j, d] = 0.0
+            for k in range(max(0, j - kd1 + 1), j):
+                ab[k, j - k] = 0.0
+            ab[j, 0] = 1.0
 
 
 @_jit
@@ -167,17 +193,20 @@ def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, 
 
     ``h`` (and ``z, lam``) hold the ``m`` rows of the CSR ``G`` followed by ``2 n`` bound rows
     (``x_j <= h[m + j]``, ``-x_j <= h[m + n + j]``); a bound row with ``h >= 1e300`` is absent
-    (its slack and multiplier stay as given). All CSR rows are present. ``x, z, lam`` hold the
-    start and receive the result. Returns (iterations, status code of :data:`STATUS`).
+    (its multiplier 0). A variable with equal bounds is fixed there (its bound rows absent, its
+    Newton direction 0: a box of zero width has no interior, and as two opposite inequalities
+    it took an interior point 40-60 iterations). All CSR rows are present. ``x, z, lam`` hold
+    the start and receive the result. Returns (iterations, status code of :data:`STATUS`).
     """
     n, m = q.size, indptr.size - 1
     mt = h.size
     sgn = np.ones(mt)
+    fixed = _fixed(h, m, n, x)
     qn, hn, cnt = 0.0, 0.0, m
     for j in range(n):
         qn = max(qn, abs(q[j]))
     for i in range(mt):
-        if i >= m and not h[i] < 1e300:
+        if i >= m and (not h[i] < 1e300 or fixed[(i - m) % n]):
             sgn[i] = 0.0
             z[i], lam[i] = 1.0, 0.0
         else:
@@ -198,6 +227,8 @@ def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, 
         e_d = 0.0
         for j in range(n):
             rd[j] += pdiag[j] * x[j] + q[j] + lam[m + j] - lam[m + n + j]
+            if fixed[j]:
+                rd[j] = 0.0
             e_d = max(e_d, abs(rd[j]))
         _gx(indptr, indices, data, x, rp)
         for j in range(n):
@@ -226,11 +257,12 @@ def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, 
         for j in range(n):
             wb[j] = w[m + j] + w[m + n + j]
         _assemble(ab, pdiag, reg, indptr, indices, data, w, wb)
+        _pin(ab, fixed)
         if not _cholesky(ab):
             status = 2
             break
-        _direction(ab, indptr, indices, data, sgn, rd, rp, rc, z, iz, il, w, dxa, dza, dla,
-                   tmp_m)
+        _direction(ab, indptr, indices, data, sgn, fixed, rd, rp, rc, z, iz, il, w, dxa, dza,
+                   dla, tmp_m)
         aa = _max_step(z, dza, lam, dla)
         mua = 0.0
         for i in range(mt):
@@ -240,7 +272,8 @@ def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, 
         for i in range(mt):
             if sgn[i] != 0.0:
                 rc[i] = -z[i] * lam[i] + sig * mu - dza[i] * dla[i]
-        _direction(ab, indptr, indices, data, sgn, rd, rp, rc, z, iz, il, w, dx, dz, dl, tmp_m)
+        _direction(ab, indptr, indices, data, sgn, fixed, rd, rp, rc, z, iz, il, w, dx, dz, dl,
+                   tmp_m)
         a = 0.99 * _max_step(z, dz, lam, dl)
         if a < 1e-12:
             status = 3
@@ -264,6 +297,7 @@ def _ipm(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, reg, 
     n = x.size
     m = indptr.size - 1
     if start > 0:
+        _fixed(h, m, n, x)              # the slacks of the general rows at the fixed values
         gx = np.empty(m)
         _gx(indptr, indices, data, x, gx)
         for i in range(m + 2 * n):
