@@ -10,8 +10,9 @@ Backends
 ``"ipm"`` (default)
     The banded interior-point QP of :mod:`.backends.ipm` (:class:`~.backends.ipm.IpmBackend`): Mehrotra
     predictor-corrector with a banded Cholesky factorisation, numba-compiled, warm-started from
-    the shifted previous solution; converges to 1e-9 in 9-14 iterations.
-``"osqp"`` (default)
+    the shifted previous solution; converges to 1e-9 in about 11 iterations on the default
+    problem.
+``"osqp"``
     OSQP directly on the scipy.sparse standard form (:class:`~.backends.osqp.OsqpBackend`), warm-started,
     ``eps_abs = eps_rel = 1e-7`` and polishing; its default 1e-3 tolerance violates ramps by
     several % (performance-notes), and every setpoint is projected anyway.

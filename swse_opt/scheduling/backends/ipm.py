@@ -8,12 +8,17 @@ Mehrotra's predictor-corrector on
 
     minimise 1/2 x' diag(P) x + q' x   subject to   G x <= h,  lo <= x <= hi
 
-with a banded Cholesky factorisation per iteration (``O(N kd^2)``, about 12 us at N = 300), in
-one call into compiled code: 9-14 iterations of about 190 us each at N = 300 (the sparse
-products and the per-row updates dominate, not the factorisation). Rows with ``h_i = +inf`` are absent for that solve (their
-multipliers are 0), so one ``G`` serves every forecast. :class:`IpmBackend` puts a
-:class:`~..transcription.Transcription` (``l <= A x <= u``, bounds) into that form once, reorders
-the variables by step and warm-starts from the previous solution shifted by one step.
+with a banded Cholesky factorisation per iteration (``O(N kd^2)``), in one call into compiled
+code; the sparse products and the per-row updates dominate, not the factorisation. Rows with
+``h_i = +inf`` are absent for that solve (their multipliers are 0), so one ``G`` serves every
+forecast. The variable bounds are not rows of ``G``: they add ``lambda / z`` to the diagonal of
+the Newton matrix, and a variable with equal bounds (the ``p = 0`` steps of a fixed stop
+pattern, :meth:`~..transcription.Transcription.fix_pattern`) is held at that value and left out
+of the Newton step (as two opposite inequalities, a box without interior, it had cost 40-60
+iterations). :class:`IpmBackend` puts a :class:`~..transcription.Transcription` (``l <= A x <=
+u``, bounds) into that form once, reorders the variables by step and warm-starts from the
+previous solution shifted by one step, the shift and the starting slacks computed inside the
+compiled call (the default scheduler's 36-step QP: about 11 warm-started iterations).
 
 This is the structure HPIPM exploits with its Riccati recursion; through CasADi's ``conic``
 interface that solver took 11 ms here (1.7 ms of fixed overhead, 0.45 ms per iteration), and
