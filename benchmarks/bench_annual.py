@@ -186,7 +186,7 @@ def convex_year(args) -> int:
         "annual_convex",
         [("engine and scheduler", ""), ("wall per simulated hour (s)", ".3g"),
          ("CPU per simulated hour (s)", ".3g"), ("CPU per simulated second (ms)", ".3g"),
-         ("year, serial CPU (h)", ".3g"), ("year on 2 processes, ideal (min)", ".3g"),
+         ("year, serial CPU (h)", ".3g"), ("year on 2 processes, ideal (min)", ".0f"),
          ("H2 (kg)", ".3f"), ("starts", "")],
         rows, command=f"python benchmarks/bench_annual.py --convex-year --hours {nh} "
                       f"--start-hour {h0}",
