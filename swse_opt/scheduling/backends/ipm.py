@@ -75,19 +75,36 @@ def _gtv(indptr, indices, data, v, out):
 
 
 @_jit
-def _assemble(ab, pdiag, reg, indptr, indices, data, w, wb):
-    """Lower band of ``diag(P) + reg I + diag(wb) + G' diag(w) G`` into ``ab`` (row j holds
-    column j's band: ``ab[j, d] = M[j + d, j]``); ``wb`` is the bounds' part."""
-    n, kd1 = ab.shape
-    ab[:, :] = 0.0
-    for j in range(n):
-        ab[j, 0] = pdiag[j] + reg + wb[j]
+def _pairs(indptr, indices, data, kd1):
+    """The terms of ``G' diag(w) G``'s lower band, one per pair of entries ``b <= a`` of a row:
+    the row, the flat position in the band storage of :func:`_assemble` and the product of the
+    two entries (the structure is the same at every iteration of a solve)."""
+    cnt = 0
     for i in range(indptr.size - 1):
-        wi = w[i]
+        k = indptr[i + 1] - indptr[i]
+        cnt += k * (k + 1) // 2
+    prow, ppos, pval = np.empty(cnt, np.int64), np.empty(cnt, np.int64), np.empty(cnt)
+    e = 0
+    for i in range(indptr.size - 1):
         for a in range(indptr[i], indptr[i + 1]):
-            ca, va = indices[a], wi * data[a]
             for b in range(indptr[i], a + 1):       # indices sorted: cb <= ca
-                ab[indices[b], ca - indices[b]] += va * data[b]
+                prow[e] = i
+                ppos[e] = indices[b] * kd1 + indices[a] - indices[b]
+                pval[e] = data[a] * data[b]
+                e += 1
+    return prow, ppos, pval
+
+
+@_jit
+def _assemble(flat, kd1, pdiag, reg, prow, ppos, pval, w, wb):
+    """Lower band of ``diag(P) + reg I + diag(wb) + G' diag(w) G`` into ``flat``, the row-major
+    storage of ``ab`` (row j holds column j's band: ``ab[j, d] = M[j + d, j]``), from the terms
+    of :func:`_pairs`; ``wb`` is the bounds' part."""
+    flat[:] = 0.0
+    for j in range(pdiag.size):
+        flat[j * kd1] = pdiag[j] + reg + wb[j]
+    for e in range(prow.size):
+        flat[ppos[e]] += w[prow[e]] * pval[e]
 
 
 @_jit
@@ -221,7 +238,9 @@ def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, 
     for j in range(n):
         sgn[m + n + j] = -sgn[m + n + j]
     mm = max(cnt, 1)
-    ab = np.zeros((n, kd + 1))
+    flat = np.zeros(n * (kd + 1))
+    ab = flat.reshape((n, kd + 1))
+    prow, ppos, pval = _pairs(indptr, indices, data, kd + 1)
     rd, rp, rc, w = np.empty(n), np.zeros(mt), np.zeros(mt), np.zeros(mt)
     iz, il, tmp_m, wb = np.ones(mt), np.ones(mt), np.empty(mt), np.empty(n)
     dxa, dza, dla = np.empty(n), np.zeros(mt), np.zeros(mt)
@@ -261,7 +280,7 @@ def _ipm_core(indptr, indices, data, pdiag, q, h, x, z, lam, kd, tol, max_iter, 
                 rc[i] = -z[i] * lam[i]
         for j in range(n):
             wb[j] = w[m + j] + w[m + n + j]
-        _assemble(ab, pdiag, reg, indptr, indices, data, w, wb)
+        _assemble(flat, kd + 1, pdiag, reg, prow, ppos, pval, w, wb)
         _pin(ab, fixed)
         if not _cholesky(ab):
             status = 2
