@@ -180,3 +180,28 @@ def test_ipm_equals_clarabel_on_random_horizons(params, seed, mean, tc, n, lines
     ax = tr.A @ x1
     assert np.all(ax <= tr.row_hi + 1e-7) and np.all(ax >= tr.row_lo - 1e-7)
     assert np.all(x1 <= tr.col_hi + 1e-9) and np.all(x1 >= tr.col_lo - 1e-9)
+
+
+def test_a_start_from_the_neighbouring_stop_pattern_gives_the_cold_optimum(params):
+    """The stop planner's patterns of one instant (stop at step j, then free), each started from
+    the previous pattern's solution: the objectives of cold starts, in fewer iterations."""
+    t = np.arange(90.0)
+    v = np.where((t >= 12) & (t < 60), 4.0, 9.5)
+    pr = SchedulingProblem.from_params(params, 1.0, h2_model="quadratic", aero_lines=7,
+                                       slack_penalty=50.0)
+    tr = Transcription(pr, 90)
+    cold, warm = IpmBackend(tr, warm_start=False), IpmBackend(tr, warm_start=False)
+    its = {"cold": 0, "warm": 0}
+    for j in range(4, 12):
+        on = np.arange(90) < j
+        free = np.arange(90) >= j + 60
+        tr.update(0.2, True, 1.0, v)          # SD reachable from the fourth step on
+        tr.fix_pattern(on, free)
+        cold.reset()
+        _, s1, f1 = cold.solve()
+        _, s2, f2 = warm.solve(same_step=True)
+        assert s1 == s2 == "optimal", (j, s1, s2)
+        assert abs(f1 - f2) <= 1e-7 * max(abs(f1), 1.0)
+        its["cold"] += cold.iterations
+        its["warm"] += warm.iterations
+    assert its["warm"] < its["cold"], its

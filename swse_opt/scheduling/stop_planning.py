@@ -86,10 +86,15 @@ class StopPlanner:
         return earliest_stop_step(state.p_ael_pu, lim.shutdown_pu, lim.ramp_step_pu, self.n_on,
                                   state.steps_in_state)
 
-    def _solve(self, state: PlantState, v, on, free=None) -> tuple[float, float, bool]:
+    def _solve(self, state: PlantState, v, on, free=None, warm: bool = False
+               ) -> tuple[float, float, bool]:
+        """Objective, first power and success of the window with pattern ``on`` fixed;
+        ``warm``: start from the previous pattern's solution (same instant; cold if it fails)."""
         self.tr.update(state.p_ael_pu, True, state.omega_pu, v)
         self.tr.fix_pattern(on, free)
-        x, status, obj = self.backend.solve()
+        if not warm:
+            self.backend.reset()
+        x, status, obj = self.backend.solve(same_step=True)
         if status != "optimal":
             return np.inf, 0.0, False
         return float(obj), float(x[self.tr.blocks["p"][0]]), True
@@ -113,7 +118,7 @@ class StopPlanner:
             on[j:] = False
             free = np.zeros(self.window, dtype=bool)
             free[j + self.n_off:] = True          # after the off time: stay off or start
-            obj, p1, ok = self._solve(state, v, on, free)
+            obj, p1, ok = self._solve(state, v, on, free, warm=True)
             n += 1
             if ok and obj < best[0]:
                 best = (obj, p1, ok, j)

@@ -512,12 +512,19 @@ class IpmBackend:
         return np.concatenate((tr.row_hi[self._up], -tr.row_lo[self._dn], tr.col_hi[o],
                                -tr.col_lo[o]))
 
-    def solve(self):
-        """Solve with the transcription's current data; returns ``(x, status, objective)``."""
+    def solve(self, same_step: bool = False):
+        """Solve with the transcription's current data; returns ``(x, status, objective)``.
+
+        ``same_step``: start from the previous solution as it is, not shifted (another problem
+        of the same instant, such as the next stop pattern of :mod:`..stop_planning`; cold when
+        there is none), whatever ``warm_start`` says."""
         tr = self.tr
         h = self._rhs()
         q = tr.q[self.order]
-        if self.warm and self._prev is not None:
+        if same_step and self._prev is not None:
+            xp, lp = self._prev
+            x, lam, start = xp.copy(), lp.copy(), 2
+        elif self.warm and not same_step and self._prev is not None:
             xp, lp = self._prev
             x, lam, start = xp[self._xsrc], lp[self._lsrc], 2
         else:
@@ -527,6 +534,12 @@ class IpmBackend:
                        self.tol, self.max_iter, 1e-10, self.margin if start == 2 else 1.0,
                        start)
         self.iterations = int(it)
+        if st != 0 and same_step and start == 2:
+            # a start from a neighbouring problem's solution that did not converge: cold
+            self._prev = None
+            out = self.solve(same_step=True)
+            self.iterations += int(it)
+            return out
         out = np.empty_like(x)
         out[self.order] = x
         if st != 0:
