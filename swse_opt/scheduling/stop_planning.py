@@ -78,6 +78,7 @@ class StopPlanner:
         self.max_stop_step = int(max(0, min(max_stop_step, n_after - 1)))
         self.tr = Transcription(problem, self.window)
         self.backend = IpmBackend(self.tr, warm_start=False)
+        self._relaxed = None            # the relaxed bounds of the last update (Transcription)
         self.limits = problem.limits
 
     def earliest_stop(self, state: PlantState) -> int:
@@ -89,11 +90,16 @@ class StopPlanner:
     def _solve(self, state: PlantState, v, on, free=None, warm: bool = False
                ) -> tuple[float, float, bool]:
         """Objective, first power and success of the window with pattern ``on`` fixed;
-        ``warm``: start from the previous pattern's solution (same instant; cold if it fails)."""
-        self.tr.update(state.p_ael_pu, True, state.omega_pu, v)
-        self.tr.fix_pattern(on, free)
-        if not warm:
+        ``warm``: another pattern of the same instant and forecast as the last call (the
+        update's bounds restored instead of recomputed; the solve starts from the previous
+        pattern's solution, cold if that does not converge)."""
+        if warm:
+            self.tr.set_bounds(self._relaxed)
+        else:
+            self.tr.update(state.p_ael_pu, True, state.omega_pu, v)
+            self._relaxed = self.tr.bounds()
             self.backend.reset()
+        self.tr.fix_pattern(on, free)
         x, status, obj = self.backend.solve(same_step=True)
         if status != "optimal":
             return np.inf, 0.0, False

@@ -258,6 +258,17 @@ class Transcription:
         self._data = d
         return d
 
+    def bounds(self) -> tuple:
+        """Copies of ``(col_lo, col_hi, row_lo, row_hi)``: what :meth:`fix_pattern` changes."""
+        return (self.col_lo.copy(), self.col_hi.copy(), self.row_lo.copy(), self.row_hi.copy())
+
+    def set_bounds(self, bounds: tuple) -> None:
+        """Restore bounds saved by :meth:`bounds` after the same :meth:`update` (in place): the
+        relaxed problem again, for the next pattern, without recomputing the update."""
+        for dst, src in zip((self.col_lo, self.col_hi, self.row_lo, self.row_hi), bounds,
+                            strict=True):
+            dst[:] = src
+
     def fix_pattern(self, on, free=None) -> None:
         """Fix the on/off pattern of the last :meth:`update` (in place; ``on_off="none"``).
 
