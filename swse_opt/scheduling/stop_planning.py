@@ -78,6 +78,7 @@ class StopPlanner:
         self.max_stop_step = int(max(0, min(max_stop_step, n_after - 1)))
         self.tr = Transcription(problem, self.window)
         self.backend = IpmBackend(self.tr, warm_start=False)
+        self._relaxed = None            # the relaxed bounds of the last update (Transcription)
         self.limits = problem.limits
 
     def earliest_stop(self, state: PlantState) -> int:
@@ -86,10 +87,20 @@ class StopPlanner:
         return earliest_stop_step(state.p_ael_pu, lim.shutdown_pu, lim.ramp_step_pu, self.n_on,
                                   state.steps_in_state)
 
-    def _solve(self, state: PlantState, v, on, free=None) -> tuple[float, float, bool]:
-        self.tr.update(state.p_ael_pu, True, state.omega_pu, v)
+    def _solve(self, state: PlantState, v, on, free=None, warm: bool = False
+               ) -> tuple[float, float, bool]:
+        """Objective, first power and success of the window with pattern ``on`` fixed;
+        ``warm``: another pattern of the same instant and forecast as the last call (the
+        update's bounds restored instead of recomputed; the solve starts from the previous
+        pattern's solution, cold if that does not converge)."""
+        if warm:
+            self.tr.set_bounds(self._relaxed)
+        else:
+            self.tr.update(state.p_ael_pu, True, state.omega_pu, v)
+            self._relaxed = self.tr.bounds()
+            self.backend.reset()
         self.tr.fix_pattern(on, free)
-        x, status, obj = self.backend.solve()
+        x, status, obj = self.backend.solve(same_step=True)
         if status != "optimal":
             return np.inf, 0.0, False
         return float(obj), float(x[self.tr.blocks["p"][0]]), True
@@ -113,7 +124,7 @@ class StopPlanner:
             on[j:] = False
             free = np.zeros(self.window, dtype=bool)
             free[j + self.n_off:] = True          # after the off time: stay off or start
-            obj, p1, ok = self._solve(state, v, on, free)
+            obj, p1, ok = self._solve(state, v, on, free, warm=True)
             n += 1
             if ok and obj < best[0]:
                 best = (obj, p1, ok, j)
