@@ -9,7 +9,7 @@ In one run, on the same equations, supervisor and sampling:
     Newton): the implicit fixed-step candidate; (a4) RK4 with 0.1 ms substeps (explicit);
 (b) ``cvodes`` at 1e-10: the reference;
 (c) ``scipy.integrate.solve_ivp(Radau)`` with the exact CasADi Jacobian, one call per sample
-    (``bench_simulation.simulate_scipy``).
+    (``radau_reference.simulate_scipy``, shared with ``bench_simulation.py``).
 
 Prints wall time, real-time factor, ratio (c)/(a) and the largest scaled deviation from (b)
 over omega, u_dc2, beta and the bus voltage, and the mode events of each run; writes them to
@@ -24,6 +24,7 @@ import os
 import time
 
 import numpy as np
+from radau_reference import simulate_scipy  # the benchmarks folder is on sys.path
 
 from swse_opt import load_params
 from swse_opt.docs import write_results
@@ -51,7 +52,7 @@ def _modes(events):
     return [(round(e.t_s, 3), e.detail.split(":")[0]) for e in events if e.kind == "mode"]
 
 
-def run_full_benchmark(simulate_scipy=None, radau: bool = True, reduced: bool = False,
+def run_full_benchmark(radau: bool = True, reduced: bool = False,
                        command: str = "python benchmarks/bench_full.py") -> dict:
     """Run the measurements of the module doc, write ``speed_full.json``; returns the wall
     times (s) printed."""
@@ -87,7 +88,7 @@ def run_full_benchmark(simulate_scipy=None, radau: bool = True, reduced: bool = 
         print(f"  {name:32s}: {r.wall_time_s:7.3f} s ({sc.t_end / r.wall_time_s:5.1f}x real "
               f"time, build {t_b:.2f} s), max scaled diff {d:.1e}, "
               f"events {'=' if _modes(r.events) == _modes(ref.events) else '!='} ref")
-    if radau and simulate_scipy is not None:
+    if radau:
         t, X, modes, ev, wall = simulate_scipy(p, sc, model)
         sig = {n: X[:, i] for i, n in enumerate(model.x)}
         d = _diff(sig, ref.signals, model)
@@ -112,11 +113,7 @@ def run_full_benchmark(simulate_scipy=None, radau: bool = True, reduced: bool = 
 
 if __name__ == "__main__":
     import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).parent))
-    from bench_simulation import simulate_scipy as _scipy
 
     red = "--reduced" in sys.argv[1:]
-    run_full_benchmark(_scipy, reduced=red,
+    run_full_benchmark(reduced=red,
                        command="python benchmarks/bench_full.py" + (" --reduced" if red else ""))

@@ -10,7 +10,8 @@ Measures
 (b) the same with ``method="cvodes"`` at tolerance 1e-10: the reference trajectory;
 (c) ``scipy.integrate.solve_ivp(method="Radau", rtol=1e-6, atol=1e-8)`` on the same equations
     (states scaled by ``x_nominal``, exact CasADi Jacobian), one call per supervisory sample,
-    with the same Supervisor in the loop (a mirror of ``swse_opt.simulation.run.simulate``).
+    with the same Supervisor in the loop (``radau_reference.simulate_scipy``, shared with
+    ``bench_full.py``).
 
 Prints wall times, the ratio (c)/(a) of wall times and, as a check against the load of a shared
 machine, of CPU times (``time.process_time`` over the same span: the sample loop), the maximum
@@ -31,9 +32,9 @@ import sys
 import tempfile
 import time
 
-import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
+from bench_full import run_full_benchmark  # the full-fidelity model, same run
+from radau_reference import simulate_scipy
 
 from swse_opt import load_params
 from swse_opt.docs import write_results
@@ -45,88 +46,15 @@ from swse_opt.simulation import (
     load_scenario,
     simulate,
 )
-from swse_opt.simulation.closed_loop import SUPERVISORY_INPUTS
 from swse_opt.simulation.run import Trajectory, scenario_flags
-from swse_opt.simulation.supervisor import (
-    EXTERNAL,
-    MEASURED,
-    SUP_STATES,
-    decode_events,
-    initial_supervisor_state,
-    plant_inputs,
-    supervisor_function,
-)
 from swse_opt.steady.operating_point import operating_point
 
 CASE = "case5"
 N_RUNS = 11
 COMPARED = ("omega", "p_dfig", "u_dc2", "beta")
-NO_EXT = ca.DM.zeros(len(EXTERNAL))
 TARGET_RK_S = 0.5
 TARGET_RATIO = 100.0
 TARGET_DIFF = 1e-4
-
-
-def _inputs_vector(v_wind, inp) -> np.ndarray:
-    vals = {"v_wind": v_wind, **vars(inp)}
-    return np.array([vals[k] for k in SUPERVISORY_INPUTS], dtype=float)
-
-
-def simulate_scipy(p, sc, model, rtol=1e-6, atol=1e-8, exact_jacobian=True, timing=None):
-    """Mirror of ``run.simulate`` with one ``solve_ivp(Radau)`` call per supervisory sample.
-
-    Returns (t, X, modes, events, wall_time_s); ``timing`` (a dict), when given, receives
-    ``cpu_s``, the CPU time of the sample loop.
-    """
-    comp = model.component
-    scale = np.array([model.x_nominal[n] for n in comp.x])
-    xs = ca.SX.sym("xs", len(comp.x))
-    ode = ca.substitute(comp.ode_vec, comp.xs, xs * scale) / scale
-    f_rhs = ca.Function("rhs", [xs, comp.us], [ode])
-    f_jac = ca.Function("rhs_jac", [xs, comp.us], [ca.jacobian(ode, xs)])
-    f_y = ca.Function("y", [comp.xs, comp.us], [comp.y_vec])
-
-    dt = p.supervisor.sample
-    n = int(round(sc.t_end / dt))
-    t = np.arange(n + 1) * dt
-    v = np.asarray(sc.wind.at(t), dtype=float)
-    sup = supervisor_function(p)       # the same central controller the library runs
-    flags = ca.DM(scenario_flags(sc))
-    op0 = operating_point(p, float(v[0]), mode="auto" if sc.mode_switching else "N")
-    x, inp0 = initial_state(model, p, float(v[0]), op0.mode, sc.initial)
-    yname = {k: i for i, k in enumerate(comp.y)}
-    y0 = np.asarray(f_y(x, _inputs_vector(v[0], inp0))).ravel()
-    s_sup = initial_supervisor_state(p, op0.mode, inp0.ael_on > 0, inp0.p_ael_ref,
-                                     {k: y0[yname[k]] for k in MEASURED})
-    si = {k: i for i, k in enumerate(SUP_STATES)}
-    X = np.empty((n + 1, len(comp.x)))
-    S = np.empty((n + 1, len(SUP_STATES)))
-    X[0], S[0] = x, s_sup
-    t0, c0 = time.perf_counter(), time.process_time()
-    for k in range(n):
-        udm = ca.DM(plant_inputs(v[k], s_sup, float(flags[0])))
-
-        def rhs(_t, z, udm=udm):
-            return np.asarray(f_rhs(z, udm)).ravel()
-
-        def jac(_t, z, udm=udm):
-            return np.asarray(f_jac(z, udm))
-
-        sol = solve_ivp(rhs, (t[k], t[k + 1]), x / scale, method="Radau", rtol=rtol, atol=atol,
-                        jac=jac if exact_jacobian else None, t_eval=None, dense_output=False)
-        if not sol.success:
-            raise RuntimeError(f"solve_ivp failed at t = {t[k]:.3f} s: {sol.message}")
-        x = sol.y[:, -1] * scale
-        X[k + 1] = x
-        y = np.asarray(f_y(x, udm)).ravel()
-        s_sup = np.asarray(sup(s_sup, [y[yname[m]] for m in MEASURED], t[k + 1], flags,
-                               NO_EXT)).ravel()
-        S[k + 1] = s_sup
-    wall = time.perf_counter() - t0
-    if timing is not None:
-        timing["cpu_s"] = time.process_time() - c0
-    modes = np.where(S[:, si["mode_e"]] > 0.5, "E", "N")
-    return t, X, modes, decode_events(t, S), wall
 
 
 def cpu_seconds(st, sc, chunk: int = 500) -> float:
@@ -285,10 +213,8 @@ def main(argv=None) -> int:
                          f"uncompiled {t_build_unc:.2f} s."))
     if "--reduced-only" in argv:
         return 0
-    from bench_full import run_full_benchmark  # the full-fidelity model, same run
-
     red = "--reduced" in argv
-    run_full_benchmark(simulate_scipy, reduced=red,
+    run_full_benchmark(reduced=red,
                        command="python benchmarks/bench_simulation.py" + (
                            " --reduced" if red else ""))
     return 0
