@@ -28,15 +28,72 @@ def paper():
     return p, Stepper.build(build_closed_loop(p), p.supervisor.sample)
 
 
+#: ``SWSE_TEST_FRESH_CACHES=1``: every test module starts from empty model caches (the suite
+#: then takes longer: each module rebuilds its availability tables, stepper models ...).
+FRESH_CACHES = os.environ.get("SWSE_TEST_FRESH_CACHES", "") not in ("", "0")
+
+
+def _arrays(value, depth: int = 0):
+    """The numpy arrays a cached value holds (itself, its dataclass fields, its tuple/list
+    items; dicts are memos of their own and are left out)."""
+    import dataclasses
+
+    import numpy as np
+
+    if isinstance(value, np.ndarray):
+        yield value
+    elif depth < 3 and isinstance(value, (tuple, list)):
+        for v in value:
+            yield from _arrays(v, depth + 1)
+    elif depth < 3 and dataclasses.is_dataclass(value) and not isinstance(value, type):
+        for f in dataclasses.fields(value):
+            yield from _arrays(getattr(value, f.name, None), depth + 1)
+
+
+def _fingerprint(value) -> tuple:
+    import hashlib
+
+    return tuple(hashlib.blake2b(a.tobytes(), digest_size=16).hexdigest()
+                 for a in _arrays(value) if a.dtype != object)
+
+
+_SEEN: dict[int, tuple[object, tuple]] = {}     # id(value) -> (value, fingerprint when first seen)
+
+
+def _check_cached_values_unchanged() -> None:
+    """Fail when a test changed a cached value in place (the caches are shared between test
+    modules; a value must stay what its factory returned), and register the new ones."""
+    changed = []
+    for (_, key), (_, value) in list(memo._CACHE.items()):
+        seen = _SEEN.get(id(value))
+        if seen is not None and seen[0] is value:
+            if _fingerprint(value) != seen[1]:
+                changed.append(key)
+        else:
+            _SEEN[id(value)] = (value, _fingerprint(value))
+    assert not changed, (f"cached model data changed in place by a test: {changed} (copy "
+                         "before modifying a cached array)")
+
+
 @pytest.fixture(autouse=True, scope="module")
-def _fresh_caches():
-    """Every test module starts from empty model caches, whatever ran before it on this process
-    or pytest-xdist worker. Within a module the tests share cached values; those are pure
-    functions of the parameter values they are keyed on (checked in tests/test_memo.py), so
-    the order does not change a result. Per test would cost the scheduling tests one
-    availability table each (several seconds)."""
-    memo.clear_caches()
+def _model_caches():
+    """The model caches (:mod:`swse_opt.memo` and the package's ``lru_cache``s) are shared
+    between the test modules of a process or pytest-xdist worker: their values are pure
+    functions of the parameter values they are keyed on (identity, then equality; checked in
+    tests/test_memo.py), so a value another module built equals the one this module would
+    build, and a test's result does not depend on what ran before it. Building them once per
+    worker instead of once per module saves the availability tables (seconds per parameter
+    set) and model builds of most modules. A cached array a test changed in place would break
+    that: each module's end checks that every cached array is as it was built.
+    ``SWSE_TEST_FRESH_CACHES=1`` empties the caches before every module instead (each module
+    then sees exactly what it would alone)."""
+    if FRESH_CACHES:
+        memo.clear_caches()
+        yield
+        return
+    _check_cached_values_unchanged()
     yield
+    _check_cached_values_unchanged()
 
 
 @pytest.fixture(autouse=True)
