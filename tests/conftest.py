@@ -132,8 +132,28 @@ def pytest_runtest_protocol(item, nextitem):
 
     t0 = cpu()
     yield
+    dt = cpu() - t0
+    _WORKER["cpu_s"] += dt
+    _WORKER["tests"] += 1
     with open(log, "a") as fh:
-        fh.write(f"{item.nodeid} {cpu() - t0:.3f}\n")
+        fh.write(f"{item.nodeid} {dt:.3f}\n")
+
+
+_WORKER = {"cpu_s": 0.0, "tests": 0}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """With ``SWSE_TEST_CPU_LOG=FILE``: one line ``# worker NAME cpu_s tests`` per process
+    that ran tests (a pytest-xdist worker, or the one process without ``-n``), so the balance
+    of the workers shows."""
+    log = os.environ.get("SWSE_TEST_CPU_LOG")
+    worker = getattr(session.config, "workerinput", None)
+    if not log or not _WORKER["tests"] or (
+            worker is None and session.config.pluginmanager.hasplugin("dsession")):
+        return     # the pytest-xdist controller runs no test itself
+    name = worker["workerid"] if worker else "main"
+    with open(log, "a") as fh:
+        fh.write(f"# worker {name} {_WORKER['cpu_s']:.3f} {_WORKER['tests']}\n")
 
 
 def pytest_collection_modifyitems(session, config, items):
