@@ -1,6 +1,7 @@
 import os
 
 import pytest
+from hypothesis import settings
 
 from swse_opt import load_params, memo
 from swse_opt.simulation import Stepper, build_closed_loop
@@ -9,6 +10,13 @@ from swse_opt.simulation import Stepper, build_closed_loop
 # it simulates would cost seconds each on a fresh machine. test_compiled_cache.py checks that the
 # compiled map (the default for users) gives the same results.
 os.environ.setdefault("SWSE_OPT_CACHE", "off")
+
+# Hypothesis draws the same examples on every run and machine (docs/testing.md): a property
+# test without its own seed is not left to the random draw of the day (a failing example found
+# once would otherwise pass the next run, or fail one CI run in some), and no example database
+# is replayed (a fresh clone and a used work tree run the same examples).
+settings.register_profile("swse", derandomize=True, database=None)
+settings.load_profile("swse")
 
 
 @pytest.fixture(scope="session")
