@@ -16,7 +16,10 @@ os.environ.setdefault("SWSE_OPT_CACHE", "off")
 # once would otherwise pass the next run, or fail one CI run in some), and no example database
 # is replayed (a fresh clone and a used work tree run the same examples).
 settings.register_profile("swse", derandomize=True, database=None)
-settings.load_profile("swse")
+# SWSE_HYPOTHESIS_PROFILE=random with --hypothesis-seed=N draws other examples (a search for
+# failures by hand; CI runs the derandomized profile).
+settings.register_profile("random", derandomize=False, database=None)
+settings.load_profile(os.environ.get("SWSE_HYPOTHESIS_PROFILE", "swse"))
 
 
 @pytest.fixture(scope="session")
