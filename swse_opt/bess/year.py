@@ -39,12 +39,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections import namedtuple
 
 import numpy as np
 
 from ..annual.aggregate import CAUSES, AnnualResult, _per_hour, combine, hourly_from_trace
 from ..annual.degradation import rainflow_damage
 from ..annual.engine import annual_config, rotor_wind, turbine_power_w
+from ..annual.kernel import _heat, _load_limit
 from ..annual.thermal import StackModel, thermal_step
 from ..annual.wind_year import DEFAULT_HUB_HEIGHT_M
 from ..components.chain_losses import chain_loss_pu
@@ -52,7 +54,7 @@ from ..errors import InputError
 from ..scheduling.limits import limits_from_params
 from ..scheduling.plant import planning_params, shaft_power_pu
 from .degradation import BatteryAging, battery_life
-from .plant import BessSpec, simulate_bess_plant
+from .plant import BessSpec, njit, simulate_bess_plant
 
 __all__ = ["BESS_COLUMNS", "chain_table", "hot_window_s", "run_bess_year", "bess_spec_hours"]
 
@@ -87,6 +89,43 @@ def chain_table(params, n: int = 241) -> tuple[np.ndarray, np.ndarray]:
         raise InputError(f"{params.name}: the chain loss model is not monotone between 0 and "
                          "1.5 pu; the battery plant needs an increasing AC -> stack map")
     return ac * params.P_base, st * params.P_base
+
+
+#: The thermal scalars of :func:`_stack_loop` (the fields of the compiled kernel's
+#: :data:`~swse_opt.annual.kernel.KernelConsts` that its ``_heat`` and ``_load_limit`` read).
+_StackK = namedtuple("_StackK", ["heat_p0", "heat_dp", "heat_T0", "heat_dT", "T_set", "T_cold",
+                                 "load_frac_cold", "band", "Q_cool_max", "T_cw", "R_t", "C_t"])
+
+
+@njit(cache=True, nogil=True)
+def _stack_loop(k, heat_q, p_stack, on, t_amb_h, T0, p_rated_w):
+    """The stack's temperature second by second under the battery plant's stack power
+    (compiled): the warm-up load limit clips the power of a cold stack (the clipped part
+    returned as ``warm_cut``, W), the heat of the clipped power at the second's temperature
+    (:class:`~swse_opt.annual.thermal.HeatTable`) and the explicit thermal step of
+    :func:`~swse_opt.annual.thermal.thermal_step` (1 s). Returns ``(p_st, T, warm_cut)``:
+    stack power (W), temperature at the start of each second (degC), clipped power (W)."""
+    n = p_stack.shape[0]
+    p_st = np.empty(n)
+    T_tr = np.empty(n)
+    warm_cut = np.zeros(n)
+    T = T0
+    for kk in range(n):
+        T_tr[kk] = T
+        pk = p_stack[kk]
+        q_gen = 0.0
+        if on[kk]:
+            cap = _load_limit(k, T) * p_rated_w
+            if pk > cap:
+                warm_cut[kk] = pk - cap
+                pk = cap
+            q_gen = _heat(k, heat_q, pk, T)
+        p_st[kk] = pk
+        u = min(max((T - k.T_set + k.band) / k.band, 0.0), 1.0)
+        q_cool = u * k.Q_cool_max * max(T - k.T_cw, 0.0) / max(k.T_set - k.T_cw, 1e-9)
+        q_loss = (T - t_amb_h[kk // 3600]) / k.R_t
+        T = T + (q_gen - q_loss - q_cool) * 1.0 / k.C_t
+    return p_st, T_tr, warm_cut
 
 
 def hot_window_s(th, T_amb_C: float) -> float:
@@ -189,20 +228,15 @@ def run_bess_year(params="paper-1p5mw", wind_year=None, spec: BessSpec | None = 
     heat = sm.heat_table(1.05 * lim.p_rated_pu * P)
     T = float(cfg.T0_C[h0]) if cfg.T0_C else float(t_amb_h[0])
     on = tr.on
-    p_st = np.empty(n)
-    T_tr = np.empty(n)
-    warm_cut = np.zeros(n)
-    t_amb_s = np.repeat(t_amb_h, 3600)
-    for k in range(n):
-        T_tr[k] = T
-        pk = float(tr.p_stack_w[k])
-        if on[k]:
-            cap = th.load_limit_frac(T) * lim.p_rated_pu * P
-            if pk > cap:
-                warm_cut[k] = pk - cap
-                pk = cap
-        p_st[k] = pk
-        T, _ = thermal_step(th, T, heat(pk, T) if on[k] else 0.0, float(t_amb_s[k]), 1.0)
+    sk = _StackK(heat_p0=heat.p0, heat_dp=heat.dp, heat_T0=heat.T0, heat_dT=heat.dT,
+                 T_set=th.T_set_C, T_cold=th.T_cold_C, load_frac_cold=th.load_frac_cold,
+                 band=th.band_K, Q_cool_max=th.Q_cool_max_W, T_cw=th.T_cw_C,
+                 R_t=th.R_t_K_per_W, C_t=th.C_t_J_per_K)
+    p_st, T_tr, warm_cut = _stack_loop(sk, np.ascontiguousarray(heat.q, dtype=float),
+                                       np.ascontiguousarray(tr.p_stack_w, dtype=float),
+                                       np.ascontiguousarray(on, dtype=np.bool_),
+                                       np.ascontiguousarray(t_amb_h, dtype=float), T,
+                                       float(lim.p_rated_pu * P))
     I = np.where(on, sm.currents_A(p_st, T_tr), 0.0)
     avail_w = np.interp(p_wind, ac_w, st_w).clip(0.0)
     rec = {"v": v, "I": I, "term": p_wind / P, "pot": avail_w / P, "p": np.where(on, p_st, 0.0) / P,
