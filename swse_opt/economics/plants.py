@@ -32,7 +32,7 @@ from ..params import SystemParams, load_params
 from .costs import CostSet, load_costs
 from .dcf import PlantEconomics, cash_flows, lcoh, lcoh_breakdown
 
-__all__ = ["year_summary", "plant_economics", "compare_plants", "simulate_plants",
+__all__ = ["storage_less_options", "record_days", "year_summary", "plant_economics", "compare_plants", "simulate_plants",
            "plan_plants", "simulate_plans", "simulate_sites", "compare_sites", "run_tasks",
            "price_plants", "scaled_costs", "plant_report", "parse_bess",
            "breakdown_lines", "plot_breakdown", "write_json", "YEAR_KEYS"]
@@ -40,7 +40,48 @@ __all__ = ["year_summary", "plant_economics", "compare_plants", "simulate_plants
 #: Totals of a summary that scale with the length of the period.
 YEAR_KEYS = ("h2_kg", "e_wind_kwh", "e_avail_kwh", "e_ael_kwh", "starts", "stops", "trips",
              "cold_starts", "hours_on", "e_batt_in_kwh", "e_batt_out_kwh", "e_batt_loss_kwh",
-             "e_shed_kwh", "e_load_kwh", "du_mV")
+             "e_shed_kwh", "e_load_kwh", "du_mV", "hours_standby", "e_standby_kwh")
+
+
+def storage_less_options(start_cost_kg: float = 0.0, cold_start_cost_kg: float | None = None,
+                         standby: bool | None = None, carry_state: bool = True) -> dict:
+    """The storage-less plant's :func:`~swse_opt.annual.run_annual` options for a study year.
+
+    The compiled engine (greedy, with the start price in its kernel) and, with
+    ``carry_state``, each day's chunk started from the previous day's end state (stack
+    temperature, on/off state and dwell times, rotor), so that a start after a night's stop is
+    priced from the stack the night left; without it each chunk starts from its own warm-up
+    (what a representative day needs: it has no day before).
+
+    Parameters
+    ----------
+    start_cost_kg, cold_start_cost_kg : float
+        Price of a hot and a cold start (kg of hydrogen; cold default: the hot price).
+    standby : bool, optional
+        Hot standby instead of a cooling stop (default: on when a start costs something).
+    carry_state : bool
+        Carry the state from chunk to chunk.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of ``run_annual`` (``engine``, ``carry_state``, ``standby``,
+        ``scheduler_options``).
+    """
+    hot = float(start_cost_kg)
+    cold = hot if cold_start_cost_kg is None else float(cold_start_cost_kg)
+    priced = hot > 0.0 or cold > 0.0
+    opts = {"engine": "compiled", "carry_state": bool(carry_state),
+            "standby": priced if standby is None else bool(standby)}
+    if priced:
+        opts["scheduler_options"] = {"start_cost_kg": hot, "cold_start_cost_kg": cold}
+    return opts
+
+
+def record_days(wind_year) -> float:
+    """Days of a wind year's record (its hours / 24): the period of a whole-year run."""
+    wy = wind_year if isinstance(wind_year, WindYear) else load_wind_year(wind_year)
+    return float(np.size(wy.v_mps)) / 24.0
 
 
 def _mean_cell_voltage(hourly) -> float:

@@ -45,10 +45,13 @@ def _comparison(res: dict) -> list[str]:
         for key, plants in d["cases"].items():
             if not key.endswith("battery x1"):
                 continue
-            for pl, h in zip(plants, d["battery_h"], strict=True):
-                (bs if h > 0 else sl).append(pl["lcoh_per_kg"])
+            best = _best(d, key.split(" battery")[0])
+            for i, (pl, h) in enumerate(zip(plants, d["battery_h"], strict=True)):
                 if h > 0:
+                    bs.append(pl["lcoh_per_kg"])
                     share.append(pl["bess_capex_share"])
+                elif i == best:
+                    sl.append(pl["lcoh_per_kg"])
     pub = PUBLISHED
 
     def rng(v, k=1.0, fmt=".2f"):
@@ -58,7 +61,7 @@ def _comparison(res: dict) -> list[str]:
     return ["Against the published optimum (Zhu et al., Applied Energy 2026, arXiv:2409.05086; "
             "both sites, both cost sets, battery price x1):", "",
             "| quantity | this study | published |", "|---|---|---|",
-            f"| LCOH, storage-less (USD/kg) | {rng(sl)} | - |",
+            f"| LCOH, storage-less at its best start price (USD/kg) | {rng(sl)} | - |",
             f"| LCOH, battery-formed (USD/kg) | {rng(bs)} | {pub['lcoh_usd_per_kg']:.2f} "
             f"({pub['lcoh_fast_electrolyzer_usd_per_kg']:.2f} with a fast electrolyzer) |",
             f"| ratio to the published LCOH | {rng(sl + bs, 1 / pub['lcoh_usd_per_kg'])} | 1 |",
@@ -101,34 +104,44 @@ def break_even_factor(storage_less_lcoh: float, battery_lcoh: dict) -> float | N
     return f0 + (storage_less_lcoh - c0) * (f1 - f0) / (c1 - c0)
 
 
-def _site_prices(res: dict, site: str) -> list:
-    sp = res.get("start_prices", [{"setting": "0"}])
-    return sp[site] if isinstance(sp, dict) else sp
+def _best(d: dict, cname: str):
+    """Index of the site's LCOH-minimising storage-less plant under ``cname`` (battery x1)."""
+    pl = d["cases"][f"{cname} battery x1"]
+    sl = [i for i, h in enumerate(d["battery_h"]) if h == 0]
+    return min(sl, key=lambda i: pl[i]["lcoh_per_kg"]) if sl else None
 
 
-def _prices(settings) -> str:
-    out = []
-    for d in settings:
-        if d["setting"] == "0":
-            out.append("none (a stopped stack cools)")
-            continue
-        other = ", ".join(f"{v['hot_kg']:.3g} / {v['cold_kg']:.3g} kg under {c}"
-                          for c, v in d.get("by_costs", {}).items() if c != d["costs"])
-        out.append(f"derived, {d['start_cost_kg']:.3g} kg hot / {d['cold_start_cost_kg']:.3g} "
-                   f"kg cold (under {d['costs']}{'; ' + other if other else ''})"
-                   f"{', with hot standby' if d.get('standby') else ''}")
-    return "; ".join(out)
+def _period(res: dict, d: dict) -> str:
+    m = d["method"]
+    if m["kind"] == "representative":
+        return (f"days {m['days']} of {m['record_days']} standing for "
+                f"{[int(w) for w in m['weights']]} days")
+    if res.get("whole_year"):
+        return "the whole TMY3 year (8 760 h at 1 s)"
+    return f"the first {m['days']:g} days, scaled to a year"
+
+
+def _price_line(res: dict, site: str) -> str:
+    dp = res["derived_start_price"][site]
+    c0 = res["start_price_costs"]
+    other = ", ".join(f"{v['hot_kg']:.3g} / {v['cold_kg']:.3g} kg under {c}"
+                      for c, v in dp.items() if c != c0)
+    fs = ", ".join(f"{x:g}" for x in res["start_price_factors"])
+    return (f"derived start price {dp[c0]['hot_kg']:.3g} kg hot / {dp[c0]['cold_kg']:.3g} kg "
+            f"cold (under {c0}; {other}); the storage-less plant at s x this price for s = "
+            f"{fs} (s = 0: every start free and a stopped stack cools; s > 0: hot standby)")
 
 
 def _plant_table(cg, lc) -> list[str]:
-    lines = ["| plant | H2 (t/yr) | starts/yr | trips/yr | stack life (yr) | battery life "
+    lines = ["| plant | H2 (t/yr) | starts/yr (cold) | trips/yr | stack life (yr) | battery life "
              "(yr) | curtailed by cause (MWh/yr) | battery share of CAPEX | LCOH current-global | "
              "LCOH low-cost |", "|---|---:|---:|---:|---:|---:|---|---:|---:|---:|"]
     for a, b in zip(cg, lc, strict=True):
         s = a["summary"]
         curt = ", ".join(f"{k} {v / 1e3:.0f}" for k, v in s["curtailment_kwh"].items()
                          if v and v > 0.5e3) or "-"
-        lines.append(f"| {a['name']} | {s['h2_kg'] / 1e3:.1f} | {s['starts']:.0f} | "
+        lines.append(f"| {a['name']} | {s['h2_kg'] / 1e3:.2f} | {s['starts']:.0f} "
+                     f"({s['cold_starts']:.0f}) | "
                      f"{s['trips']:.0f} | {_f(s['stack_life_years'], '.2f')} | "
                      f"{_f(s.get('battery_life_years'), '.1f')} | {curt} | "
                      f"{100 * a['bess_capex_share']:.1f} % | {a['lcoh_per_kg']:.2f} | "
@@ -136,60 +149,89 @@ def _plant_table(cg, lc) -> list[str]:
     return lines
 
 
+def _check_table(res: dict) -> list[str]:
+    """The representative-day estimate of each plant against its whole year."""
+    chk = res.get("representative_check")
+    if not chk:
+        return []
+    k = res["compare_k"]
+    lines = [f"How far {k} representative days are from the whole year (the same plants, "
+             "seed and engine; each day a 24-h run from its own warm-up; hydrogen by the ratio "
+             "estimator, the rest by cluster-weighted sums; LCOH under current-global, battery "
+             "x1; difference = representative / whole - 1):", "",
+             "| site | plant | H2 whole / rep. (t/yr) | H2 difference | starts whole / rep. | "
+             "stack life whole / rep. (yr) | LCOH whole / rep. | LCOH difference |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for site, c in chk.items():
+        for r in c["rows"]:
+            w, p, d = r["whole"], r["representative"], r["relative"]
+            lines.append(
+                f"| {site.split(' (')[0]} | {r['plant']} | {w['h2_kg'] / 1e3:.2f} / "
+                f"{p['h2_kg'] / 1e3:.2f} | {_f(_pct(d['h2_kg']), '+.1f')} % | "
+                f"{w['starts']:.0f} / {p['starts']:.0f} | "
+                f"{_f(w['stack_life_years'], '.2f')} / {_f(p['stack_life_years'], '.2f')} | "
+                f"{_f(w['lcoh_per_kg'], '.2f')} / {_f(p['lcoh_per_kg'], '.2f')} | "
+                f"{_f(_pct(d['lcoh_per_kg']), '+.1f')} % |")
+    return lines + [""]
+
+
+def _pct(x):
+    return None if x is None else 100.0 * x
+
+
 def study_markdown(res: dict) -> str:
     """The results block (without the markers)."""
     la0, la1 = res["load_average_before"], res["load_average_after"]
+    how = (f"**{res['k_days']} representative days**" if res.get("k_days")
+           else "**whole years**" if res.get("whole_year") else f"**{res['days']:g} days**")
     lines = [f"Generated by `benchmarks/bench_lcoh.py` on {res['date'][:16]} UTC "
              f"({res['machine']['platform']}, {res['machine']['cpus']} cores, load average "
              f"{la0[0]:.1f} before and {la1[0]:.1f} after, {res['wall_s'] / 60:.1f} min with "
-             f"{res['jobs']} jobs); plant `{res['params']}`; each year from "
-             f"**{res['k_days']} representative day{'s' if res['k_days'] > 1 else ''}** "
-             f"({res['estimator']}); turbulence seed "
-             f"{res['seed']}.", ""]
+             f"{res['jobs']} jobs); plant `{res['params']}`; each year from {how} "
+             f"({res['estimator']}); turbulence seed {res['seed']}.", ""]
     facs = res["battery_price_factors"]
+    costs = res["cost_sets"]
     for site, d in res["sites"].items():
-        m = d["method"]
         cg = d["cases"]["current-global battery x1"]
         lc = d["cases"]["low-cost battery x1"]
-        sl = [i for i, h in enumerate(d["battery_h"]) if h == 0]
         bs = [i for i, h in enumerate(d["battery_h"]) if h > 0]
-        lines += [f"**{site}**: days {m['days']} of {m['record_days']} standing for "
-                  f"{[int(w) for w in m['weights']]} days; start price of the storage-less "
-                  f"scheduler: {_prices(_site_prices(res, site))}.", "",
+        best = {c: _best(d, c) for c in costs}
+        lines += [f"**{site}**: {_period(res, d)}; {_price_line(res, site)}.", "",
                   *_plant_table(cg, lc)]
         for q in d.get("no_hydrogen", []):
             s_ = q["summary"]
-            lines += ["", f"*{q['name']}*: no start and no hydrogen on the {len(m['days'])} "
-                      f"days (starts/yr {s_['starts']:.0f}): its LCOH is undefined; the "
-                      "representative days begin with the stack in the state of the chunk's "
-                      "warm-up, and no stint of these days paid the start's price."]
-        lines += ["", "Sensitivity to the battery price (LCOH, USD/kg, battery CAPEX "
-                  + " / ".join(f"x{f:g}" for f in facs) + "), and the battery price factor at "
-                  "which the battery plant ties each storage-less plant:", "",
-                  "| plant | current-global | low-cost | " + " | ".join(
-                      f"ties {cg[i]['name']} (current-global / low-cost)" for i in sl) + " |",
-                  "|---|---|---|" + "---:|" * len(sl)]
-        for i in bs:
-            cells = []
-            ties = {c: {} for c in ("current-global", "low-cost")}
-            for cname in ties:
+            lines += ["", f"*{q['name']}*: no hydrogen in the simulated period (starts/yr "
+                      f"{s_['starts']:.0f}): its LCOH is undefined."]
+        if all(b is not None for b in best.values()):
+            lines += ["", "The storage-less plant's LCOH-minimising start price: " + "; ".join(
+                f"s = {d['s'][best[c]]:g} under {c} "
+                f"({d['cases'][f'{c} battery x1'][best[c]]['lcoh_per_kg']:.2f} USD/kg)"
+                for c in costs) + "."]
+        else:
+            best = {}
+        if best:
+            lines += ["", "Sensitivity to the battery price (LCOH, USD/kg, battery CAPEX "
+                      + " / ".join(f"x{f:g}" for f in facs) + "), and the battery price factor "
+                      "at which the battery plant ties the best storage-less plant of each "
+                      "cost set:", "",
+                      "| plant | current-global | low-cost | ties the best storage-less plant "
+                      "(current-global / low-cost) |", "|---|---|---|---:|"]
+        for i in bs if best else []:
+            cells, be = [], []
+            for cname in costs:
                 v = {f: d["cases"][f"{cname} battery x{f:g}"][i]["lcoh_per_kg"] for f in facs}
-                ties[cname] = v
                 cells.append(" / ".join(f"{v[f]:.2f}" for f in facs))
-            be = []
-            for j in sl:
-                xs = [break_even_factor(d["cases"][f"{c} battery x1"][j]["lcoh_per_kg"],
-                                        ties[c]) for c in ("current-global", "low-cost")]
-                be.append(" / ".join(_f(x, ".2f") for x in xs))
-            lines.append(f"| {cg[i]['name']} | {cells[0]} | {cells[1]} | " + " | ".join(be)
-                         + " |")
-        lines += ["", "Where the storage-less plant loses and wins (current-global): its LCOH "
-                  "minus the battery plant's, split into yield (the same turbine and "
-                  "electrolyzer costs over its hydrogen), stack replacements and the battery "
-                  "it does without (USD/kg):", "",
-                  "| storage-less | battery plant | H2 difference (t/yr) | yield | stack | "
-                  "battery | LCOH difference |", "|---|---|---:|---:|---:|---:|---:|"]
-        for j in sl:
+                be.append(_f(break_even_factor(
+                    d["cases"][f"{cname} battery x1"][best[cname]]["lcoh_per_kg"], v), ".2f"))
+            lines.append(f"| {cg[i]['name']} | {cells[0]} | {cells[1]} | {' / '.join(be)} |")
+        if best:
+            j = best["current-global"]
+            lines += ["", "Where the best storage-less plant (current-global) loses and wins: "
+                      "its LCOH minus the battery plant's, split into yield (the same turbine "
+                      "and electrolyzer costs over its hydrogen), stack replacements and the "
+                      "battery it does without (USD/kg):", "",
+                      "| storage-less | battery plant | H2 difference (t/yr) | yield | stack | "
+                      "battery | LCOH difference |", "|---|---|---:|---:|---:|---:|---:|"]
             for i in bs:
                 g = lcoh_gap(cg[j], cg[i])
                 dh = (cg[j]["summary"]["h2_kg"] - cg[i]["summary"]["h2_kg"]) / 1e3
@@ -197,6 +239,7 @@ def study_markdown(res: dict) -> str:
                              f"{g['yield']:+.2f} | {g['stack']:+.2f} | {g['battery']:+.2f} | "
                              f"{cg[j]['lcoh_per_kg'] - cg[i]['lcoh_per_kg']:+.2f} |")
         lines.append("")
+    lines += _check_table(res)
     lines += _comparison(res)
     return "\n".join(lines).rstrip()
 
