@@ -341,7 +341,8 @@ def simulate_plans(plans, executor=None, progress: bool = False) -> list[dict]:
 def simulate_plants(params, wind_year, bess_specs=(), days: float | None = None,
                     representative: int | None = None, start_hour: int = 0, seed: int = 0,
                     turbulence="A", scheduler: str = "greedy", storage_less: bool = True,
-                    progress: bool = False, executor=None) -> dict:
+                    progress: bool = False, executor=None,
+                    annual_options: dict | None = None) -> dict:
     """The year of the storage-less plant and of each battery plant on the same wind.
 
     Parameters
@@ -363,6 +364,9 @@ def simulate_plants(params, wind_year, bess_specs=(), days: float | None = None,
         The engine's progress bar (serial only).
     executor : optional
         Where the runs go (:func:`simulate_plans`); None: this process.
+    annual_options : dict, optional
+        Further options of the storage-less plant's run (:func:`plan_plants`), e.g.
+        :func:`storage_less_options`.
 
     Returns
     -------
@@ -371,7 +375,7 @@ def simulate_plants(params, wind_year, bess_specs=(), days: float | None = None,
         ``method`` (how the year was formed), ``params`` (the SystemParams), ``wind``.
     """
     plan = plan_plants(params, wind_year, bess_specs, days, representative, start_hour, seed,
-                       turbulence, scheduler, storage_less)
+                       turbulence, scheduler, storage_less, annual_options)
     return simulate_plans([plan], executor, progress)[0]
 
 
