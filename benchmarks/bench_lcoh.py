@@ -41,7 +41,6 @@ import argparse
 import csv
 import datetime
 import os
-import pickle
 import platform
 import time
 from pathlib import Path
@@ -112,7 +111,7 @@ def _group(index, sims, p, specs) -> tuple[dict, list]:
                                   if bess else 0.0)
             d["s"].append(None if bess else desc["s"])
     for site, d in sites.items():
-        order = sorted(range(len(d["years"])), key=lambda i: d["battery_h"][i])  # stable
+        order = sorted(range(len(d["years"])), key=lambda i: (d["battery_h"][i], d["s"][i] or 0.0))
         for k in ("years", "battery_h", "s"):
             d[k] = [d[k][i] for i in order]
         sim = {"years": d["years"], "method": d["method"], "params": p, "wind": d["wind"]}
@@ -186,7 +185,8 @@ def representative_check(whole: dict, rep: dict) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--s", default=SWEEP, help="start-price factors of the storage-less plant "
-                    "(x the derived price), comma-separated")
+                    "(x the derived price), comma-separated, run in this order (the battery "
+                    "plants with the first)")
     ap.add_argument("--days", type=float, default=None,
                     help="simulate the first N days of each year, scaled (default: the whole "
                     "record)")
@@ -199,9 +199,8 @@ def main(argv=None) -> int:
                     help="the start-price factors estimated from representative days too")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--sims-cache", default=None,
-                    help="a pickle of the simulated years: read when it exists (re-pricing and "
-                    "re-rendering without simulating), else written after the runs")
+    ap.add_argument("--cache-dir", default=None,
+                    help="keep each finished run there and reuse it (resume, re-price)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "lcoh_study.json"))
     ap.add_argument("--page", default=str(Path(__file__).parents[1] / "docs" / "lcoh.md"))
     args = ap.parse_args(argv)
@@ -247,20 +246,13 @@ def main(argv=None) -> int:
                                             annual_options=opts, **period))
                 index[m].append((site, desc))
     allp = [pl for m in methods for pl in plans[m]]
-    cache = Path(args.sims_cache) if args.sims_cache else None
-    if cache is not None and cache.is_file():
-        with open(cache, "rb") as f:
-            sims_all = pickle.load(f)
-    else:
-        ex, close = make_executor("processes" if args.jobs > 1 else "local", args.jobs)
-        try:
-            # one batch: the whole years first (the longest tasks), the representative days
-            sims_all = simulate_plans(allp, ex)
-        finally:
-            close()
-        if cache is not None:
-            with open(cache, "wb") as f:
-                pickle.dump(sims_all, f)
+    ex, close = make_executor("processes" if args.jobs > 1 else "local", args.jobs)
+    try:
+        # one batch, in the order of --s (list the important factors first), the
+        # representative days after
+        sims_all = simulate_plans(allp, ex, cache_dir=args.cache_dir)
+    finally:
+        close()
     cpu_parent = time.process_time() - c0
     sims, i = {}, 0
     for m in methods:
@@ -289,7 +281,7 @@ def main(argv=None) -> int:
            "k_days": args.k, "compare_k": args.compare_k if "rep" in methods else None,
            "compare_s": s_compare if "rep" in methods else None,
            "seed": args.seed, "battery_hours": list(HOURS), "cost_sets": list(COSTS),
-           "battery_price_factors": list(BESS_FACTORS), "start_price_factors": s_values,
+           "battery_price_factors": list(BESS_FACTORS), "start_price_factors": sorted(s_values),
            "start_price_costs": PRICE_COSTS,
            "derived_start_price": {site: {c: {k: v[k] for k in ("hot_kg", "cold_kg")}
                                           for c, v in bc.items()}

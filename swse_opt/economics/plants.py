@@ -312,13 +312,42 @@ def run_tasks(fn, tasks, executor=None) -> list:
     return [f.result() for f in futures]
 
 
-def simulate_plans(plans, executor=None, progress: bool = False) -> list[dict]:
+def _run_key(p, wy, spec, scheduler: str, kw: dict) -> str:
+    """A file name for one run: a hash of everything the run depends on."""
+    import hashlib
+    import json
+
+    kw = {k: v for k, v in kw.items() if k != "progress"}
+    text = json.dumps([repr(p), str(wy.source), repr(spec), scheduler, _jsonable(kw)],
+                      sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:32] + ".pkl"
+
+
+def _run_cached(path, p, wy, spec, scheduler: str, kw: dict):
+    """:func:`_run_plant`, its result kept in (and read back from) the pickle ``path``."""
+    import os
+    import pickle
+
+    if os.path.isfile(path):
+        with open(path, "rb") as f:
+            return pickle.load(f)
+    res = _run_plant(p, wy, spec, scheduler, kw)
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with open(tmp, "wb") as f:
+        pickle.dump(res, f)
+    os.replace(tmp, path)                  # atomic: a killed run leaves no partial file
+    return res
+
+
+def simulate_plans(plans, executor=None, progress: bool = False, cache_dir=None) -> list[dict]:
     """Simulate every run of every :func:`plan_plants` plan, on ``executor`` (one task per
     plant and period: see :func:`run_tasks`), and form each plan's years.
 
     Each run depends only on its plant, period and wind (the engine's turbulence is seeded),
     so the result is the same serially and on any executor. ``progress`` shows the engine's
-    bar (serial runs only).
+    bar (serial runs only). ``cache_dir``: each finished run is kept there (one pickle, named
+    by a hash of its parameter set, wind, plant, scheduler and options) and a run found there
+    is not simulated again (a long study resumed after an interruption).
     """
     tasks, sizes = [], []
     for pl in plans:
@@ -330,7 +359,14 @@ def simulate_plans(plans, executor=None, progress: bool = False) -> list[dict]:
                     kw = {**kw, **pl["annual_options"]}
                 tasks.append((pl["params"], pl["wind_year"], spec, pl["scheduler"], kw))
         sizes.append(len(pl["plants"]) * len(pl["periods"]))
-    runs = run_tasks(_run_plant, tasks, executor)
+    if cache_dir is None:
+        runs = run_tasks(_run_plant, tasks, executor)
+    else:
+        import os
+
+        os.makedirs(cache_dir, exist_ok=True)
+        runs = run_tasks(_run_cached, [(os.path.join(str(cache_dir), _run_key(*t)), *t)
+                                       for t in tasks], executor)
     out, i = [], 0
     for pl, n in zip(plans, sizes, strict=True):
         out.append(_finish(pl, runs[i:i + n]))
