@@ -84,6 +84,18 @@ def sweep_options(by_costs: dict, s: float, carry_state: bool) -> tuple[dict, di
                   "by_costs": by_costs}
 
 
+def run_order(s_values, hours) -> list[tuple[str, float]]:
+    """The order of the runs (each over both sites): the storage-less plant at the first two
+    start-price factors, the middle battery, the third factor, the other batteries, the rest
+    of the factors; so that a study cut short by its time budget has the most telling runs
+    (``--cache-dir`` keeps every finished one)."""
+    s_values, hours = list(s_values), list(hours)
+    mid = hours[len(hours) // 2]
+    order = [("s", x) for x in s_values[:2]] + [("bess", mid)]
+    order += [("s", x) for x in s_values[2:3]] + [("bess", h) for h in hours if h != mid]
+    return order + [("s", x) for x in s_values[3:]]
+
+
 def _name(desc: dict) -> str:
     return f"{STORAGE_LESS}, s = {desc['s']:g}"
 
@@ -103,7 +115,7 @@ def _group(index, sims, p, specs) -> tuple[dict, list]:
             bess = name != STORAGE_LESS
             nm = name if bess else _name(desc)
             if not y["h2_kg"] > 0:      # no start in the simulated period: no LCOH to price
-                d.setdefault("no_hydrogen", []).append({"name": nm, "s": desc["s"],
+                d.setdefault("no_hydrogen", []).append({"name": nm, "s": None if bess else desc["s"],
                                                         "summary": _jsonable(y)})
                 continue
             d["years"].append((nm, y))
@@ -232,18 +244,19 @@ def main(argv=None) -> int:
         prices[site] = derived_prices(p, path)
     for m in methods:
         rep_days = m == "rep" or not whole
-        # the longest runs first (no start price: the most starts), site after site
-        for j, s in enumerate(s_values):
-            if m == "rep" and s not in s_compare:
+        for kind, x in run_order(s_values, HOURS):
+            if m == "rep" and kind == "s" and x not in s_compare:
                 continue
             for site, path in paths.items():
-                opts, desc = sweep_options(prices[site], s, carry_state=not rep_days)
+                opts, desc = sweep_options(prices[site], x if kind == "s" else 0.0,
+                                           carry_state=not rep_days)
                 period = ({"representative": args.k if m == "main" else args.compare_k}
                           if rep_days else
                           {"days": args.days if args.days is not None else record_days(path)})
-                # the battery plants once per site (the start price is not theirs)
-                plans[m].append(plan_plants(p, path, specs if j == 0 else [], seed=args.seed,
-                                            annual_options=opts, **period))
+                bess = [specs[HOURS.index(x)]] if kind == "bess" else []
+                plans[m].append(plan_plants(p, path, bess, seed=args.seed,
+                                            storage_less=kind == "s", annual_options=opts,
+                                            **period))
                 index[m].append((site, desc))
     allp = [pl for m in methods for pl in plans[m]]
     ex, close = make_executor("processes" if args.jobs > 1 else "local", args.jobs)
