@@ -19,8 +19,9 @@ each priced under ``current-global`` and ``low-cost`` and with the battery CAPEX
 x2 (re-pricing, no re-simulation). The storage-less plant's LCOH per site and cost set is that
 of its LCOH-minimising ``s``.
 
-``--compare-k K`` (default 4) also forms the year of the battery plants and of the
-storage-less plant at the factors ``--compare-s`` (default 0) from ``K`` representative days
+``--compare-k K`` (default 4) also forms the year of the battery plants ``--compare-bess``
+(default 0.5 h) and of the storage-less plant at the factors ``--compare-s`` (default 0) from
+``K`` representative days
 (PAM k-medoids on daily wind statistics; hydrogen by the annual engine's ratio estimator,
 other totals by cluster-weighted sums; each day a 24-h run from its own warm-up) and records
 how far that estimate is from the whole year. ``--k K`` makes the representative days the
@@ -209,6 +210,10 @@ def main(argv=None) -> int:
                     "difference (0: no)")
     ap.add_argument("--compare-s", default="0",
                     help="the start-price factors estimated from representative days too")
+    ap.add_argument("--compare-bess", default="0.5",
+                    help="the battery plants (hours) estimated from representative days too")
+    ap.add_argument("--rep-after", type=int, default=4,
+                    help="run the representative days after this many entries of the run order")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cache-dir", default=None,
@@ -220,6 +225,7 @@ def main(argv=None) -> int:
         raise SystemExit("bench_lcoh: give --days or --k, not both")
     s_values = [float(x) for x in args.s.split(",")]
     s_compare = [float(x) for x in args.compare_s.split(",")]
+    b_compare = [float(x) for x in args.compare_bess.split(",")]
 
     import pvlib
 
@@ -245,7 +251,7 @@ def main(argv=None) -> int:
     for m in methods:
         rep_days = m == "rep" or not whole
         for kind, x in run_order(s_values, HOURS):
-            if m == "rep" and kind == "s" and x not in s_compare:
+            if m == "rep" and x not in (s_compare if kind == "s" else b_compare):
                 continue
             for site, path in paths.items():
                 opts, desc = sweep_options(prices[site], x if kind == "s" else 0.0,
@@ -258,20 +264,19 @@ def main(argv=None) -> int:
                                             storage_less=kind == "s", annual_options=opts,
                                             **period))
                 index[m].append((site, desc))
-    allp = [pl for m in methods for pl in plans[m]]
+    # one batch in the run order, the representative days after its first --rep-after
+    # entries (both sites each)
+    cut = len(SITES) * max(int(args.rep_after), 0)
+    allp = plans["main"][:cut] + plans.get("rep", []) + plans["main"][cut:]
     ex, close = make_executor("processes" if args.jobs > 1 else "local", args.jobs)
     try:
-        # one batch, in the order of --s (list the important factors first), the
-        # representative days after
-        sims_all = simulate_plans(allp, ex, cache_dir=args.cache_dir)
+        sims_flat = simulate_plans(allp, ex, cache_dir=args.cache_dir)
     finally:
         close()
+    n_rep = len(plans.get("rep", []))
+    sims = {"main": sims_flat[:cut] + sims_flat[cut + n_rep:],
+            "rep": sims_flat[cut:cut + n_rep]}
     cpu_parent = time.process_time() - c0
-    sims, i = {}, 0
-    for m in methods:
-        sims[m] = sims_all[i:i + len(plans[m])]
-        i += len(plans[m])
-
     sites, rows = _group(index["main"], sims["main"], p, specs)
     check = None
     if "rep" in methods:
@@ -293,6 +298,7 @@ def main(argv=None) -> int:
            "params": PARAMS, "whole_year": whole and args.days is None, "days": args.days,
            "k_days": args.k, "compare_k": args.compare_k if "rep" in methods else None,
            "compare_s": s_compare if "rep" in methods else None,
+           "compare_bess_hours": b_compare if "rep" in methods else None,
            "seed": args.seed, "battery_hours": list(HOURS), "cost_sets": list(COSTS),
            "battery_price_factors": list(BESS_FACTORS), "start_price_factors": sorted(s_values),
            "start_price_costs": PRICE_COSTS,
