@@ -101,7 +101,7 @@ def _name(desc: dict) -> str:
     return f"{STORAGE_LESS}, s = {desc['s']:g}"
 
 
-def _group(index, sims, p, specs) -> tuple[dict, list]:
+def _group(index, sims, p, specs, hours) -> tuple[dict, list]:
     """Price the simulated years of one method (whole years or representative days): per
     site the plants' reports under every cost set and battery factor, and the CSV rows."""
     from swse_opt.economics.costs import load_costs
@@ -120,7 +120,7 @@ def _group(index, sims, p, specs) -> tuple[dict, list]:
                                                         "summary": _jsonable(y)})
                 continue
             d["years"].append((nm, y))
-            d["battery_h"].append(HOURS[[s.e_kwh for s in specs].index(y["bess_kwh"])]
+            d["battery_h"].append(hours[[s.e_kwh for s in specs].index(y["bess_kwh"])]
                                   if bess else 0.0)
             d["s"].append(None if bess else desc["s"])
     for site, d in sites.items():
@@ -210,6 +210,8 @@ def main(argv=None) -> int:
                     "difference (0: no)")
     ap.add_argument("--compare-s", default="0",
                     help="the start-price factors estimated from representative days too")
+    ap.add_argument("--battery-hours", default=",".join(f"{h:g}" for h in HOURS),
+                    help="the battery plants: hours of the electrolyzer's rating")
     ap.add_argument("--compare-bess", default="0.5",
                     help="the battery plants (hours) estimated from representative days too")
     ap.add_argument("--rep-after", type=int, default=4,
@@ -238,7 +240,8 @@ def main(argv=None) -> int:
     load0 = os.getloadavg()
     t0, c0 = time.perf_counter(), time.process_time()
     p = load_params(PARAMS)
-    specs = [bess_spec_hours(p, h) for h in HOURS]
+    hours = [float(x) for x in args.battery_hours.split(",")]
+    specs = [bess_spec_hours(p, h) for h in hours]
     data = Path(pvlib.__file__).parent / "data"
     whole = args.k is None
     methods = ["main"] + (["rep"] if whole and args.compare_k > 0 else [])
@@ -250,7 +253,7 @@ def main(argv=None) -> int:
         prices[site] = derived_prices(p, path)
     for m in methods:
         rep_days = m == "rep" or not whole
-        for kind, x in run_order(s_values, HOURS):
+        for kind, x in run_order(s_values, hours):
             if m == "rep" and x not in (s_compare if kind == "s" else b_compare):
                 continue
             for site, path in paths.items():
@@ -259,7 +262,7 @@ def main(argv=None) -> int:
                 period = ({"representative": args.k if m == "main" else args.compare_k}
                           if rep_days else
                           {"days": args.days if args.days is not None else record_days(path)})
-                bess = [specs[HOURS.index(x)]] if kind == "bess" else []
+                bess = [specs[hours.index(x)]] if kind == "bess" else []
                 plans[m].append(plan_plants(p, path, bess, seed=args.seed,
                                             storage_less=kind == "s", annual_options=opts,
                                             **period))
@@ -277,10 +280,10 @@ def main(argv=None) -> int:
     sims = {"main": sims_flat[:cut] + sims_flat[cut + n_rep:],
             "rep": sims_flat[cut:cut + n_rep]}
     cpu_parent = time.process_time() - c0
-    sites, rows = _group(index["main"], sims["main"], p, specs)
+    sites, rows = _group(index["main"], sims["main"], p, specs, hours)
     check = None
     if "rep" in methods:
-        rsites, rrows = _group(index["rep"], sims["rep"], p, specs)
+        rsites, rrows = _group(index["rep"], sims["rep"], p, specs, hours)
         check = representative_check(sites, rsites)
         rows += rrows
     if whole:
@@ -299,7 +302,7 @@ def main(argv=None) -> int:
            "k_days": args.k, "compare_k": args.compare_k if "rep" in methods else None,
            "compare_s": s_compare if "rep" in methods else None,
            "compare_bess_hours": b_compare if "rep" in methods else None,
-           "seed": args.seed, "battery_hours": list(HOURS), "cost_sets": list(COSTS),
+           "seed": args.seed, "battery_hours": hours, "cost_sets": list(COSTS),
            "battery_price_factors": list(BESS_FACTORS), "start_price_factors": sorted(s_values),
            "start_price_costs": PRICE_COSTS,
            "derived_start_price": {site: {c: {k: v[k] for k in ("hot_kg", "cold_kg")}
