@@ -149,6 +149,39 @@ def _plant_table(cg, lc) -> list[str]:
     return lines
 
 
+def _summary(d: dict, costs) -> list[str]:
+    """What a site's tables say, in one paragraph per cost set: the best storage-less plant
+    against the plant without a start price and against the cheapest battery plant."""
+    out = []
+    for cname in costs:
+        pl = d["cases"][f"{cname} battery x1"]
+        j = _best(d, cname)
+        bs = [i for i, h in enumerate(d["battery_h"]) if h > 0]
+        if j is None or not bs:
+            continue
+        i = min(bs, key=lambda k: pl[k]["lcoh_per_kg"])
+        sj, si = pl[j]["summary"], pl[i]["summary"]
+        zero = [k for k, s_ in enumerate(d["s"]) if s_ == 0.0]
+        g = lcoh_gap(pl[j], pl[i])
+        txt = (f"*{cname}*: the best storage-less plant (s = {d['s'][j]:g}) makes "
+               f"{sj['h2_kg'] / 1e3:.1f} t/yr with {sj['starts']:.0f} starts "
+               f"({sj['cold_starts']:.0f} cold) and a stack life of "
+               f"{_f(sj['stack_life_years'], '.2f')} yr")
+        if zero and zero[0] != j:
+            s0 = pl[zero[0]]["summary"]
+            txt += (f" (s = 0: {s0['h2_kg'] / 1e3:.1f} t/yr, {s0['starts']:.0f} starts, "
+                    f"{_f(s0['stack_life_years'], '.2f')} yr, LCOH "
+                    f"{pl[zero[0]]['lcoh_per_kg']:.2f})")
+        txt += (f"; LCOH {pl[j]['lcoh_per_kg']:.2f} against {pl[i]['lcoh_per_kg']:.2f} USD/kg "
+                f"for the cheapest battery plant ({pl[i]['name']}, {si['h2_kg'] / 1e3:.1f} "
+                f"t/yr, {si['starts']:.0f} starts, stack {_f(si['stack_life_years'], '.1f')} "
+                f"yr): {pl[j]['lcoh_per_kg'] - pl[i]['lcoh_per_kg']:+.2f} USD/kg, of which "
+                f"yield {g['yield']:+.2f}, stack {g['stack']:+.2f}, battery "
+                f"{g['battery']:+.2f}.")
+        out += [txt, ""]
+    return out
+
+
 def _check_table(res: dict) -> list[str]:
     """The representative-day estimate of each plant against its whole year."""
     chk = res.get("representative_check")
@@ -238,7 +271,7 @@ def study_markdown(res: dict) -> str:
                 lines.append(f"| {cg[j]['name']} | {cg[i]['name']} | {dh:+.1f} | "
                              f"{g['yield']:+.2f} | {g['stack']:+.2f} | {g['battery']:+.2f} | "
                              f"{cg[j]['lcoh_per_kg'] - cg[i]['lcoh_per_kg']:+.2f} |")
-        lines.append("")
+        lines += ["", *_summary(d, costs)]
     lines += _check_table(res)
     lines += _comparison(res)
     return "\n".join(lines).rstrip()
