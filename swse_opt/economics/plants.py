@@ -32,7 +32,7 @@ from ..params import SystemParams, load_params
 from .costs import CostSet, load_costs
 from .dcf import PlantEconomics, cash_flows, lcoh, lcoh_breakdown
 
-__all__ = ["year_summary", "plant_economics", "compare_plants", "simulate_plants",
+__all__ = ["storage_less_options", "record_days", "year_summary", "plant_economics", "compare_plants", "simulate_plants",
            "plan_plants", "simulate_plans", "simulate_sites", "compare_sites", "run_tasks",
            "price_plants", "scaled_costs", "plant_report", "parse_bess",
            "breakdown_lines", "plot_breakdown", "write_json", "YEAR_KEYS"]
@@ -40,7 +40,48 @@ __all__ = ["year_summary", "plant_economics", "compare_plants", "simulate_plants
 #: Totals of a summary that scale with the length of the period.
 YEAR_KEYS = ("h2_kg", "e_wind_kwh", "e_avail_kwh", "e_ael_kwh", "starts", "stops", "trips",
              "cold_starts", "hours_on", "e_batt_in_kwh", "e_batt_out_kwh", "e_batt_loss_kwh",
-             "e_shed_kwh", "e_load_kwh", "du_mV")
+             "e_shed_kwh", "e_load_kwh", "du_mV", "hours_standby", "e_standby_kwh")
+
+
+def storage_less_options(start_cost_kg: float = 0.0, cold_start_cost_kg: float | None = None,
+                         standby: bool | None = None, carry_state: bool = True) -> dict:
+    """The storage-less plant's :func:`~swse_opt.annual.run_annual` options for a study year.
+
+    The compiled engine (greedy, with the start price in its kernel) and, with
+    ``carry_state``, each day's chunk started from the previous day's end state (stack
+    temperature, on/off state and dwell times, rotor), so that a start after a night's stop is
+    priced from the stack the night left; without it each chunk starts from its own warm-up
+    (what a representative day needs: it has no day before).
+
+    Parameters
+    ----------
+    start_cost_kg, cold_start_cost_kg : float
+        Price of a hot and a cold start (kg of hydrogen; cold default: the hot price).
+    standby : bool, optional
+        Hot standby instead of a cooling stop (default: on when a start costs something).
+    carry_state : bool
+        Carry the state from chunk to chunk.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of ``run_annual`` (``engine``, ``carry_state``, ``standby``,
+        ``scheduler_options``).
+    """
+    hot = float(start_cost_kg)
+    cold = hot if cold_start_cost_kg is None else float(cold_start_cost_kg)
+    priced = hot > 0.0 or cold > 0.0
+    opts = {"engine": "compiled", "carry_state": bool(carry_state),
+            "standby": priced if standby is None else bool(standby)}
+    if priced:
+        opts["scheduler_options"] = {"start_cost_kg": hot, "cold_start_cost_kg": cold}
+    return opts
+
+
+def record_days(wind_year) -> float:
+    """Days of a wind year's record (its hours / 24): the period of a whole-year run."""
+    wy = wind_year if isinstance(wind_year, WindYear) else load_wind_year(wind_year)
+    return float(np.size(wy.v_mps)) / 24.0
 
 
 def _mean_cell_voltage(hourly) -> float:
@@ -271,13 +312,42 @@ def run_tasks(fn, tasks, executor=None) -> list:
     return [f.result() for f in futures]
 
 
-def simulate_plans(plans, executor=None, progress: bool = False) -> list[dict]:
+def _run_key(p, wy, spec, scheduler: str, kw: dict) -> str:
+    """A file name for one run: a hash of everything the run depends on."""
+    import hashlib
+    import json
+
+    kw = {k: v for k, v in kw.items() if k != "progress"}
+    text = json.dumps([repr(p), str(wy.source), repr(spec), scheduler, _jsonable(kw)],
+                      sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:32] + ".pkl"
+
+
+def _run_cached(path, p, wy, spec, scheduler: str, kw: dict):
+    """:func:`_run_plant`, its result kept in (and read back from) the pickle ``path``."""
+    import os
+    import pickle
+
+    if os.path.isfile(path):
+        with open(path, "rb") as f:
+            return pickle.load(f)
+    res = _run_plant(p, wy, spec, scheduler, kw)
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with open(tmp, "wb") as f:
+        pickle.dump(res, f)
+    os.replace(tmp, path)                  # atomic: a killed run leaves no partial file
+    return res
+
+
+def simulate_plans(plans, executor=None, progress: bool = False, cache_dir=None) -> list[dict]:
     """Simulate every run of every :func:`plan_plants` plan, on ``executor`` (one task per
     plant and period: see :func:`run_tasks`), and form each plan's years.
 
     Each run depends only on its plant, period and wind (the engine's turbulence is seeded),
     so the result is the same serially and on any executor. ``progress`` shows the engine's
-    bar (serial runs only).
+    bar (serial runs only). ``cache_dir``: each finished run is kept there (one pickle, named
+    by a hash of its parameter set, wind, plant, scheduler and options) and a run found there
+    is not simulated again (a long study resumed after an interruption).
     """
     tasks, sizes = [], []
     for pl in plans:
@@ -289,7 +359,14 @@ def simulate_plans(plans, executor=None, progress: bool = False) -> list[dict]:
                     kw = {**kw, **pl["annual_options"]}
                 tasks.append((pl["params"], pl["wind_year"], spec, pl["scheduler"], kw))
         sizes.append(len(pl["plants"]) * len(pl["periods"]))
-    runs = run_tasks(_run_plant, tasks, executor)
+    if cache_dir is None:
+        runs = run_tasks(_run_plant, tasks, executor)
+    else:
+        import os
+
+        os.makedirs(cache_dir, exist_ok=True)
+        runs = run_tasks(_run_cached, [(os.path.join(str(cache_dir), _run_key(*t)), *t)
+                                       for t in tasks], executor)
     out, i = [], 0
     for pl, n in zip(plans, sizes, strict=True):
         out.append(_finish(pl, runs[i:i + n]))
@@ -300,7 +377,8 @@ def simulate_plans(plans, executor=None, progress: bool = False) -> list[dict]:
 def simulate_plants(params, wind_year, bess_specs=(), days: float | None = None,
                     representative: int | None = None, start_hour: int = 0, seed: int = 0,
                     turbulence="A", scheduler: str = "greedy", storage_less: bool = True,
-                    progress: bool = False, executor=None) -> dict:
+                    progress: bool = False, executor=None,
+                    annual_options: dict | None = None) -> dict:
     """The year of the storage-less plant and of each battery plant on the same wind.
 
     Parameters
@@ -322,6 +400,9 @@ def simulate_plants(params, wind_year, bess_specs=(), days: float | None = None,
         The engine's progress bar (serial only).
     executor : optional
         Where the runs go (:func:`simulate_plans`); None: this process.
+    annual_options : dict, optional
+        Further options of the storage-less plant's run (:func:`plan_plants`), e.g.
+        :func:`storage_less_options`.
 
     Returns
     -------
@@ -330,7 +411,7 @@ def simulate_plants(params, wind_year, bess_specs=(), days: float | None = None,
         ``method`` (how the year was formed), ``params`` (the SystemParams), ``wind``.
     """
     plan = plan_plants(params, wind_year, bess_specs, days, representative, start_hour, seed,
-                       turbulence, scheduler, storage_less)
+                       turbulence, scheduler, storage_less, annual_options)
     return simulate_plans([plan], executor, progress)[0]
 
 
