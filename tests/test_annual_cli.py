@@ -41,3 +41,26 @@ def test_annual_errors_are_one_line(argv, text, capsys, tmp_path, monkeypatch):
 def test_annual_bad_turbulence_is_a_usage_error(capsys):
     assert main(["annual", "--out", "x.csv", "--turbulence", "Z"]) == 2
     assert "IEC class" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("life_years, warned", [(0.03, True), (0.999, True), (10.26, False)])
+def test_summary_warns_when_the_stack_wears_out_within_a_year(life_years, warned):
+    """Free starts on a gusty site wear the stack out in weeks: the summary says so, with the
+    starts a year scaled from the period (127 starts in 48 h -> 23 178 a year)."""
+    from types import SimpleNamespace
+
+    from swse_opt.annual.aggregate import summary_lines
+
+    s = {"scheduler": "greedy", "params": "paper-1p5mw", "hours": 48.0, "chunks": 2,
+         "wall_s": 1.0, "h2_kg": 100.0, "specific_energy_kwh_per_kg": 50.0,
+         "e_wind_kwh": 1e4, "e_avail_kwh": 1e4, "e_ael_kwh": 5e3, "full_load_hours": 3.0,
+         "curtailment_kwh": {"ramp": 0.0}, "e_rotor_kwh": 0.0, "starts": 127,
+         "cold_starts": 5, "stops": 127, "trips": 0, "hours_hot": 20.0, "hours_standby": 0.0,
+         "hours_cold": 28.0, "T_stack_mean_C": 60.0, "du_mV": 1.0, "du_mV_per_year": 180.0,
+         "stack_life_years": life_years, "stack_replacements": 0}
+    lines = summary_lines(SimpleNamespace(summary=s))
+    warn = [x for x in lines if x.startswith("warning")]
+    assert bool(warn) == warned
+    if warned:
+        assert f"{life_years:.2f} yr" in warn[0] and "23178 starts a year" in warn[0]
+        assert "--start-cost-kg" in warn[0]

@@ -37,7 +37,7 @@ CAUSES = ("ramp", "min_load", "full", "stopped", "trips", "warmup", "reserve")
 
 __all__ = ["CAUSES", "HOURLY_COLUMNS", "SUM_COLUMNS", "hourly_from_trace", "hourly_from_sums",
            "trace_sums", "combine", "AnnualResult",
-           "summary_lines"]
+           "summary_lines", "WEAR_WARNING_YEARS"]
 
 HOURLY_COLUMNS = ("v_hub_mps", "e_wind_kwh", "e_avail_kwh", "e_ael_kwh", "e_shaft_kwh",
                   "e_pitch_kwh", "e_standby_kwh", "h2_kg", "starts", "stops", "trips",
@@ -239,12 +239,19 @@ class AnnualResult:
                     f"{self.summary['params']}, {self.summary['hours']:g} h", what="--out")
 
 
+WEAR_WARNING_YEARS = 1.0
+"""Projected stack life (years) below which :func:`summary_lines` adds a warning: a stack that
+wears out within its first year is replaced every year or more often, which is the case of free
+starts on a gusty site (tens of thousands of start-stop cycles a year)."""
+
+
 def summary_lines(res: AnnualResult) -> list[str]:
-    """Human-readable summary of an :class:`AnnualResult`."""
+    """Human-readable summary of an :class:`AnnualResult`; a ``warning`` line when the
+    projected stack life is below :data:`WEAR_WARNING_YEARS`."""
     s = res.summary
     c = s["curtailment_kwh"]
     curt = ", ".join(f"{k} {v / 1e3:.1f}" for k, v in c.items())
-    return [f"run            {s['scheduler']} on {s['params']}, {s['hours']:g} h in "
+    lines = [f"run            {s['scheduler']} on {s['params']}, {s['hours']:g} h in "
             f"{s['chunks']} chunk(s), wall {s['wall_s']:.1f} s",
             f"hydrogen       {s['h2_kg']:.1f} kg, {s['specific_energy_kwh_per_kg']:.2f} kWh/kg "
             "at the stack",
@@ -258,3 +265,9 @@ def summary_lines(res: AnnualResult) -> list[str]:
             f"cold {s['hours_cold']:.0f} h, mean {s['T_stack_mean_C']:.1f} degC",
             f"degradation    {s['du_mV']:.3f} mV ({s['du_mV_per_year']:.1f} mV/yr), stack life "
             f"{s['stack_life_years']:.2f} yr, {s['stack_replacements']} replacement(s)"]
+    if s["stack_life_years"] < WEAR_WARNING_YEARS:
+        per_year = s["starts"] * 8760.0 / s["hours"]
+        lines.append(f"warning        the stack wears out in {s['stack_life_years']:.2f} yr at "
+                     f"{per_year:.0f} starts a year: price the starts (--start-cost-kg HOT,COLD "
+                     "with --standby; docs: A year, 'Starts and their price')")
+    return lines
