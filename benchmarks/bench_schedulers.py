@@ -19,17 +19,27 @@ loss against the optimum split by step class:
   (same difference);
 * ``horizon``: the rest (both on, nothing lowered or curtailed: what the look-ahead missed).
 
+The offline optimum of a wind does not depend on the schedulers: it is cached on disk
+(:func:`cached_offline`, default ``.cache/offline_optimum/`` at the repository's root, one
+``.npz`` per wind) under a hash of the wind's samples, the parameter set, the optimum's settings
+and the source of the modules it is computed by (:data:`OFFLINE_SOURCES`), so a rerun after a
+scheduler change only reruns the schedulers (``--no-cache``: recompute; ``--offline-only``:
+fill the cache and run no scheduler).
+
 Results: ``benchmarks/results/schedulers.json`` and ``.csv`` (with machine, load average and
 date), and the results section of ``docs/schedulers.md`` is rendered from them (``--render``
 alone re-renders it). Run::
 
     nice python benchmarks/bench_schedulers.py [--winds NAME ...] [--max-solves 12]
+        [--processes 2] [--no-cache | --offline-only] [--cache-dir DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import hashlib
+import inspect
 import json
 import os
 import platform
@@ -37,6 +47,8 @@ import sys
 
 import numpy as np
 
+import swse_opt.scheduling as _scheduling
+import swse_opt.scheduling.plant as _plant
 from swse_opt.params import load_params
 from swse_opt.scheduling import clairvoyant_bound, offline_optimum
 from swse_opt.scheduling.problem import h2_rate_kg_s_of_pu
@@ -47,6 +59,84 @@ RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 GOAL_MIN_PCT, GOAL_MEAN_PCT = 99.5, 99.7
 """Issue 21's goal: % of the offline optimum on every wind and on average."""
 RESERVE_WORDS = ("ramp-down reserve", "bridge:", "minimum-on reserve", "reserve exhausted")
+PARAMS = "paper-1p5mw"
+CACHE_DIR = os.path.join(os.path.dirname(RESULTS), os.pardir, ".cache", "offline_optimum")
+OFFLINE_SOURCES = ("offline.py", "pattern_dp.py", "bound.py", "problem.py", "hydrogen_map.py",
+                   "availability.py", "limits.py", "onoff.py")
+"""Modules of :mod:`swse_opt.scheduling` whose whole source enters the cache key (the optimum,
+its DP patterns, the LP, the limits and the hydrogen map), and of the scheduling plant the
+objects the optimum is replayed with (:data:`OFFLINE_PLANT`); a change of the component models
+below them needs ``--no-cache``."""
+OFFLINE_PLANT = ("SchedulingPlant", "PlantSample", "rotor_step", "initial_pitch", "power_pitch",
+                 "planning_params", "planning_losses", "OMEGA_C_TOL_PU")
+
+
+class CachedOffline:
+    """What the benchmark reads of an :class:`~swse_opt.scheduling.OfflineResult`: hydrogen
+    (kg), the on/off pattern and power (pu) per step, the replay's speed (pu, T + 1 values),
+    NLP solves and the replay's violations."""
+
+    def __init__(self, h2_kg, ael_on, p_ael_pu, omega_pu, n_solves, violations):
+        self.h2_kg = float(h2_kg)
+        self.omega_pu = np.asarray(omega_pu, dtype=float)
+        self.ael_on = np.asarray(ael_on, dtype=bool)
+        self.p_ael_pu = np.asarray(p_ael_pu, dtype=float)
+        self.n_solves = int(n_solves)
+        self.violations = dict(violations)
+
+
+def offline_key(params, v, settings: dict) -> str:
+    """Cache key (hex sha256) of the offline optimum of wind ``v`` (m/s, 1-s samples): the
+    samples, the parameter set's values (``repr``), the optimum's ``settings`` and the source
+    of :data:`OFFLINE_SOURCES` and :data:`OFFLINE_PLANT`."""
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(v, dtype="<f8").tobytes())
+    h.update(repr(params).encode())
+    h.update(json.dumps(settings, sort_keys=True).encode())
+    base = os.path.dirname(_scheduling.__file__)
+    for name in OFFLINE_SOURCES:
+        with open(os.path.join(base, name), "rb") as f:
+            h.update(name.encode() + f.read())
+    for name in OFFLINE_PLANT:
+        obj = getattr(_plant, name)
+        h.update(name.encode() + (inspect.getsource(obj) if callable(obj) else repr(obj)).encode())
+    return h.hexdigest()
+
+
+def cached_offline(params, v, max_solves: int, cache_dir: str | None = CACHE_DIR):
+    """``(result, error)`` of the offline optimum of ``v``: a :class:`CachedOffline` and "",
+    or None and the error text (an unusable reference is cached as such); read from
+    ``cache_dir`` when its key (:func:`offline_key`) is there, else computed and stored
+    (``cache_dir=None``: computed, not stored)."""
+    settings = {"max_solves": int(max_solves), "dt_s": 1.0, "compiled": True, "bound": False,
+                "stored": ["h2_kg", "ael_on", "p_ael_pu", "omega_pu", "n_solves", "violations"]}
+    path = None
+    if cache_dir is not None:
+        path = os.path.join(cache_dir, offline_key(params, v, settings) + ".npz")
+        if os.path.exists(path):
+            with np.load(path) as z:
+                err = str(z["error"])
+                if err:
+                    return None, err
+                return CachedOffline(float(z["h2_kg"]), z["ael_on"], z["p_ael_pu"],
+                                     z["omega_pu"], int(z["n_solves"]), json.loads(str(z["violations"]))), ""
+    try:
+        off = offline_optimum(params, v, max_solves=max_solves, bound=False, compiled=True)
+        res = CachedOffline(off.h2_kg, off.ael_on, off.p_ael_pu, off.omega_pu, off.n_solves,
+                            {k: int(x) for k, x in off.violations.items()})
+        err = ""
+    except Exception as exc:   # noqa: BLE001 - recorded: an unusable reference is no number
+        res, err = None, str(exc)
+    if path is not None:
+        os.makedirs(cache_dir, exist_ok=True)
+        tmp = path + ".tmp.npz"
+        if res is None:
+            np.savez(tmp, error=err)
+        else:
+            np.savez(tmp, error="", h2_kg=res.h2_kg, ael_on=res.ael_on, p_ael_pu=res.p_ael_pu,
+                     omega_pu=res.omega_pu, n_solves=res.n_solves, violations=json.dumps(res.violations))
+        os.replace(tmp, path)
+    return res, err
 
 
 def loss_split(params, res, off) -> dict:
@@ -68,19 +158,18 @@ def loss_split(params, res, off) -> dict:
     return out
 
 
-def run_wind(w, max_solves: int = 12, methods=None, progress=True) -> list[dict]:
-    """Rows of one suite wind: the offline optimum's, then one per scheduler."""
-    p = load_params("paper-1p5mw")
+def run_wind(w, max_solves: int = 12, methods=None, progress=True,
+             cache_dir: str | None = CACHE_DIR) -> list[dict]:
+    """Rows of one suite wind: the offline optimum's (cached, :func:`cached_offline`), then
+    one per scheduler (``methods=[]``: none)."""
+    p = load_params(PARAMS)
     makers = default_schedulers(p)
-    methods = [m for m in (methods or list(makers))]
+    methods = list(makers) if methods is None else list(methods)
     rows = []
     v = w["v"]
     base = {k: w[k] for k in ("name", "kind", "mean_mps", "ti")}
-    try:
-        off = offline_optimum(p, v, max_solves=max_solves, bound=False, compiled=True)
-        off_kg, off_err = off.h2_kg, ""
-    except Exception as exc:   # noqa: BLE001 - recorded: an unusable reference is no number
-        off, off_kg, off_err = None, float("nan"), str(exc)
+    off, off_err = cached_offline(p, v, max_solves, cache_dir)
+    off_kg = off.h2_kg if off is not None else float("nan")
     bnd = clairvoyant_bound(p, v, 1.0).h2_kg
     rows.append({**base, "method": "offline optimum", "h2_kg": off_kg,
                  "pct_of_offline": 100.0 if off else float("nan"),
@@ -114,7 +203,7 @@ def _run_wind_star(args):
 
 
 def run(names=None, max_solves: int = 12, methods=None, progress=True, on_wind=None,
-        processes: int = 1, resume=None):
+        processes: int = 1, resume=None, cache_dir: str | None = CACHE_DIR):
     """Rows of every suite wind (or those named, run in the order named), reported in the
     suite's order; ``processes`` winds at a time (separate processes), ``on_wind(rows)`` after
     each wind; ``resume``: rows already measured (their winds are not run again)."""
@@ -129,7 +218,7 @@ def run(names=None, max_solves: int = 12, methods=None, progress=True, on_wind=N
     for r in resume or ():       # rows of winds already run (e.g. an interrupted run's)
         done.setdefault(r["name"], []).append(r)
     winds = [w for w in winds if w["name"] not in done]
-    jobs = [(w, max_solves, methods, progress) for w in winds]
+    jobs = [(w, max_solves, methods, progress, cache_dir) for w in winds]
     rows = [r for n in sorted(done, key=order.get) for r in done[n]]
     if processes > 1:
         import concurrent.futures as cf
@@ -253,11 +342,24 @@ def main(argv=None):
     ap.add_argument("--resume", action="store_true",
                     help="keep the winds already in the results file, run the others")
     ap.add_argument("--out", default=os.path.join(RESULTS, "schedulers"))
+    ap.add_argument("--cache-dir", default=CACHE_DIR,
+                    help="offline optima cache (default .cache/offline_optimum)")
+    ap.add_argument("--no-cache", action="store_true",
+                    help="compute every offline optimum, read and store no cache")
+    ap.add_argument("--offline-only", action="store_true",
+                    help="only fill the offline optima cache (no scheduler, no results file)")
     ap.add_argument("--render", action="store_true",
                     help="only rewrite docs/schedulers.md's results from the results file")
     a = ap.parse_args(argv)
     if a.render:
         render(a.out + ".json")
+        return 0
+    cache_dir = None if a.no_cache else a.cache_dir
+    if a.offline_only:
+        if cache_dir is None:
+            raise SystemExit("bench_schedulers: error: --offline-only needs the cache "
+                             "(not --no-cache)")
+        run(a.winds, a.max_solves, [], processes=a.processes, cache_dir=cache_dir)
         return 0
     def write(rows):
         _write(rows, a.out, a.max_solves)
@@ -271,7 +373,7 @@ def main(argv=None):
                              f"{prev['meta']['max_solves']}, not {a.max_solves}")
         resume = prev["rows"]
     rows = run(a.winds, a.max_solves, a.methods, on_wind=write, processes=a.processes,
-               resume=resume)
+               resume=resume, cache_dir=cache_dir)
     write(rows)
     print(json.dumps(totals(rows), indent=1))
     return 0

@@ -53,21 +53,19 @@ def _dwell_ok(on, n_on, n_off):
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(i=st.integers(0, 25), offset=st.integers(0, 449))
 def test_no_scheduler_violates_a_limit_on_suite_windows(params, i, offset):
-    """Pitch rate: the plant reports a step whose gust takes the speed above omega_C faster
-    than the pitch (10 deg/s) can shed it; greedy meets these too (measured: 1 on a window of
-    ``turb-10.4-ti0.25``, 1 on ``lull-double``), so the optimizing schedulers may have no more
-    of them than greedy on the same window."""
+    """Pitch rate: with the measured pitch in the state, every scheduler starts the pitch early
+    enough to hold omega_C at its 10 deg/s limit (``lead_pitch``); before it the suite's 1-s
+    gusts (e.g. 13.5 -> 16.7 m/s on ``turb-12.8-ti0.20``) took the speed 0.014 pu above
+    omega_C on 11-50 steps per scheduler, and no step of a suite window may now."""
     name, v = _window(i, offset)
     n_on, n_off = onoff_limits(params).steps(1.0)
     makers = default_schedulers(params)
-    pitch = {}
     for m in ("greedy", "convex", "NMPC-20"):
         res = makers[m]().run(v, bound=False)
         t = res.totals
         assert t.trips == 0 and t.ramp_violations == 0 and t.range_violations == 0, (name, m)
         assert t.balance_violations == 0, (name, m)
-        pitch[m] = t.pitch_rate_violations
-        assert pitch[m] <= pitch["greedy"], (name, pitch)
+        assert t.pitch_rate_violations == 0, (name, m)
         danger = any("in danger" in str(x) or "forced stop" in str(x)
                      for x in res.columns["message"])
         if not danger:

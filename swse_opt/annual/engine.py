@@ -370,7 +370,7 @@ def run_chunk(cfg: AnnualConfig, first_hour: int, hours: int, detail: bool = Fal
             p_cmd, on, beta, status = 0.0, False, 90.0, "parked"
         else:
             state = PlantState(t, plant.omega_pu, p_prev, on_prev, v, dwell,
-                               stack_hot=T >= th.T_hot_C)
+                               stack_hot=T >= th.T_hot_C, beta_deg=plant.beta_deg)
             sp = sched.step(state, fc_of(k))
             p_cmd, on, beta, status = float(sp.p_ael_ref_pu), bool(sp.ael_on), \
                 sp.beta_ref_deg, sp.status

@@ -13,8 +13,9 @@ objects, in the same order:
   times, stop avoidance and the bridge over the lulls ahead (:mod:`swse_opt.scheduling.lulls`),
   the minimum-on reserve and the ramp-down reserve of :mod:`swse_opt.scheduling.safety`, whose
   forward-Euler descent check and bisection are ported line by line);
-* the requested pitch (the power-maximising pitch of :func:`~swse_opt.scheduling.plant.power_pitch`),
-  the warm-up load limit of the stack (:meth:`~.thermal.ThermalParams.load_limit_frac`), hot
+* the requested pitch (the power-maximising pitch of :func:`~swse_opt.scheduling.plant.power_pitch`,
+  raised by :func:`~swse_opt.scheduling.plant.lead_pitch` where the pitch must start early to
+  hold ``omega_C`` the next second at its rate limit: :func:`_lead_pitch`), the warm-up load limit of the stack (:meth:`~.thermal.ThermalParams.load_limit_frac`), hot
   standby, the scheduling plant's step (:class:`~swse_opt.scheduling.plant.SchedulingPlant`:
   RK4 of the rotor with the analytic Cp, the pitch rate limit and the pitch holding
   ``omega_C``, solved by bisection-secant to the tolerance of the Python ``brentq``);
@@ -52,7 +53,12 @@ from ..errors import InputError
 from ..memo import cached
 from ..params import SystemParams
 from ..scheduling.availability import availability_table, available_at_speed_pu
-from ..scheduling.plant import _pitch_table, planning_params
+from ..scheduling.plant import (
+    LEAD_PITCH_ITERATIONS,
+    OMEGA_C_TOL_PU,
+    _pitch_table,
+    planning_params,
+)
 from ..scheduling.safety import _GRID, _N_SUB, _speed_grid
 from ..scheduling.start_price import _gain
 from .aggregate import CAUSES, SUM_COLUMNS
@@ -90,7 +96,7 @@ if CAUSES != ("ramp", "min_load", "full", "stopped", "trips", "warmup", "reserve
 KernelConsts = namedtuple("KernelConsts", [
     # rotor and aerodynamics
     "M", "f", "aero_k", "lam_k", "w_min", "w_max", "w_A", "w_trip", "v_cut_out_turb",
-    "pitch_min", "pitch_max", "pitch_rate", "cp",
+    "pitch_min", "pitch_max", "pitch_rate", "cp", "w_max_tol", "lead_pitch", "lead_iters",
     # losses (planning quadratic)
     "c0", "c1", "c2",
     # limits
@@ -125,7 +131,7 @@ over the power."""
 
 #: Scheduler options the compiled engine implements (read from the scheduler object).
 COMPILED_OPTIONS = ("start_cost_kg", "cold_start_cost_kg", "avoid_stops", "startup_frac",
-                    "shutdown_frac", "restart_margin_pu", "reserve_margin")
+                    "shutdown_frac", "restart_margin_pu", "reserve_margin", "lead_pitch")
 
 
 def compiled_support(params: SystemParams, scheduler: str, forecast: str,
@@ -198,7 +204,8 @@ def kernel_consts(params: SystemParams, sched, th, sm, standby: bool
         w_max=c.omega_max, w_A=t.omega_A, w_trip=pp.protection.omega_trip,
         v_cut_out_turb=math.inf if v_out is None else float(v_out),
         pitch_min=float(t.pitch_min), pitch_max=float(t.pitch_max),
-        pitch_rate=float(t.pitch_rate_max),
+        pitch_rate=float(t.pitch_rate_max), w_max_tol=float(OMEGA_C_TOL_PU),
+        lead_pitch=bool(sched.options["lead_pitch"]), lead_iters=int(LEAD_PITCH_ITERATIONS),
         cp=(cpc.c1, cpc.c2, cpc.c3, cpc.c4, cpc.c5, cpc.c6, cpc.c7, cpc.c8, cpc.c9, cpc.c10,
             cpc.x),
         c0=loss.c0, c1=loss.c1, c2=loss.c2,
@@ -371,7 +378,7 @@ def _curtail_pitch(k, w, v, d):
 @njit(cache=True, nogil=True)
 def _plant_step(k, w, beta, p_dfig, v, beta_ref):
     """:meth:`~swse_opt.scheduling.plant.SchedulingPlant.step` (dt = 1 s, 4 substeps):
-    ``(omega, beta_used, curtailed_pu_s)``."""
+    ``(omega, beta_used, curtailed_pu_s, pitch_rate_ok)``."""
     reach = k.pitch_rate
     b_lo = max(beta - reach, k.pitch_min, 0.0)
     b_hi = min(beta + reach, k.pitch_max)
@@ -380,6 +387,7 @@ def _plant_step(k, w, beta, p_dfig, v, beta_ref):
     hold = False
     beta_hold = 0.0
     curtailed = 0.0
+    limited = False
     rate_ok = True
     beta_used = beta_base
     for _ in range(4):
@@ -389,19 +397,54 @@ def _plant_step(k, w, beta, p_dfig, v, beta_ref):
             need = max(_curtail_pitch(k, k.w_max, v, p_dfig), beta_base)
             beta_hold = min(need, b_hi)
             hold = True
-            rate_ok = need <= b_hi + 1e-9
-            if not rate_ok:
+            limited = need > b_hi + 1e-9
+            if limited:
                 w_new = _rk4(k, w, v, beta_hold, p_dfig, h, 1)
-        if w_new > k.w_max and rate_ok:
+        if w_new > k.w_max and not limited:
             de = 0.5 * k.M * (w_new * w_new - k.w_max * k.w_max)
             curtailed += de if de > 0.0 else 0.0
             w_new = k.w_max
+        elif w_new > k.w_max + k.w_max_tol:
+            rate_ok = False
         beta_used = beta_hold if hold else b
         w = w_new
     if beta_base > 0.0:
         de = _net_aero(k, w, v, 0.0) - _net_aero(k, w, v, beta_base)
         curtailed += h * 4 * (de if de > 0.0 else 0.0)
-    return w, beta_used, curtailed
+    return w, beta_used, curtailed, rate_ok
+
+
+@njit(cache=True, nogil=True)
+def _lead_ok(k, w, beta, p_dfig, v, v_next, b):
+    """This step at request ``b`` and the next at the most reachable pitch keep omega_C."""
+    w1, b1, _, ok = _plant_step(k, w, beta, p_dfig, v, b)
+    if not ok:
+        return False
+    return _plant_step(k, w1, b1, p_dfig, v_next, b1 + k.pitch_rate)[3]
+
+
+@njit(cache=True, nogil=True)
+def _lead_pitch(k, w, beta, p_dfig, v, v_next, beta_req):
+    """:func:`~swse_opt.scheduling.plant.lead_pitch` (dt = 1 s, 4 substeps)."""
+    reach = k.pitch_rate
+    b_lo = max(beta - reach, k.pitch_min, 0.0)
+    w1 = _rk4(k, w, v, max(beta_req, b_lo), p_dfig, 0.25, 4)
+    w2 = _rk4(k, w1, v_next, 0.0, p_dfig, 0.25, 4)
+    if max(w1, w2) < k.w_max - 1e-6:
+        return beta_req
+    lo = beta_req
+    if _lead_ok(k, w, beta, p_dfig, v, v_next, lo):
+        return lo
+    hi = min(beta + reach, k.pitch_max)
+    if hi <= lo or not _lead_ok(k, w, beta, p_dfig, v, v_next, hi):
+        return max(lo, hi)
+    for _ in range(k.lead_iters):
+        mid = 0.5 * (lo + hi)
+        if _lead_ok(k, w, beta, p_dfig, v, v_next, mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
 
 
 @njit(cache=True, nogil=True)
@@ -880,6 +923,11 @@ def _run(k, tb, v_all, parked, pot_all, term_all, pav, sav, t_amb_h, t0, n_warm,
                 if not on:
                     p_cmd = 0.0
             beta_ref = pp if pp > 0.0 else 0.0
+            if k.lead_pitch:
+                kn = kk + 1
+                v_next = (0.0 if parked[kn] else v_all[kn]) if kn < v_all.shape[0] else v
+                d_s = _dfig_of(p_cmd, k.c0, k.c1, k.c2) if on else 0.0
+                beta_ref = _lead_pitch(k, w, beta_pl, d_s, v, v_next, beta_ref)
         warm = False
         if on:
             cap = _load_limit(k, T) * k.p_rated
@@ -898,7 +946,7 @@ def _run(k, tb, v_all, parked, pot_all, term_all, pav, sav, t_amb_h, t0, n_warm,
             d = _dfig_of(p_cmd, k.c0, k.c1, k.c2)
         else:
             d = 0.0
-        w, beta_pl, curt = _plant_step(k, w, beta_pl, d, v, beta_ref)
+        w, beta_pl, curt, _ = _plant_step(k, w, beta_pl, d, v, beta_ref)
         q_sb = k.p_sb * k.P_base if standby else 0.0
         hi = int((t0 + kk) // 3600)
         T_amb = t_amb_h[hi if hi < t_amb_h.shape[0] else t_amb_h.shape[0] - 1]

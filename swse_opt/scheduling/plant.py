@@ -30,8 +30,8 @@ loop of the turbine is fast compared with the scheduler step (10 deg/s, tau = 10
 plant it holds the speed at ``omega_C`` exactly with the steady pitch of :func:`curtail_pitch`
 (the energy it sheds is *curtailed*), held for the rest of the step. The pitch *rate* is
 enforced: from one step to the next the pitch moves at most ``pitch_rate_max dt``; when the
-holding pitch lies further away the pitch stops at that reach, the speed rises above ``omega_C``
-and the step is reported (``pitch_rate_ok = False``). Below ``omega_B`` the plant keeps
+holding pitch lies further away the pitch stops at that reach, and where the speed then
+rises above ``omega_C`` the step is reported (``pitch_rate_ok = False``). Below ``omega_B`` the plant keeps
 integrating and reports the balance violation.
 
 Kinetic energy ``E = 1/2 J (omega omega_b)^2`` (J), or ``K = E / P_base = 1/2 M omega^2`` (pu s):
@@ -68,9 +68,14 @@ from ..steady.droop_line import droop_anchor_pu
 
 __all__ = ["RotorConstants", "rotor_constants", "rotor_dynamics", "rotor_step", "curtail_pitch",
            "net_aero_pu", "kinetic_energy_J", "kinetic_energy_pu_s", "omega_from_ke_pu_s",
-           "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "initial_pitch", "power_pitch",
+           "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "OMEGA_C_TOL_PU", "initial_pitch", "power_pitch",
            "cp_max_over_pitch", "planning_params", "planning_losses", "planning_dfig_cap_pu",
            "shaft_power_pu"]
+
+OMEGA_C_TOL_PU = 1e-6
+"""Speed above ``omega_C`` (pu) that counts as passing it: the rotor equation's RK4 sub-steps
+are accurate to about 1e-8 pu per step, and 1e-6 pu is 0.02 mrad/s on a 1.5-MW rotor, far
+below any protection setting."""
 
 _PLANNING: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 
@@ -202,9 +207,11 @@ class PlantSample:
     curtailed_pu_s : float
         Energy shed by the pitch over the step (pu s).
     pitch_rate_ok : bool
-        False when the pitch rate limit ``turbine.pitch_rate_max`` kept the pitch from the
-        angle that holds ``omega_C`` (the speed then rises above ``omega_C``); the plant never
-        moves the pitch faster than the limit.
+        False when the speed passed ``omega_C`` (by more than :data:`OMEGA_C_TOL_PU`) at a
+        sub-step because the pitch rate limit ``turbine.pitch_rate_max`` kept the pitch from
+        the angle that holds it; the plant never moves the pitch faster than the limit. (The
+        pitch at its reach, short of the steady holding angle, can keep the speed below
+        ``omega_C``: that step is no violation.)
     """
 
     omega_pu: float
@@ -297,6 +304,7 @@ class SchedulingPlant:
         beta_base = min(max(float(beta_ref_deg), b_lo), max(b_hi, b_lo))
         h = self.dt_s / self.n_sub
         w, beta_hold, curtailed, rate_ok = self.omega_pu, None, 0.0, True
+        limited = False       # the holding pitch lies beyond this step's reach
         beta_used = beta_base
         for _ in range(self.n_sub):
             beta = beta_base if beta_hold is None else beta_hold
@@ -304,13 +312,17 @@ class SchedulingPlant:
             if w_new > c.omega_max and beta_hold is None:
                 need = max(curtail_pitch(p, c.omega_max, v_mps, p_dfig), beta_base)
                 beta_hold = min(need, b_hi)
-                rate_ok = need <= b_hi + 1e-9
-                if not rate_ok:       # the pitch cannot get there this step: speed above omega_C
+                limited = need > b_hi + 1e-9
+                if limited:       # the pitch stops at its reach: the speed may pass omega_C
                     w_new = rotor_step(p, w, v_mps, beta_hold, p_dfig, h, n_sub=1)
-            if w_new > c.omega_max and rate_ok:
+            if w_new > c.omega_max and not limited:
                 # pitch holds omega_C: energy above it is shed
                 curtailed += max(kinetic_energy_pu_s(p, w_new, c.omega_max), 0.0)
                 w_new = c.omega_max
+            elif w_new > c.omega_max + OMEGA_C_TOL_PU:
+                # a violation only where the speed does pass omega_C: the pitch at its reach
+                # (short of the steady holding angle) may still keep it below
+                rate_ok = False
             beta_used = beta if beta_hold is None else beta_hold
             w = w_new
         # pitch energy with the base pitch (explicit requests)
@@ -319,3 +331,78 @@ class SchedulingPlant:
                 net_aero_pu(p, w, v_mps, 0.0) - net_aero_pu(p, w, v_mps, beta_base), 0.0)
         self.omega_pu, self.beta_deg = w, beta_used
         return PlantSample(w, beta_used, p_dfig, curtailed, rate_ok)
+
+
+LEAD_PITCH_ITERATIONS = 12
+"""Bisection steps of :func:`lead_pitch`: the request is found to ``reach / 2^12`` (0.002 deg
+at 10 deg/s and 1-s steps), far below what changes the speed measurably."""
+
+
+def lead_pitch(params: SystemParams, dt_s: float, omega_pu: float, beta_now_deg: float,
+               p_ael_pu: float, ael_on: bool, v_now_mps: float, v_next_mps: float,
+               beta_req_deg: float, n_sub: int = 4) -> float:
+    """Smallest pitch request (deg, at least ``beta_req_deg``) for the coming step after which
+    the pitch, moving at its rate limit, can still hold the speed at ``omega_C`` in the step
+    after it.
+
+    The plant (:class:`SchedulingPlant`) pitches only once the speed reaches ``omega_C``, and
+    by at most ``pitch_rate_max dt`` a step: where the wind of the next step jumps or the
+    rotor is accelerating into ``omega_C``, the holding pitch lies beyond that reach and the
+    speed passes ``omega_C`` (a pitch-rate violation) although the pitch could have been
+    started a step earlier. A request is accepted when this step at the request (power
+    ``p_ael_pu``, wind ``v_now_mps``) and the next one (the same power held, wind
+    ``v_next_mps``, the pitch requested at the most it can reach) both keep the speed at or
+    below ``omega_C`` (``pitch_rate_ok``); the smallest accepted request is found by
+    bisection (:data:`LEAD_PITCH_ITERATIONS`) up to the pitch reachable this step, which is
+    returned when even it is not accepted (the most that can be done). Gate: when the rotor
+    stays below ``omega_C`` over both steps at the requested pitch with the DFIG at the
+    power, nothing is simulated further.
+
+    Parameters
+    ----------
+    params : SystemParams
+    dt_s : float
+        Step (s).
+    omega_pu, beta_now_deg : float
+        Speed (pu) and pitch (deg) at the start of the coming step.
+    p_ael_pu : float
+        Electrolyzer power of the coming step (pu), held for the next one.
+    ael_on : bool
+    v_now_mps, v_next_mps : float
+        Wind of the coming step and of the one after it (m/s).
+    beta_req_deg : float
+        The scheduler's pitch request (its minimum pitch, deg).
+    n_sub : int
+        RK4 sub-steps of the plant.
+
+    Returns
+    -------
+    float
+        Pitch request (deg), ``>= beta_req_deg``.
+    """
+    c = rotor_constants(params)
+    t = params.turbine
+    reach = t.pitch_rate_max * dt_s
+    d = float(dfig_power_for_ael_pu(p_ael_pu, params.losses)) if ael_on else 0.0
+    b_lo = max(beta_now_deg - reach, t.pitch_min, 0.0)
+    w1 = rotor_step(params, omega_pu, v_now_mps, max(beta_req_deg, b_lo), d, dt_s, n_sub)
+    w2 = rotor_step(params, w1, v_next_mps, 0.0, d, dt_s, n_sub)
+    if max(w1, w2) < c.omega_max - 1e-6:      # monotone within a step: the ends suffice
+        return float(beta_req_deg)
+
+    def ok(b):
+        pl = SchedulingPlant(params, dt_s, omega_pu, n_sub=n_sub, beta0_deg=beta_now_deg)
+        if not pl.step(p_ael_pu, ael_on, v_now_mps, b).pitch_rate_ok:
+            return False
+        return pl.step(p_ael_pu, ael_on, v_next_mps, pl.beta_deg + reach).pitch_rate_ok
+
+    lo = float(beta_req_deg)
+    if ok(lo):
+        return lo
+    hi = min(beta_now_deg + reach, t.pitch_max)
+    if hi <= lo or not ok(hi):
+        return max(lo, hi)
+    for _ in range(LEAD_PITCH_ITERATIONS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi

@@ -131,7 +131,7 @@ def rollout(sched, wind, forecast="perfect", t_end=None, omega0=None, progress=F
 def _advance(sched, plant, fc_of, cols, t, v, k, p_prev, on_prev, dwell=10 ** 9) -> None:
     """One scheduler decision applied to the plant, appended to ``cols``; ``dwell``: steps
     in the present on/off state."""
-    state = PlantState(t, plant.omega_pu, p_prev, on_prev, v, dwell)
+    state = PlantState(t, plant.omega_pu, p_prev, on_prev, v, dwell, beta_deg=plant.beta_deg)
     sp = sched.step(state, fc_of(k))
     w_start = plant.omega_pu
     smp = plant.step(sp.p_ael_ref_pu, sp.ael_on, v, sp.beta_ref_deg)

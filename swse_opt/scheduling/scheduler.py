@@ -29,7 +29,7 @@ from .greedy_rule import greedy_reference
 from .hydrogen_map import h2_rate_kg_s_of_pu
 from .lulls import bridge_hold_steps, lull_reach_steps, planned_lull_stop
 from .onoff import onoff_limits
-from .plant import planning_params, power_pitch
+from .plant import lead_pitch, planning_params, power_pitch
 from .problem import availability_table, available_at_speed_pu, limits_from_params
 from .projection import project_setpoint
 from .rollout import rollout
@@ -81,7 +81,9 @@ class Scheduler:
         ``cold_start_cost_kg`` (hydrogen-equivalent price of a start of the hot and of the cold
         stack, kg; default 0 and the hot value: a start is granted only when the stint it opens
         makes at least that much, :mod:`.start_price`; the cold price applies when the state's
-        ``stack_hot`` is False or ``cold`` is set) and the
+        ``stack_hot`` is False or ``cold`` is set), ``lead_pitch`` (default True: where the state
+        carries the measured pitch, the pitch request is raised so that the pitch, at its rate
+        limit, can hold ``omega_C`` the step after, :func:`~.plant.lead_pitch`) and the
         subclass's own options (``cls.default_options()``). Unknown names raise
         :class:`SchedulerError`.
 
@@ -97,7 +99,7 @@ class Scheduler:
     _options = {"max_solve_time_s": None, "startup_frac": None, "shutdown_frac": None,
                 "delta_wind_pu_s": float("inf"), "onoff": None, "reserve_z": None,
                 "reserve_margin": None, "avoid_stops": True, "lull_stops": True,
-                "start_cost_kg": 0.0, "cold_start_cost_kg": None}
+                "start_cost_kg": 0.0, "cold_start_cost_kg": None, "lead_pitch": True}
     project = True
     plans_lull_stops = False
     """Stop ahead of a lull the rotor cannot cross, timed by :func:`~.lulls.planned_lull_stop`
@@ -314,6 +316,11 @@ class Scheduler:
         beta = raw.beta_ref_deg
         if self.project:     # below the speed limit the power-maximising pitch (generic Cp)
             beta = max(float(beta), power_pitch(self.params, state.omega_pu, state.v_wind_mps))
+            if state.beta_deg is not None and self.options["lead_pitch"]:
+                # the pitch started early enough to hold omega_C at its rate limit next step
+                v_next = float(fc_all[1]) if fc_all.size > 1 else float(state.v_wind_mps)
+                beta = lead_pitch(self.params, self.dt_s, state.omega_pu, float(state.beta_deg),
+                                  float(p), bool(on), float(state.v_wind_mps), v_next, beta)
         return replace(raw, p_ael_ref_pu=float(p), p_dfig_ref_pu=p_dfig, ael_on=bool(on),
                        beta_ref_deg=beta,
                        mode=self._mode(state, p, on), status=status, message=message,

@@ -80,6 +80,9 @@ class PlantState:
         above the hot limit, or held in hot standby); None: not tracked. Prices a start as
         cold when False (option ``cold_start_cost_kg``, :mod:`.start_price`); the restart
         time does not depend on it.
+    beta_deg : float or None
+        Measured pitch (deg) at the start of the step, where the pitch's rate limit counts
+        from; None: not measured (no pitch lead, :func:`~.plant.lead_pitch`).
     """
 
     t_s: float
@@ -90,6 +93,7 @@ class PlantState:
     steps_in_state: int = 10 ** 9
     cold: bool = False
     stack_hot: bool | None = None
+    beta_deg: float | None = None
 
 
 @dataclass(frozen=True)
