@@ -19,6 +19,12 @@ loss against the optimum split by step class:
   (same difference);
 * ``horizon``: the rest (both on, nothing lowered or curtailed: what the look-ahead missed).
 
+Next to the split, not a part of it (it sits in whichever class the last steps fall in): the
+*end energy* (:func:`end_energy_kg`), the rotor's kinetic energy the run keeps at the end
+beyond what the optimum keeps, valued at the optimum's own yield; the optimum knows the
+series ends and spends it, a rolling scheduler keeps it. ``pct_of_offline_end`` is the run's
+hydrogen with it credited, in % of the optimum's.
+
 The offline optimum of a wind does not depend on the schedulers: it is cached on disk
 (:func:`cached_offline`, default ``.cache/offline_optimum/`` at the repository's root, one
 ``.npz`` per wind) under a hash of the wind's samples, the parameter set, the optimum's settings
@@ -49,8 +55,11 @@ import numpy as np
 
 import swse_opt.scheduling as _scheduling
 import swse_opt.scheduling.plant as _plant
+from swse_opt.components.chain_losses import dfig_power_for_ael_pu
+from swse_opt.components.rotor import kinetic_energy_pu_s
 from swse_opt.params import load_params
 from swse_opt.scheduling import clairvoyant_bound, offline_optimum
+from swse_opt.scheduling.plant import planning_params
 from swse_opt.scheduling.problem import h2_rate_kg_s_of_pu
 from swse_opt.studies.hydrogen import default_schedulers
 from swse_opt.studies.wind_suite import suite_winds
@@ -139,6 +148,25 @@ def cached_offline(params, v, max_solves: int, cache_dir: str | None = CACHE_DIR
     return res, err
 
 
+def end_energy_kg(params, res, off) -> float:
+    """Hydrogen (kg) the rotor's kinetic energy at the end of a run is worth beyond the offline
+    optimum's at the end: ``c (K(omega_run) - K(omega_opt))``, valued at the optimum's own
+    yield ``c`` (its hydrogen per unit of shaft energy drawn over the wind, kg per pu s). The
+    optimum knows the series ends and spends the rotor's energy before it (up to about 1.8 s
+    of rated power); a rolling scheduler keeps it for what comes next."""
+    pp = planning_params(params)
+    on_o = np.asarray(off.ael_on, dtype=bool)
+    d_o = np.where(on_o, dfig_power_for_ael_pu(np.where(on_o, off.p_ael_pu, 0.0), pp.losses),
+                   0.0)
+    e_o = float(np.sum(d_o)) * res.dt_s
+    if e_o <= 0.0:
+        return 0.0
+    c = off.h2_kg / e_o
+    w_s = float(res.columns["omega_end_pu"][-1])
+    w_o = float(off.omega_pu[-1])
+    return c * float(kinetic_energy_pu_s(pp, w_s) - kinetic_energy_pu_s(pp, w_o))
+
+
 def loss_split(params, res, off) -> dict:
     """Loss (kg) of a run against the offline optimum by step class (module docstring)."""
     c = res.columns
@@ -192,6 +220,8 @@ def run_wind(w, max_solves: int = 12, methods=None, progress=True,
                "step_ms_p95": 1e3 * t.solve_time_p95_s}
         if off is not None:
             row.update({f"loss_{k}_kg": x for k, x in loss_split(p, res, off).items()})
+            row["end_energy_kg"] = end_energy_kg(p, res, off)
+            row["pct_of_offline_end"] = 100.0 * (t.h2_kg + row["end_energy_kg"]) / off_kg
         rows.append(row)
         if progress:
             print(row, flush=True)
@@ -256,6 +286,10 @@ def totals(rows) -> list[dict]:
         both = [r for r in rs if np.isfinite(off.get(r["name"], np.nan))]
         d["pct_of_offline_total"] = (100.0 * sum(r["h2_kg"] for r in both)
                                      / sum(off[r["name"]] for r in both)) if both else None
+        pe = np.array([r.get("pct_of_offline_end", np.nan) for r in rs], dtype=float)
+        if np.isfinite(pe).any():
+            d["pct_of_offline_end_mean"] = float(np.nanmean(pe))
+            d["pct_of_offline_end_min"] = float(np.nanmin(pe))
         for k in ("trips", "ramp_violations", "pitch_rate_violations", "balance_violations",
                   "fallbacks"):
             if k in rs[0]:
@@ -280,9 +314,10 @@ def render(json_path: str, md_path: str = DOCS) -> None:
     lines = [START, "", f"Measured {m['date']} on {m['machine']} ({m['cpus']} CPUs, load "
              f"average {', '.join(f'{x:.1f}' for x in m['load_avg'])}), offline optimum with "
              f"{m['max_solves']} NLP solves at most; {len(m['winds'])} winds.", "",
-             "| method | winds | % of offline (mean) | (min) | (total kg) | % of bound (mean) | "
+             "| method | winds | % of offline (mean) | (min) | (total kg) | end energy credited "
+             "(mean) | (min) | % of bound (mean) | "
              "trips | ramp viol. | pitch-rate viol. | fallbacks | step ms (median) | p95 (max) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def f2(x, fmt="{:.2f}"):
         return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else fmt.format(x)
@@ -290,7 +325,8 @@ def render(json_path: str, md_path: str = DOCS) -> None:
     for t in data["totals"]:
         lines.append(f"| {t['method']} | {t['winds']} | {f2(t['pct_of_offline_mean'])} | "
                      f"{f2(t['pct_of_offline_min'])} | {f2(t.get('pct_of_offline_total'))} | "
-                     f"{f2(t['pct_of_bound_mean'])} | "
+                     f"{f2(t.get('pct_of_offline_end_mean'))} | "
+                     f"{f2(t.get('pct_of_offline_end_min'))} | {f2(t['pct_of_bound_mean'])} | "
                      f"{t.get('trips', '')} | {t.get('ramp_violations', '')} | "
                      f"{t.get('pitch_rate_violations', '')} | {t.get('fallbacks', '')} | "
                      f"{f2(t.get('step_ms_median'), '{:.1f}')} | "
@@ -305,14 +341,21 @@ def render(json_path: str, md_path: str = DOCS) -> None:
                and np.isfinite(r["pct_of_offline"]) and r["pct_of_offline"] < GOAL_MIN_PCT]
         lines.append(f"- {t['method']}: {len(low)} of {t['winds']}"
                      + (f" ({', '.join(low)})" if low else ""))
+        low_e = [r["name"] for r in data["rows"] if r["method"] == t["method"]
+                 and np.isfinite(r.get("pct_of_offline_end", np.nan))
+                 and r["pct_of_offline_end"] < GOAL_MIN_PCT]
+        lines.append(f"    - with the end energy credited: {len(low_e)} of {t['winds']}"
+                     + (f" ({', '.join(low_e)})" if low_e else ""))
     lines += ["", "Per wind (% of the offline optimum; the offline optimum's row: its stops and "
-              "NLP solves; loss against it by step class, g):", "",
-              "| wind | method | kg | % offline | % bound | stops | trips | ramp viol. | "
-              "pitch-rate viol. | fallbacks | off time | reserve | curtailment | horizon |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "NLP solves; loss against it by step class and the end energy, g):", "",
+              "| wind | method | kg | % offline | end credited | % bound | stops | trips | "
+              "ramp viol. | pitch-rate viol. | fallbacks | off time | reserve | curtailment | "
+              "horizon | end energy |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in data["rows"]:
         g = [f2(1e3 * r[k], "{:.1f}") if k in r else "" for k in
-             ("loss_off_time_kg", "loss_reserve_kg", "loss_curtailment_kg", "loss_horizon_kg")]
+             ("loss_off_time_kg", "loss_reserve_kg", "loss_curtailment_kg", "loss_horizon_kg",
+              "end_energy_kg")]
         if r["method"] == "offline optimum":
             stops = f"{r.get('offline_stops', '')} ({r.get('offline_solves', '')} NLPs)"
             if r.get("error"):
@@ -322,7 +365,8 @@ def render(json_path: str, md_path: str = DOCS) -> None:
         counts = [str(r.get(k, "")) for k in ("trips", "ramp_violations",
                                                "pitch_rate_violations", "fallbacks")]
         lines.append(f"| {r['name']} | {r['method']} | {f2(r['h2_kg'], '{:.4f}')} | "
-                     f"{f2(r['pct_of_offline'])} | {f2(r['pct_of_bound'])} | {stops} | "
+                     f"{f2(r['pct_of_offline'])} | {f2(r.get('pct_of_offline_end'))} | "
+                     f"{f2(r['pct_of_bound'])} | {stops} | "
                      f"{' | '.join(counts)} | {' | '.join(g)} |")
     lines += ["", END]
     with open(md_path) as f:

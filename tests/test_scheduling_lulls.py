@@ -6,6 +6,7 @@ import pytest
 from swse_opt.params import load_params
 from swse_opt.scheduling import ConvexScheduler
 from swse_opt.scheduling.lulls import (
+    best_start_delay,
     bridge_hold_steps,
     lull_fragments,
     lull_reach_steps,
@@ -68,3 +69,19 @@ def test_the_double_lull_of_issue_21_is_bridged_then_stopped_for():
     assert on[195:215].all()                       # the first lull bridged
     assert t.stops == 1 and not on[305:325].any()   # one stop, for the second
     assert t.h2_kg >= 0.99 * 1.8230
+
+
+def test_a_start_waits_for_the_rotor_energy_that_carries_it_through_the_lull():
+    """Dyadic numbers and a linear hydrogen rate h = 1e-3 p kg/s, so the plans can be summed by
+    hand (the stints hold P_min). P_min 0.125; the wind gives 0.0625 for 60 s, then 0.5; the
+    rotor holds 1.25 pu s, the restart time is 30 s. Start now: 20 s at P_min, the rotor is
+    empty, off 30 s (banking), 10 s at P_min to the wind's return, 60 s more: 90 s at P_min.
+    Start after j s: the rotor holds 1.25 + 0.0625 j, which carries P_min for 20 + j s; from
+    j = 20 that reaches the wind's return: 120 - j s at P_min, the most at j = 20 (every
+    other delay runs dry, restarts later or loses steps)."""
+    a = np.r_[np.full(60, 0.0625), np.full(60, 0.5)]
+    args = (1.25, 8.0, 0.125, 0.125, 1.0, 1.0, [0.0, 1.0], [0.0, 1e-3], 1.0, 30)
+    assert best_start_delay(a, *args, 30) == 20
+    assert best_start_delay(a, *args, 10) == 0          # no delay within reach carries through
+    # where the wind carries P_min the earliest start makes the most
+    assert best_start_delay(np.full(120, 0.2), *args, 30) == 0

@@ -492,7 +492,7 @@ def _run_chunk_compiled(cfg: AnnualConfig, first_hour: int, hours: int, detail: 
     pav = wind_tables(p, v_rotor)
     priced = k.price_hot > 0.0 or k.price_cold > 0.0
     res = simulate_seconds(k, tb, v_all, parked, pot_all, term_all, pav,
-                           stint_avail(p, v_rotor) if priced else pav,
+                           stint_avail(p, v_rotor) if priced or k.start_timing else pav,
                            np.asarray(cfg.t_amb_C, dtype=float), t0, n_warm, n, st, detail)
     st[7] = float(parked[n_tot - 1])
     hourly = hourly_from_sums({c: res["sums"][:, i] for i, c in enumerate(SUM_COLUMNS)},

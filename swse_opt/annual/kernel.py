@@ -13,6 +13,9 @@ objects, in the same order:
   times, stop avoidance and the bridge over the lulls ahead (:mod:`swse_opt.scheduling.lulls`),
   the minimum-on reserve and the ramp-down reserve of :mod:`swse_opt.scheduling.safety`, whose
   forward-Euler descent check and bisection are ported line by line);
+* the start timing (:func:`swse_opt.scheduling.lulls.best_start_delay`, its compiled kernel
+  called as it is: a start waits while a later one on the rotor energy banked meanwhile makes
+  more hydrogen over the forecast);
 * the requested pitch (the power-maximising pitch of :func:`~swse_opt.scheduling.plant.power_pitch`,
   raised by :func:`~swse_opt.scheduling.plant.lead_pitch` where the pitch must start early to
   hold ``omega_C`` the next second at its rate limit: :func:`_lead_pitch`), the warm-up load limit of the stack (:meth:`~.thermal.ThermalParams.load_limit_frac`), hot
@@ -53,6 +56,7 @@ from ..errors import InputError
 from ..memo import cached
 from ..params import SystemParams
 from ..scheduling.availability import availability_table, available_at_speed_pu
+from ..scheduling.lulls import _best_delay
 from ..scheduling.plant import (
     LEAD_PITCH_ITERATIONS,
     OMEGA_C_TOL_PU,
@@ -104,6 +108,8 @@ KernelConsts = namedtuple("KernelConsts", [
     "n_res", "margin", "restart_margin", "avoid_stops",
     # the start price (swse_opt.scheduling.start_price)
     "price_hot", "price_cold", "start_steps", "eta_min", "e_rot_max", "n_ahead",
+    # the start timing (swse_opt.scheduling.lulls.best_start_delay)
+    "start_timing",
     # tables: grids (the arrays are in KernelTables)
     "lam0", "dlam", "w_tab0", "w_tab_dw", "wg_lo", "wg_dw", "i_amin", "d_min",
     # stack
@@ -131,7 +137,8 @@ over the power."""
 
 #: Scheduler options the compiled engine implements (read from the scheduler object).
 COMPILED_OPTIONS = ("start_cost_kg", "cold_start_cost_kg", "avoid_stops", "startup_frac",
-                    "shutdown_frac", "restart_margin_pu", "reserve_margin", "lead_pitch")
+                    "shutdown_frac", "restart_margin_pu", "reserve_margin", "lead_pitch",
+                    "start_timing")
 
 
 def compiled_support(params: SystemParams, scheduler: str, forecast: str,
@@ -218,6 +225,7 @@ def kernel_consts(params: SystemParams, sched, th, sm, standby: bool
         start_steps=int(sched.start_steps), eta_min=float(getattr(sched, "_eta_min", 0.0)),
         e_rot_max=float(getattr(sched, "_e_rotor_max", 0.0)),
         n_ahead=int(max(sched._base_forecast_steps, sched.start_steps)),
+        start_timing=bool(sched.options["start_timing"]),
         lam0=float(lam_tab[0]), dlam=float(lam_tab[1] - lam_tab[0]), w_tab0=float(w_tab[0]),
         w_tab_dw=float(w_tab[1] - w_tab[0]), wg_lo=float(wg[0]),
         wg_dw=float((wg[-1] - wg[0]) / (_GRID - 1)),
@@ -922,6 +930,13 @@ def _run(k, tb, v_all, parked, pot_all, term_all, pav, sav, t_amb_h, t0, n_warm,
                 on = _start_pays(k, h2_p, h2_q, sav, kk, p_cmd, w, T)
                 if not on:
                     p_cmd = 0.0
+            if on and k.start_timing and not (on_prev and p_prev > 0.0):
+                # Scheduler._start_deferred: a later start on the energy banked meanwhile
+                de = 0.5 * k.M * (w * w - k.w_min * k.w_min)
+                e0 = k.eta_min * (de if de > 0.0 else 0.0)
+                if _best_delay(sav[kk:kk + k.n_fc], e0, k.e_rot_max, p_cmd, k.p_min, k.p_max,
+                               k.r, h2_p, h2_q, 1.0, k.n_off, k.n_off) > 0:
+                    on, p_cmd = False, 0.0
             beta_ref = pp if pp > 0.0 else 0.0
             if k.lead_pitch:
                 kn = kk + 1

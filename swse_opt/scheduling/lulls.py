@@ -29,7 +29,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["lull_window_steps", "lull_reach_steps"]
+from .safety import _jit
+from .start_price import _gain, _table
+
+__all__ = ["lull_window_steps", "lull_reach_steps", "best_start_delay"]
 
 
 def lull_reach_steps(n_horizon: int, n_off: int, n_down: int) -> int:
@@ -164,3 +167,110 @@ def planned_lull_stop(avail_pu, p_min_pu: float, p_max_pu: float, start_within: 
             j += 1
         return j
     return None
+
+
+@_jit
+def _banked(avail, e, e_max, dt):
+    """Rotor energy (pu s, electrolyzer side) after the stack is off over ``avail``: every
+    step banks its available power, capped at ``e_max`` (the stint kernel at zero power)."""
+    if avail.size == 0:
+        return e
+    pg = np.array([0.0, 1.0])
+    return _gain(avail, 0.0, e, 0.0, False, 0.0, 0.0, 0.0, e_max, pg, np.zeros(2), dt,
+                 np.inf)[2]
+
+
+@_jit
+def _stint(avail, e, p_start, p_min, p_max, r, e_max, pg, hg, dt):
+    """``(h2_kg, end)`` of the stint a start at the first step of ``avail`` opens with rotor
+    energy ``e`` (:mod:`.start_price`'s kernel): its hydrogen up to its end or the end of
+    ``avail``, and the step after its last producing one (the step in which the rotor could
+    not carry ``P_min``; ``avail.size`` when still running)."""
+    n = avail.size
+    if n == 0:
+        return 0.0, 0
+    h, _, _, state = _gain(avail, p_start, e, 0.0, True, p_min, p_max, r, e_max, pg, hg, dt,
+                           np.inf)
+    if state != 1:
+        return h, n
+    lo, hi = 0, n          # the shortest prefix on which the stint ends: bisection
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if _gain(avail[:mid], p_start, e, 0.0, True, p_min, p_max, r, e_max, pg, hg, dt,
+                 np.inf)[3] == 1:
+            hi = mid
+        else:
+            lo = mid
+    return h, hi - 1
+
+
+@_jit
+def _best_delay(a, e0, e_max, p_start, p_min, p_max, r, pg, hg, dt, n_off, n_delay):
+    """Kernel of :func:`best_start_delay` (floats, ints and 1-D float arrays); the compiled
+    annual engine calls it as it is."""
+    best_j, best_h = 0, -np.inf
+    e = min(max(e0, 0.0), e_max)
+    # the stints hold P_min and bank the surplus (the bridge the projection prefers ahead of
+    # a lull): the longest a start can last; p_max only bounds the first step
+    hi = min(max(p_start, p_min), p_max)
+    for j in range(0, min(n_delay, a.size - 1) + 1):
+        if j > 0:
+            e = _banked(a[j - 1:j], e, e_max, dt)
+        h, end = _stint(a[j:], e, hi, p_min, p_min, r, e_max, pg, hg, dt)
+        end += j
+        if end + n_off < a.size:
+            # the stint leaves the rotor empty (E < 0 at P_min: 0); the restart time banks
+            e2 = _banked(a[end:end + n_off], 0.0, e_max, dt)
+            h += _stint(a[end + n_off:], e2, hi, p_min, p_min, r, e_max, pg, hg, dt)[0]
+        if h > best_h + 1e-12:
+            best_j, best_h = j, h
+    return best_j
+
+
+def best_start_delay(avail_pu, e_rotor_pu_s: float, e_rotor_max_pu_s: float, p_start_pu: float,
+                     p_min_pu: float, p_max_pu: float, ramp_step_pu: float, p_grid_pu,
+                     h2_grid_kg_s, dt_s: float, n_off: int, n_delay: int) -> int:
+    """Delay (steps) of a start, ``0 .. n_delay``, whose plan makes the most hydrogen over the
+    forecast.
+
+    The plan of delay ``j``: the stack stays off for ``j`` steps while the rotor banks the
+    available power (its usable kinetic energy, above ``omega_B`` and at most at ``omega_C``,
+    rises), then starts and runs a stint (the kernel of :mod:`.start_price` with the load
+    range closed to ``P_min``: the stack holds ``P_min`` and the rotor banks the surplus, as
+    the projection's bridge does ahead of a lull, which makes the stint as long as a start
+    can last; it ends where the rotor cannot carry ``P_min``); after a stint that ends
+    inside the forecast the stack is off for the restart time ``n_off`` (banking again) and
+    starts once more, the second stint counted to the forecast's end. A start as soon as it
+    is allowed can run the rotor empty before the wind is back and then wait out the restart
+    time in the lull, where a start a little later, on more banked energy, would have
+    carried through: the delay is worth it when its plan makes more hydrogen. Ties go to the
+    earliest start. Where the wind carries ``P_min`` the stint does not end and the earliest
+    start makes the most.
+
+    Parameters
+    ----------
+    avail_pu : array_like
+        Available electrolyzer power along the forecast (pu), the coming step first.
+    e_rotor_pu_s, e_rotor_max_pu_s : float
+        Rotor energy usable now and at most (electrolyzer side, pu s).
+    p_start_pu, p_min_pu, p_max_pu, ramp_step_pu : float
+        Start-up power, load range and ramp per step (pu).
+    p_grid_pu, h2_grid_kg_s : array_like
+        Hydrogen rate (kg/s) on an increasing power grid (pu).
+    dt_s : float
+        Step (s).
+    n_off : int
+        Restart time after a stop (steps).
+    n_delay : int
+        Longest delay considered (steps).
+
+    Returns
+    -------
+    int
+        The delay (0: start now).
+    """
+    a = np.ascontiguousarray(avail_pu, dtype=float).ravel()
+    pg, hg = _table(p_grid_pu, h2_grid_kg_s)
+    return int(_best_delay(a, float(e_rotor_pu_s), float(e_rotor_max_pu_s), float(p_start_pu),
+                           float(p_min_pu), float(p_max_pu), float(ramp_step_pu), pg, hg,
+                           float(dt_s), int(n_off), int(n_delay)))

@@ -27,7 +27,7 @@ from ..params import SystemParams
 from .forecast import check_forecast
 from .greedy_rule import greedy_reference
 from .hydrogen_map import h2_rate_kg_s_of_pu
-from .lulls import bridge_hold_steps, lull_reach_steps, planned_lull_stop
+from .lulls import best_start_delay, bridge_hold_steps, lull_reach_steps, planned_lull_stop
 from .onoff import onoff_limits
 from .plant import lead_pitch, planning_params, power_pitch
 from .problem import availability_table, available_at_speed_pu, limits_from_params
@@ -83,8 +83,10 @@ class Scheduler:
         makes at least that much, :mod:`.start_price`; the cold price applies when the state's
         ``stack_hot`` is False or ``cold`` is set), ``lead_pitch`` (default True: where the state
         carries the measured pitch, the pitch request is raised so that the pitch, at its rate
-        limit, can hold ``omega_C`` the step after, :func:`~.plant.lead_pitch`) and the
-        subclass's own options (``cls.default_options()``). Unknown names raise
+        limit, can hold ``omega_C`` the step after, :func:`~.plant.lead_pitch`),
+        ``start_timing`` (default True: a start allowed now waits while a later one, on the
+        rotor energy banked meanwhile, makes more hydrogen over the forecast,
+        :func:`~.lulls.best_start_delay`) and the subclass's own options (``cls.default_options()``). Unknown names raise
         :class:`SchedulerError`.
 
     Raises
@@ -99,7 +101,8 @@ class Scheduler:
     _options = {"max_solve_time_s": None, "startup_frac": None, "shutdown_frac": None,
                 "delta_wind_pu_s": float("inf"), "onoff": None, "reserve_z": None,
                 "reserve_margin": None, "avoid_stops": True, "lull_stops": True,
-                "start_cost_kg": 0.0, "cold_start_cost_kg": None, "lead_pitch": True}
+                "start_cost_kg": 0.0, "cold_start_cost_kg": None, "lead_pitch": True,
+                "start_timing": True}
     project = True
     plans_lull_stops = False
     """Stop ahead of a lull the rotor cannot cross, timed by :func:`~.lulls.planned_lull_stop`
@@ -162,9 +165,9 @@ class Scheduler:
     def _setup_start_price(self) -> int:
         """Tables of the start rule (hydrogen rate, rotor energy); its look-ahead (steps)."""
         sp = self.start_price
+        h_min = self._setup_start_tables()     # the start timing's stint reads them too
         if not sp.active:
             return 0
-        h_min = self._setup_start_tables()
         cost = max(sp.hot_kg, sp.cold_kg)
         return break_even_steps(cost, h_min, self.dt_s) + 1
 
@@ -312,6 +315,12 @@ class Scheduler:
             if why:
                 p, on = 0.0, False
                 message = f"{message}; {why}" if message else why
+        if on and not (state.ael_on and state.p_ael_pu > 0.0) and self.project \
+                and self.options["start_timing"]:
+            why = self._start_deferred(state, float(p), fc_all)
+            if why:
+                p, on = 0.0, False
+                message = f"{message}; {why}" if message else why
         p_dfig = float(dfig_power_for_ael_pu(p, self.params.losses)) if on else 0.0
         beta = raw.beta_ref_deg
         if self.project:     # below the speed limit the power-maximising pitch (generic Cp)
@@ -348,26 +357,47 @@ class Scheduler:
         ``target_kg``."""
         fc = np.asarray(forecast, dtype=float).ravel()
         n = min(fc.size, self.start_steps) if self.start_price.active else fc.size
-        p, lim = self.params, self.limits
-        table = availability_table(p)
-        v_now = state.v_wind_mps
-        if not self.start_price.active:
-            self._setup_start_tables()
+        lim = self.limits
 
         def avail_of(a, b):
-            # the central forecast of steps a .. b-1 (the reserve band's lead of each step);
-            # what the wind can give there: the largest net aerodynamic power over the speeds
-            # and the pitch, less the chain losses
-            w = check_forecast(fc[a:b], b - a)
-            if self.reserve.z > 0.0:
-                w = self.reserve.central(fc[:b], v_now)[a:b]
-            return np.maximum(ael_power_from_dfig_pu(np.maximum(table.a_max(w), 0.0), p.losses),
-                              0.0)
+            return self._stint_avail(fc, state.v_wind_mps, a, b)
 
-        e0 = self._eta_min * max(float(kinetic_energy_pu_s(p, state.omega_pu,
-                                                           p.turbine.omega_B)), 0.0)
-        return stint_kg(avail_of, p_start, lim.p_min_pu, lim.p_max_pu, lim.ramp_step_pu, e0,
-                        self._e_rotor_max, self._h2_p, self._h2_q, self.dt_s, target_kg, n)
+        return stint_kg(avail_of, p_start, lim.p_min_pu, lim.p_max_pu, lim.ramp_step_pu,
+                        self._rotor_energy(state), self._e_rotor_max, self._h2_p, self._h2_q,
+                        self.dt_s, target_kg, n)
+
+    def _stint_avail(self, fc: np.ndarray, v_now: float, a: int, b: int) -> np.ndarray:
+        """What the wind of forecast steps ``a .. b-1`` can give the stack (pu): the central
+        forecast (the reserve band's lead of each step), the largest net aerodynamic power over
+        the speeds and the pitch, less the chain losses (:mod:`.start_price`)."""
+        w = check_forecast(fc[a:b], b - a)
+        if self.reserve.z > 0.0:
+            w = self.reserve.central(fc[:b], v_now)[a:b]
+        table = availability_table(self.params)
+        return np.maximum(ael_power_from_dfig_pu(np.maximum(table.a_max(w), 0.0),
+                                                 self.params.losses), 0.0)
+
+    def _rotor_energy(self, state: PlantState) -> float:
+        """The rotor's usable kinetic energy (above ``omega_B``; electrolyzer side, pu s)."""
+        p = self.params
+        return self._eta_min * max(float(kinetic_energy_pu_s(p, state.omega_pu,
+                                                            p.turbine.omega_B)), 0.0)
+
+    def _start_deferred(self, state: PlantState, p_start: float, forecast) -> str:
+        """Why a start at ``p_start`` (pu) now waits (:func:`~.lulls.best_start_delay`: a
+        later start, on the rotor energy banked meanwhile, makes more hydrogen over the
+        forecast), or ``""``."""
+        fc = np.asarray(forecast, dtype=float).ravel()
+        lim = self.limits
+        n_off = self.onoff.steps(self.dt_s, cold=bool(getattr(state, "cold", False)))[1]
+        j = best_start_delay(self._stint_avail(fc, state.v_wind_mps, 0, fc.size),
+                             self._rotor_energy(state), self._e_rotor_max, p_start,
+                             lim.p_min_pu, lim.p_max_pu, lim.ramp_step_pu, self._h2_p,
+                             self._h2_q, self.dt_s, n_off, n_off)
+        if j <= 0:
+            return ""
+        return (f"start deferred: a start {j} steps later, on the rotor energy banked "
+                "meanwhile, makes more hydrogen over the forecast")
 
     def _lull_stop_due(self, state: PlantState, nominal: np.ndarray) -> Setpoint | None:
         """A stop setpoint when :attr:`plans_lull_stops` and the stop the first lull ahead
