@@ -72,13 +72,14 @@ def test_the_double_lull_of_issue_21_is_bridged_then_stopped_for():
 
 
 def test_a_start_waits_for_the_rotor_energy_that_carries_it_through_the_lull():
-    """Dyadic numbers and a linear hydrogen rate h = 1e-3 p kg/s, so the plans can be summed by
-    hand (the stints hold P_min). P_min 0.125; the wind gives 0.0625 for 60 s, then 0.5; the
-    rotor holds 1.25 pu s, the restart time is 30 s. Start now: 20 s at P_min, the rotor is
-    empty, off 30 s (banking), 10 s at P_min to the wind's return, 60 s more: 90 s at P_min.
-    Start after j s: the rotor holds 1.25 + 0.0625 j, which carries P_min for 20 + j s; from
-    j = 20 that reaches the wind's return: 120 - j s at P_min, the most at j = 20 (every
-    other delay runs dry, restarts later or loses steps)."""
+    """Dyadic numbers, a linear hydrogen rate h = 1e-3 p kg/s and a ramp that does not bind,
+    so the plans can be summed by hand. P_min 0.125; the wind gives 0.0625 for 60 s, then 0.5;
+    the rotor holds 1.25 pu s, the restart time is 30 s. Start now: 20 s at P_min, the rotor
+    is empty, off 30 s (banking 1.875), 10 s at P_min to the wind's return, 60 s at 0.5:
+    30 h(P_min) + 60 h(0.5). Start after j s: the rotor holds 1.25 + 0.0625 j, which carries
+    P_min for 20 + j s; from j = 20 that reaches the wind's return: (60 - j) h(P_min) +
+    60 h(0.5), the most at j = 20 (every other delay runs dry, restarts later or loses steps
+    at P_min)."""
     a = np.r_[np.full(60, 0.0625), np.full(60, 0.5)]
     args = (1.25, 8.0, 0.125, 0.125, 1.0, 1.0, [0.0, 1.0], [0.0, 1e-3], 1.0, 30)
     assert best_start_delay(a, *args, 30) == 20

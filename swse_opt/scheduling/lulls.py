@@ -210,18 +210,15 @@ def _best_delay(a, e0, e_max, p_start, p_min, p_max, r, pg, hg, dt, n_off, n_del
     annual engine calls it as it is."""
     best_j, best_h = 0, -np.inf
     e = min(max(e0, 0.0), e_max)
-    # the stints hold P_min and bank the surplus (the bridge the projection prefers ahead of
-    # a lull): the longest a start can last; p_max only bounds the first step
-    hi = min(max(p_start, p_min), p_max)
     for j in range(0, min(n_delay, a.size - 1) + 1):
         if j > 0:
             e = _banked(a[j - 1:j], e, e_max, dt)
-        h, end = _stint(a[j:], e, hi, p_min, p_min, r, e_max, pg, hg, dt)
+        h, end = _stint(a[j:], e, p_start, p_min, p_max, r, e_max, pg, hg, dt)
         end += j
         if end + n_off < a.size:
             # the stint leaves the rotor empty (E < 0 at P_min: 0); the restart time banks
             e2 = _banked(a[end:end + n_off], 0.0, e_max, dt)
-            h += _stint(a[end + n_off:], e2, hi, p_min, p_min, r, e_max, pg, hg, dt)[0]
+            h += _stint(a[end + n_off:], e2, p_start, p_min, p_max, r, e_max, pg, hg, dt)[0]
         if h > best_h + 1e-12:
             best_j, best_h = j, h
     return best_j
@@ -235,17 +232,19 @@ def best_start_delay(avail_pu, e_rotor_pu_s: float, e_rotor_max_pu_s: float, p_s
 
     The plan of delay ``j``: the stack stays off for ``j`` steps while the rotor banks the
     available power (its usable kinetic energy, above ``omega_B`` and at most at ``omega_C``,
-    rises), then starts and runs a stint (the kernel of :mod:`.start_price` with the load
-    range closed to ``P_min``: the stack holds ``P_min`` and the rotor banks the surplus, as
-    the projection's bridge does ahead of a lull, which makes the stint as long as a start
-    can last; it ends where the rotor cannot carry ``P_min``); after a stint that ends
+    rises), then starts and runs the stint of :mod:`.start_price` (the power follows the
+    available power within the load range at the ramp limit, the rotor's energy takes the
+    difference; it ends where the rotor cannot carry ``P_min``); after a stint that ends
     inside the forecast the stack is off for the restart time ``n_off`` (banking again) and
     starts once more, the second stint counted to the forecast's end. A start as soon as it
     is allowed can run the rotor empty before the wind is back and then wait out the restart
     time in the lull, where a start a little later, on more banked energy, would have
     carried through: the delay is worth it when its plan makes more hydrogen. Ties go to the
     earliest start. Where the wind carries ``P_min`` the stint does not end and the earliest
-    start makes the most.
+    start makes the most. (Stints that hold ``P_min`` and bank the surplus, the longest a
+    start can last, never called for a delay on the suite's low winds: a start the bridge
+    does not carry through is what the delay avoids, and the greedy power of the stint is
+    what the rotor does without a lull in sight.)
 
     Parameters
     ----------
