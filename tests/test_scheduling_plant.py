@@ -106,3 +106,47 @@ def test_transcription_updates_only_bounds_and_costs(params):
     assert (tr.A != A0).nnz == 0 and (tr.P != P0).nnz == 0
     with pytest.raises(Exception, match="on_off"):
         SchedulingProblem.from_params(params, 1.0, on_off="maybe")
+
+
+def test_a_pitch_rate_violation_is_a_speed_above_omega_c(params):
+    """The pitch at its reach, short of the steady holding angle, may still keep the speed
+    below omega_C within the step (a rotor accelerating into omega_C at 12.7 m/s): no
+    violation then. Speed is monotone within a step once the pitch is held, so the flag is
+    exactly "the step ends above omega_C"."""
+    from swse_opt.scheduling.plant import OMEGA_C_TOL_PU
+
+    c = rotor_constants(params)
+    reach = params.turbine.pitch_rate_max
+    held_below = 0
+    for w0 in np.linspace(1.10, 1.199, 34):
+        plant = SchedulingPlant(params, 1.0, float(w0), beta0_deg=0.0)
+        s = plant.step(0.535, True, 12.68)
+        assert s.pitch_rate_ok == (s.omega_pu <= c.omega_max + OMEGA_C_TOL_PU)
+        need = curtail_pitch(params, c.omega_max, 12.68, s.p_dfig_pu)
+        if need > reach and s.pitch_rate_ok and s.beta_deg == pytest.approx(reach):
+            held_below += 1          # the pitch stopped at its reach and the speed stayed below
+    assert held_below > 0
+
+
+def test_the_lead_pitch_holds_omega_c_through_a_one_second_gust(params):
+    """At omega_C, holding pitch at 13.5 m/s, the next second at 18 m/s: from the holding pitch
+    the 10 deg reach does not get to the new holding angle and the speed passes omega_C; the
+    lead pitch started one second earlier does, and a request 0.05 deg lower does not."""
+    from swse_opt.scheduling.plant import initial_pitch, lead_pitch
+
+    c = rotor_constants(params)
+    p_ael, v0, v1 = 0.85, 13.5, 18.0
+    d = float(SchedulingPlant(params, 1.0, c.omega_max).step(p_ael, True, v0).p_dfig_pu)
+    b0 = initial_pitch(params, c.omega_max, v0, d)
+
+    def two_steps(request):
+        plant = SchedulingPlant(params, 1.0, c.omega_max, beta0_deg=b0)
+        a = plant.step(p_ael, True, v0, request)
+        b = plant.step(p_ael, True, v1, plant.beta_deg + params.turbine.pitch_rate_max)
+        return a.pitch_rate_ok and b.pitch_rate_ok
+
+    assert not two_steps(0.0)
+    lead = lead_pitch(params, 1.0, c.omega_max, b0, p_ael, True, v0, v1, 0.0)
+    assert lead > b0 and two_steps(lead) and not two_steps(lead - 0.05)
+    # nothing to lead in a steady wind: the request is kept
+    assert lead_pitch(params, 1.0, c.omega_max, b0, p_ael, True, v0, v0, 0.0) == 0.0
