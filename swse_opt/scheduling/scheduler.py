@@ -153,6 +153,7 @@ class Scheduler:
         z = allowed["reserve_z"]
         self.reserve = ReserveBand(self.reserve_steps, dt, RESERVE_Z if z is None else z)
         self._last_t = None
+        self._stop_in = None
         m = allowed["reserve_margin"]
         self._margin = RESERVE_MARGIN if m is None else float(m)
         self.start_price = StartPrice.of(allowed["start_cost_kg"], allowed["cold_start_cost_kg"])
@@ -294,6 +295,13 @@ class Scheduler:
             p_ref, on_ref = self.fallback(self.params, state, self.dt_s, self.limits)
             raw = Setpoint(p_ref, 0.0, 0.0, on_ref, "E", "fallback", why, elapsed)
             status, message = "fallback", why
+        if (not why and lull_stop is None and (self._stop_in or 0) > 0 and not raw.ael_on
+                and state.ael_on and state.p_ael_pu > 0.0):
+            # a stop before the one planned for the lull ahead only starts the restart time
+            # early (it ends before the wind is back): stay on at the lowest power instead
+            raw = replace(raw, p_ael_ref_pu=self.limits.p_min_pu, ael_on=True)
+            held = f"stop held: the lull's stop is planned in {self._stop_in} steps"
+            message = f"{message}; {held}" if message else held
         if not self.project:
             p, on = raw.p_ael_ref_pu, raw.ael_on
         else:
@@ -405,6 +413,7 @@ class Scheduler:
         forecast) is due (now or overdue; the projection then descends at the ramp limit and
         stops from the shut-down allowance: the descent itself still makes hydrogen from the
         rotor's energy). None otherwise (the scheduler's own solve decides)."""
+        self._stop_in = None
         if not (self.plans_lull_stops and self.options["lull_stops"] and state.ael_on
                 and state.p_ael_pu > 0.0):
             return None
@@ -419,6 +428,7 @@ class Scheduler:
         n_up = int(math.ceil(max(lim.p_max_pu - lim.startup_pu, 0.0) / r - 1e-9)) + 1
         j = planned_lull_stop(avail, lim.p_min_pu, lim.p_max_pu, self.lull_start_steps, n_off,
                               n_on, n_up, crossable)
+        self._stop_in = j
         if j is None or j > 0:
             return None
         self._planned_stop()
