@@ -12,6 +12,7 @@ from swse_opt.scheduling.greedy import GreedyScheduler
 from swse_opt.scheduling.hydrogen_map import h2_rate_kg_s_of_pu
 from swse_opt.scheduling.nmpc import NMPCScheduler, hydrogen_rate_function, nmpc_model
 from swse_opt.scheduling.plant import (
+    OMEGA_C_TOL_PU,
     SchedulingPlant,
     kinetic_energy_pu_s,
     rotor_constants,
@@ -157,7 +158,7 @@ def test_rotor_speed_within_limits_in_the_plant(runs, params):
     # above omega_C only where the pitch-rate limit kept the pitch from holding it, and then
     # well below the overspeed trip
     ok = r.columns["pitch_rate_ok"].astype(bool)
-    assert np.all(r.columns["omega_end_pu"][ok] <= params.turbine.omega_C + 1e-9)
+    assert np.all(r.columns["omega_end_pu"][ok] <= params.turbine.omega_C + OMEGA_C_TOL_PU)
     assert np.all(w < params.protection.omega_trip)
     assert r.totals.balance_violations == 0
 
