@@ -68,7 +68,8 @@ from ..steady.droop_line import droop_anchor_pu
 
 __all__ = ["RotorConstants", "rotor_constants", "rotor_dynamics", "rotor_step", "curtail_pitch",
            "net_aero_pu", "kinetic_energy_J", "kinetic_energy_pu_s", "omega_from_ke_pu_s",
-           "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "OMEGA_C_TOL_PU", "initial_pitch", "power_pitch",
+           "PlantSample", "SchedulingPlant", "OMEGA_FLOOR_PU", "OMEGA_C_TOL_PU",
+           "lead_pitch", "LEAD_PITCH_ITERATIONS", "initial_pitch", "power_pitch",
            "cp_max_over_pitch", "planning_params", "planning_losses", "planning_dfig_cap_pu",
            "shaft_power_pu"]
 
