@@ -208,6 +208,8 @@ def _stint(avail, e, p_start, p_min, p_max, r, e_max, pg, hg, dt):
 def _best_delay(a, e0, e_max, p_start, p_min, p_max, r, pg, hg, dt, n_off, n_delay):
     """Kernel of :func:`best_start_delay` (floats, ints and 1-D float arrays); the compiled
     annual engine calls it as it is."""
+    if a.size == 0 or a[0] >= p_min:
+        return 0        # the wind carries P_min now: not a start on banked energy
     best_j, best_h = 0, -np.inf
     e = min(max(e0, 0.0), e_max)
     for j in range(0, min(n_delay, a.size - 1) + 1):
@@ -240,9 +242,11 @@ def best_start_delay(avail_pu, e_rotor_pu_s: float, e_rotor_max_pu_s: float, p_s
     is allowed can run the rotor empty before the wind is back and then wait out the restart
     time in the lull, where a start a little later, on more banked energy, would have
     carried through: the delay is worth it when its plan makes more hydrogen. Ties go to the
-    earliest start. Where the wind carries ``P_min`` the stint does not end and the earliest
-    start makes the most. (Stints that hold ``P_min`` and bank the surplus, the longest a
-    start can last, never called for a delay on the suite's low winds: a start the bridge
+    earliest start. Only a start on banked energy is delayed: where the wind of the coming step
+    carries ``P_min`` the start is not delayed (the stint's greedy power would spend the rotor
+    before a lull the projection's bridge carries it through: on 120 s of 10-m/s turbulence
+    it delayed convex's first start by 52 s). (Stints that hold ``P_min`` and bank the
+    surplus, the longest a start can last, never called for a delay on the suite's low winds: a start the bridge
     does not carry through is what the delay avoids, and the greedy power of the stint is
     what the rotor does without a lull in sight.)
 
