@@ -245,10 +245,9 @@ def best_start_delay(avail_pu, e_rotor_pu_s: float, e_rotor_max_pu_s: float, p_s
     earliest start. Only a start on banked energy is delayed: where the wind of the coming step
     carries ``P_min`` the start is not delayed (the stint's greedy power would spend the rotor
     before a lull the projection's bridge carries it through: on 120 s of 10-m/s turbulence
-    it delayed convex's first start by 52 s). (Stints that hold ``P_min`` and bank the
-    surplus, the longest a start can last, never called for a delay on the suite's low winds: a start the bridge
-    does not carry through is what the delay avoids, and the greedy power of the stint is
-    what the rotor does without a lull in sight.)
+    it delayed convex's first start by 52 s). Stints that hold ``P_min`` and bank the
+    surplus (the longest a start can last) never called for a delay on the suite's low
+    winds, where the stint's greedy power matched what the schedulers did.
 
     Parameters
     ----------
