@@ -935,7 +935,7 @@ def _run(k, tb, v_all, parked, pot_all, term_all, pav, sav, t_amb_h, t0, n_warm,
                 de = 0.5 * k.M * (w * w - k.w_min * k.w_min)
                 e0 = k.eta_min * (de if de > 0.0 else 0.0)
                 if _best_delay(sav[kk:kk + k.n_fc], e0, k.e_rot_max, p_cmd, k.p_min, k.p_max,
-                               k.r, h2_p, h2_q, 1.0, k.n_off, k.n_off) > 0:
+                               k.r, h2_p, h2_q, 1.0, k.n_off, k.n_off, k.n_on) > 0:
                     on, p_cmd = False, 0.0
             beta_ref = pp if pp > 0.0 else 0.0
             if k.lead_pitch:

@@ -124,16 +124,28 @@ def crossed_lulls(avail_pu, p_min_pu: float, start_within: int, crossable
     return n, None
 
 
+@_jit
+def _wind_carries(a, p_min, t, n):
+    """Whether the wind alone carries ``P_min`` from step ``t`` for ``n`` steps: the cumulative
+    surplus ``sum(a - P_min)`` from there never below zero, the last value of ``a`` held."""
+    s = 0.0
+    last = a[a.size - 1]
+    for k in range(t, t + n):
+        s += (a[k] if k < a.size else last) - p_min
+        if s < 0.0:
+            return False
+    return True
+
+
 def wind_back_step(avail_pu, p_min_pu: float, after: int, n_min_on: int) -> int:
-    """First step at or after ``after`` from which the wind alone carries ``P_min`` through the
+    """First step at or after ``after`` from which the wind alone carries P_min through the
     minimum on time (the cumulative surplus ``sum(P_avail - P_min)`` from there never below
     zero over ``n_min_on`` steps; the start rule must hold P_min that long, and this asks no
     energy of the rotor), the forecast's last value held; the forecast's length when none."""
-    a = np.asarray(avail_pu, dtype=float).ravel()
+    a = np.ascontiguousarray(avail_pu, dtype=float).ravel()
     n = max(int(n_min_on), 1)
-    ext = np.r_[a, np.full(n, a[-1] if a.size else 0.0)] - p_min_pu
     for t in range(max(int(after), 0), a.size):
-        if ext[t] >= 0.0 and np.cumsum(ext[t:t + n]).min() >= 0.0:
+        if _wind_carries(a, float(p_min_pu), t, n):
             return t
     return int(a.size)
 
@@ -205,10 +217,10 @@ def _stint(avail, e, p_start, p_min, p_max, r, e_max, pg, hg, dt):
 
 
 @_jit
-def _best_delay(a, e0, e_max, p_start, p_min, p_max, r, pg, hg, dt, n_off, n_delay):
+def _best_delay(a, e0, e_max, p_start, p_min, p_max, r, pg, hg, dt, n_off, n_delay, n_on):
     """Kernel of :func:`best_start_delay` (floats, ints and 1-D float arrays); the compiled
     annual engine calls it as it is."""
-    if a.size == 0 or a[0] >= p_min:
+    if a.size == 0 or _wind_carries(a, p_min, 0, max(n_on, 1)):
         return 0        # the wind carries P_min now: not a start on banked energy
     best_j, best_h = 0, -np.inf
     e = min(max(e0, 0.0), e_max)
@@ -228,7 +240,8 @@ def _best_delay(a, e0, e_max, p_start, p_min, p_max, r, pg, hg, dt, n_off, n_del
 
 def best_start_delay(avail_pu, e_rotor_pu_s: float, e_rotor_max_pu_s: float, p_start_pu: float,
                      p_min_pu: float, p_max_pu: float, ramp_step_pu: float, p_grid_pu,
-                     h2_grid_kg_s, dt_s: float, n_off: int, n_delay: int) -> int:
+                     h2_grid_kg_s, dt_s: float, n_off: int, n_delay: int,
+                     n_min_on: int = 0) -> int:
     """Delay (steps) of a start, ``0 .. n_delay``, whose plan makes the most hydrogen over the
     forecast.
 
@@ -242,8 +255,8 @@ def best_start_delay(avail_pu, e_rotor_pu_s: float, e_rotor_max_pu_s: float, p_s
     is allowed can run the rotor empty before the wind is back and then wait out the restart
     time in the lull, where a start a little later, on more banked energy, would have
     carried through: the delay is worth it when its plan makes more hydrogen. Ties go to the
-    earliest start. Only a start on banked energy is delayed: where the wind of the coming step
-    carries ``P_min`` the start is not delayed (the stint's greedy power would spend the rotor
+    earliest start. Only a start on banked energy is delayed: where the wind alone carries
+    ``P_min`` through the minimum on time (:func:`wind_back_step`'s test) it is not delayed (the stint's greedy power would spend the rotor
     before a lull the projection's bridge carries it through: on 120 s of 10-m/s turbulence
     it delayed convex's first start by 52 s). Stints that hold ``P_min`` and bank the
     surplus (the longest a start can last) never called for a delay on the suite's low
@@ -265,6 +278,8 @@ def best_start_delay(avail_pu, e_rotor_pu_s: float, e_rotor_max_pu_s: float, p_s
         Restart time after a stop (steps).
     n_delay : int
         Longest delay considered (steps).
+    n_min_on : int
+        Minimum on time (steps): a start the wind alone carries that long is not delayed.
 
     Returns
     -------
@@ -275,4 +290,4 @@ def best_start_delay(avail_pu, e_rotor_pu_s: float, e_rotor_max_pu_s: float, p_s
     pg, hg = _table(p_grid_pu, h2_grid_kg_s)
     return int(_best_delay(a, float(e_rotor_pu_s), float(e_rotor_max_pu_s), float(p_start_pu),
                            float(p_min_pu), float(p_max_pu), float(ramp_step_pu), pg, hg,
-                           float(dt_s), int(n_off), int(n_delay)))
+                           float(dt_s), int(n_off), int(n_delay), int(n_min_on)))

@@ -397,11 +397,11 @@ class Scheduler:
         forecast), or ``""``."""
         fc = np.asarray(forecast, dtype=float).ravel()
         lim = self.limits
-        n_off = self.onoff.steps(self.dt_s, cold=bool(getattr(state, "cold", False)))[1]
+        n_on, n_off = self.onoff.steps(self.dt_s, cold=bool(getattr(state, "cold", False)))
         j = best_start_delay(self._stint_avail(fc, state.v_wind_mps, 0, fc.size),
                              self._rotor_energy(state), self._e_rotor_max, p_start,
                              lim.p_min_pu, lim.p_max_pu, lim.ramp_step_pu, self._h2_p,
-                             self._h2_q, self.dt_s, n_off, n_off)
+                             self._h2_q, self.dt_s, n_off, n_off, n_on)
         if j <= 0:
             return ""
         return (f"start deferred: a start {j} steps later, on the rotor energy banked "
