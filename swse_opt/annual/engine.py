@@ -370,7 +370,7 @@ def run_chunk(cfg: AnnualConfig, first_hour: int, hours: int, detail: bool = Fal
             p_cmd, on, beta, status = 0.0, False, 90.0, "parked"
         else:
             state = PlantState(t, plant.omega_pu, p_prev, on_prev, v, dwell,
-                               stack_hot=T >= th.T_hot_C)
+                               stack_hot=T >= th.T_hot_C, beta_deg=plant.beta_deg)
             sp = sched.step(state, fc_of(k))
             p_cmd, on, beta, status = float(sp.p_ael_ref_pu), bool(sp.ael_on), \
                 sp.beta_ref_deg, sp.status
@@ -492,7 +492,7 @@ def _run_chunk_compiled(cfg: AnnualConfig, first_hour: int, hours: int, detail: 
     pav = wind_tables(p, v_rotor)
     priced = k.price_hot > 0.0 or k.price_cold > 0.0
     res = simulate_seconds(k, tb, v_all, parked, pot_all, term_all, pav,
-                           stint_avail(p, v_rotor) if priced else pav,
+                           stint_avail(p, v_rotor) if priced or k.start_timing else pav,
                            np.asarray(cfg.t_amb_C, dtype=float), t0, n_warm, n, st, detail)
     st[7] = float(parked[n_tot - 1])
     hourly = hourly_from_sums({c: res["sums"][:, i] for i, c in enumerate(SUM_COLUMNS)},
