@@ -1201,7 +1201,8 @@ def cmd_lcoh(args) -> int:
         reps = compare_sites(args.params, args.wind_year or [None], args.costs, specs, ex,
                              days=args.days, representative=args.representative,
                              start_hour=args.start_hour, seed=args.seed,
-                             progress=not args.quiet)
+                             progress=not args.quiet,
+                             annual_options=_storage_less_options(args))
     for rep in reps:
         print(f"{rep['params']}, costs {rep['costs']}, wind {rep['wind']}; year from "
               f"{rep['method']['kind']} ({rep['method']['estimator']})")
@@ -1252,9 +1253,34 @@ def _add_year_options(s, days_default, days_help: str, start_default: int,
                         "local = serial); the result is the same on every executor")
     s.add_argument("--dask-address", default=None, metavar="tcp://HOST:PORT",
                    help="Dask scheduler address (--executor dask; default: a local cluster)")
+    s.add_argument("--start-cost-kg", type=_start_cost_arg, default=None, metavar="HOT[,COLD]",
+                   help="price of a start of the storage-less plant's stack in kg of hydrogen "
+                   "(a stopped stack then waits in hot standby); default: free")
+    s.add_argument("--carry-state", action="store_true",
+                   help="storage-less plant on the compiled engine, each day started from the "
+                   "previous day's end state (a whole year: --days 365; not with "
+                   "--representative)")
     s.add_argument("--out", default=None, metavar="FILE.json", help=out_help)
     s.add_argument("--plot", default=None, metavar="FIG", help=plot_help)
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _storage_less_options(args) -> dict:
+    """The storage-less plant's ``run_annual`` options of ``--start-cost-kg`` and
+    ``--carry-state`` (:func:`swse_opt.economics.plants.storage_less_options`)."""
+    from .economics.plants import storage_less_options
+
+    if args.start_cost_kg is None and not args.carry_state:
+        return {}
+    if args.carry_state and args.representative is not None:
+        raise SwseError("--carry-state needs --days: a representative day has no day before "
+                        "whose end state it could start from")
+    price = args.start_cost_kg or {}
+    opts = storage_less_options(price.get("start_cost_kg", 0.0),
+                                price.get("cold_start_cost_kg"), carry_state=args.carry_state)
+    if not args.carry_state:
+        opts["engine"] = "auto"          # compiled where it applies, else the Python engine
+    return opts
 
 
 def register_lcoh(sub) -> None:
@@ -1265,8 +1291,10 @@ def register_lcoh(sub) -> None:
         "turbine, grid-forming battery, ramp-limited electrolyzer) on the same 1-s wind, scale "
         "to a year (a period of --days, default 7, or --representative K medoid days of the "
         "record) and print the LCOH by discounted cash flow with its breakdown, for each "
-        "--wind-year (the runs in parallel with --jobs). The storage-less engine costs about "
-        "2 CPU s per simulated hour: keep --days short.",
+        "--wind-year (the runs in parallel with --jobs). The storage-less plant's Python engine "
+        "(tabulated-Cp sets such as realistic-1p5mw) costs about 2 CPU s per simulated hour: "
+        "keep --days short; on analytic-Cp sets such as paper-1p5mw the compiled engine runs a "
+        "whole year (--days 365 --carry-state) in minutes.",
         ["swse-opt lcoh --params realistic-1p5mw --costs current-global --days 2 "
          "--bess 1500,375 --bess 1500,1500 --out lcoh.json --plot lcoh.png",
          "swse-opt lcoh --representative 4 --bess 1500,750 --costs low-cost "
@@ -1294,7 +1322,8 @@ def cmd_size(args) -> int:
         res = size_search(args.params, winds if len(winds) > 1 else winds[0], args.costs,
                           ratios, hours, executor=ex, days=args.days,
                           representative=args.representative, start_hour=args.start_hour,
-                          seed=args.seed, progress=not args.quiet)
+                          seed=args.seed, progress=not args.quiet,
+                          annual_options=_storage_less_options(args))
     for line in size_lines(res):
         print(line)
     return write_outputs([Output("out", paths.get("out"), lambda f: write_json(res, f)),

@@ -86,3 +86,28 @@ def test_year_summary_scales_periods_and_weights_days():
     assert y["battery_life_years"] == pytest.approx(1 / ((3 / 4 + 1 / 2) / 4))
     assert y["curtailment_kwh"]["ramp"] == pytest.approx(4 * 365 / 4)
     assert y["u_cell_V"] == pytest.approx(2.0)
+
+
+def test_start_price_and_carried_state_reach_the_storage_less_year(tmp_path):
+    """``--start-cost-kg`` and ``--carry-state`` give the storage-less plant the annual engine's
+    options: its summary is the engine's own run of the same period with the same options."""
+    from swse_opt.annual import run_annual
+    from swse_opt.economics.plants import storage_less_options
+
+    out = tmp_path / "lcoh.json"
+    rc = main(["lcoh", "--params", "paper-1p5mw", "--days", "0.5", "--start-hour", "27",
+               "--start-cost-kg", "0.5,5", "--carry-state", "--out", str(out), "--quiet"])
+    assert rc == 0
+    sl = json.loads(out.read_text())["plants"][0]
+    res = run_annual("paper-1p5mw", None, "greedy", days=0.5, start_hour=27,
+                     **storage_less_options(0.5, 5.0, carry_state=True))
+    assert res.summary["h2_kg"] > 0 and res.summary["hours_standby"] > 0   # priced: standby
+    scale = 8760.0 / 12.0
+    assert sl["summary"]["h2_kg"] == pytest.approx(res.summary["h2_kg"] * scale, rel=1e-9)
+    assert sl["summary"]["starts"] == pytest.approx(res.summary["starts"] * scale, rel=1e-9)
+
+
+def test_carry_state_with_representative_days_is_one_line(capsys):
+    assert main(["lcoh", "--representative", "2", "--carry-state", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("swse-opt: error:") and "\n" not in err and "--carry-state" in err
