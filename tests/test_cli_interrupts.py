@@ -141,9 +141,15 @@ def test_droop_sweep_interrupts_keep_only_true_rows_and_resume_completes(tmp_pat
         out = tmp_path / f"s{trial}.csv"
         rc, err = _interrupted([*argv, "--out", out.name], "droop sweep", delay, tmp_path)
         assert rc in (0, 130) and "Traceback" not in err, err
-        if rc == 130 and out.exists():
+        if rc == 130 and out.exists() and not _first_line(out).startswith("# incomplete"):
+            # the signal came after the last row: the sweep's file is whole and true (a
+            # clean-clone run met this), not a hit inside the sweep
+            assert not out.with_name(out.name + ".incomplete").exists()
+            whole = read_rows(out)
+            assert len(whole) == len(ref)
+            _same_rows(whole, ref)
+        elif rc == 130 and out.exists():
             hit += 1
-            assert _first_line(out).startswith("# incomplete")
             assert out.with_name(out.name + ".incomplete").exists()
             part = read_rows(out)
             assert len(part) < len(ref)
